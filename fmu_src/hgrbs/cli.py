@@ -1,0 +1,33 @@
+"""``hgrbs`` command line: one dispatcher; each group of subcommands lives in its own module, which
+exposes ``register(subparsers)`` and sets ``func`` on its parsers."""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# modules that contribute subcommands (a module not present yet is skipped)
+SUBCOMMAND_MODULES = ("hgrbs.cli_run", "hgrbs.cli_simulate", "hgrbs.cli_ssp", "hgrbs.cli_study")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="hgrbs", description="Helical gear stage model, FMU and studies")
+    sub = ap.add_subparsers(dest="command", required=True)
+    for name in SUBCOMMAND_MODULES:
+        try:
+            mod = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:
+                continue
+            raise
+        mod.register(sub)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.func(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,168 @@
+"""Explicit Runge-Kutta integrators as data (Butcher tableaus) and their compiled stepping loops.
+
+``rk4_advance`` takes fixed steps of ``h`` (the last one shortened so that it lands on ``t_end``);
+``dp5_advance`` is Dormand-Prince 5(4) with error control (scipy ``_ivp/rk.py`` conventions: RMS norm of
+the error scaled by ``atol + rtol * max(|y|, |y_new|)``, safety factor, bounded growth and shrink).  Neither
+ever steps past ``t_end``: the FMU's communication point and a library run's output point are hit exactly.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .dofs import N_DOF
+from .kernel import JIT, rhs_into
+
+# ---- tableaus --------------------------------------------------------------------------------------
+RK4_C = np.array([0.0, 0.5, 0.5, 1.0])
+RK4_A = np.array([[0.0, 0.0, 0.0, 0.0],
+                  [0.5, 0.0, 0.0, 0.0],
+                  [0.0, 0.5, 0.0, 0.0],
+                  [0.0, 0.0, 1.0, 0.0]])
+RK4_B = np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6])
+RK4_ORDER = 4
+
+DP5_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+DP5_A = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [1 / 5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3 / 40, 9 / 40, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [44 / 45, -56 / 15, 32 / 9, 0.0, 0.0, 0.0, 0.0],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0, 0.0, 0.0],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0.0, 0.0],
+    [35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0],
+])
+DP5_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0])       # order 5
+DP5_BHAT = np.array([5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40])  # 4
+DP5_E = DP5_B - DP5_BHAT          # error estimate weights
+DP5_ORDER = 5
+DP5_ERROR_ORDER = 4
+
+# ---- step-size control constants (as scipy's RK45) ------------------------------------------------
+SAFETY = 0.9        # fraction of the optimal step actually taken
+MIN_FACTOR = 0.2    # never shrink a step by more than 5x at once
+MAX_FACTOR = 10.0   # never grow a step by more than 10x at once
+ERR_EXP = -1.0 / (DP5_ERROR_ORDER + 1)
+MAX_STEPS = 10_000_000   # per advance call: stops a runaway step-size collapse
+TIME_EPS = 1e-12    # relative tolerance of "landed on t_end" (a step shorter than this is merged)
+
+
+@njit(**JIT)
+def _erk_stage(t, y, h, P, U, A, C, K, ytmp, f, fb, s):
+    """Stage s of an explicit RK step: K[s] = fun(t + C[s] h, y + h sum_j A[s, j] K[j])."""
+    n = y.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for j in range(s):
+            acc += A[s, j] * K[j, i]
+        ytmp[i] = y[i] + h * acc
+    rhs_into(t + C[s] * h, ytmp, P, U, K[s], f, fb)
+
+
+@njit(**JIT)
+def rk4_step(t, y, h, P, U, K, ytmp, f, fb, yout):
+    for s in range(4):
+        _erk_stage(t, y, h, P, U, RK4_A, RK4_C, K, ytmp, f, fb, s)
+    n = y.shape[0]
+    for i in range(n):
+        yout[i] = y[i] + h * (RK4_B[0] * K[0, i] + RK4_B[1] * K[1, i] + RK4_B[2] * K[2, i]
+                              + RK4_B[3] * K[3, i])
+
+
+@njit(**JIT)
+def _all_finite(y):
+    acc = 0.0
+    for i in range(y.shape[0]):
+        acc += y[i] * 0.0
+    return acc == 0.0     # NaN or Inf anywhere makes acc NaN
+
+
+@njit(**JIT)
+def rk4_advance(y0, t0, t_end, h, P, U):
+    """Fixed-step RK4 from t0 to exactly t_end.  Returns (y, n_steps, ok); ok is False when the state
+    stopped being finite (the returned y is then the last finite state, at the time reached)."""
+    n = y0.shape[0]
+    y = y0.copy()
+    ynew = np.empty(n)
+    K = np.empty((4, n))
+    ytmp = np.empty(n)
+    f = np.empty(N_DOF)
+    fb = np.empty(12)
+    span = t_end - t0
+    nsteps = int(math.ceil(span / h - TIME_EPS * (1.0 + span / h))) if span > 0 else 0
+    for k in range(nsteps):
+        t = t0 + k * h
+        hk = h if k < nsteps - 1 else t_end - t
+        rk4_step(t, y, hk, P, U, K, ytmp, f, fb, ynew)
+        if not _all_finite(ynew):
+            return y, k, False
+        y, ynew = ynew, y
+    return y, nsteps, True
+
+
+@njit(**JIT)
+def _rms_error(y, ynew, K, h, rtol, atol):
+    n = y.shape[0]
+    acc = 0.0
+    for i in range(n):
+        e = 0.0
+        for s in range(7):
+            e += DP5_E[s] * K[s, i]
+        sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+        r = h * e / sc
+        acc += r * r
+    return math.sqrt(acc / n)
+
+
+@njit(**JIT)
+def dp5_advance(y0, t0, t_end, h0, rtol, atol, hmax, P, U):
+    """Dormand-Prince 5(4) with error control from t0 to exactly t_end, first trying step h0.
+    Returns (y, h_next, n_accepted, n_rejected, ok)."""
+    n = y0.shape[0]
+    y = y0.copy()
+    ynew = np.empty(n)
+    K = np.empty((7, n))
+    ytmp = np.empty(n)
+    f = np.empty(N_DOF)
+    fb = np.empty(12)
+    t = t0
+    h = min(h0, hmax)
+    nacc = 0
+    nrej = 0
+    fsal = False
+    while t_end - t > TIME_EPS * max(1.0, abs(t_end)):
+        if nacc + nrej > MAX_STEPS:
+            return y, h, nacc, nrej, False
+        hh = min(h, t_end - t)
+        last = hh == t_end - t
+        if not fsal:
+            rhs_into(t, y, P, U, K[0], f, fb)
+        for s in range(1, 7):
+            _erk_stage(t, y, hh, P, U, DP5_A, DP5_C, K, ytmp, f, fb, s)
+        # stage 7 is evaluated at y_new (its A row is B), so ytmp holds y_new
+        for i in range(n):
+            ynew[i] = ytmp[i]
+        err = _rms_error(y, ynew, K, hh, rtol, atol)
+        if err <= 1.0 and _all_finite(ynew):
+            fac = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
+            t = t_end if last else t + hh
+            y, ynew = ynew, y
+            for i in range(n):
+                K[0, i] = K[6, i]
+            fsal = True
+            nacc += 1
+            # a final step shortened to land on t_end says little about the step the next call can take
+            h = min(hmax, max(h, hh * fac)) if (last and hh < h) else min(hmax, hh * fac)
+        else:
+            if not (err == err) or not _all_finite(ynew):
+                fac = MIN_FACTOR
+            else:
+                fac = max(MIN_FACTOR, SAFETY * err ** ERR_EXP)
+            h = hh * fac
+            fsal = True
+            nrej += 1
+            if h < 1e-15:
+                return y, h, nacc, nrej, False
+    return y, h, nacc, nrej, True

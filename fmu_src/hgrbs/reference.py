@@ -1,0 +1,182 @@
+"""Plain numpy reference of the right-hand side, written apart from the compiled kernel for tests.
+
+It reads the :class:`Parameters` directly (not the packed vector), assembles the full 22x22 mass matrix and
+solves it with ``numpy.linalg.solve``, and evaluates all balls of a bearing as arrays: the same equations
+(MODEL.md) by a different route, so an error in one is unlikely to be repeated in the other.  It also gives
+the total mechanical energy used by the energy-balance test.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .dofs import (DOF, N_DOF, PHI, INPUT_NAMES)
+from .params import Parameters
+
+_SPANS = [  # (bearing, gear) pairs joined by a shaft span
+    (1, 1), (2, 1), (3, 2), (4, 2)]
+
+
+def _geometry(p: Parameters):
+    psi = p["mesh.alpha_1"] - p.alpha_t
+    tb = math.tan(p.beta_b) if p["mesh.base_helix"] == 1 else math.tan(p["mesh.beta"])
+    return p.base_radius(1), p.base_radius(2), math.cos(psi), math.sin(psi), tb
+
+
+def bearing_load_ref(p: Parameters, j: int, cage_phase: float, xyz) -> np.ndarray:
+    """Eq. 20 for bearing j (1..4), all balls at once."""
+    b = f"bearing{j}."
+    nb, d_b, a0, g0 = p[b + "N_b"], p[b + "d_b"], p[b + "alpha_0"], p[b + "gamma_0"]
+    A0 = p[b + "f_i"] * d_b + p[b + "f_o"] * d_b - d_b
+    A = A0 if p["clearance_model"] == 0 else A0 + g0
+    s = p[b + "axial_sense"]
+    phi = cage_phase + 2.0 * np.pi * np.arange(nb) / nb
+    x, y, z = xyz
+    u = A * math.sin(a0) + s * z
+    v = A * math.cos(a0) + x * np.cos(phi) + y * np.sin(phi)
+    S = np.hypot(u, v)
+    d = S - A0 - g0
+    Q = p[b + "K_c"] * np.where(d > 0, np.abs(d) ** 1.5, 0.0)
+    cosa, sina = v / S, u / S
+    return np.array([np.sum(Q * cosa * np.cos(phi)), np.sum(Q * cosa * np.sin(phi)), s * np.sum(Q * sina)])
+
+
+def _phases(p, y, u):
+    T_in, n_in, rho1, rho2 = u
+    w1 = 2 * math.pi * n_in / 60.0
+    w2 = w1 * p.ratio
+    ph1 = y[PHI] + y[DOF["gear1.theta"]]
+    ph2 = y[PHI] * p.ratio + y[DOF["gear2.theta"]]
+    return w1, w2, ph1, ph2
+
+
+def mass_matrix(p: Parameters, y, u) -> np.ndarray:
+    _, _, ph1, ph2 = _phases(p, y, u)
+    rho1, rho2 = u[2], u[3]
+    M = np.zeros((N_DOF, N_DOF))
+    M[DOF["input.theta"], DOF["input.theta"]] = p["input.J"]
+    M[DOF["load.theta"], DOF["load.theta"]] = p["load.J"]
+    for j in range(1, 5):
+        for c in "xyz":
+            M[DOF[f"bearing{j}.{c}"], DOF[f"bearing{j}.{c}"]] = p[f"bearing{j}.m"]
+    for g, rho, ph, sgn in ((1, rho1, ph1, 1.0), (2, rho2, ph2, -1.0)):
+        m, J = p[f"gear{g}.m"], p[f"gear{g}.J"]
+        ix, iy, iz, it = (DOF[f"gear{g}.{c}"] for c in ("x", "y", "z", "theta"))
+        M[ix, ix] = M[iy, iy] = M[iz, iz] = m
+        M[it, it] = J + m * rho * rho
+        # kinetic energy of the centroid x_g = x + rho cos(phi), y_g = y + sgn rho sin(phi)
+        M[ix, it] = M[it, ix] = -m * rho * math.sin(ph)
+        M[iy, it] = M[it, iy] = sgn * m * rho * math.cos(ph)
+    return M
+
+
+def _mesh(p, t, y, u):
+    rb1, rb2, cpsi, spsi, tb = _geometry(p)
+    w1, w2, ph1, ph2 = _phases(p, y, u)
+    rho1, rho2 = u[2], u[3]
+    q, v = y[:N_DOF], y[N_DOF:2 * N_DOF]
+    D, V = (lambda n: q[DOF[n]]), (lambda n: v[DOF[n]])
+    xg1, yg1 = D("gear1.x") + rho1 * math.cos(ph1), D("gear1.y") + rho1 * math.sin(ph1)
+    xg2, yg2 = D("gear2.x") + rho2 * math.cos(ph2), D("gear2.y") - rho2 * math.sin(ph2)
+    W1, W2 = w1 + V("gear1.theta"), w2 + V("gear2.theta")
+    vxg1, vyg1 = V("gear1.x") - rho1 * math.sin(ph1) * W1, V("gear1.y") + rho1 * math.cos(ph1) * W1
+    vxg2, vyg2 = V("gear2.x") - rho2 * math.sin(ph2) * W2, V("gear2.y") - rho2 * math.cos(ph2) * W2
+    z1 = p["gear1.teeth"]
+    mesh_phase = z1 * y[PHI] + p["mesh.phi_e"]
+    e = p["mesh.e_0"] + p["mesh.e_r"] * math.sin(mesh_phase)
+    edot = p["mesh.e_r"] * math.cos(mesh_phase) * z1 * w1
+    delta = (rb1 * D("gear1.theta") - rb2 * D("gear2.theta") + (xg1 - xg2) * cpsi + (yg1 - yg2) * spsi
+             + (D("gear1.z") - D("gear2.z")) * tb - e)
+    ddelta = (rb1 * V("gear1.theta") - rb2 * V("gear2.theta") + (vxg1 - vxg2) * cpsi + (vyg1 - vyg2) * spsi
+              + (V("gear1.z") - V("gear2.z")) * tb - edot)
+    return delta, ddelta
+
+
+def forces_ref(p: Parameters, t: float, y, u):
+    """Generalised forces, bearing loads (4x3), mesh force, deflection and input torque."""
+    rb1, rb2, cpsi, spsi, tb = _geometry(p)
+    w1, w2, ph1, ph2 = _phases(p, y, u)
+    rho1, rho2 = u[2], u[3]
+    q, v = y[:N_DOF], y[N_DOF:2 * N_DOF]
+    f = np.zeros(N_DOF)
+    delta, ddelta = _mesh(p, t, y, u)
+    F = p["mesh.k"] * delta + p["mesh.c"] * ddelta
+    # mesh: generalised force -F d(delta)/dq (delta is linear in q except through the centroids)
+    grad = np.zeros(N_DOF)
+    grad[DOF["gear1.theta"]], grad[DOF["gear2.theta"]] = rb1, -rb2
+    grad[DOF["gear1.x"]], grad[DOF["gear2.x"]] = cpsi, -cpsi
+    grad[DOF["gear1.y"]], grad[DOF["gear2.y"]] = spsi, -spsi
+    grad[DOF["gear1.z"]], grad[DOF["gear2.z"]] = tb, -tb
+    f -= F * grad
+    T1 = u[0] + p["torque.T_r"] * math.sin(p["torque.omega"] * t + p["torque.phi"])
+    f[DOF["input.theta"]] += T1
+    f[DOF["load.theta"]] -= T1 / p.ratio
+    for (a, b, k, c) in (("input.theta", "gear1.theta", "shaft1.k_t", "shaft1.c_t"),
+                         ("gear2.theta", "load.theta", "shaft2.k_t", "shaft2.c_t")):
+        s = p[k] * (q[DOF[a]] - q[DOF[b]]) + p[c] * (v[DOF[a]] - v[DOF[b]])
+        f[DOF[a]] -= s
+        f[DOF[b]] += s
+    g = p["g"]
+    for gi, rho, ph, W, sgn in ((1, rho1, ph1, w1 + v[DOF["gear1.theta"]], 1.0),
+                                (2, rho2, ph2, w2 + v[DOF["gear2.theta"]], -1.0)):
+        m = p[f"gear{gi}.m"]
+        f[DOF[f"gear{gi}.y"]] -= m * g
+        f[DOF[f"gear{gi}.x"]] += m * rho * W * W * math.cos(ph)
+        f[DOF[f"gear{gi}.y"]] += sgn * m * rho * W * W * math.sin(ph)
+    Fb = np.zeros((4, 3))
+    for j, gi in _SPANS:
+        shaft_phase = y[PHI] if gi == 1 else y[PHI] * p.ratio
+        ib = [DOF[f"bearing{j}.{c}"] for c in "xyz"]
+        ig = [DOF[f"gear{gi}.{c}"] for c in "xyz"]
+        Fb[j - 1] = bearing_load_ref(p, j, shaft_phase * p.cage_ratio(j), q[ib])
+        for n, c in enumerate("xyz"):
+            s = (p[f"bearing{j}.k_s{c}"] * (q[ib[n]] - q[ig[n]])
+                 + p[f"bearing{j}.c_s{c}"] * (v[ib[n]] - v[ig[n]]))
+            f[ib[n]] -= s + p[f"bearing{j}.c"] * v[ib[n]] + Fb[j - 1, n]
+            f[ig[n]] += s
+        f[ib[1]] -= p[f"bearing{j}.m"] * g
+    return f, Fb, F, delta, T1
+
+
+def rhs_ref(p: Parameters, t: float, y, u) -> np.ndarray:
+    """dy/dt at (t, y) for inputs u = [T_in, n_in, rho_1, rho_2] (dofs.INPUT_NAMES)."""
+    assert len(u) == len(INPUT_NAMES)
+    f, *_ = forces_ref(p, t, y, u)
+    dy = np.empty_like(y, dtype=float)
+    dy[:N_DOF] = y[N_DOF:2 * N_DOF]
+    dy[N_DOF:2 * N_DOF] = np.linalg.solve(mass_matrix(p, y, u), f)
+    dy[PHI] = 2 * math.pi * u[1] / 60.0
+    return dy
+
+
+def energy_ref(p: Parameters, t: float, y, u) -> float:
+    """Total mechanical energy for the conservative case (n_in = 0, no damping, no excitation):
+    kinetic energy of the vibration, springs, mesh, Hertz contacts (2/5 K_c delta^2.5), gravity and the
+    potential of the constant end torques."""
+    q, v = y[:N_DOF], y[N_DOF:2 * N_DOF]
+    T = 0.5 * v @ mass_matrix(p, y, u) @ v
+    delta, _ = _mesh(p, t, y, u)
+    V = 0.5 * p["mesh.k"] * delta ** 2
+    V += 0.5 * p["shaft1.k_t"] * (q[DOF["input.theta"]] - q[DOF["gear1.theta"]]) ** 2
+    V += 0.5 * p["shaft2.k_t"] * (q[DOF["gear2.theta"]] - q[DOF["load.theta"]]) ** 2
+    g = p["g"]
+    for j, gi in _SPANS:
+        for c in "xyz":
+            V += 0.5 * p[f"bearing{j}.k_s{c}"] * (q[DOF[f"bearing{j}.{c}"]] - q[DOF[f"gear{gi}.{c}"]]) ** 2
+        V += p[f"bearing{j}.m"] * g * q[DOF[f"bearing{j}.y"]]
+        b = f"bearing{j}."
+        nb, d_b, a0, g0 = p[b + "N_b"], p[b + "d_b"], p[b + "alpha_0"], p[b + "gamma_0"]
+        A0 = (p[b + "f_i"] + p[b + "f_o"] - 1.0) * d_b
+        A = A0 if p["clearance_model"] == 0 else A0 + g0
+        shaft_phase = y[PHI] if gi == 1 else y[PHI] * p.ratio
+        phi = shaft_phase * p.cage_ratio(j) + 2 * np.pi * np.arange(nb) / nb
+        x, yy, z = (q[DOF[f"bearing{j}.{c}"]] for c in "xyz")
+        S = np.hypot(A * math.sin(a0) + p[b + "axial_sense"] * z, A * math.cos(a0) + x * np.cos(phi) + yy * np.sin(phi))
+        d = np.maximum(S - A0 - g0, 0.0)
+        V += 0.4 * p[b + "K_c"] * np.sum(d ** 2.5)
+    for gi in (1, 2):
+        V += p[f"gear{gi}.m"] * g * q[DOF[f"gear{gi}.y"]]
+    T1 = u[0] + p["torque.T_r"] * math.sin(p["torque.omega"] * t + p["torque.phi"])
+    V += -T1 * q[DOF["input.theta"]] + T1 / p.ratio * q[DOF["load.theta"]]
+    return float(T + V)
