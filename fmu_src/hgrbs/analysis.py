@@ -8,6 +8,8 @@ window (``window="flattop"``) reads amplitudes within 0.1 % at any frequency, at
 """
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass
+
 import numpy as np
 import scipy.fft
 import scipy.signal
@@ -49,3 +51,163 @@ def local_floor(f: np.ndarray, a: np.ndarray, f0: float, exclude_bins: int = 6, 
     w = max(exclude_bins + 4, int(span / df))
     idx = np.r_[max(1, k0 - w):max(1, k0 - exclude_bins), k0 + exclude_bins + 1:min(a.size, k0 + w + 1)]
     return float(np.median(a[idx])) if idx.size else float("nan")
+
+
+# ---- transient skipping ----------------------------------------------------------------------------
+
+def skip_transient(t: np.ndarray, x: np.ndarray, t_skip: float = 0.5):
+    """Drop the samples before t[0] + t_skip (the start-up transient of the lightly damped 87 Hz mode).
+
+    Returns (t, x) views.  Raises ValueError naming ``t_skip`` when fewer than 16 samples would remain."""
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    if t.ndim != 1 or t.size < 2 or x.shape[0] != t.size:
+        raise ValueError(f"t and x must be 1-D of equal length >= 2; got {t.shape} and {x.shape}")
+    if not np.isfinite(t_skip) or t_skip < 0:
+        raise ValueError(f"t_skip = {t_skip!r} s is out of range; allowed: finite, >= 0")
+    keep = t >= t[0] + t_skip - 1e-9 * max(1.0, abs(t[0]))
+    if np.count_nonzero(keep) < 16:
+        raise ValueError(f"t_skip = {t_skip!r} s leaves {np.count_nonzero(keep)} samples of a {t[-1] - t[0]:.6g} s "
+                         f"record; allowed: t_skip < {t[-1] - t[0] - 15 * (t[1] - t[0]):.6g} s")
+    return t[keep], x[keep]
+
+
+def spectrum_of(t: np.ndarray, x: np.ndarray, t_skip: float = 0.5, fmax: float | None = None,
+                window: str = "hann"):
+    """Amplitude spectrum of the steady part of a uniformly sampled record: (f [Hz], amplitude)."""
+    ts, xs = skip_transient(t, x, t_skip)
+    dt = float(ts[1] - ts[0])
+    f, a = amplitude_spectrum(xs, dt, window=window)
+    if fmax is not None:
+        keep = f <= fmax
+        f, a = f[keep], a[keep]
+    return f, a
+
+
+# ---- labelled line identification -----------------------------------------------------------------
+
+# Candidate lines, in order of priority: where two candidates fall on the same frequency (with the ratio
+# z1/z2 = 4 the multiples of f1 coincide with f2 and its combinations: 4 f1 = f2, 3 f1 = f2 - f1), the first
+# name wins, which gives the names the paper uses.  Each entry: label, {base: multiplier} (a linear
+# combination of the base frequencies f1, f2, f3, f4, f_t, f_m).
+CANDIDATES: tuple[tuple[str, dict], ...] = (
+    ("f1", {"f1": 1}), ("f2", {"f2": 1}), ("f3", {"f3": 1}), ("f4", {"f4": 1}), ("f_t", {"f_t": 1}),
+    ("f_m", {"f_m": 1}),
+    ("f2-f1", {"f2": 1, "f1": -1}), ("f2+f1", {"f2": 1, "f1": 1}), ("2f1", {"f1": 2}), ("2f2", {"f2": 2}),
+    ("3f2", {"f2": 3}), ("4f2", {"f2": 4}), ("2f2-f1", {"f2": 2, "f1": -1}), ("2f2+f1", {"f2": 2, "f1": 1}),
+    ("2f3", {"f3": 2}), ("2f4", {"f4": 2}), ("2f_t", {"f_t": 2}),
+    ("f3-f1", {"f3": 1, "f1": -1}), ("f3+f1", {"f3": 1, "f1": 1}),
+    ("f4-f2", {"f4": 1, "f2": -1}), ("f4+f2", {"f4": 1, "f2": 1}),
+    ("f_t-f2", {"f_t": 1, "f2": -1}), ("f_t+f2", {"f_t": 1, "f2": 1}),
+    ("f_m-f1", {"f_m": 1, "f1": -1}), ("f_m+f1", {"f_m": 1, "f1": 1}),
+    ("f_m-f2", {"f_m": 1, "f2": -1}), ("f_m+f2", {"f_m": 1, "f2": 1}),
+    ("f_m-2f2", {"f_m": 1, "f2": -2}), ("f_m+2f2", {"f_m": 1, "f2": 2}),
+    ("f_m-f_t", {"f_m": 1, "f_t": -1}), ("f_m+f_t", {"f_m": 1, "f_t": 1}),
+    ("2f_m", {"f_m": 2}),
+)
+
+
+def base_frequencies(params, n_in: float | None = None) -> dict[str, float]:
+    """The six base excitation frequencies [Hz] named as in the paper: f1, f2, f3, f4, f_t, f_m."""
+    fr = params.frequencies(n_in)
+    return {k: float(fr[k]) for k in ("f1", "f2", "f3", "f4", "f_t", "f_m")}
+
+
+def candidate_lines(base: dict[str, float], fmax: float = float("inf")) -> list[tuple[str, float]]:
+    """(label, frequency [Hz]) of every candidate line in (0, fmax], in priority order."""
+    out = []
+    for label, combo in CANDIDATES:
+        f = sum(base[k] * m for k, m in combo.items())
+        if 0.0 < f <= fmax:
+            out.append((label, float(f)))
+    return out
+
+
+@dataclass
+class Line:
+    label: str           # e.g. "f2-f1", or "peak" for a strong peak no candidate explains
+    f_expected: float    # [Hz] from the parameters (nan for "peak")
+    f_found: float       # [Hz] of the peak read near it (interpolated)
+    amplitude: float     # in the unit of the signal (window-corrected)
+    floor: float         # local spectrum floor (median around it, line bins excluded)
+    ratio: float         # amplitude / floor
+    present: bool        # ratio >= the threshold and the peak is a local maximum
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def identify_lines(t: np.ndarray, x: np.ndarray, params, n_in: float | None = None, t_skip: float = 0.5,
+                   fmax: float = 1000.0, threshold: float = 5.0, window: str = "hann",
+                   unlabelled: int = 5, only_present: bool = False,
+                   natural: "np.ndarray | None" = None) -> list[Line]:
+    """Name the spectral lines of a response from the parameters.
+
+    Every candidate of ``CANDIDATES`` below ``fmax`` is looked for within 2 bins of its expected frequency
+    (the peak is read with ``line_amplitude``, its floor with ``local_floor``); it is ``present`` when it
+    is a local maximum at least ``threshold`` times its local floor.  Candidates closer than 2 bins to a
+    higher-priority one share its peak and are dropped (the first name is kept).  The ``unlabelled``
+    strongest remaining peaks (local maxima ``threshold`` above their floor, e.g. a natural frequency) are
+    appended as label "peak", or "fn=<f>" when within 3 % of a natural frequency in ``natural`` [Hz].
+    A candidate's peak must lie within 0.75 bin of its expected frequency (a line read off a neighbouring
+    peak is not that line).  Lines come back sorted by frequency.
+    """
+    ts, xs = skip_transient(t, x, t_skip)
+    dt = float(ts[1] - ts[0])
+    f, a = amplitude_spectrum(xs, dt, window=window)
+    df = float(f[1] - f[0])
+    base = base_frequencies(params, n_in)
+    taken: list[float] = []
+    lines: list[Line] = []
+    for label, f0 in candidate_lines(base, min(fmax, f[-1] - 3 * df)):
+        if f0 < 3 * df or any(abs(f0 - g) < 2 * df for g in taken):
+            continue
+        taken.append(f0)
+        amp, ff = line_amplitude(f, a, f0, halfwidth_bins=2)
+        k = int(round(ff / df))
+        is_max = 0 < k < a.size - 1 and a[k] >= a[k - 1] and a[k] >= a[k + 1]
+        fl = local_floor(f, a, f0)
+        ratio = amp / fl if fl > 0 else float("inf")
+        near = abs(ff - f0) <= 0.75 * df
+        lines.append(Line(label, f0, ff, amp, fl, ratio, bool(is_max and near and ratio >= threshold)))
+    if unlabelled:
+        band = (f > 3 * df) & (f <= fmax)
+        pk, _ = scipy.signal.find_peaks(np.where(band, a, 0.0))
+        pk = pk[np.argsort(a[pk])[::-1]]
+        found = 0
+        for k in pk:
+            if found >= unlabelled:
+                break
+            if any(abs(f[k] - g) < 3 * df for g in taken):
+                continue
+            amp, ff = line_amplitude(f, a, f[k], halfwidth_bins=1)
+            fl = local_floor(f, a, ff)
+            ratio = amp / fl if fl > 0 else float("inf")
+            if ratio < threshold:
+                break
+            label = "peak"
+            if natural is not None and len(natural):
+                nat = np.asarray(natural, dtype=float)
+                j = int(np.argmin(np.abs(nat - ff)))
+                if abs(nat[j] - ff) <= 0.03 * nat[j]:
+                    label = f"fn={nat[j]:.1f}"
+            lines.append(Line(label, float("nan"), ff, amp, fl, ratio, True))
+            taken.append(float(f[k]))
+            found += 1
+    lines.sort(key=lambda ln: ln.f_found)
+    return [ln for ln in lines if ln.present] if only_present else lines
+
+
+def lines_table(lines: list[Line], scale: float = 1.0, unit: str = "") -> str:
+    """A small text table of identified lines (amplitudes times ``scale``, labelled ``unit``)."""
+    rows = [f"{'line':<9} {'f_expected [Hz]':>15} {'f_found [Hz]':>12} {'amplitude [' + unit + ']':>16} "
+            f"{'/floor':>8} present"]
+    for ln in lines:
+        rows.append(f"{ln.label:<9} {ln.f_expected:>15.2f} {ln.f_found:>12.2f} {ln.amplitude * scale:>16.4g} "
+                    f"{ln.ratio:>8.1f} {'yes' if ln.present else 'no'}")
+    return "\n".join(rows)
+
+
+def peak_to_peak(t: np.ndarray, x: np.ndarray, t_skip: float = 0.5) -> float:
+    _, xs = skip_transient(t, x, t_skip)
+    return float(np.ptp(xs))
