@@ -1,0 +1,180 @@
+"""Campbell diagram: the natural frequencies of the linearisation about the static equilibrium against the
+input speed, with the excitation lines (f1, f2, f3, f4, f_t, f_m and harmonics) and their crossings.
+
+It answers the paper's design advice (Conclusion 2: "the effect of the variable stiffness frequency of the
+bearings should be avoided"): at which speeds does a bearing's ball-pass (variable-compliance) frequency
+f3 or f4, or a harmonic of it, meet a natural frequency?
+
+    >>> c = campbell(np.arange(300, 901, 20))
+    >>> c.crossings_table(only=("f3", "2f3", "f4", "2f4"))
+    >>> c.plot("campbell.png")
+
+Crossings are computed between the sampled speeds: on each speed interval the mode frequency is taken
+linear (it is nearly constant: the model has no gyroscopic terms, speed enters only through the cage
+angles of the linearisation) and the excitation line is exactly linear in speed (except f_t, a constant),
+so the crossing is the root of a linear function; it is kept when it lies in the interval.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .params import ParameterError, Parameters
+
+# excitation lines: label -> (base, harmonic); frequencies proportional to speed except f_t
+EXCITATIONS: tuple[tuple[str, str, int], ...] = (
+    ("f1", "f1", 1), ("2f1", "f1", 2), ("f2", "f2", 1), ("2f2", "f2", 2), ("3f2", "f2", 3),
+    ("f3", "f3", 1), ("2f3", "f3", 2), ("3f3", "f3", 3), ("f4", "f4", 1), ("2f4", "f4", 2), ("3f4", "f4", 3),
+    ("f_t", "f_t", 1), ("2f_t", "f_t", 2), ("f_m", "f_m", 1), ("2f_m", "f_m", 2),
+)
+BEARING_LINES = ("f3", "2f3", "3f3", "f4", "2f4", "3f4")
+
+
+def excitation_frequency(params: Parameters, label: str, n_in) -> np.ndarray:
+    """Frequency [Hz] of one excitation line at input speed(s) n_in [rpm]."""
+    for lab, base, k in EXCITATIONS:
+        if lab == label:
+            n = np.atleast_1d(np.asarray(n_in, dtype=float))
+            return np.array([k * params.frequencies(float(v))[base] for v in n]).reshape(np.shape(n_in))
+    raise ParameterError("excitation", label, "one of " + ", ".join(e[0] for e in EXCITATIONS),
+                         reason="not an excitation line")
+
+
+@dataclass
+class Crossing:
+    excitation: str     # e.g. "f3"
+    mode: int           # index into the ascending natural frequencies
+    n_in: float         # input speed of the crossing [rpm]
+    frequency: float    # [Hz]
+    dofs: tuple = ()    # the mode's dominant DOFs at the nearest sampled speed
+
+
+@dataclass
+class Campbell:
+    speeds: np.ndarray              # [rpm]
+    natural: np.ndarray             # (len(speeds), n_modes) [Hz], rigid-body mode left out
+    mode_index: np.ndarray          # index of each column in Modes.frequencies
+    dofs: list = field(default_factory=list)       # per column: dominant DOFs at the middle speed
+    params: Parameters = None
+    crossings: list = field(default_factory=list)
+
+    def excitation(self, label: str, n=None) -> np.ndarray:
+        return excitation_frequency(self.params, label, self.speeds if n is None else n)
+
+    def find_crossings(self, labels=None) -> list[Crossing]:
+        labels = [e[0] for e in EXCITATIONS] if labels is None else list(labels)
+        out = []
+        n = self.speeds
+        for lab in labels:
+            e = self.excitation(lab)
+            for j in range(self.natural.shape[1]):
+                g = self.natural[:, j] - e
+                for k in range(n.size - 1):
+                    g0, g1 = g[k], g[k + 1]
+                    if g0 == 0.0:
+                        s = 0.0
+                    elif g0 * g1 < 0.0:
+                        s = g0 / (g0 - g1)
+                    else:
+                        continue
+                    nc = n[k] + s * (n[k + 1] - n[k])
+                    fc = self.natural[k, j] + s * (self.natural[k + 1, j] - self.natural[k, j])
+                    out.append(Crossing(lab, int(self.mode_index[j]), float(nc), float(fc),
+                                        tuple(self.dofs[j]) if self.dofs else ()))
+                if g[-1] == 0.0:
+                    out.append(Crossing(lab, int(self.mode_index[j]), float(n[-1]), float(self.natural[-1, j]),
+                                        tuple(self.dofs[j]) if self.dofs else ()))
+        out.sort(key=lambda c: (c.excitation, c.n_in))
+        return out
+
+    def crossings_table(self, only=None) -> str:
+        rows = [f"{'excitation':<10} {'n_in [r/min]':>12} {'f [Hz]':>9} {'mode':>5}  dominant DOFs"]
+        for c in self.crossings:
+            if only is None or c.excitation in only:
+                rows.append(f"{c.excitation:<10} {c.n_in:>12.1f} {c.frequency:>9.1f} {c.mode:>5}  "
+                            + ", ".join(c.dofs))
+        return "\n".join(rows)
+
+    def plot(self, path, fmax: float = 1000.0, labels=None, title: str = ""):
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        labels = [e[0] for e in EXCITATIONS] if labels is None else list(labels)
+        fig, ax = plt.subplots(figsize=(9, 6.5))
+        for j in range(self.natural.shape[1]):
+            if self.natural[:, j].min() <= fmax:
+                ax.plot(self.speeds, self.natural[:, j], color="k", lw=1.2)
+                ax.text(self.speeds[-1], self.natural[-1, j], f" {self.natural[-1, j]:.0f} Hz", fontsize=6,
+                        va="center")
+        nn = np.linspace(self.speeds[0], self.speeds[-1], 200)
+        colors = {"f1": "C0", "f2": "C1", "f3": "C2", "f4": "C3", "f_t": "C4", "f_m": "C5"}
+        for lab in labels:
+            base = next(e[1] for e in EXCITATIONS if e[0] == lab)
+            e = self.excitation(lab, nn)
+            if e.min() > fmax:
+                continue
+            ls = "-" if lab == base else "--"
+            ax.plot(nn, e, color=colors[base], lw=0.9, ls=ls)
+            k = int(np.argmin(np.abs(np.clip(e, None, fmax) - min(fmax, e.max()))))
+            ax.text(nn[k], min(e[k], fmax), lab, fontsize=7, color=colors[base], va="bottom")
+        cr = [c for c in self.crossings if c.excitation in labels and c.frequency <= fmax]
+        bear = [c for c in cr if c.excitation in BEARING_LINES]
+        other = [c for c in cr if c.excitation not in BEARING_LINES]
+        if other:
+            ax.plot([c.n_in for c in other], [c.frequency for c in other], "o", mfc="none", mec="0.4", ms=5,
+                    label="crossing")
+        if bear:
+            ax.plot([c.n_in for c in bear], [c.frequency for c in bear], "o", color="C3", ms=6,
+                    label="bearing variable-stiffness frequency meets a mode")
+        ax.set_xlim(self.speeds[0], self.speeds[-1])
+        ax.set_ylim(0, fmax)
+        ax.set_xlabel("input speed n_in [r/min]")
+        ax.set_ylabel("frequency [Hz]")
+        ax.set_title(title or "Campbell diagram: natural frequencies of the linearisation and excitation lines")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        return path
+
+
+def natural_frequencies(params: Parameters, n_in: float, fmax: float = math.inf):
+    """(frequencies [Hz] of the flexible modes, their indices, dominant DOFs) at one speed."""
+    from .model import GearStage
+    m = GearStage(params)
+    modes = m.linearize(m.static_equilibrium(m.inputs(n_in=float(n_in))))
+    idx = np.nonzero((modes.frequencies > 1.0) & (modes.frequencies <= fmax))[0]
+    return modes.frequencies[idx], idx, [modes.dominant_dofs(int(k)) for k in idx]
+
+
+def campbell(speeds, params: Parameters | None = None, fmax: float = 2500.0, labels=None,
+             progress: bool = False) -> Campbell:
+    """Linearise at every speed of ``speeds`` [rpm] and find the crossings of the excitation lines.
+
+    Modes are tracked by their rank in frequency (no veering analysis: with nearly constant natural
+    frequencies the ranks do not swap).  ``fmax`` [Hz] limits the modes kept (the rigid-body mode is
+    always left out)."""
+    params = params if params is not None else Parameters()
+    speeds = np.asarray(sorted(float(v) for v in speeds))
+    if speeds.size < 2 or speeds[0] <= 0:
+        raise ParameterError("speeds", list(speeds), "two or more speeds > 0 r/min", reason="too few or not > 0")
+    rows, idx0, dofs = [], None, []
+    it = speeds
+    if progress:
+        from tqdm import tqdm
+        it = tqdm(speeds, desc="campbell", unit="speed")
+    for n in it:
+        fr, idx, d = natural_frequencies(params, n)
+        if idx0 is None:
+            idx0 = idx
+        rows.append(fr[:idx0.size] if fr.size >= idx0.size else np.r_[fr, np.full(idx0.size - fr.size, np.nan)])
+        if n == speeds[speeds.size // 2] or not dofs:
+            dofs = d
+    nat = np.array(rows)
+    keep = np.nanmin(nat, axis=0) <= fmax
+    c = Campbell(speeds, nat[:, keep], idx0[keep], [dd for dd, k in zip(dofs, keep) if k], params)
+    c.crossings = c.find_crossings(labels)
+    return c
