@@ -51,24 +51,30 @@ TIME_EPS = 1e-12    # relative tolerance of "landed on t_end" (a step shorter th
 
 @njit(**JIT)
 def _erk_stage(t, y, h, P, U, A, C, K, ytmp, f, fb, s):
-    """Stage s of an explicit RK step: K[s] = fun(t + C[s] h, y + h sum_j A[s, j] K[j])."""
+    """Stage s of an explicit RK step: K[s] = fun(t + C[s] h, y + h sum_j A[s, j] K[j]).
+    The loop over the state is innermost (it vectorises); zero tableau entries are skipped."""
     n = y.shape[0]
     for i in range(n):
-        acc = 0.0
-        for j in range(s):
-            acc += A[s, j] * K[j, i]
-        ytmp[i] = y[i] + h * acc
+        ytmp[i] = y[i]
+    for j in range(s):
+        a = A[s, j] * h
+        if a != 0.0:
+            for i in range(n):
+                ytmp[i] += a * K[j, i]
     rhs_into(t + C[s] * h, ytmp, P, U, K[s], f, fb)
 
 
 @njit(**JIT)
-def rk4_step(t, y, h, P, U, K, ytmp, f, fb, yout):
-    for s in range(4):
-        _erk_stage(t, y, h, P, U, RK4_A, RK4_C, K, ytmp, f, fb, s)
+def _combine(y, h, B, K, nstages, yout):
+    """yout = y + h sum_s B[s] K[s]."""
     n = y.shape[0]
     for i in range(n):
-        yout[i] = y[i] + h * (RK4_B[0] * K[0, i] + RK4_B[1] * K[1, i] + RK4_B[2] * K[2, i]
-                              + RK4_B[3] * K[3, i])
+        yout[i] = y[i]
+    for s in range(nstages):
+        b = B[s] * h
+        if b != 0.0:
+            for i in range(n):
+                yout[i] += b * K[s, i]
 
 
 @njit(**JIT)
@@ -80,13 +86,15 @@ def _all_finite(y):
 
 
 @njit(**JIT)
-def rk4_advance(y0, t0, t_end, h, P, U):
-    """Fixed-step RK4 from t0 to exactly t_end.  Returns (y, n_steps, ok); ok is False when the state
-    stopped being finite (the returned y is then the last finite state, at the time reached)."""
+def erk_fixed_advance(y0, t0, t_end, h, A, B, C, P, U):
+    """Fixed-step explicit RK with tableau (A, B, C) from t0 to exactly t_end (the last step shortened).
+    Returns (y, n_steps, ok); ok is False when the state stopped being finite (y is then the last finite
+    state)."""
     n = y0.shape[0]
+    ns = B.shape[0]
     y = y0.copy()
     ynew = np.empty(n)
-    K = np.empty((4, n))
+    K = np.empty((ns, n))
     ytmp = np.empty(n)
     f = np.empty(N_DOF)
     fb = np.empty(12)
@@ -95,7 +103,9 @@ def rk4_advance(y0, t0, t_end, h, P, U):
     for k in range(nsteps):
         t = t0 + k * h
         hk = h if k < nsteps - 1 else t_end - t
-        rk4_step(t, y, hk, P, U, K, ytmp, f, fb, ynew)
+        for s in range(ns):
+            _erk_stage(t, y, hk, P, U, A, C, K, ytmp, f, fb, s)
+        _combine(y, hk, B, K, ns, ynew)
         if not _all_finite(ynew):
             return y, k, False
         y, ynew = ynew, y
@@ -103,15 +113,25 @@ def rk4_advance(y0, t0, t_end, h, P, U):
 
 
 @njit(**JIT)
-def _rms_error(y, ynew, K, h, rtol, atol):
+def rk4_advance(y0, t0, t_end, h, P, U):
+    """Classic RK4 with fixed step h from t0 to exactly t_end: (y, n_steps, ok)."""
+    return erk_fixed_advance(y0, t0, t_end, h, RK4_A, RK4_B, RK4_C, P, U)
+
+
+@njit(**JIT)
+def _rms_error(y, ynew, K, h, rtol, atol, err):
+    """RMS over the state of h sum_s E[s] K[s] / (atol + rtol max(|y|, |y_new|)); err is scratch."""
     n = y.shape[0]
+    for i in range(n):
+        err[i] = 0.0
+    for s in range(7):
+        e = DP5_E[s] * h
+        if e != 0.0:
+            for i in range(n):
+                err[i] += e * K[s, i]
     acc = 0.0
     for i in range(n):
-        e = 0.0
-        for s in range(7):
-            e += DP5_E[s] * K[s, i]
-        sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
-        r = h * e / sc
+        r = err[i] / (atol + rtol * max(abs(y[i]), abs(ynew[i])))
         acc += r * r
     return math.sqrt(acc / n)
 
@@ -127,6 +147,7 @@ def dp5_advance(y0, t0, t_end, h0, rtol, atol, hmax, P, U):
     ytmp = np.empty(n)
     f = np.empty(N_DOF)
     fb = np.empty(12)
+    errv = np.empty(n)
     t = t0
     h = min(h0, hmax)
     nacc = 0
@@ -144,7 +165,7 @@ def dp5_advance(y0, t0, t_end, h0, rtol, atol, hmax, P, U):
         # stage 7 is evaluated at y_new (its A row is B), so ytmp holds y_new
         for i in range(n):
             ynew[i] = ytmp[i]
-        err = _rms_error(y, ynew, K, hh, rtol, atol)
+        err = _rms_error(y, ynew, K, hh, rtol, atol, errv)
         if err <= 1.0 and _all_finite(ynew):
             fac = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
             t = t_end if last else t + hh

@@ -23,7 +23,7 @@ from .dofs import (N_DOF, PHI, TH_D, TH1, TH2, TH_L, X1, Y1, Z1, X2, Y2, Z2, BEA
                    U_T_IN, U_N_IN, U_RHO1, U_RHO2)
 from .layout import (P_JD, P_J1, P_J2, P_JL, P_M1, P_M2, P_KT1, P_CT1, P_KT2, P_CT2, P_KM, P_CM,
                      P_RB1, P_RB2, P_CPSI, P_SPSI, P_TB, P_E0, P_ER, P_PHIE, P_Z1, P_RATIO, P_TR,
-                     P_OMT, P_PHIT, P_G, P_B0, NBP, B_M, B_C, B_KSX, B_KSY, B_KSZ, B_CSX, B_CSY,
+                     P_OMT, P_PHIT, P_G, P_IJD, P_IJ1, P_IJ2, P_IJL, P_IM1, P_IM2, P_B0, NBP, B_M, B_IM, B_C, B_KSX, B_KSY, B_KSZ, B_CSX, B_CSY,
                      B_CSZ, B_KC, B_ASA, B_ACA, B_OFF, B_SENSE, B_CAGE, B_COS, B_SIN, B_MASK)
 from .params import NB_MAX
 
@@ -36,9 +36,13 @@ RPM = math.pi / 30.0
 def bearing_load(P, j, cage_phase, x, y, z):
     """Eq. 20: load (F_bx, F_by, F_bz) that bearing j carries to the housing at bearing-mass displacement
     (x, y, z) and cage angle ``cage_phase``."""
+    return _bearing_load(P, j, math.cos(cage_phase), math.sin(cage_phase), x, y, z)
+
+
+@njit(**JIT)
+def _bearing_load(P, j, c0, s0, x, y, z):
+    """bearing_load with the cage angle given by its cosine c0 and sine s0."""
     o = P_B0 + j * NBP
-    c0 = math.cos(cage_phase)
-    s0 = math.sin(cage_phase)
     u = P[o + B_ASA] + P[o + B_SENSE] * z
     aca = P[o + B_ACA]
     off = P[o + B_OFF]
@@ -65,7 +69,8 @@ def bearing_load(P, j, cage_phase, x, y, z):
 @njit(**JIT)
 def _forces(t, y, P, U, f, fb):
     """Generalised forces f (everything but the inertia terms) and bearing loads fb (4x3 flat).
-    Returns (F, delta, T1): mesh force, mesh deflection, input torque."""
+    Returns (F, delta, T1, c1, s1, c2, s2): mesh force, mesh deflection, input torque and cos/sin of the
+    two gears' rotation angles (reused by the mass solve)."""
     v0 = N_DOF
     w1 = U[U_N_IN] * RPM
     ratio = P[P_RATIO]
@@ -130,12 +135,19 @@ def _forces(t, y, P, U, f, fb):
     f[Y2] = -m2 * g + Fy - m2 * rho2 * W2 * W2 * s2
     f[Z2] = Fz
     # bearings and shaft spans
+    cage_prev = 0.0
+    cc = 1.0
+    sc = 0.0
     for j in range(4):
         o = P_B0 + j * NBP
         ib = BEARING_X[j]
         ig = BEARING_GEAR_X[j]
         cage = (Phi if j < 2 else Phi * ratio) * P[o + B_CAGE]
-        bx, by, bz = bearing_load(P, j, cage, y[ib], y[ib + 1], y[ib + 2])
+        if j == 0 or cage != cage_prev:     # the two bearings of a shaft usually share the cage angle
+            cc = math.cos(cage)
+            sc = math.sin(cage)
+            cage_prev = cage
+        bx, by, bz = _bearing_load(P, j, cc, sc, y[ib], y[ib + 1], y[ib + 2])
         fb[3 * j] = bx
         fb[3 * j + 1] = by
         fb[3 * j + 2] = bz
@@ -149,58 +161,52 @@ def _forces(t, y, P, U, f, fb):
         f[ig] += sx
         f[ig + 1] += sy
         f[ig + 2] += sz
-    return F, delta, T1
+    return F, delta, T1, c1, s1, c2, s2
 
 
 @njit(**JIT)
-def _accelerations(y, P, U, f, a):
+def _accelerations(P, U, f, a, c1, s1, c2, s2):
     """Solve M(q) a = f: diagonal except each gear's (x, y, theta) block, solved in closed form."""
-    v0 = N_DOF
-    ratio = P[P_RATIO]
-    Phi = y[PHI]
-    for i in range(N_DOF):
-        a[i] = f[i]
-    a[TH_D] = f[TH_D] / P[P_JD]
-    a[TH_L] = f[TH_L] / P[P_JL]
     for j in range(4):
         o = P_B0 + j * NBP
         ib = BEARING_X[j]
-        mb = P[o + B_M]
-        a[ib] = f[ib] / mb
-        a[ib + 1] = f[ib + 1] / mb
-        a[ib + 2] = f[ib + 2] / mb
-    # gear 1: M = [[m, 0, -a], [0, m, b], [-a, b, J + m rho^2]], a = m rho sin(phi), b = m rho cos(phi)
-    m = P[P_M1]
-    ph = Phi + y[TH1]
-    ea = m * U[U_RHO1] * math.sin(ph)
-    eb = m * U[U_RHO1] * math.cos(ph)
+        im = P[o + B_IM]
+        a[ib] = f[ib] * im
+        a[ib + 1] = f[ib + 1] * im
+        a[ib + 2] = f[ib + 2] * im
+    a[TH_D] = f[TH_D] * P[P_IJD]
+    a[TH_L] = f[TH_L] * P[P_IJL]
+    # gear 1: M = [[m, 0, -ea], [0, m, eb], [-ea, eb, J + m rho^2]], ea = m rho sin(phi), eb = m rho cos(phi);
+    # the Schur complement of the theta entry is J + m rho^2 - m rho^2 = J.
+    im = P[P_IM1]
+    ea = U[U_RHO1] * s1            # (m rho sin) / m
+    eb = U[U_RHO1] * c1
     r1 = f[X1]
     r2 = f[Y1]
-    tdd = (f[TH1] + (ea * r1 - eb * r2) / m) / P[P_J1]     # Schur complement J + m rho^2 - m rho^2 = J
+    tdd = (f[TH1] + ea * r1 - eb * r2) * P[P_IJ1]
     a[TH1] = tdd
-    a[X1] = (r1 + ea * tdd) / m
-    a[Y1] = (r2 - eb * tdd) / m
-    a[Z1] = f[Z1] / m
-    # gear 2: y_g2 = y2 - rho2 sin(phi2) flips the sign of b
-    m = P[P_M2]
-    ph = Phi * ratio + y[TH2]
-    ea = m * U[U_RHO2] * math.sin(ph)
-    eb = -m * U[U_RHO2] * math.cos(ph)
+    a[X1] = r1 * im + ea * tdd
+    a[Y1] = r2 * im - eb * tdd
+    a[Z1] = f[Z1] * im
+    # gear 2: y_g2 = y2 - rho2 sin(phi2) flips the sign of eb
+    im = P[P_IM2]
+    ea = U[U_RHO2] * s2
+    eb = -U[U_RHO2] * c2
     r1 = f[X2]
     r2 = f[Y2]
-    tdd = (f[TH2] + (ea * r1 - eb * r2) / m) / P[P_J2]
+    tdd = (f[TH2] + ea * r1 - eb * r2) * P[P_IJ2]
     a[TH2] = tdd
-    a[X2] = (r1 + ea * tdd) / m
-    a[Y2] = (r2 - eb * tdd) / m
-    a[Z2] = f[Z2] / m
+    a[X2] = r1 * im + ea * tdd
+    a[Y2] = r2 * im - eb * tdd
+    a[Z2] = f[Z2] * im
 
 
 @njit(**JIT)
 def rhs_into(t, y, P, U, dy, f, fb):
     """dy = fun(t, y) with caller-provided scratch arrays f (22) and fb (12)."""
-    _forces(t, y, P, U, f, fb)
+    F, delta, T1, c1, s1, c2, s2 = _forces(t, y, P, U, f, fb)
     a = dy[N_DOF:2 * N_DOF]
-    _accelerations(y, P, U, f, a)
+    _accelerations(P, U, f, a, c1, s1, c2, s2)
     for i in range(N_DOF):
         dy[i] = y[N_DOF + i]
     dy[PHI] = U[U_N_IN] * RPM
@@ -228,7 +234,7 @@ def generalized_forces(t, y, P, U):
 @njit(**JIT)
 def outputs_into(t, y, P, U, out, f, fb):
     """Outputs in the order of dofs.OUTPUT_NAMES."""
-    F, delta, T1 = _forces(t, y, P, U, f, fb)
+    F, delta, T1, c1, s1, c2, s2 = _forces(t, y, P, U, f, fb)
     for i in range(N_DOF):
         out[i] = y[i]
     for i in range(12):

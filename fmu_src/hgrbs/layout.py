@@ -14,13 +14,13 @@ from .params import NB_MAX, Parameters
 
 # ---- scalar slots -------------------------------------------------------------------------------
 (P_JD, P_J1, P_J2, P_JL, P_M1, P_M2, P_KT1, P_CT1, P_KT2, P_CT2, P_KM, P_CM, P_RB1, P_RB2,
- P_CPSI, P_SPSI, P_TB, P_E0, P_ER, P_PHIE, P_Z1, P_RATIO, P_TR, P_OMT, P_PHIT, P_G) = range(26)
-P_B0 = 26   # first bearing block
+ P_CPSI, P_SPSI, P_TB, P_E0, P_ER, P_PHIE, P_Z1, P_RATIO, P_TR, P_OMT, P_PHIT, P_G, P_IJD, P_IJ1, P_IJ2, P_IJL, P_IM1, P_IM2) = range(32)
+P_B0 = 32   # first bearing block
 
 # ---- per-bearing block (bearing j starts at P_B0 + j * NBP) ------------------------------------------
 (B_M, B_C, B_KSX, B_KSY, B_KSZ, B_CSX, B_CSY, B_CSZ, B_KC, B_ASA, B_ACA, B_OFF, B_SENSE, B_CAGE,
- B_NB) = range(15)
-B_COS = 15                      # NB_MAX cosines of the ball offsets 2 pi k / N_b
+ B_NB, B_IM) = range(16)
+B_COS = 16                      # NB_MAX cosines of the ball offsets 2 pi k / N_b
 B_SIN = B_COS + NB_MAX          # NB_MAX sines
 B_MASK = B_SIN + NB_MAX         # NB_MAX: 1 for a real ball, 0 for padding
 NBP = B_MASK + NB_MAX
@@ -41,10 +41,14 @@ def pack(p: Parameters) -> np.ndarray:
     P[P_Z1], P[P_RATIO] = p["gear1.teeth"], p.ratio
     P[P_TR], P[P_OMT], P[P_PHIT] = p["torque.T_r"], p["torque.omega"], p["torque.phi"]
     P[P_G] = p["g"]
+    # reciprocals: the kernel multiplies instead of dividing (a division costs ~4x a multiplication)
+    P[P_IJD], P[P_IJ1], P[P_IJ2], P[P_IJL] = 1 / P[P_JD], 1 / P[P_J1], 1 / P[P_J2], 1 / P[P_JL]
+    P[P_IM1], P[P_IM2] = 1 / P[P_M1], 1 / P[P_M2]
     for j in range(4):
         b = f"bearing{j + 1}."
         o = P_B0 + j * NBP
         P[o + B_M], P[o + B_C] = p[b + "m"], p[b + "c"]
+        P[o + B_IM] = 1.0 / p[b + "m"]
         P[o + B_KSX], P[o + B_KSY], P[o + B_KSZ] = p[b + "k_sx"], p[b + "k_sy"], p[b + "k_sz"]
         P[o + B_CSX], P[o + B_CSY], P[o + B_CSZ] = p[b + "c_sx"], p[b + "c_sy"], p[b + "c_sz"]
         P[o + B_KC] = p[b + "K_c"]
