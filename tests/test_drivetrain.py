@@ -1,0 +1,97 @@
+"""The drivetrain components' physics without FMI (hgrbs.drivetrain): Cp curve, wind, controllers, energy."""
+import math
+
+import numpy as np
+import pytest
+
+from hgrbs import ParameterError
+from hgrbs import drivetrain as dt
+
+
+def test_cp_curve_optimum_and_pitch():
+    lam, cpm = dt.optimal_tsr()
+    # Heier / Slootweg curve: Cp_max 0.48 at lambda 8.1 (published values), below Betz
+    assert lam == pytest.approx(8.1, abs=0.05)
+    assert cpm == pytest.approx(0.48, abs=0.005)
+    assert cpm < 16 / 27
+    assert dt.cp(lam, math.radians(10)) < 0.6 * cpm   # pitching sheds power
+    assert dt.cp(lam, 0.0) > dt.cp(0.7 * lam, 0.0) and dt.cp(lam, 0.0) > dt.cp(1.3 * lam, 0.0)
+
+
+def test_wind_seeded_reproducible_and_statistics():
+    p = {"v_mean": 10.0, "TI": 0.12, "seed": 7}
+    a, b, c = dt.Wind(p), dt.Wind(p), dt.Wind({**p, "seed": 8})
+    ts = np.arange(0.0, 20000.0, 0.5)
+    va = np.array([a.speed(t) for t in ts])
+    # evaluated in another order (as another step size would): the same function of t
+    vb = np.array([b.speed(t) for t in ts[::-1]])[::-1]
+    np.testing.assert_array_equal(va, vb)
+    vc = np.array([c.speed(t) for t in ts[:2000]])
+    assert not np.allclose(va[:2000], vc)
+    assert va.mean() == pytest.approx(10.0, abs=0.3)
+    assert va.std() == pytest.approx(1.2, rel=0.12)
+    # correlation time ~ L_u / v_mean = 34 s: lag-34 s autocorrelation ~ exp(-1)
+    x = va - va.mean()
+    lag = int(round(34.02 / 0.5))
+    r = np.dot(x[:-lag], x[lag:]) / np.dot(x, x)
+    assert r == pytest.approx(math.exp(-1.0), abs=0.1)
+
+
+def test_gust_shape():
+    w = dt.Wind({"v_mean": 10.0, "TI": 0.0, "gust_V": 4.0, "gust_t0": 2.0, "gust_T": 10.5})
+    assert w.speed(1.9) == 10.0 and w.speed(12.6) == 10.0
+    assert w.speed(2.0 + 10.5 / 2) == pytest.approx(10.0 + 0.74 * 4.0, rel=1e-9)   # IEC EOG peak
+    ts = np.linspace(2.0, 12.5, 2001)
+    v = np.array([w.speed(t) for t in ts])
+    assert v.min() < 10.0 - 0.5   # the dips before and after the peak
+    assert ts[np.argmax(v)] == pytest.approx(2.0 + 5.25, abs=0.01)
+
+
+def test_below_rated_settles_at_optimal_tip_speed_ratio():
+    lam, _ = dt.optimal_tsr()
+    r = dt.simulate_plain(120.0, 1e-2, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": 14.0})
+    assert r["tsr"][0] < 0.85 * lam                    # starts well off the optimum
+    assert r["tsr"][-1] == pytest.approx(lam, rel=2e-3)
+    assert r["pitch"].max() == 0.0
+    # steady state: the shaft torque reaches the gear stage through the upstream stages,
+    # and balances the generator torque through the gear stage ratio
+    assert r["T_in"][-1] == pytest.approx(4.0 * r["T_gen"][-1], rel=1e-3)
+    assert r["n_in"][-1] == pytest.approx(20.0 * r["n_rotor"][-1], rel=1e-3)
+
+
+def test_above_rated_power_and_speed_hold():
+    r = dt.simulate_plain(90.0, 1e-2, wind={"v_mean": 16.0, "TI": 0.0}, rotor={"n_rotor0": 24.0})
+    last = r["t"] > 60.0
+    assert np.all(np.abs(r["P_gen"][last] / 1.5e6 - 1.0) < 1e-3)
+    assert np.all(np.abs(r["n_rotor"][last] / 25.0 - 1.0) < 5e-3)
+    assert r["pitch"][last].min() > math.radians(5.0)
+    # the aerodynamic power is shed by pitch to the rated power plus the upstream loss
+    assert np.mean(r["P_aero"][last]) == pytest.approx(1.5e6 / 0.97, rel=5e-3)
+
+
+def test_energy_balance_in_turbulence():
+    r = dt.simulate_plain(300.0, 1e-2, wind={"v_mean": 9.0, "TI": 0.15, "seed": 3}, rotor={"n_rotor0": 19.0})
+    t = r["t"]
+    p = dt.check_params(dt.ROTOR_PARAMS, None, "Rotor")
+    wr, wh = r["n_rotor"] * dt.RPM, r["n_in"] / p["ratio_up"] * dt.RPM
+    dke = 0.5 * p["J_rotor"] * (wr[-1] ** 2 - wr[0] ** 2) + 0.5 * p["J_hs"] * (wh[-1] ** 2 - wh[0] ** 2)
+    e_aero = np.trapezoid(r["P_aero"], t)
+    e_out = np.trapezoid(r["P_gen"], t) + np.trapezoid(r["P_loss"], t) + dke
+    assert r["v"].std() > 0.8                       # the run is turbulent
+    assert e_out == pytest.approx(e_aero, rel=2e-3)  # shaft damping is the only loss not counted
+
+
+def test_generator_torque_law_continuous_at_rated():
+    g = dt.Generator()
+    w = g.w_rated
+    assert g.torque(w * (1 - 1e-9)) == pytest.approx(g.torque(w * (1 + 1e-9)), rel=1e-6)
+    assert g.torque(0.5 * w) == pytest.approx(g.k * (0.5 * w) ** 2)
+    assert g.torque(1.2 * w) * 1.2 * w == pytest.approx(1.5e6)
+
+
+@pytest.mark.parametrize("cls,name,value", [
+    (dt.Wind, "TI", -0.1), (dt.Wind, "seed", 1.5), (dt.Rotor, "R", 0.0), (dt.Rotor, "eta_up", 1.2),
+    (dt.Generator, "P_rated", float("nan")), (dt.Rotor, "no_such", 1.0)])
+def test_bad_parameters_named(cls, name, value):
+    with pytest.raises(ParameterError, match=name):
+        cls({name: value})
