@@ -1,0 +1,95 @@
+"""Integrators on the real 22-DOF system: convergence order, tolerance, landing on the output point."""
+import numpy as np
+import pytest
+
+from hgrbs import GearStage, SolverSettings, ParameterError
+from hgrbs.dofs import N_DOF
+from hgrbs.integrators import (DP5_A, DP5_B, DP5_C, RK4_A, RK4_B, RK4_C, dp5_advance, erk_fixed_advance,
+                               rk4_advance)
+
+T = 1e-2   # 10 ms from the static state: mesh, bearing and torsion modes all move
+
+
+@pytest.fixture(scope="module")
+def setup(ref_model, ref_static):
+    u = ref_model.inputs()
+    y0 = ref_static.y.copy()
+    ref, _, ok = erk_fixed_advance(y0, 0.0, T, 1e-6, DP5_A, DP5_B, DP5_C, ref_model.P, u)
+    assert ok
+    return ref_model.P, u, y0, ref
+
+
+def _orders(P, u, y0, ref, tab, hs):
+    errs = []
+    for h in hs:
+        y, _, ok = erk_fixed_advance(y0, 0.0, T, h, *tab, P, u)
+        assert ok
+        errs.append(np.max(np.abs(y[:N_DOF] - ref[:N_DOF])))
+    errs = np.array(errs)
+    return np.log2(errs[:-1] / errs[1:]), errs
+
+
+def test_rk4_converges_with_order_4(setup):
+    orders, errs = _orders(*setup, (RK4_A, RK4_B, RK4_C), (4e-5, 2e-5, 1e-5))
+    print("RK4 errors", errs, "orders", orders)
+    assert np.all(np.abs(orders - 4.0) < 0.35)
+
+
+def test_dp5_converges_with_order_5(setup):
+    # two halvings above the round-off floor (~1e-12 m here: the 5th-order error falls below it by 1.5e-5)
+    for hs in ((6e-5, 3e-5), (4e-5, 2e-5)):
+        orders, errs = _orders(*setup, (DP5_A, DP5_B, DP5_C), hs)
+        print("DP5 errors", errs, "order", orders)
+        assert abs(orders[0] - 5.0) < 0.4
+
+
+def test_rk4_advance_is_the_fixed_step_rk4(setup):
+    P, u, y0, _ = setup
+    a, n, ok = rk4_advance(y0, 0.0, 1e-3, 2e-5, P, u)
+    b, _, _ = erk_fixed_advance(y0, 0.0, 1e-3, 2e-5, RK4_A, RK4_B, RK4_C, P, u)
+    assert ok and n == 50
+    assert np.array_equal(a, b)
+
+
+def test_dp5_meets_its_tolerance(setup):
+    """The global error stays within a small multiple of the requested tolerance and falls with it."""
+    P, u, y0, ref = setup
+    atol = 1e-12
+    errs = []
+    for rtol in (1e-5, 1e-7):
+        y, h, nacc, nrej, ok = dp5_advance(y0, 0.0, T, 1e-5, rtol, atol, 1e-3, P, u)
+        assert ok and nacc > 10
+        scaled = np.abs(y - ref)[:N_DOF] / (atol + rtol * np.abs(ref[:N_DOF]))
+        print(f"rtol={rtol}: steps {nacc} (+{nrej} rejected), max scaled global error {scaled.max():.3g}")
+        assert scaled.max() < 20.0
+        errs.append(np.max(np.abs(y - ref)[:N_DOF]))
+    assert errs[1] < errs[0] / 20.0
+
+
+def test_steps_never_pass_the_output_point(ref_model, ref_static):
+    """A span that is not a multiple of h ends exactly at t_end; DP5 likewise."""
+    u = ref_model.inputs()
+    y1 = ref_model.advance(ref_static.y, 0.0, 1.234567e-4, u)
+    y2, n, _ = rk4_advance(ref_static.y, 0.0, 1.234567e-4, ref_model.solver.h, ref_model.P, u)
+    assert n == 7 and np.array_equal(y1, y2)
+    # the phase integrates omega_1 exactly (constant input): it tells where the integrator stopped
+    assert y1[-1] == pytest.approx(500 * np.pi / 30 * 1.234567e-4, rel=1e-13)
+    m = GearStage(solver=SolverSettings(method="DP5", rtol=1e-6))
+    y3 = m.advance(ref_static.y, 0.0, 1.234567e-4, u)
+    assert y3[-1] == pytest.approx(500 * np.pi / 30 * 1.234567e-4, rel=1e-13)
+
+
+def test_non_finite_state_is_reported(ref_model, ref_static):
+    from hgrbs import IntegrationError
+    u = ref_model.inputs()
+    y = ref_static.y.copy()
+    y[30] = np.inf
+    with pytest.raises(IntegrationError, match="finite"):
+        ref_model.advance(y, 0.0, 1e-4, u)
+
+
+def test_solver_settings_are_validated():
+    with pytest.raises(ParameterError, match="solver.method"):
+        SolverSettings(method="Euler")
+    with pytest.raises(ParameterError, match=r"solver\.h.*-1"):
+        SolverSettings(h=-1.0)

@@ -1,0 +1,85 @@
+"""The compiled kernel agrees with the plain numpy reference; the Butcher tableaus have their identities."""
+import numpy as np
+import pytest
+
+from hgrbs import GearStage, Parameters
+from hgrbs.dofs import N_DOF, N_STATE, PHI
+from hgrbs.integrators import (DP5_A, DP5_B, DP5_BHAT, DP5_C, DP5_E, RK4_A, RK4_B, RK4_C)
+from hgrbs.reference import rhs_ref, forces_ref
+
+
+def _random_states(static_y, n, seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        y = static_y.copy()
+        y[:N_DOF] += rng.normal(0.0, 3e-5, N_DOF)
+        y[N_DOF:2 * N_DOF] += rng.normal(0.0, 2e-2, N_DOF)
+        y[PHI] = rng.uniform(0.0, 200.0)
+        yield y, rng.uniform(0.0, 3.0)
+
+
+@pytest.mark.parametrize("overrides", [
+    {},
+    {"clearance_model": 1, "mesh.base_helix": 0},
+    {"rho_1": 1e-4, "rho_2": 0.0, "n_in": 700.0, "bearing2.gamma_0": 0.0, "mesh.alpha_1": 0.3},
+    {"bearing3.N_b": 16, "bearing1.N_b": 3, "mesh.e_0": 2e-6, "torque.phi": 0.4},
+])
+def test_kernel_equals_numpy_reference(ref_static, overrides):
+    p = Parameters(overrides)
+    m = GearStage(p)
+    u = m.inputs()
+    for y, t in _random_states(ref_static.y, 5, seed=len(overrides)):
+        a = m.rhs(t, y, u)
+        b = rhs_ref(p, t, y, u)
+        scale = np.abs(b) + 1e-10 * np.max(np.abs(b[N_DOF:]))
+        assert np.max(np.abs(a - b) / scale) < 1e-10
+        out = m.outputs(t, y, u)
+        f, Fb, F, delta, T1 = forces_ref(p, t, y, u)
+        np.testing.assert_allclose(out[22:34], Fb.ravel(), rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(out[34:37], [F, delta, T1 / p.ratio], rtol=1e-10)
+
+
+def test_eccentric_mass_matrix_is_solved_not_dropped(ref_static):
+    """With rho > 0 the theta accelerations feed the lateral ones: dropping the coupling changes them."""
+    p = Parameters({"rho_1": 1e-3, "rho_2": 1e-3})
+    m = GearStage(p)
+    u = m.inputs()
+    y = ref_static.y.copy()
+    y[PHI] = 0.7
+    a = m.rhs(0.0, y, u)
+    b = rhs_ref(p, 0.0, y, u)
+    np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-12 * np.max(np.abs(b)))
+    u0 = u.copy()
+    u0[2:] = 0.0
+    assert np.max(np.abs(a - m.rhs(0.0, y, u0))) > 1e-3 * np.max(np.abs(a[N_DOF:]))
+
+
+def _check_tableau(A, b, c, order):
+    s = len(b)
+    assert A.shape == (s, s)
+    assert np.allclose(np.triu(A), 0.0), "explicit: A strictly lower triangular"
+    np.testing.assert_allclose(A.sum(axis=1), c, atol=1e-15)   # row-sum condition
+    # order conditions up to 4 (the ones that exist for 1..4), plus the bushy trees for 5
+    conds = {1: [(b.sum(), 1.0)],
+             2: [(b @ c, 1 / 2)],
+             3: [(b @ c ** 2, 1 / 3), (b @ A @ c, 1 / 6)],
+             4: [(b @ c ** 3, 1 / 4), (b @ (c * (A @ c)), 1 / 8), (b @ A @ c ** 2, 1 / 12), (b @ A @ A @ c, 1 / 24)],
+             5: [(b @ c ** 4, 1 / 5), (b @ A @ c ** 3, 1 / 20), (b @ A @ A @ A @ c, 1 / 120),
+                 (b @ (c ** 2 * (A @ c)), 1 / 10), (b @ ((A @ c) ** 2), 1 / 20)]}
+    for k in range(1, order + 1):
+        for got, want in conds[k]:
+            assert got == pytest.approx(want, abs=1e-14), f"order-{k} condition"
+
+
+def test_rk4_tableau():
+    _check_tableau(RK4_A, RK4_B, RK4_C, 4)
+    # and not of order 5: the bushy condition fails
+    assert RK4_B @ RK4_C ** 4 != pytest.approx(1 / 5, abs=1e-6)
+
+
+def test_dp5_tableau():
+    _check_tableau(DP5_A, DP5_B, DP5_C, 5)
+    _check_tableau(DP5_A, DP5_BHAT, DP5_C, 4)
+    np.testing.assert_allclose(DP5_A[-1], DP5_B, atol=0)   # FSAL: the last stage is f(t + h, y_new)
+    np.testing.assert_allclose(DP5_E, DP5_B - DP5_BHAT)
+    assert abs(DP5_E.sum()) < 1e-15
