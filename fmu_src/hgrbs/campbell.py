@@ -136,7 +136,8 @@ class Campbell:
         ax.grid(alpha=0.3)
         ax.legend(loc="upper left", fontsize=8)
         fig.tight_layout()
-        fig.savefig(path, dpi=110)
+        from .figures import save_png
+        save_png(fig, path, dpi=100)
         plt.close(fig)
         return path
 

@@ -1,0 +1,144 @@
+"""``hgrbs sweep | waterfall | campbell | figures``: the studies (sweeps on dask.distributed, 3-D spectrum
+waterfalls, the Campbell diagram, the paper's figure set)."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .params import ParameterError
+
+
+def _values(text):
+    from .sweep import parse_values
+    return parse_values(text)
+
+
+def _set(text):
+    if "=" not in text:
+        raise ParameterError("--set", text, "NAME=VALUE", reason="not understood")
+    k, v = text.split("=", 1)
+    return k.strip(), float(v)
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import SweepSpec, run_sweep
+    grid = {}
+    for item in args.param:
+        if "=" not in item:
+            raise ParameterError("--param", item, "NAME=VALUES, e.g. n_in=300:900:20 or rho=5e-5,1e-4",
+                                 reason="not understood")
+        k, v = item.split("=", 1)
+        grid[k.strip()] = _values(v)
+    spec = SweepSpec(grid, t_end=args.t_end, t_skip=args.t_skip, dt_out=args.dt_out, fmax=args.fmax,
+                     signals=tuple(args.signals.split(",")) if args.signals else SweepSpec.__dataclass_fields__[
+                         "signals"].default, base=dict(_set(s) for s in args.set), h=args.h)
+    ds = run_sweep(spec, args.output, scheduler=args.scheduler, n_workers=args.workers,
+                   progress=not args.no_progress)
+    return 1 if ds.attrs["failed"] else 0
+
+
+def cmd_waterfall(args) -> int:
+    from .figures import waterfall
+    from .sweep import open_sweep
+    ds = open_sweep(args.file)
+    select = {}
+    for s in args.select:
+        k, v = _set(s)
+        select[k] = v
+    out = args.output or str(Path(args.file).with_suffix("")) + "_" + "_".join(args.signal) + ".png"
+    try:
+        waterfall(ds, args.signal, out, dim=args.dim, fmax=args.fmax, select=select,
+                  side_by_side=args.side_by_side, log=not args.linear)
+    except ValueError as exc:
+        print(f"hgrbs waterfall: error: {exc}", file=sys.stderr)
+        return 2
+    print(out)
+    return 0
+
+
+def cmd_campbell(args) -> int:
+    from .campbell import BEARING_LINES, campbell
+    from .params import Parameters
+    p = Parameters.from_ssv(args.ssv) if args.ssv else Parameters()
+    c = campbell(_values(args.speeds), p, fmax=args.fmax, progress=not args.no_progress)
+    c.plot(args.output, fmax=args.fmax)
+    print(c.crossings_table(only=None if args.all else BEARING_LINES))
+    print(args.output)
+    return 0
+
+
+def cmd_figures(args) -> int:
+    from .figures import make_all
+    paths = make_all(args.output, data_dir=args.data, t_end=args.t_end, t_skip=args.t_skip,
+                     speeds=_values(args.speeds), rhos=_values(args.rho), gammas=_values(args.gamma),
+                     scheduler=args.scheduler, n_workers=args.workers, progress=not args.no_progress)
+    for p in paths:
+        print(p)
+    return 0
+
+
+def _run(func):
+    def wrapped(args):
+        try:
+            return func(args)
+        except ParameterError as exc:
+            print(f"hgrbs {args.command}: error: {exc}", file=sys.stderr)
+            return 2
+    return wrapped
+
+
+def register(sub) -> None:
+    ap = sub.add_parser("sweep", help="run a parameter/input sweep on dask.distributed into a netCDF dataset",
+                        description="Each case is a task (a library simulation from the static equilibrium); "
+                                    "results go to one labelled netCDF file, parameters as coordinates. A rerun "
+                                    "skips cases already present; failed cases are reported and the rest go on.")
+    ap.add_argument("output", help="dataset file (.nc)")
+    ap.add_argument("--param", "-p", action="append", required=True, metavar="NAME=VALUES",
+                    help="swept name (parameters.csv name, input, or alias rho / gamma_0) and its values: "
+                         "'v1,v2,...' or 'start:stop:step' (stop included) or 'start:stop:Nj'; "
+                         "several --param make a grid")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="fixed override for all cases")
+    ap.add_argument("--t-end", type=float, default=1.5, help="simulated time per case [s] (default 1.5)")
+    ap.add_argument("--t-skip", type=float, default=0.5, help="transient left out of the spectra [s] (default 0.5)")
+    ap.add_argument("--dt-out", type=float, default=1e-4, help="output interval [s] (default 1e-4)")
+    ap.add_argument("--fmax", type=float, default=1000.0, help="spectra kept up to [Hz] (default 1000)")
+    ap.add_argument("--h", type=float, default=None, help="RK4 step [s] (default: the model's)")
+    ap.add_argument("--signals", default=None, help="comma-separated outputs to keep (default: gears, bearings 1 "
+                                                    "and 3, mesh.F)")
+    ap.add_argument("--scheduler", default=None, metavar="ADDRESS", help="use an existing dask cluster")
+    ap.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: all cores)")
+    ap.add_argument("--no-progress", action="store_true")
+    ap.set_defaults(func=_run(cmd_sweep))
+
+    ap = sub.add_parser("waterfall", help="3-D spectrum waterfall from a sweep dataset")
+    ap.add_argument("file")
+    ap.add_argument("--signal", action="append", required=True, help="output name (repeat for several panels)")
+    ap.add_argument("--dim", default=None, help="swept dimension on the depth axis (default: the only one)")
+    ap.add_argument("--select", action="append", default=[], metavar="NAME=VALUE", help="fix another dimension")
+    ap.add_argument("--side-by-side", default=None, metavar="NAME", help="one column per value of this dimension")
+    ap.add_argument("--fmax", type=float, default=1000.0)
+    ap.add_argument("--linear", action="store_true", help="linear amplitude axis (default log10, five decades)")
+    ap.add_argument("--output", "-o", default=None, help="PNG path (default: next to FILE)")
+    ap.set_defaults(func=_run(cmd_waterfall))
+
+    ap = sub.add_parser("campbell", help="Campbell diagram and the speeds where excitation lines meet modes")
+    ap.add_argument("--speeds", default="300:900:20", help="input speeds [r/min] (default 300:900:20)")
+    ap.add_argument("--fmax", type=float, default=1000.0, help="highest frequency shown and tracked [Hz]")
+    ap.add_argument("--ssv", default=None, help="parameter set (.ssv) instead of the reference values")
+    ap.add_argument("--all", action="store_true", help="list crossings of every line, not only f3, f4 and harmonics")
+    ap.add_argument("--output", "-o", default="campbell.png")
+    ap.add_argument("--no-progress", action="store_true")
+    ap.set_defaults(func=_run(cmd_campbell))
+
+    ap = sub.add_parser("figures", help="the paper's figure set (Figs. 5-19 and the Campbell diagram) into a folder")
+    ap.add_argument("output", help="folder for the PNGs (and numbers.json)")
+    ap.add_argument("--data", default=None, help="folder for the sweep datasets (default OUTPUT/data); reused")
+    ap.add_argument("--t-end", type=float, default=2.5, help="simulated time of every run [s] (default 2.5)")
+    ap.add_argument("--t-skip", type=float, default=0.5, help="transient left out [s] (default 0.5)")
+    ap.add_argument("--speeds", default="300:900:20", help="speed waterfall [r/min] (default 300:900:20)")
+    ap.add_argument("--rho", default="0:1e-4:11j", help="eccentricity waterfall [m] (default 0:1e-4:11j)")
+    ap.add_argument("--gamma", default="0:1e-4:11j", help="clearance waterfall [m] (default 0:1e-4:11j)")
+    ap.add_argument("--scheduler", default=None, metavar="ADDRESS")
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--no-progress", action="store_true")
+    ap.set_defaults(func=_run(cmd_figures))
