@@ -1,0 +1,527 @@
+"""pythonfmu slave of the 22-DOF helical gear stage: a thin FMI 2.0 Co-Simulation wrapper over
+``hgrbs.GearStage`` (the physics package, which never imports this layer).
+
+- One table of variables (``VARIABLES``, hgrbs_fmi.Var rows) is both registered, in one loop, by
+  ``__init__`` and read by ``hgrbs_fmi.build`` to write units/ranges/descriptions into modelDescription.xml.
+  It is built from ``hgrbs.SPECS`` (parameters.csv), so it is computed on first access (PEP 562 module
+  ``__getattr__``): the slave must first decide where the physics package comes from (see ``_physics``).
+- All variable values live in one float array indexed by value reference (strings apart), so the real
+  getter is one numpy gather instead of pythonfmu's per-variable getter calls.
+- Nothing ever raises out of a slave method (pythonfmu would turn it into fmi2Fatal): bad values are
+  logged at error level with the variable, value and allowed range, the value is refused, and the
+  next ``do_step`` returns False (the host sees a non-OK status).  The error is sticky until the host
+  restores an FMU state, resets, or frees the instance.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from pythonfmu import Fmi2Slave
+from pythonfmu.enums import Fmi2Status
+
+from hgrbs_fmi import Var, escape_log, register_all
+
+STATE_FORMAT = "hgrbs.HelicalGearStage.state/1"
+N_MAX_DEFAULT = 3000.0
+SOLVER_METHODS = ("RK4", "DP5")
+
+
+# ---- where the physics package comes from ---------------------------------------------------------
+def _cache_root() -> Path:
+    env = os.environ.get("HGRBS_FMU_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "hgrbs-fmu"
+
+
+def _content_key(src: Path) -> str:
+    h = hashlib.sha256()
+    for p in sorted(q for q in src.rglob("*") if q.is_file() and "__pycache__" not in q.parts):
+        h.update(p.relative_to(src).as_posix().encode())
+        h.update(b"\0")
+        h.update(p.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()[:20]
+
+
+def _physics(resources: str | None):
+    """Return the ``hgrbs`` module to use.
+
+    numba's ``cache=True`` keys its on-disk cache on the source file's path and mtime, and fmpy extracts
+    every FMU into a new temporary folder, so importing ``hgrbs`` from the extraction folder would
+    compile the kernel afresh on every load.  Instead: an ``hgrbs`` already imported in this process is
+    used as is (e.g. the installed package in a Python host); otherwise the packaged sources are copied
+    once (mtimes kept) to a stable per-user folder keyed by their content hash, and imported from there,
+    so the JIT cache next to them survives extraction folders.
+    """
+    hg = sys.modules.get("hgrbs")
+    if hg is not None:
+        return hg
+    if resources is None:
+        import hgrbs as hg
+        return hg
+    src = Path(resources) / "hgrbs"
+    target = None
+    try:
+        root = _cache_root()
+        target = root / _content_key(src)
+        if not (target / "hgrbs" / "__init__.py").exists():
+            root.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=".tmp-", dir=root))
+            shutil.copytree(src, tmp / "hgrbs", copy_function=shutil.copy2,
+                            ignore=shutil.ignore_patterns("__pycache__"))
+            try:
+                os.rename(tmp, target)          # atomic; a concurrent first load may have won
+            except OSError:
+                shutil.rmtree(tmp, ignore_errors=True)
+    except OSError:
+        target = None                           # read-only home: fall back to the extraction folder
+    where = str(target) if target is not None else str(resources)
+    sys.path.insert(0, where)
+    try:
+        import hgrbs as hg
+    finally:
+        sys.path.remove(where)
+    return hg
+
+
+# ---- the variable table ---------------------------------------------------------------------------
+_TABLE: list[Var] | None = None
+
+
+def _build_table(hg) -> list[Var]:
+    from hgrbs.dofs import INPUT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS
+    from hgrbs.model import DEFAULT_H, SolverSettings
+
+    spec = hg.params.SPEC
+    rows: list[Var] = []
+    for name in INPUT_NAMES:                      # inputs first: value references 0..3 (one slice)
+        s = spec[name]
+        lo, hi = s.rule.lo, s.rule.hi
+        if name == "n_in":
+            hi = None                             # the bound is the parameter n_max
+        rows.append(Var(name, "input", "continuous", "Real", float(s.default), s.unit,
+                        None if lo == -math.inf else lo, None if hi in (None, math.inf) else hi,
+                        s.description + (" (valid: 0 .. n_max)" if name == "n_in" else "")))
+    for name in OUTPUT_NAMES:                     # then the kernel's outputs, in its order (one slice)
+        rows.append(Var(name, "output", "continuous", "Real", None, OUTPUT_UNITS[name],
+                        description=_output_description(name)))
+    for j in range(1, 5):
+        rows.append(Var(f"bearing{j}.f_ballpass", "output", "continuous", "Real", None, "Hz",
+                        description=f"Ball-pass frequency of bearing {j} at the current n_in (outer race, "
+                                    "N_b * shaft frequency * cage ratio)"))
+    for s in hg.SPECS:
+        if s.causality != "parameter":
+            continue
+        r = s.rule
+        lo = None if r.allowed is not None or r.lo == -math.inf else r.lo
+        hi = None if r.allowed is not None or r.hi == math.inf else r.hi
+        if r.allowed is not None:
+            lo, hi = min(r.allowed), max(r.allowed)
+        rows.append(Var(s.name, "parameter", "fixed", s.kind, s.default, s.unit if s.kind == "Real" else None,
+                        lo, hi, s.description))
+    R = SolverSettings.RULES
+    rows += [
+        Var("n_max", "parameter", "fixed", "Real", N_MAX_DEFAULT, "rpm", 0.0, None,
+            "Largest accepted input speed n_in; a larger n_in is refused with an error"),
+        Var("solver.method", "parameter", "fixed", "String", "RK4", None, None, None,
+            "Integration method: RK4 (fixed step solver.h, the last step shortened to land on the "
+            "communication point) or DP5 (Dormand-Prince 5(4), error control with rtol/atol)"),
+        Var("solver.h", "parameter", "fixed", "Real", DEFAULT_H, "s", R["h"].lo, R["h"].hi,
+            "RK4 internal step; DP5 first step guess"),
+        Var("solver.rtol", "parameter", "fixed", "Real", 1e-6, "1", R["rtol"].lo, R["rtol"].hi,
+            "DP5 relative tolerance"),
+        Var("solver.atol", "parameter", "fixed", "Real", 1e-9, "1", R["atol"].lo, R["atol"].hi,
+            "DP5 absolute tolerance (in the units of each state)"),
+        Var("solver.hmax", "parameter", "fixed", "Real", 1e-3, "s", R["hmax"].lo, R["hmax"].hi,
+            "DP5 largest internal step"),
+        Var("gear1.r_b", "calculatedParameter", "fixed", "Real", None, "m",
+            description="Base radius of the driving gear, m_n z_1 cos(alpha_t) / (2 cos(beta))"),
+        Var("gear2.r_b", "calculatedParameter", "fixed", "Real", None, "m",
+            description="Base radius of the driven gear, m_n z_2 cos(alpha_t) / (2 cos(beta))"),
+    ]
+    return rows
+
+
+def _output_description(name: str) -> str:
+    if name.startswith("bearing") and ".F_" in name:
+        return f"Load bearing {name[7]} carries to the housing (Eq. 20), {name[-1]} component"
+    return {
+        "mesh.F": "Dynamic mesh force along the line of action (Eq. 4)",
+        "mesh.delta": "Relative displacement along the line of action (mesh deflection, Eq. 3)",
+        "T_out": "Torque the driven shaft carries to the output terminal",
+        "n_out": "Speed of the output terminal (nominal driven speed plus torsional vibration)",
+    }.get(name, f"Displacement {name} (Eq. 21 DOF, from the nominal motion)")
+
+
+def __getattr__(name):
+    """Module attribute ``VARIABLES`` (PEP 562): built on first access from the physics package."""
+    global _TABLE
+    if name == "VARIABLES":
+        if _TABLE is None:
+            _TABLE = _build_table(_physics(None))
+        return _TABLE
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+# ---- the slave -------------------------------------------------------------------------------------
+class HelicalGearStage(Fmi2Slave):
+    author = "hgrbs project"
+    description = ("22-DOF helical gear-rotor-bearing model of one wind-turbine gearbox stage (coupled "
+                   "lateral-torsional-axial, Hertz angular contact ball bearings)")
+    version = "0.1.0"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        global _TABLE
+        hg = _physics(self.resources)
+        if _TABLE is None:
+            _TABLE = _build_table(hg)
+        self._hg = hg
+        from hgrbs import kernel
+        from hgrbs.dofs import INPUT_NAMES, N_DOF, N_OUTPUT
+        self._kernel = kernel
+        table = _TABLE
+        self._table = table
+        self._index = {v.name: i for i, v in enumerate(table)}
+        n = len(table)
+        self._values = np.zeros(n)                 # Real and Integer values by value reference
+        self._strings: dict[int, str] = {}
+        for i, v in enumerate(table):
+            if v.type == "String":
+                self._strings[i] = v.start
+            elif v.start is not None:
+                self._values[i] = v.start
+        self._n_in = len(INPUT_NAMES)
+        self._o0 = self._index[hg.OUTPUT_NAMES[0]]
+        assert self._o0 == self._n_in and self._index[hg.OUTPUT_NAMES[-1]] == self._o0 + N_OUTPUT - 1
+        self._u = self._values[:self._n_in]        # a view: inputs set by the host are the step's inputs
+        self._out = self._values[self._o0:self._o0 + N_OUTPUT]
+        self._fbp0 = self._o0 + N_OUTPUT           # 4 ball-pass frequencies
+        self._f = np.empty(N_DOF)
+        self._fb = np.empty(12)
+        self._real_ix: dict[tuple, np.ndarray] = {}
+        self._param_names = [v.name for v in table if v.causality == "parameter"
+                             and v.name in hg.params.SPEC]
+        self.model = None
+        self._y = None
+        self._t = 0.0
+        self._initialized = False
+        self._error: str | None = None
+        refs = register_all(self, table, getter=self._make_getter, setter=self._make_setter)
+        assert all(refs[v.name] == i for i, v in enumerate(table)), "value references must follow the table"
+        self._update_calculated()
+
+    # ---- per-variable access (pythonfmu's default path; used for start values at build time) ------
+    def _make_getter(self, i, v):
+        vals = self._values
+        if v.type == "String":
+            return lambda: self._strings[i]
+        if v.type == "Integer":
+            return lambda: int(vals[i])
+        return lambda: vals[i]
+
+    def _make_setter(self, i, v):
+        return lambda value: self._set(i, value)
+
+    # ---- logging: never raises, escapes '%' ----------------------------------------------------------
+    def _fail(self, msg: str, status=Fmi2Status.error) -> bool:
+        if self._error is None:
+            self._error = msg
+        try:
+            self.log(escape_log(f"[{self.instance_name}] {msg}"), status)
+        except Exception:
+            pass
+        return False
+
+    # ---- validation of one value -------------------------------------------------------------------
+    def _check(self, i: int, value):
+        """Return the typed value, or raise ValueError with the message naming variable, value, range."""
+        hg = self._hg
+        v = self._table[i]
+        name = v.name
+        if v.type == "String":
+            if name == "solver.method" and value not in SOLVER_METHODS:
+                raise ValueError(f"parameter 'solver.method' = {value!r} is not allowed; "
+                                 f"allowed: one of {', '.join(SOLVER_METHODS)}")
+            return str(value)
+        x = float(value)
+        if v.type == "Integer" and x == int(x):
+            x = int(x)
+        if name == "T_in":
+            if not math.isfinite(x):
+                raise ValueError(f"input 'T_in' = {x!r} N.m is not finite; allowed: finite, in (-inf, inf)")
+            return x
+        if name == "n_in":
+            n_max = self._values[self._index["n_max"]]
+            if not (math.isfinite(x) and 0.0 <= x <= n_max):
+                raise ValueError(f"input 'n_in' = {x!r} rpm is out of range; allowed: finite, in "
+                                 f"[0, {n_max:g}] (n_max = {n_max:g} rpm)")
+            return x
+        if name in ("rho_1", "rho_2"):
+            if not (math.isfinite(x) and 0.0 <= x <= 1e-3):
+                raise ValueError(f"input '{name}' = {x!r} m is out of range; allowed: finite, in [0, 0.001] m "
+                                 "(0 .. 1 mm)")
+            return x
+        if name == "n_max":
+            if not (math.isfinite(x) and x > 0.0):
+                raise ValueError(f"parameter 'n_max' = {x!r} rpm is out of range; allowed: finite, in (0, inf)")
+            return x
+        if name.startswith("solver."):
+            rule = hg.model.SolverSettings.RULES[name.split(".", 1)[1]]
+            if not rule.ok(x):
+                raise ValueError(f"parameter '{name}' = {x!r} is out of range; allowed: {rule.describe()}")
+            return x
+        if name in hg.params.SPEC:
+            try:
+                return hg.params.check_value(name, x)
+            except hg.ParameterError as exc:
+                raise ValueError(f"{exc} [{v.unit or '1'}]") from None
+        raise ValueError(f"variable '{name}' cannot be set (causality {v.causality})")
+
+    def _set(self, i: int, value) -> None:
+        v = self._table[i]
+        if v.causality not in ("parameter", "input"):
+            self._fail(f"variable '{v.name}' is a {v.causality} and cannot be set")
+            return
+        if v.causality == "parameter" and self._initialized:
+            self._fail(f"parameter '{v.name}' has variability fixed: it can only be set before "
+                       f"exitInitializationMode (value {value!r} refused)")
+            return
+        try:
+            x = self._check(i, value)
+        except (ValueError, TypeError) as exc:
+            self._fail(str(exc))
+            return
+        if v.type == "String":
+            self._strings[i] = x
+        else:
+            self._values[i] = x
+            if v.name == "n_in":
+                self._update_ballpass()
+
+    # ---- FMI getters/setters (override pythonfmu's: one array, never raise) -------------------------
+    def get_real(self, vrs):
+        # pythonfmu's default calls one Python getter per variable (~0.5 us each); this is one gather.
+        # The C wrapper needs a list back (it reads it with PyList_GetItem).
+        try:
+            key = tuple(vrs)
+            ix = self._real_ix.get(key)
+            if ix is None:
+                ix = np.asarray(key, dtype=np.intp)
+                bad = [r for r in key if not (0 <= r < len(self._table)) or self._table[r].type != "Real"]
+                if bad:
+                    self._fail(f"getReal: value reference {bad[0]} is not a Real variable of this FMU")
+                    return [math.nan] * len(key)
+                if len(self._real_ix) < 64:
+                    self._real_ix[key] = ix
+            return self._values.take(ix).tolist()
+        except Exception as exc:            # never escape (fatal)
+            self._fail(f"getReal failed: {exc!r}")
+            return [math.nan] * len(vrs)
+
+    def get_integer(self, vrs):
+        out = []
+        for r in vrs:
+            if 0 <= r < len(self._table) and self._table[r].type == "Integer":
+                out.append(int(self._values[r]))
+            else:
+                self._fail(f"getInteger: value reference {r} is not an Integer variable of this FMU")
+                out.append(0)
+        return out
+
+    def get_string(self, vrs):
+        out = []
+        for r in vrs:
+            if r in self._strings:
+                out.append(self._strings[r])
+            else:
+                self._fail(f"getString: value reference {r} is not a String variable of this FMU")
+                out.append("")
+        return out
+
+    def get_boolean(self, vrs):
+        for r in vrs:
+            self._fail(f"getBoolean: value reference {r} is not a Boolean variable of this FMU")
+        return [False] * len(vrs)
+
+    def _set_typed(self, kind, vrs, values):
+        for r, x in zip(vrs, values):
+            if 0 <= r < len(self._table) and self._table[r].type == kind:
+                self._set(r, x)
+            else:
+                self._fail(f"set{kind}: value reference {r} is not a {kind} variable of this FMU")
+
+    def set_real(self, vrs, values):
+        self._set_typed("Real", vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._set_typed("Integer", vrs, values)
+
+    def set_string(self, vrs, values):
+        self._set_typed("String", vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._set_typed("Boolean", vrs, values)
+
+    # ---- derived values ----------------------------------------------------------------------------
+    def _current_params(self):
+        vals = {n: self._values[self._index[n]] for n in self._param_names}
+        return self._hg.Parameters(vals)
+
+    def _update_calculated(self, params=None):
+        try:
+            p = params if params is not None else self._current_params()
+        except Exception:
+            return
+        self._values[self._index["gear1.r_b"]] = p.base_radius(1)
+        self._values[self._index["gear2.r_b"]] = p.base_radius(2)
+        self._params_for_fbp = p
+        self._update_ballpass()
+
+    def _update_ballpass(self):
+        p = getattr(self, "_params_for_fbp", None)
+        if p is None:
+            return
+        fr = p.frequencies(float(self._u[1]))
+        for j in range(4):
+            self._values[self._fbp0 + j] = fr[f"bearing{j + 1}.f_ballpass"]
+
+    def _write_outputs(self, t):
+        self._kernel.outputs_into(t, self._y, self.model.P, self._u, self._out, self._f, self._fb)
+
+    # ---- FMI life cycle ----------------------------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._t = float(start_time)
+
+    def enter_initialization_mode(self):
+        pass
+
+    def exit_initialization_mode(self):
+        """Build the model from the parameters set in initialization mode and solve the static
+        equilibrium of the current parameters and inputs: the outputs at the start time are that state.
+        (pythonfmu ignores the return value: a failure is logged and the next do_step refuses.)"""
+        if self._error is not None:
+            self._fail(f"exitInitializationMode: the instance has an error: {self._error}")
+            return
+        hg = self._hg
+        try:
+            try:
+                params = self._current_params()
+            except hg.ParameterError as exc:
+                self._fail(f"{exc}")
+                return
+            solver = hg.SolverSettings(method=self._strings[self._index["solver.method"]],
+                                       h=float(self._values[self._index["solver.h"]]),
+                                       rtol=float(self._values[self._index["solver.rtol"]]),
+                                       atol=float(self._values[self._index["solver.atol"]]),
+                                       hmax=float(self._values[self._index["solver.hmax"]]))
+            n_max = float(self._values[self._index["n_max"]])
+            u = self._u.copy()
+            try:
+                hg.check_inputs(u, n_max)
+            except hg.ParameterError as exc:
+                self._fail(f"input '{exc.name}' = {exc.value!r} is out of range; allowed: {exc.allowed} "
+                           f"(n_max = {n_max:g} rpm)")
+                return
+            if self.model is None or self.model.params != params or self.model.solver != solver:
+                self.model = hg.GearStage(params, solver)
+            self.model.h_next = solver.h
+            self._update_calculated(params)
+            st = self.model.static_equilibrium(u, t=self._t)
+            if not np.all(np.isfinite(st.y)):
+                self._fail("exitInitializationMode: the static equilibrium is not finite")
+                return
+            if st.residual > 1e-3:
+                self.log(escape_log(f"static equilibrium residual {st.residual:.3g} (N or N.m) after "
+                                    f"{st.iterations} iterations"), Fmi2Status.warning)
+            self._y = st.y.copy()
+            self._write_outputs(self._t)
+            self._initialized = True
+        except Exception as exc:           # never escape (fatal)
+            self._fail(f"exitInitializationMode failed: {type(exc).__name__}: {exc}")
+
+    def do_step(self, current_time, step_size):
+        if self._error is not None:
+            return self._fail(f"doStep refused at t = {current_time:.9g} s: {self._error}")
+        if not self._initialized:
+            return self._fail("doStep called before exitInitializationMode succeeded")
+        t_end = current_time + step_size
+        if not (math.isfinite(step_size) and step_size >= 0.0):
+            return self._fail(f"doStep: communication step size {step_size!r} s is not allowed; "
+                              "allowed: finite, >= 0")
+        try:
+            y = self.model.advance(self._y, current_time, t_end, self._u)
+        except self._hg.IntegrationError as exc:
+            return self._fail(f"doStep from t = {current_time:.9g} s by {step_size:.9g} s: {exc}")
+        except Exception as exc:
+            return self._fail(f"doStep failed: {type(exc).__name__}: {exc}")
+        self._y = y
+        self._t = t_end
+        self._write_outputs(t_end)
+        return True
+
+    def terminate(self):
+        pass
+
+    # ---- FMU state: the whole internal state, not only the registered variables ----------------------
+    def _get_fmu_state(self):
+        return {
+            "format": STATE_FORMAT,
+            "values": self._values.tolist(),            # inputs, parameters, outputs, calculated
+            "strings": {str(k): v for k, v in self._strings.items()},
+            "y": None if self._y is None else self._y.tolist(),
+            "t": self._t,
+            "h_next": None if self.model is None else float(self.model.h_next),
+            "initialized": self._initialized,
+            "error": self._error,
+        }
+
+    def _set_fmu_state(self, state):
+        try:
+            if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
+                self._fail("setFMUstate: not a state of this FMU")
+                return
+            values = np.asarray(state["values"], dtype=float)
+            if values.shape != self._values.shape:
+                self._fail("setFMUstate: the state belongs to another variable table")
+                return
+            self._values[:] = values                 # in place: the input/output views stay valid
+            self._strings = {int(k): v for k, v in state["strings"].items()}
+            self._t = float(state["t"])
+            self._initialized = bool(state["initialized"])
+            self._error = state["error"]
+            self._y = None if state["y"] is None else np.array(state["y"], dtype=float)
+            hg = self._hg
+            if self._initialized:
+                params = self._current_params()
+                solver = hg.SolverSettings(method=self._strings[self._index["solver.method"]],
+                                           h=float(self._values[self._index["solver.h"]]),
+                                           rtol=float(self._values[self._index["solver.rtol"]]),
+                                           atol=float(self._values[self._index["solver.atol"]]),
+                                           hmax=float(self._values[self._index["solver.hmax"]]))
+                if self.model is None or self.model.params != params or self.model.solver != solver:
+                    self.model = hg.GearStage(params, solver)
+                self._update_calculated(params)
+            if self.model is not None and state["h_next"] is not None:
+                self.model.h_next = float(state["h_next"])
+        except Exception as exc:
+            self._fail(f"setFMUstate failed: {type(exc).__name__}: {exc}")
+
+    # the state object is the dict above; JSON keeps floats exact (repr round-trips) and NaN
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        return json.dumps(state, allow_nan=True, separators=(",", ":")).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes):
+        return json.loads(bytes(data).decode("utf-8"))

@@ -1,0 +1,303 @@
+"""Run the built gear stage FMU through fmpy (a host, not the physics: nothing here is imported by the
+model or the FMU).
+
+    >>> from hgrbs.fmu_host import simulate, start_values
+    >>> res = simulate(stop=0.1, step=1e-4, start_values=start_values(sets={"n_in": 700}))
+    >>> res["mesh.F"]                     # a hgrbs.results.Result, as GearStage.simulate returns
+
+``GearStageInstance`` drives one FMU2Slave instance step by step (logs captured, state get/set), for
+tests and benchmarks.
+"""
+from __future__ import annotations
+
+import ctypes
+import importlib.util
+import math
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Callable, Mapping
+
+import numpy as np
+
+from .dofs import INPUT_NAMES, OUTPUT_NAMES
+from .params import ParameterError, Parameters
+
+ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_FMU = ROOT / "build" / "HelicalGearStage.fmu"
+
+
+class FMUHostError(RuntimeError):
+    """The FMU refused a call (fmi2Discard/fmi2Error/fmi2Fatal); carries the FMU's log messages."""
+
+    def __init__(self, message: str, log: list | None = None):
+        self.log = list(log or [])
+        detail = "".join(f"\n  [{lvl}] {msg}" for lvl, msg in self.log if lvl in ("error", "discard", "fatal"))
+        super().__init__(message + detail)
+
+
+# ---- the FMU file ----------------------------------------------------------------------------------
+def build(build_dir: Path | None = None) -> Path:
+    """Build build/HelicalGearStage.fmu with the project's build_fmu.py (the one recipe)."""
+    spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu", ROOT / "build_fmu.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return Path(mod.build_gear_stage(Path(build_dir) if build_dir else ROOT / "build"))
+
+
+def ensure_fmu(path: Path | str | None = None) -> Path:
+    """The FMU at ``path`` (default build/HelicalGearStage.fmu); the default one is built if missing."""
+    p = Path(path) if path is not None else DEFAULT_FMU
+    if not p.exists():
+        if path is not None and p.resolve() != DEFAULT_FMU.resolve():
+            raise FileNotFoundError(f"FMU not found: {p}")
+        p = build(p.parent)
+    return p
+
+
+def variables(fmu: Path | str) -> dict:
+    """{name: fmpy ScalarVariable} of the FMU's model description."""
+    from fmpy import read_model_description
+    return {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+
+
+# ---- start values ------------------------------------------------------------------------------------
+def parse_set(items: list[str] | None, fmu_vars: Mapping | None = None) -> dict:
+    """``["n_in=700", "solver.method=DP5"]`` -> {name: typed value}; names are checked against the FMU."""
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"--set {item!r}: expected NAME=VALUE")
+        name, raw = (s.strip() for s in item.split("=", 1))
+        kind = None
+        if fmu_vars is not None:
+            if name not in fmu_vars:
+                raise ParameterError(name, raw, "a variable of the FMU (inputs and parameters)",
+                                     reason="not a variable of the FMU")
+            kind = fmu_vars[name].type
+        if kind == "String":
+            out[name] = raw
+        elif kind == "Integer":
+            try:
+                x = float(raw)
+            except ValueError:
+                raise ParameterError(name, raw, "an integer", reason="not a number") from None
+            if x != int(x):
+                raise ParameterError(name, raw, "an integer", reason="not an integer")
+            out[name] = int(x)
+        else:
+            try:
+                out[name] = float(raw)
+            except ValueError:
+                if kind is None:
+                    out[name] = raw
+                else:
+                    raise ParameterError(name, raw, "a number", reason="not a number") from None
+    return out
+
+
+def start_values(params: Parameters | None = None, ssv: Path | str | None = None,
+                 sets: Mapping | None = None, fmu: Path | str | None = None) -> dict:
+    """Start values for the FMU: the parameters that differ from the defaults, then an SSV file's
+    values (converted to the FMU's units), then ``sets``.  Names are checked against the FMU's
+    variables when ``fmu`` is given."""
+    from .params import SPEC, read_ssv
+    out: dict = {}
+    if params is not None:
+        out.update({k: v for k, v in params.items() if v != SPEC[k].default})
+    fmu_vars = variables(fmu) if fmu is not None else None
+    if ssv is not None:
+        units = ({n: v.unit for n, v in fmu_vars.items() if v.unit} if fmu_vars is not None
+                 else {s.name: s.unit for s in SPEC.values()})
+        for name, (value, _unit) in read_ssv(ssv, expected_units=units).items():
+            if fmu_vars is not None and name not in fmu_vars:
+                raise ParameterError(name, value, "a variable of the FMU",
+                                     reason=f"not a variable of the FMU (in {Path(ssv).name})")
+            if fmu_vars is not None and fmu_vars[name].type == "Integer":
+                value = int(value)
+            out[name] = value
+    for k, v in (sets or {}).items():
+        out[k] = v
+    if fmu_vars is not None:
+        for k in out:
+            if k not in fmu_vars:
+                raise ParameterError(k, out[k], "a variable of the FMU", reason="not a variable of the FMU")
+    return out
+
+
+def parameters_of(values: Mapping) -> tuple[Parameters, np.ndarray]:
+    """Parameters and input vector the start values describe (for the Result and the spectral lines)."""
+    from .params import SPEC
+    p = Parameters({k: v for k, v in values.items() if k in SPEC and SPEC[k].causality == "parameter"})
+    u = np.array([float(values.get(n, p[n])) for n in INPUT_NAMES])
+    return p, u
+
+
+# ---- simulate_fmu ------------------------------------------------------------------------------------
+def simulate(fmu: Path | str | None = None, stop: float = 2.0, step: float = 1e-4, start: float = 0.0,
+             start_values: Mapping | None = None, output: list[str] | None = None,
+             progress: bool | None = None, logger: Callable | None = None):
+    """Run the FMU with fmpy ``simulate_fmu`` (communication step = output interval = ``step``) and
+    return a :class:`hgrbs.results.Result`.  ``progress``: a tqdm bar (default: on for runs of more
+    than 2000 steps).  Raises FMUHostError with the FMU's log messages when a call is refused."""
+    from fmpy import simulate_fmu
+    from fmpy.fmi1 import FMICallException
+
+    from .results import Result
+
+    fmu = ensure_fmu(fmu)
+    sv = dict(start_values or {})
+    names = list(output or OUTPUT_NAMES)
+    n_steps = int(round((stop - start) / step))
+    show = progress if progress is not None else n_steps > 2000
+    bar = None
+    messages: list[tuple[str, str]] = []
+    levels = ["ok", "warning", "discard", "error", "fatal", "pending"]
+
+    def log(env, instance, status, category, message):
+        lvl = levels[status] if 0 <= status < len(levels) else str(status)
+        text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+        messages.append((lvl, text))
+        if logger is not None:
+            logger(lvl, text)
+
+    step_finished = None
+    if show:
+        from tqdm import tqdm
+        bar = tqdm(total=n_steps, unit="step", desc="simulate", mininterval=0.5)
+
+        def step_finished(time, recorder):
+            k = int(round((time - start) / step))
+            bar.update(k - bar.n)
+            return True
+    try:
+        r = simulate_fmu(str(fmu), start_time=start, stop_time=stop, output_interval=step,
+                         start_values=sv, output=names, step_finished=step_finished, logger=log)
+    except FMICallException as exc:
+        raise FMUHostError(f"{fmu.name}: {exc}", messages) from None
+    finally:
+        if bar is not None:
+            bar.close()
+    data = np.column_stack([r[n] for n in names])
+    try:
+        params, u = parameters_of(sv)
+    except ParameterError:
+        params, u = None, None
+    return Result(np.asarray(r["time"], dtype=float), data, tuple(names), params, u)
+
+
+# ---- one instance, step by step ------------------------------------------------------------------------
+class GearStageInstance:
+    """One FMU2Slave instance of the FMU with its log captured: ``with GearStageInstance(fmu) as g:
+    g.initialize(start_values); g.step(1e-4); g.outputs()``.  FMI calls that fail raise
+    fmpy's FMICallException (its ``status`` is the FMI status); ``self.log`` holds the messages."""
+
+    LEVELS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+
+    def __init__(self, fmu: Path | str, instance_name: str = "gear_stage", unzip_dir: Path | str | None = None):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+        from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+        from fmpy.fmi2 import calloc, free
+        from fmpy.logging import addLoggerProxy
+
+        self.fmu = Path(fmu)
+        self.md = read_model_description(str(self.fmu))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.vr = {n: v.valueReference for n, v in self.vars.items()}
+        self._own_dir = unzip_dir is None
+        self.unzip_dir = extract(str(self.fmu), unzipdir=None if unzip_dir is None else str(unzip_dir))
+        self.log: list[tuple[str, str]] = []
+
+        def _log(env, instance, status, category, message):
+            lvl = self.LEVELS[status] if 0 <= status < len(self.LEVELS) else str(status)
+            self.log.append((lvl, message.decode("utf-8", "replace")))
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(_log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(ctypes.byref(cb))      # fmpy's C proxy formats the printf-style message
+        self._callbacks = cb
+        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip_dir,
+                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance_name)
+        self.slave.instantiate(callbacks=cb, loggingOn=True)
+        self.out_vrs = [self.vr[n] for n in OUTPUT_NAMES]
+        self.t = 0.0
+        self._freed = False
+
+    # values
+    def set(self, values: Mapping) -> None:
+        for name, value in values.items():
+            v = self.vars[name]
+            if v.type == "Real":
+                self.slave.setReal([v.valueReference], [float(value)])
+            elif v.type == "Integer":
+                self.slave.setInteger([v.valueReference], [int(value)])
+            elif v.type == "String":
+                self.slave.setString([v.valueReference], [str(value)])
+            else:
+                self.slave.setBoolean([v.valueReference], [bool(value)])
+
+    def get(self, name: str):
+        v = self.vars[name]
+        if v.type == "Real":
+            return self.slave.getReal([v.valueReference])[0]
+        if v.type == "Integer":
+            return self.slave.getInteger([v.valueReference])[0]
+        if v.type == "String":
+            return self.slave.getString([v.valueReference])[0].decode()
+        return self.slave.getBoolean([v.valueReference])[0]
+
+    def outputs(self) -> np.ndarray:
+        return np.array(self.slave.getReal(self.out_vrs))
+
+    # life cycle
+    def initialize(self, values: Mapping | None = None, start_time: float = 0.0) -> None:
+        self.t = start_time
+        self.set(values or {})
+        self.slave.setupExperiment(startTime=start_time)
+        self.slave.enterInitializationMode()
+        self.slave.exitInitializationMode()
+
+    def step(self, h: float) -> int:
+        """One doStep of size h from the current time; returns the FMI status (raises above warning)."""
+        status = self.slave.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
+        self.t = self.t + h
+        return status
+
+    def run(self, stop: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Steps of dt on the grid t0 + k dt up to ``stop``; returns (times, outputs) incl. the start."""
+        t0 = self.t
+        n = int(round((stop - t0) / dt))
+        out = np.empty((n + 1, len(OUTPUT_NAMES)))
+        out[0] = self.outputs()
+        times = t0 + dt * np.arange(n + 1)
+        for k in range(n):
+            self.slave.doStep(currentCommunicationPoint=times[k], communicationStepSize=times[k + 1] - times[k])
+            out[k + 1] = self.outputs()
+        self.t = float(times[-1])
+        return times, out
+
+    def errors(self) -> list[str]:
+        return [m for lvl, m in self.log if lvl in ("error", "fatal", "discard")]
+
+    def free(self) -> None:
+        if self._freed:
+            return
+        self._freed = True
+        try:
+            self.slave.terminate()
+        except Exception:
+            pass
+        try:
+            self.slave.freeInstance()
+        finally:
+            if self._own_dir:
+                shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.free()

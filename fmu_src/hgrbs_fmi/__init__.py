@@ -1,0 +1,43 @@
+"""hgrbs_fmi: the FMI layer shared by this project's pythonfmu slaves.
+
+- ``Var`` (variables.py): the module-level metadata table every slave script declares as ``VARIABLES``;
+- ``register_all(slave, VARIABLES, getter, setter)``: the one registration loop a slave's ``__init__`` runs;
+- ``build.build_fmu(script, dest, project_files, requirements, experiment)``: pythonfmu's builder plus the
+  modelDescription.xml post-processing pythonfmu 0.7 lacks (units, ranges, descriptions, InitialUnknowns).
+
+Only ``register_all`` needs pythonfmu, and imports it when called.
+"""
+from __future__ import annotations
+
+from .variables import Var
+
+__all__ = ["Var", "register_all", "escape_log"]
+
+
+def escape_log(msg: str) -> str:
+    """FMI hosts pass log messages to printf-style loggers: a bare '%' would be read as a conversion."""
+    return str(msg).replace("%", "%%")
+
+
+def register_all(slave, variables, getter=None, setter=None) -> dict[str, int]:
+    """Register every ``Var`` of ``variables`` on the pythonfmu ``slave`` in table order; returns
+    ``{name: value_reference}``.  ``getter(i, var)``/``setter(i, var)`` return the callables for row i
+    (default: attributes of the slave named like the variable, as pythonfmu does)."""
+    from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Variability
+    from pythonfmu.variables import Boolean, Integer, Real, String
+
+    kinds = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+    refs = {}
+    for i, v in enumerate(variables):
+        kw = dict(causality=getattr(Fmi2Causality, v.causality), variability=getattr(Fmi2Variability, v.variability),
+                  description=v.description or None)
+        if v.initial is not None:
+            kw["initial"] = getattr(Fmi2Initial, v.initial)
+        if getter is not None:
+            kw["getter"] = getter(i, v)
+        if setter is not None and v.causality in ("parameter", "input"):
+            kw["setter"] = setter(i, v)
+        var = kinds[v.type](v.name, start=v.start, **kw)
+        slave.register_variable(var, nested=False)
+        refs[v.name] = var.value_reference
+    return refs

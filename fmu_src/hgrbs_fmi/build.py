@@ -1,0 +1,204 @@
+"""Build a pythonfmu FMU and finish its modelDescription.xml from the slave's ``VARIABLES`` table.
+
+pythonfmu 0.7 writes no units, ranges or InitialUnknowns, and leaves canGetAndSetFMUstate false.  Here
+its builder makes the archive, then the model description is rewritten with lxml (UnitDefinitions from
+``hgrbs.units``, a ``unit`` on every Real, min/max, descriptions, ``initial``, exact start values,
+DefaultExperiment, ModelStructure/InitialUnknowns, the state capability flags) and the archive is
+re-zipped (a zip member cannot be replaced in place), so that ``fmpy validate`` is clean.
+
+    >>> from hgrbs_fmi.build import build_fmu
+    >>> build_fmu(Path("fmu_src/HelicalGearStage.py"), Path("build"), [Path("fmu_src/hgrbs")],
+    ...           ["numpy", "scipy", "numba"], {"startTime": 0.0, "stopTime": 2.0, "stepSize": 1e-4})
+"""
+from __future__ import annotations
+
+import importlib.util
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+from .variables import Var
+
+FMI_ORDER = ("ModelExchange", "CoSimulation", "UnitDefinitions", "TypeDefinitions", "LogCategories",
+             "DefaultExperiment", "VendorAnnotations", "ModelVariables", "ModelStructure")
+_EXPERIMENT_KEYS = {"startTime": "startTime", "start_time": "startTime", "start": "startTime",
+                    "stopTime": "stopTime", "stop_time": "stopTime", "stop": "stopTime",
+                    "stepSize": "stepSize", "step_size": "stepSize", "step": "stepSize",
+                    "tolerance": "tolerance"}
+
+
+class BuildError(RuntimeError):
+    pass
+
+
+def load_variables(script: Path) -> list[Var]:
+    """Import the slave script from its path under a private module name (so the slave's own module
+    name stays free for the FMU runtime) and return its ``VARIABLES`` table."""
+    script = Path(script).resolve()
+    name = f"_hgrbs_fmi_meta_{script.stem}"
+    spec = importlib.util.spec_from_file_location(name, script)
+    mod = importlib.util.module_from_spec(spec)
+    sys.path.insert(0, str(script.parent))
+    try:
+        spec.loader.exec_module(mod)
+        table = list(mod.VARIABLES)
+    finally:
+        sys.path.remove(str(script.parent))
+    bad = [v for v in table if not isinstance(v, Var)]
+    if bad:
+        raise BuildError(f"{script.name}: VARIABLES rows must be hgrbs_fmi.Var, got {type(bad[0]).__name__}")
+    names = [v.name for v in table]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise BuildError(f"{script.name}: duplicate variable names {sorted(dup)}")
+    return table
+
+
+def build_fmu(script: Path, dest: Path, project_files: list[Path] = [], requirements: list[str] = [],
+              experiment: dict | None = None) -> Path:
+    """Build the FMU of slave ``script`` into ``dest`` (a folder, or a path ending in .fmu); returns
+    the path of the .fmu.  ``project_files`` (files or folders) and a ``requirements.txt`` listing
+    ``requirements`` go into the FMU's resources."""
+    from pythonfmu.builder import FmuBuilder
+
+    script = Path(script).resolve()
+    table = load_variables(script)
+    dest = Path(dest)
+    with tempfile.TemporaryDirectory(prefix="hgrbs_fmi_build_") as tmp:
+        tmp = Path(tmp)
+        files = [Path(p).resolve() for p in project_files]
+        if requirements:
+            req = tmp / "req" / "requirements.txt"
+            req.parent.mkdir()
+            req.write_text("".join(f"{r}\n" for r in requirements), encoding="utf-8")
+            files.append(req)
+        raw = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=files,
+                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        raw = Path(raw)
+        with zipfile.ZipFile(raw) as z:
+            md = z.read("modelDescription.xml")
+        md = finish_model_description(md, table, experiment)
+        out = dest if dest.suffix == ".fmu" else dest / raw.name
+        out.parent.mkdir(parents=True, exist_ok=True)
+        part = out.with_name(out.name + ".part")
+        with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zout:
+            for item in zin.infolist():
+                if item.filename == "modelDescription.xml":
+                    zout.writestr("modelDescription.xml", md)
+                elif "__pycache__" in Path(item.filename).parts:
+                    continue
+                else:
+                    zout.writestr(item, zin.read(item.filename))
+        part.replace(out)     # atomic: a reader never sees a half-written FMU
+    return out
+
+
+def _fmt(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)       # shortest string that round-trips (pythonfmu writes %.16g, which may not)
+    return str(v)
+
+
+def finish_model_description(xml: bytes, table: list[Var], experiment: dict | None) -> bytes:
+    """Rewrite pythonfmu's modelDescription.xml from the ``VARIABLES`` table (see module docstring)."""
+    from lxml import etree
+
+    from hgrbs.units import UNITS, base_attributes
+
+    root = etree.fromstring(xml, etree.XMLParser(remove_blank_text=True))
+    by_name = {v.name: v for v in table}
+    mv = root.find("ModelVariables")
+    svs = list(mv)
+    seen = [sv.get("name") for sv in svs]
+    missing = [n for n in by_name if n not in seen]
+    extra = [n for n in seen if n not in by_name]
+    if missing or extra:
+        raise BuildError(f"slave registered variables differ from VARIABLES: missing {missing}, extra {extra}")
+
+    cs = root.find("CoSimulation")
+    cs.set("canGetAndSetFMUstate", "true")
+    cs.set("canSerializeFMUstate", "true")
+
+    used_units: list[str] = []
+    for sv in svs:
+        v = by_name[sv.get("name")]
+        sv.set("description", v.description or v.name)
+        if v.causality == "input":
+            sv.attrib.pop("initial", None)       # FMI 2.0: inputs carry no initial attribute
+        elif v.initial is not None:
+            sv.set("initial", v.initial)
+        tel = sv[0]
+        if tel.tag != v.type:
+            raise BuildError(f"variable {v.name}: registered as {tel.tag}, VARIABLES says {v.type}")
+        if v.type == "Real":
+            if v.unit is None:
+                raise BuildError(f"variable {v.name}: every Real needs a unit")
+            if v.unit not in UNITS:
+                raise BuildError(f"variable {v.name}: unit {v.unit!r} is not in hgrbs.units.UNITS")
+            tel.set("unit", v.unit)
+            if v.unit not in used_units:
+                used_units.append(v.unit)
+        if v.has_range:
+            if v.min is not None and v.min > float("-inf"):
+                tel.set("min", _fmt(float(v.min) if v.type == "Real" else int(v.min)))
+            if v.max is not None and v.max < float("inf"):
+                tel.set("max", _fmt(float(v.max) if v.type == "Real" else int(v.max)))
+        if v.needs_start:
+            start = v.start
+            if v.type == "Real":
+                start = float(start)
+            elif v.type == "Integer":
+                start = int(start)
+            tel.set("start", _fmt(start))
+        else:
+            tel.attrib.pop("start", None)
+
+    def place(tag: str):
+        """Element ``tag`` directly under the root at its schema position (created if absent)."""
+        el = root.find(tag)
+        if el is None:
+            el = etree.Element(tag)
+            rank = FMI_ORDER.index(tag)
+            after = [c for c in root if c.tag in FMI_ORDER and FMI_ORDER.index(c.tag) < rank]
+            if after:
+                after[-1].addnext(el)
+            else:
+                root.insert(0, el)
+        return el
+
+    ud = place("UnitDefinitions")
+    ud.clear()
+    for u in used_units:
+        ue = etree.SubElement(ud, "Unit", name=u)
+        attrs = base_attributes(u)
+        if attrs is not None:   # N/m1.5: half-integer exponent, declared by name only
+            etree.SubElement(ue, "BaseUnit", **attrs)
+
+    if experiment:
+        de = place("DefaultExperiment")
+        de.attrib.clear()
+        for k, val in experiment.items():
+            if k not in _EXPERIMENT_KEYS:
+                raise BuildError(f"experiment key {k!r} is not one of {sorted(set(_EXPERIMENT_KEYS))}")
+            de.set(_EXPERIMENT_KEYS[k], _fmt(float(val)))
+
+    ms = root.find("ModelStructure")
+    for child in list(ms):
+        ms.remove(child)
+    idx = {sv.get("name"): i + 1 for i, sv in enumerate(svs)}
+    outs = [v for v in table if v.causality == "output"]
+    if outs:
+        oe = etree.SubElement(ms, "Outputs")
+        for v in outs:
+            etree.SubElement(oe, "Unknown", index=str(idx[v.name]))
+    init = [v for v in table if (v.causality == "output" and v.initial in ("approx", "calculated"))
+            or v.causality == "calculatedParameter"]
+    if init:
+        ie = etree.SubElement(ms, "InitialUnknowns")
+        for v in sorted(init, key=lambda v: idx[v.name]):
+            etree.SubElement(ie, "Unknown", index=str(idx[v.name]))
+    return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
