@@ -66,6 +66,25 @@ class Modes:
     M: np.ndarray
     C: np.ndarray
 
+    def damped(self) -> tuple[np.ndarray, np.ndarray]:
+        """Damped natural frequencies [Hz] and damping ratios of the state-space eigenproblem of
+        (M, C, K_sym), one per undamped mode (matched by frequency), in the order of ``frequencies``."""
+        n = self.M.shape[0]
+        Minv = np.linalg.inv(self.M)
+        Ks = 0.5 * (self.K + self.K.T)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ Ks, -Minv @ self.C]])
+        lam = np.linalg.eigvals(A)
+        lam = lam[lam.imag > 0.0]
+        fd = np.zeros(n)
+        zeta = np.zeros(n)
+        for k, f in enumerate(self.frequencies):
+            if f < 1e-3:          # rigid-body mode: no oscillation
+                continue
+            i = int(np.argmin(np.abs(np.abs(lam) - 2 * math.pi * f)))
+            fd[k] = lam[i].imag / (2 * math.pi)
+            zeta[k] = -lam[i].real / abs(lam[i])
+        return fd, zeta
+
     def dominant_dofs(self, k: int, n: int = 3) -> list[str]:
         s = np.abs(self.shapes[:, k] * np.sqrt(np.diag(self.M)))
         return [DOF_NAMES[i] for i in np.argsort(s)[::-1][:n]]
