@@ -74,8 +74,17 @@ def build_fmu(script: Path, dest: Path, project_files: list[Path] = [], requirem
             req.parent.mkdir()
             req.write_text("".join(f"{r}\n" for r in requirements), encoding="utf-8")
             files.append(req)
-        raw = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=files,
-                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        # pythonfmu's builder imports the script by its module name and puts its folder on sys.path;
+        # undo both, so a later load of the built FMU in this process imports the packaged copy
+        had_module = script.stem in sys.modules
+        path_before = list(sys.path)
+        try:
+            raw = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=files,
+                                       canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        finally:
+            sys.path[:] = path_before
+            if not had_module:
+                sys.modules.pop(script.stem, None)
         raw = Path(raw)
         with zipfile.ZipFile(raw) as z:
             md = z.read("modelDescription.xml")

@@ -1,0 +1,271 @@
+"""Tier 2: the pythonfmu slave class in-process, without building an FMU.
+
+The slave is instantiated directly (pythonfmu allows it: ``HelicalGearStage(instance_name=..., resources=...)``)
+and driven through the methods the C wrapper calls (set_real, exit_initialization_mode, do_step, get_real,
+_get_fmu_state, ...).  Its errors are read from the log queue the wrapper forwards to the host.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pythonfmu", reason="pythonfmu is not installed: the FMU slave cannot be loaded")
+
+from pythonfmu.enums import Fmi2Status  # noqa: E402
+from pythonfmu.fmi2slave import Fmi2Slave  # noqa: E402
+
+import hgrbs  # noqa: E402
+from hgrbs import GearStage, OUTPUT_NAMES, SPECS  # noqa: E402
+from hgrbs.model import SolverSettings  # noqa: E402
+
+FMU_SRC = Path(__file__).resolve().parents[1] / "fmu_src"
+
+import HelicalGearStage as slave_module  # noqa: E402  (fmu_src is on sys.path via the editable install)
+
+Slave = slave_module.HelicalGearStage
+H_COMM = 1e-4
+
+
+def new_slave(values=None, name="gs", start_time=0.0, init=True):
+    s = Slave(instance_name=name, resources=str(FMU_SRC))
+    vr = {v.name: v.value_reference for v in s.vars.values()}
+    for k, val in (values or {}).items():
+        kind = s._table[vr[k]].type
+        {"Real": s.set_real, "Integer": s.set_integer, "String": s.set_string}[kind]([vr[k]], [val])
+    if init:
+        s.setup_experiment(start_time)
+        s.enter_initialization_mode()
+        s.exit_initialization_mode()
+    return s
+
+
+def vr_of(s, name):
+    return next(v.value_reference for v in s.vars.values() if v.name == name)
+
+
+def out_vrs(s):
+    return [vr_of(s, n) for n in OUTPUT_NAMES]
+
+
+def run(s, n, h=H_COMM, t0=0.0):
+    """n steps of h on the grid t0 + k h; returns the outputs at every point including the start."""
+    vrs = out_vrs(s)
+    times = t0 + h * np.arange(n + 1)
+    out = [s.get_real(vrs)]
+    for k in range(n):
+        assert s.do_step(times[k], times[k + 1] - times[k]) is True, errors(s)
+        out.append(s.get_real(vrs))
+    return times, np.array(out)
+
+
+def errors(s):
+    return [m.msg for m in s.log_queue if m.status >= Fmi2Status.discard]
+
+
+# ---- the variable table ---------------------------------------------------------------------------
+def test_table_has_every_parameter_with_its_start_value_and_unit():
+    table = {v.name: v for v in slave_module.VARIABLES}
+    for spec in SPECS:
+        v = table[spec.name]
+        assert v.start == spec.default, spec.name
+        assert v.type == spec.kind, spec.name
+        if v.type == "Real":
+            assert v.unit == spec.unit, spec.name
+        assert v.causality == spec.causality, spec.name
+    for name in OUTPUT_NAMES:
+        assert table[name].causality == "output"
+    for name in ("solver.method", "solver.h", "solver.rtol", "solver.atol", "n_max"):
+        assert table[name].causality == "parameter"
+    assert all(v.unit for v in table.values() if v.type == "Real")
+    assert all(v.description for v in table.values())
+
+
+def test_registered_value_references_follow_the_table():
+    s = new_slave(init=False)
+    assert [v.name for v in s.vars.values()] == [v.name for v in slave_module.VARIABLES]
+    assert [v.value_reference for v in s.vars.values()] == list(range(len(slave_module.VARIABLES)))
+
+
+# ---- initialisation and stepping equal the library ----------------------------------------------------
+def test_outputs_at_start_are_the_static_equilibrium(ref_model, ref_static):
+    s = new_slave()
+    got = np.array(s.get_real(out_vrs(s)))
+    want = ref_model.outputs(0.0, ref_static.y, ref_model.inputs())
+    np.testing.assert_array_equal(got, want)
+    assert errors(s) == []
+
+
+def test_do_step_equals_library_run():
+    n_in = 700.0
+    s = new_slave({"n_in": n_in, "gear1.m": 420.0})
+    times, out = run(s, 100)
+    model = GearStage(hgrbs.Parameters({"gear1.m": 420.0}))
+    ref = model.simulate(times[-1], H_COMM, u=model.inputs(n_in=n_in))
+    scale = np.ptp(ref.data, axis=0) + 1e-300
+    assert np.max(np.abs(out - ref.data) / scale) < 1e-9
+
+
+def test_vectorised_getter_equals_pythonfmu_default():
+    s = new_slave()
+    run(s, 5)
+    vrs = [v.value_reference for v in s.vars.values() if s._table[v.value_reference].type == "Real"]
+    assert s.get_real(vrs) == Fmi2Slave.get_real(s, vrs)
+    assert isinstance(s.get_real(vrs), list)       # the C wrapper reads the result with PyList_GetItem
+
+
+def test_calculated_parameters():
+    s = new_slave({"gear1.teeth": 90})
+    p = hgrbs.Parameters({"gear1.teeth": 90})
+    assert s.get_real([vr_of(s, "gear1.r_b")])[0] == pytest.approx(p.base_radius(1), rel=1e-15)
+    assert s.get_real([vr_of(s, "bearing3.f_ballpass")])[0] == pytest.approx(
+        p.frequencies()["bearing3.f_ballpass"], rel=1e-15)
+
+
+def test_inputs_between_steps_take_effect_on_the_next_step_phase_continuously():
+    """A speed change at t1 continues the integrated phase: identical to the library advancing the same
+    state with the new input."""
+    s = new_slave()
+    run(s, 20)
+    t1 = 20 * H_COMM
+    y1 = s._y.copy()
+    s.set_real([vr_of(s, "n_in")], [650.0])
+    s.do_step(t1, H_COMM)
+    model = GearStage()
+    y2 = model.advance(y1, t1, t1 + H_COMM, model.inputs(n_in=650.0))
+    np.testing.assert_array_equal(s._y, y2)
+    assert s._y[hgrbs.dofs.PHI] > y1[hgrbs.dofs.PHI]      # phase continues from where it was
+
+
+@pytest.mark.parametrize("method", ["RK4", "DP5"])
+def test_state_round_trip_continues_bit_for_bit(method):
+    s = new_slave({"solver.method": method})
+    run(s, 20)
+    state = s._get_fmu_state()
+    blob = Slave._fmu_state_to_bytes(state)
+    t1 = 20 * H_COMM
+    _, first = run(s, 30, t0=t1)
+    s._set_fmu_state(state)
+    _, again = run(s, 30, t0=t1)
+    np.testing.assert_array_equal(first, again)
+    # a serialised state restored into another instance (with other parameters set) continues the same
+    other = new_slave({"gear1.m": 300.0, "solver.method": "RK4"})
+    run(other, 3)
+    other._set_fmu_state(Slave._fmu_state_from_bytes(blob))
+    _, restored = run(other, 30, t0=t1)
+    np.testing.assert_array_equal(first, restored)
+    assert other.model.solver.method == method
+
+
+def test_two_instances_are_independent():
+    a, b = new_slave(name="a"), new_slave({"n_in": 800.0, "T_in": 20000.0}, name="b")
+    vrs = out_vrs(a)
+    outa, outb = [], []
+    times = H_COMM * np.arange(31)            # the grid run() uses: bitwise comparable
+    for k in range(30):
+        t, h = times[k], times[k + 1] - times[k]
+        assert a.do_step(t, h) and b.do_step(t, h)
+        outa.append(a.get_real(vrs))
+        outb.append(b.get_real(vrs))
+    _, alone_a = run(new_slave(name="a2"), 30)
+    _, alone_b = run(new_slave({"n_in": 800.0, "T_in": 20000.0}, name="b2"), 30)
+    np.testing.assert_array_equal(np.array(outa), alone_a[1:])
+    np.testing.assert_array_equal(np.array(outb), alone_b[1:])
+
+
+def test_rk4_results_do_not_depend_on_the_communication_step():
+    _, fine = run(new_slave(), 100, h=1e-4)
+    _, coarse = run(new_slave(), 20, h=5e-4)
+    common = fine[::5]
+    scale = np.ptp(fine, axis=0) + 1e-300
+    assert np.max(np.abs(common - coarse) / scale) < 1e-6
+
+
+# ---- errors: logged, refused, never raised --------------------------------------------------------------
+BAD = [
+    ("T_in", math.nan, ["T_in", "nan", "finite"]),
+    ("T_in", math.inf, ["T_in", "inf", "finite"]),
+    ("n_in", -1.0, ["n_in", "-1.0", "[0, 3000]"]),
+    ("n_in", 3500.0, ["n_in", "3500.0", "[0, 3000]"]),
+    ("rho_1", 2e-3, ["rho_1", "0.002", "[0, 0.001]"]),
+    ("rho_2", -1e-6, ["rho_2", "-1e-06", "[0, 0.001]"]),
+    ("gear1.m", 0.0, ["gear1.m", "0.0", "(0, inf)"]),
+    ("bearing2.f_i", 0.4, ["bearing2.f_i", "0.4", "(0.5, 1]"]),
+    ("bearing1.N_b", 40, ["bearing1.N_b", "40", "[3, 16]"]),
+    ("solver.h", 0.0, ["solver.h", "0.0", "(0, 0.001]"]),
+    ("solver.method", "RK45", ["solver.method", "RK45", "RK4, DP5"]),
+]
+
+
+@pytest.mark.parametrize("name,value,words", BAD, ids=[f"{b[0]}={b[1]}" for b in BAD])
+def test_bad_value_is_logged_and_refuses_the_step(name, value, words):
+    s = new_slave({name: value})             # set before initialisation: never raises
+    assert s.do_step(0.0, H_COMM) is False
+    errs = errors(s)
+    assert errs, "no error was logged"
+    assert all(w in errs[0] for w in words), errs[0]
+    assert all(np.isfinite(s.get_real(out_vrs(s)[:1])))
+    # a new instance works afterwards
+    ok = new_slave(name="fresh")
+    assert ok.do_step(0.0, H_COMM) is True and errors(ok) == []
+
+
+def test_bad_input_during_the_run_is_refused():
+    s = new_slave()
+    run(s, 5)
+    last = s.get_real(out_vrs(s))
+    s.set_real([vr_of(s, "T_in")], [math.nan])
+    assert s.do_step(5 * H_COMM, H_COMM) is False
+    assert "T_in" in errors(s)[0]
+    assert s.get_real(out_vrs(s)) == last        # outputs keep the last good state, never NaN
+
+
+def test_n_in_is_checked_against_n_max():
+    s = new_slave({"n_max": 4000.0, "n_in": 3500.0})
+    assert s.do_step(0.0, H_COMM) is True, errors(s)
+    s = new_slave({"n_in": 1200.0, "n_max": 1000.0})       # n_max lowered after n_in: checked at init
+    assert s.do_step(0.0, H_COMM) is False
+    assert "n_in" in errors(s)[0] and "1000" in errors(s)[0]
+
+
+def test_parameter_change_after_initialisation_is_refused():
+    s = new_slave()
+    s.set_real([vr_of(s, "gear1.m")], [300.0])
+    assert s.do_step(0.0, H_COMM) is False
+    assert "gear1.m" in errors(s)[0] and "exitInitializationMode" in errors(s)[0]
+
+
+def test_state_that_stops_being_finite_is_an_error_not_nan():
+    # RK4 above its stability limit (9.4e-5 s for the reference system) diverges
+    s = new_slave({"solver.h": 1e-3})
+    vrs = out_vrs(s)
+    ok = True
+    for k in range(200):
+        ok = s.do_step(k * 1e-3, 1e-3)
+        if not ok:
+            break
+    assert ok is False, "the unstable run did not fail"
+    assert "finite" in errors(s)[0]
+    assert np.all(np.isfinite(s.get_real(vrs)))
+    assert s.do_step((k + 1) * 1e-3, 1e-3) is False       # sticky until reset / state restore
+
+
+def test_log_messages_escape_percent():
+    s = new_slave({"solver.method": "50%d"})
+    msgs = [m.msg for m in s.log_queue if m.status >= Fmi2Status.error]
+    assert msgs and "50%%d" in msgs[0] and "50%d" not in msgs[0].replace("%%", "")
+
+
+def test_cross_parameter_rule_is_reported_at_initialisation():
+    s = new_slave({"bearing1.d_m": 0.03})     # smaller than the ball diameter 0.033338 m
+    assert s.do_step(0.0, H_COMM) is False
+    assert "bearing1.d_m" in errors(s)[0]
+
+
+def test_solver_settings_reach_the_model():
+    s = new_slave({"solver.method": "DP5", "solver.rtol": 1e-7, "solver.atol": 1e-10})
+    assert s.model.solver == SolverSettings(method="DP5", rtol=1e-7, atol=1e-10)
+    run(s, 5)
+    assert s.model.h_next != s.model.solver.h    # DP5 adapted its step: the memory the state saves
