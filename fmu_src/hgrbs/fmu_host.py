@@ -264,7 +264,7 @@ class GearStageInstance:
         """One doStep of size h from the current time; returns the FMI status (raises above warning)."""
         status = self.slave.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
         self.t = self.t + h
-        return status
+        return 0 if status is None else int(status)     # fmpy returns None for fmi2OK
 
     def run(self, stop: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Steps of dt on the grid t0 + k dt up to ``stop``; returns (times, outputs) incl. the start."""

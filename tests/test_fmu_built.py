@@ -1,0 +1,361 @@
+"""Tier 3: the built FMU through real hosts — fmpy (simulate_fmu and an FMU2Slave loop) and OSP libcosim
+(libcosimpy, a C++ co-simulation engine).
+
+The FMU is built once per module into a temporary folder (about a second: pythonfmu zips sources).
+"""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import textwrap
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy", reason="fmpy is not installed: no FMU host to run the built FMU")
+pytest.importorskip("pythonfmu", reason="pythonfmu is not installed: the FMU cannot be built")
+
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from lxml import etree  # noqa: E402
+
+import hgrbs  # noqa: E402
+from hgrbs import GearStage, OUTPUT_NAMES, SPECS  # noqa: E402
+from hgrbs.fmu_host import GearStageInstance, simulate, start_values  # noqa: E402
+from hgrbs.units import UNITS  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+H = 1e-4
+T_END = 0.01
+FMI2_DISCARD, FMI2_ERROR = 2, 3
+
+
+@pytest.fixture(scope="module")
+def fmu(tmp_path_factory):
+    import importlib.util
+    from fmpy.util import fmu_info  # noqa: F401  (fmpy's platform support is there)
+    from pythonfmu.builder import FmuBuilder
+    if not FmuBuilder.has_binary():
+        pytest.skip("pythonfmu has no FMI binary for this platform")
+    spec = importlib.util.spec_from_file_location("_build_fmu_for_tests", ROOT / "build_fmu.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.build_gear_stage(tmp_path_factory.mktemp("fmu"))
+
+
+@pytest.fixture(scope="module")
+def md_root(fmu):
+    with zipfile.ZipFile(fmu) as z:
+        return etree.fromstring(z.read("modelDescription.xml"))
+
+
+@pytest.fixture(scope="module")
+def library_run():
+    """The reference case from the library, the numbers every host must reproduce."""
+    m = GearStage()
+    return m.simulate(T_END, H)
+
+
+def rel_err(a, b, ref):
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b)) / (np.ptp(ref, axis=0) + 1e-300)))
+
+
+# ---- the model description -----------------------------------------------------------------------------
+def test_fmpy_validate_is_clean(fmu):
+    from fmpy.validation import validate_fmu
+    assert validate_fmu(str(fmu)) == []
+
+
+def test_every_real_has_a_declared_unit_and_a_description(md_root):
+    declared = {u.get("name"): u for u in md_root.find("UnitDefinitions")}
+    for sv in md_root.find("ModelVariables"):
+        assert sv.get("description"), sv.get("name")
+        real = sv.find("Real")
+        if real is not None:
+            assert real.get("unit") in declared, sv.get("name")
+    rpm = declared["rpm"].find("BaseUnit")
+    assert (rpm.get("rad"), rpm.get("s")) == ("1", "-1")
+    assert float(rpm.get("factor")) == pytest.approx(math.pi / 30, rel=1e-15)
+    assert declared["N/m1.5"].find("BaseUnit") is None          # no integer exponents exist for it
+    n = declared["N"].find("BaseUnit")
+    assert (n.get("kg"), n.get("m"), n.get("s")) == ("1", "1", "-2")
+    assert set(declared) <= set(UNITS)
+
+
+def test_every_parameters_csv_name_is_present_with_its_start_value_unit_and_type(md_root):
+    svs = {sv.get("name"): sv for sv in md_root.find("ModelVariables")}
+    for s in SPECS:
+        sv = svs[s.name]
+        el = sv.find(s.kind)
+        assert el is not None, f"{s.name} is not {s.kind}"
+        assert sv.get("causality") == s.causality, s.name
+        start = float(el.get("start"))
+        assert start == s.default, s.name
+        if s.kind == "Real":
+            assert el.get("unit") == s.unit, s.name
+    for name, lo, hi in (("rho_1", 0.0, 1e-3), ("gear1.m", 0.0, None), ("bearing1.N_b", 3, 16)):
+        el = svs[name][0]
+        assert float(el.get("min")) == lo and (hi is None or float(el.get("max")) == hi), name
+    for name in ("solver.method", "solver.h", "solver.rtol", "solver.atol", "n_max"):
+        assert svs[name].get("causality") == "parameter"
+    assert float(svs["n_max"].find("Real").get("start")) == 3000.0
+
+
+def test_structure_experiment_and_capabilities(md_root):
+    cs = md_root.find("CoSimulation")
+    assert cs.get("canGetAndSetFMUstate") == "true" and cs.get("canSerializeFMUstate") == "true"
+    de = md_root.find("DefaultExperiment")
+    assert (float(de.get("startTime")), float(de.get("stopTime")), float(de.get("stepSize"))) == (0.0, 2.0, 1e-4)
+    svs = list(md_root.find("ModelVariables"))
+    outputs = [i + 1 for i, sv in enumerate(svs) if sv.get("causality") == "output"]
+    ms = md_root.find("ModelStructure")
+    assert [int(u.get("index")) for u in ms.find("Outputs")] == outputs
+    initial = {int(u.get("index")) for u in ms.find("InitialUnknowns")}
+    assert set(outputs) <= initial
+    assert [svs[i - 1].get("name") for i in outputs][:len(OUTPUT_NAMES)] == list(OUTPUT_NAMES)
+
+
+def test_resources_carry_the_physics_and_requirements(fmu):
+    with zipfile.ZipFile(fmu) as z:
+        names = set(z.namelist())
+        req = z.read("resources/requirements.txt").decode().split()
+    assert {"resources/hgrbs/__init__.py", "resources/hgrbs/kernel.py", "resources/hgrbs/parameters.csv",
+            "resources/HelicalGearStage.py", "resources/hgrbs_fmi/variables.py"} <= names
+    assert {r.split(">")[0].split("=")[0] for r in req} == {"numpy", "scipy", "numba"}
+    assert not any("__pycache__" in n for n in names)
+
+
+# ---- hosts reproduce the library ----------------------------------------------------------------------
+def test_simulate_fmu_equals_the_library_run(fmu, library_run):
+    res = simulate(fmu, stop=T_END, step=H, progress=False)
+    assert res.data.shape == library_run.data.shape
+    np.testing.assert_allclose(res.t, library_run.t, rtol=0, atol=1e-15)
+    assert rel_err(res.data, library_run.data, library_run.data) < 1e-9
+
+
+def test_simulate_fmu_with_start_values_equals_the_library(fmu):
+    sv = start_values(sets={"n_in": 700.0, "gear1.m": 420.0, "bearing1.N_b": 13}, fmu=fmu)
+    res = simulate(fmu, stop=T_END, step=H, start_values=sv, progress=False)
+    m = GearStage(hgrbs.Parameters({"gear1.m": 420.0, "bearing1.N_b": 13}))
+    ref = m.simulate(T_END, H, u=m.inputs(n_in=700.0))
+    assert rel_err(res.data, ref.data, ref.data) < 1e-9
+
+
+def test_ssv_file_sets_the_parameters(fmu, tmp_path):
+    p = hgrbs.Parameters({"gear1.m": 430.0, "mesh.k": 4.0e9})
+    ssv = p.to_ssv(tmp_path / "case.ssv", names=["gear1.m", "mesh.k"])
+    sv = start_values(ssv=ssv, fmu=fmu)
+    assert sv == {"gear1.m": 430.0, "mesh.k": 4.0e9}
+    res = simulate(fmu, stop=2e-3, step=H, start_values=sv, progress=False)
+    ref = GearStage(p).simulate(2e-3, H)
+    assert rel_err(res.data, ref.data, ref.data) < 1e-9
+
+
+def test_fmu2slave_loop_equals_the_library_run(fmu, library_run):
+    with GearStageInstance(fmu) as g:
+        g.initialize()
+        times, out = g.run(T_END, H)
+        assert g.errors() == []
+    np.testing.assert_array_equal(times, library_run.t)
+    assert rel_err(out, library_run.data, library_run.data) < 1e-9
+
+
+def test_libcosim_agrees_with_fmpy(fmu):
+    pytest.importorskip("libcosimpy", reason="libcosimpy (OSP libcosim) is not installed: second host missing")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.ERROR)
+    with GearStageInstance(fmu) as g:
+        vr = g.vr
+    execution = CosimExecution.from_step_size(int(round(H * 1e9)))     # nanoseconds
+    idx = execution.add_local_slave(CosimLocalSlave(fmu_path=str(fmu), instance_name="gear_stage"))
+    assert execution.real_initial_value(idx, vr["n_in"], 700.0)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    vrs = [vr[n] for n in OUTPUT_NAMES]
+    n = int(round(T_END / H))
+    out = []
+    for _ in range(n):
+        assert execution.step(1)
+        out.append(observer.last_real_values(idx, vrs))
+    ref = simulate(fmu, stop=T_END, step=H, start_values={"n_in": 700.0}, progress=False)
+    assert rel_err(np.array(out), ref.data[1:], ref.data) < 1e-9
+
+
+# ---- state, reset, instances, step size --------------------------------------------------------------------
+@pytest.mark.parametrize("method", ["RK4", "DP5"])
+def test_state_get_set_and_serialize_continue_bit_for_bit(fmu, method):
+    with GearStageInstance(fmu) as g:
+        g.initialize({"solver.method": method})
+        g.run(20 * H, H)
+        state = g.slave.getFMUstate()
+        blob = g.slave.serializeFMUstate(state)
+        _, first = g.run(50 * H, H)
+        g.t = 20 * H
+        g.slave.setFMUstate(state)
+        _, again = g.run(50 * H, H)
+        g.t = 20 * H
+        g.slave.setFMUstate(g.slave.deSerializeFMUstate(blob))
+        _, restored = g.run(50 * H, H)
+        g.slave.freeFMUstate(state)
+        assert g.errors() == []
+    np.testing.assert_array_equal(first, again)
+    np.testing.assert_array_equal(first, restored)
+
+
+def test_serialized_state_restores_into_a_new_instance(fmu):
+    with GearStageInstance(fmu, "a") as a:
+        a.initialize({"n_in": 650.0})
+        a.run(20 * H, H)
+        blob = a.slave.serializeFMUstate(a.slave.getFMUstate())
+        _, first = a.run(40 * H, H)
+    with GearStageInstance(fmu, "b") as b:
+        b.initialize()
+        b.slave.setFMUstate(b.slave.deSerializeFMUstate(blob))
+        b.t = 20 * H
+        _, restored = b.run(40 * H, H)
+        assert b.get("n_in") == 650.0
+    np.testing.assert_array_equal(first, restored)
+
+
+def test_reset_then_initialisation_equals_a_fresh_instance(fmu):
+    with GearStageInstance(fmu) as g:
+        g.initialize({"n_in": 800.0, "gear1.m": 300.0})
+        g.run(30 * H, H)
+        g.slave.reset()
+        g.initialize()
+        _, after_reset = g.run(30 * H, H)
+    with GearStageInstance(fmu) as fresh:
+        fresh.initialize()
+        _, want = fresh.run(30 * H, H)
+    np.testing.assert_array_equal(after_reset, want)
+
+
+def test_two_interleaved_instances_are_independent(fmu):
+    a, b = GearStageInstance(fmu, "a"), GearStageInstance(fmu, "b")
+    try:
+        a.initialize()
+        b.initialize({"n_in": 900.0, "T_in": 15000.0})
+        times = H * np.arange(31)
+        oa, ob = [], []
+        for k in range(30):
+            for g, o in ((a, oa), (b, ob)):
+                g.slave.doStep(times[k], times[k + 1] - times[k])
+                o.append(g.outputs())
+    finally:
+        a.free()
+        b.free()
+    for values, sets in ((oa, {}), (ob, {"n_in": 900.0, "T_in": 15000.0})):
+        with GearStageInstance(fmu) as g:
+            g.initialize(sets)
+            _, alone = g.run(30 * H, H)
+        np.testing.assert_array_equal(np.array(values), alone[1:])
+
+
+def test_rk4_communication_step_independence(fmu):
+    fine = simulate(fmu, stop=0.02, step=1e-4, progress=False)
+    coarse = simulate(fmu, stop=0.02, step=5e-4, progress=False)
+    assert rel_err(fine.data[::5], coarse.data, fine.data) < 1e-6
+
+
+# ---- bad input: a status, a message, and a new instance works ------------------------------------------
+BAD = [
+    ({"T_in": math.nan}, ["T_in", "nan", "finite"]),
+    ({"n_in": -5.0}, ["n_in", "-5.0", "[0, 3000]"]),
+    ({"n_in": 3001.0}, ["n_in", "3001.0", "[0, 3000]"]),
+    ({"n_max": 1000.0, "n_in": 1500.0}, ["n_in", "1500.0", "[0, 1000]"]),
+    ({"rho_1": 1.5e-3}, ["rho_1", "0.0015", "[0, 0.001]"]),
+    ({"rho_2": -1e-5}, ["rho_2", "-1e-05", "[0, 0.001]"]),
+    ({"mesh.k": -1.0}, ["mesh.k", "-1.0", "(0, inf)"]),
+    ({"gear2.teeth": 2}, ["gear2.teeth", "2", "[3, 10000]"]),
+    ({"solver.method": "Euler"}, ["solver.method", "Euler", "RK4, DP5"]),
+]
+
+
+@pytest.mark.parametrize("sets,words", BAD, ids=[",".join(f"{k}={v}" for k, v in b[0].items()) for b in BAD])
+def test_bad_input_returns_a_status_and_names_the_variable(fmu, sets, words):
+    with GearStageInstance(fmu) as g:
+        g.initialize(sets)                        # setters and exitInitializationMode never fail fatally
+        with pytest.raises(FMICallException) as info:
+            g.step(H)
+        assert info.value.status in (FMI2_DISCARD, FMI2_ERROR)
+        errs = g.errors()
+        assert errs and all(w in errs[0] for w in words), errs
+        assert np.all(np.isfinite(g.outputs()))
+    with GearStageInstance(fmu) as ok:           # after the error, a new instance works
+        ok.initialize()
+        assert ok.step(H) == 0 and ok.errors() == []
+
+
+def test_bad_input_during_the_run(fmu):
+    with GearStageInstance(fmu) as g:
+        g.initialize()
+        g.run(10 * H, H)
+        last = g.outputs()
+        g.set({"rho_2": 5e-3})
+        with pytest.raises(FMICallException) as info:
+            g.step(H)
+        assert info.value.status in (FMI2_DISCARD, FMI2_ERROR)
+        assert "rho_2" in g.errors()[0] and "0.005" in g.errors()[0]
+        np.testing.assert_array_equal(g.outputs(), last)
+
+
+def test_state_that_stops_being_finite_returns_an_error(fmu):
+    with GearStageInstance(fmu) as g:
+        g.initialize({"solver.h": 1e-3})          # far above the RK4 stability limit
+        with pytest.raises(FMICallException) as info:
+            for _ in range(200):
+                g.step(1e-3)
+        assert info.value.status in (FMI2_DISCARD, FMI2_ERROR)
+        assert any("finite" in e for e in g.errors())
+        assert np.all(np.isfinite(g.outputs()))
+
+
+def test_percent_in_a_message_reaches_the_host_intact(fmu):
+    with GearStageInstance(fmu) as g:
+        g.initialize({"solver.method": "RK4%s%n"})     # unescaped, printf would read these as conversions
+        with pytest.raises(FMICallException):
+            g.step(H)
+        assert "'RK4%s%n'" in g.errors()[0]
+
+
+# ---- loading: the JIT cache survives new extraction folders ----------------------------------------------
+def test_physics_comes_from_a_stable_cache_folder_in_a_fresh_process(fmu, tmp_path):
+    """A process that has not imported hgrbs loads the FMU twice from two extraction folders: both loads
+    import the same cached copy of the packaged sources (so numba's cache next to it is reused)."""
+    env = dict(os.environ, HGRBS_FMU_CACHE=str(tmp_path / "cache"), PYTHONNOUSERSITE="1")
+    script = textwrap.dedent(f"""
+        import sys
+        # hide the editable install: hgrbs must come from the FMU's resources (via the cache copy)
+        sys.path[:] = [p for p in sys.path if not p.rstrip("/").endswith("fmu_src")]
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        paths = []
+        for name in ("one", "two"):
+            d = extract({str(fmu)!r})
+            md = read_model_description({str(fmu)!r})
+            s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                          instanceName=name)
+            s.instantiate()
+            s.setupExperiment(startTime=0.0)
+            s.enterInitializationMode()
+            s.exitInitializationMode()
+            s.doStep(0.0, 1e-4)
+            paths.append((sys.modules["hgrbs"].__file__, str(d)))
+            s.terminate()
+            s.freeInstance()
+        print(repr(paths))
+    """)
+    r = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    paths = eval(r.stdout.strip().splitlines()[-1])
+    (f1, d1), (f2, d2) = paths
+    assert d1 != d2
+    assert f1 == f2 and f1.startswith(str(tmp_path / "cache"))
+    assert not f1.startswith(d1)
