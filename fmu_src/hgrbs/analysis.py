@@ -84,6 +84,29 @@ def spectrum_of(t: np.ndarray, x: np.ndarray, t_skip: float = 0.5, fmax: float |
     return f, a
 
 
+def hann_line(f: np.ndarray, a: np.ndarray, f0: float, halfwidth_bins: int = 2) -> tuple[float, float]:
+    """Amplitude and frequency of the largest peak within ``halfwidth_bins`` of f0, for a spectrum from
+    ``amplitude_spectrum(..., window="hann")``: interpolated DFT.  Written by hand because scipy has no
+    interpolated-DFT estimator.  For a tone delta bins off bin k the Hann main lobe gives
+    a[k+1]/a[k] = (1 + delta)/(2 - delta) exactly, so delta = (2r - 1)/(r + 1) and the amplitude is
+    a[k] (1 - delta^2)/sinc(delta): exact for an isolated line (``line_amplitude`` reads up to 4 % high
+    half-way between bins)."""
+    df = f[1] - f[0]
+    k0 = int(round(f0 / df))
+    lo, hi = max(1, k0 - halfwidth_bins), min(a.size - 2, k0 + halfwidth_bins)
+    if hi < lo:
+        return float("nan"), float(f0)
+    k = lo + int(np.argmax(a[lo:hi + 1]))
+    if a[k] <= 0:
+        return 0.0, float(k * df)
+    side = 1 if a[k + 1] >= a[k - 1] else -1
+    r = min(1.0, a[k + side] / a[k])
+    d = (2 * r - 1) / (r + 1)
+    d = float(np.clip(d, 0.0, 0.5))
+    amp = a[k] * (1 - d * d) / np.sinc(d)
+    return float(amp), float((k + side * d) * df)
+
+
 # ---- labelled line identification -----------------------------------------------------------------
 
 # Candidate lines, in order of priority: where two candidates fall on the same frequency (with the ratio
@@ -105,6 +128,37 @@ CANDIDATES: tuple[tuple[str, dict], ...] = (
     ("f_m-f_t", {"f_m": 1, "f_t": -1}), ("f_m+f_t", {"f_m": 1, "f_t": 1}),
     ("2f_m", {"f_m": 2}),
 )
+
+
+def _more_candidates(named):
+    """Every further combination i a + j b of two base frequencies with i in (1, 2), j in (+-1, +-2), and
+    the third harmonics, after the named ones (so a named one keeps its name where they coincide).  These
+    are the bearing/torque intermodulation lines the model shows (f_t - f3, f_t - 2 f3, 2 f3 + f2, ...)."""
+    bases = ("f1", "f2", "f3", "f4", "f_t", "f_m")
+    have = {lab for lab, _ in named}
+    out = []
+    for b in bases:
+        lab = f"3{b}"
+        if lab not in have:
+            out.append((lab, {b: 3}))
+    pairs = []
+    for ia, a in enumerate(bases):
+        for b in bases[:ia] + bases[ia + 1:]:
+            for i in (1, 2):
+                for j in (1, -1, 2, -2):
+                    lab = f"{'' if i == 1 else i}{a}{'+' if j > 0 else '-'}{'' if abs(j) == 1 else abs(j)}{b}"
+                    pairs.append((i + abs(j), lab, {a: i, b: j}))
+    seen = {frozenset(c.items()) for _, c in named}
+    for _, lab, combo in sorted(pairs, key=lambda x: x[0]):
+        key = frozenset(combo.items())
+        if lab not in have and key not in seen:
+            out.append((lab, combo))
+            have.add(lab)
+            seen.add(key)
+    return tuple(out)
+
+
+CANDIDATES = CANDIDATES + _more_candidates(CANDIDATES)
 
 
 def base_frequencies(params, n_in: float | None = None) -> dict[str, float]:
@@ -144,12 +198,13 @@ def identify_lines(t: np.ndarray, x: np.ndarray, params, n_in: float | None = No
     """Name the spectral lines of a response from the parameters.
 
     Every candidate of ``CANDIDATES`` below ``fmax`` is looked for within 2 bins of its expected frequency
-    (the peak is read with ``line_amplitude``, its floor with ``local_floor``); it is ``present`` when it
+    (the peak is read with ``hann_line``, or ``line_amplitude`` for another window; its floor with
+    ``local_floor``); it is ``present`` when it
     is a local maximum at least ``threshold`` times its local floor.  Candidates closer than 2 bins to a
     higher-priority one share its peak and are dropped (the first name is kept).  The ``unlabelled``
     strongest remaining peaks (local maxima ``threshold`` above their floor, e.g. a natural frequency) are
     appended as label "peak", or "fn=<f>" when within 3 % of a natural frequency in ``natural`` [Hz].
-    A candidate's peak must lie within 0.75 bin of its expected frequency (a line read off a neighbouring
+    A candidate's peak must lie within 0.3 bin of its expected frequency (a line read off a neighbouring
     peak is not that line).  Lines come back sorted by frequency.
     """
     ts, xs = skip_transient(t, x, t_skip)
@@ -157,34 +212,43 @@ def identify_lines(t: np.ndarray, x: np.ndarray, params, n_in: float | None = No
     f, a = amplitude_spectrum(xs, dt, window=window)
     df = float(f[1] - f[0])
     base = base_frequencies(params, n_in)
+    read = hann_line if window == "hann" else (lambda f_, a_, f0_, hw: line_amplitude(f_, a_, f0_, hw))
     taken: list[float] = []
     lines: list[Line] = []
     for label, f0 in candidate_lines(base, min(fmax, f[-1] - 3 * df)):
         if f0 < 3 * df or any(abs(f0 - g) < 2 * df for g in taken):
             continue
         taken.append(f0)
-        amp, ff = line_amplitude(f, a, f0, halfwidth_bins=2)
+        amp, ff = read(f, a, f0, 2)
         k = int(round(ff / df))
         is_max = 0 < k < a.size - 1 and a[k] >= a[k - 1] and a[k] >= a[k + 1]
         fl = local_floor(f, a, f0)
         ratio = amp / fl if fl > 0 else float("inf")
-        near = abs(ff - f0) <= 0.75 * df
+        near = abs(ff - f0) <= 0.3 * df
         lines.append(Line(label, f0, ff, amp, fl, ratio, bool(is_max and near and ratio >= threshold)))
+    # a weak "line" a few bins from a strong one may be its window sidelobe: not present
+    strong = sorted((ln for ln in lines if ln.present), key=lambda ln: -ln.amplitude)
+    for ln in lines:
+        if ln.present and _is_sidelobe(ln.f_found, ln.amplitude, strong, df):
+            ln.present = False
     if unlabelled:
         band = (f > 3 * df) & (f <= fmax)
         pk, _ = scipy.signal.find_peaks(np.where(band, a, 0.0))
         pk = pk[np.argsort(a[pk])[::-1]]
+        taken = [ln.f_found for ln in lines if ln.present]
         found = 0
         for k in pk:
             if found >= unlabelled:
                 break
             if any(abs(f[k] - g) < 3 * df for g in taken):
                 continue
-            amp, ff = line_amplitude(f, a, f[k], halfwidth_bins=1)
+            amp, ff = read(f, a, f[k], 1)
             fl = local_floor(f, a, ff)
             ratio = amp / fl if fl > 0 else float("inf")
             if ratio < threshold:
                 break
+            if _is_sidelobe(ff, amp, [ln for ln in lines if ln.present], df):
+                continue
             label = "peak"
             if natural is not None and len(natural):
                 nat = np.asarray(natural, dtype=float)
@@ -196,6 +260,16 @@ def identify_lines(t: np.ndarray, x: np.ndarray, params, n_in: float | None = No
             found += 1
     lines.sort(key=lambda ln: ln.f_found)
     return [ln for ln in lines if ln.present] if only_present else lines
+
+
+def _is_sidelobe(f0: float, amp: float, strong, df: float) -> bool:
+    """True when a peak of amplitude ``amp`` at f0 is below 10 x the Hann sidelobe envelope of a stronger
+    line: the first sidelobe is -31.5 dB (0.027) at 2.4 bins and the envelope falls as 1/d^3."""
+    for ln in strong:
+        d = abs(f0 - ln.f_found) / df
+        if 0.75 < d and ln.amplitude > amp and amp < 10 * 0.027 * ln.amplitude * (2.4 / max(d, 2.4)) ** 3:
+            return True
+    return False
 
 
 def lines_table(lines: list[Line], scale: float = 1.0, unit: str = "") -> str:

@@ -203,13 +203,13 @@ def line_summary(res, names, t_skip: float, fmax: float = 1000.0, threshold: flo
 
 def line_amplitude_over(ds, signal: str, f_of_case, dim: str, sel: dict | None = None) -> np.ndarray:
     """Amplitude of one line along a swept dimension; ``f_of_case(value)`` gives its frequency [Hz]."""
-    from .analysis import line_amplitude
+    from .analysis import hann_line
     sel = sel or {}
     f = ds["frequency"].values
     out = []
     for v in ds[dim].values:
         a = ds["spectrum"].sel(signal=signal, **{dim: v}, **sel).values.astype(float)
-        out.append(line_amplitude(f, a, f_of_case(v), halfwidth_bins=2)[0] if np.all(np.isfinite(a)) else np.nan)
+        out.append(hann_line(f, a, f_of_case(v), 2)[0] if np.all(np.isfinite(a)) else np.nan)
     return np.array(out)
 
 
@@ -262,8 +262,10 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
 
     # Figs. 11-12, 16-17, 18-19: sweeps on dask
     kw = dict(t_end=t_end, t_skip=t_skip)
+    # the speed sweep keeps its spectra up to past the highest mesh frequency (1.5 kHz at 900 r/min)
+    fmax_speed = max(1000.0, 100.0 * math.ceil(1.05 * Parameters().frequencies(max(speeds))["f_m"] / 100.0))
     sweeps = {
-        "speed": SweepSpec({"n_in": speeds}, **kw),
+        "speed": SweepSpec({"n_in": speeds}, fmax=fmax_speed, **kw),
         "eccentricity": SweepSpec({"rho": rhos}, **kw),
         "clearance": SweepSpec({"clearance_model": [0, 1], "gamma_0": gammas}, **kw),
     }
@@ -279,9 +281,14 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
         from dask.distributed import Client
         client = Client(scheduler)
     try:
+        import time
+        numbers["workers"] = len(client.scheduler_info()["workers"])
         for name, spec in sweeps.items():
+            t0 = time.perf_counter()
             ds[name] = run_sweep(spec, data / f"{name}.nc", client=client, progress=progress, log=log)
-            numbers[f"{name}_wall_time_sum"] = float(np.nansum(ds[name]["wall_time"].values))
+            numbers[f"{name}_sweep"] = {"cases": len(spec.cases()), "computed": int(ds[name].attrs["computed"]),
+                                        "wall_s": time.perf_counter() - t0,
+                                        "case_wall_sum_s": float(np.nansum(ds[name]["wall_time"].values))}
     finally:
         client.close()
         if cluster is not None:
@@ -298,7 +305,8 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
              "torsional spectra against clearance: clearance_model 0 (physical) | 1 (as printed)",
              {"side_by_side": "clearance_model"})):
         p = out / f"fig{fig_no:02d}_waterfall_{name}_{'torsion' if signals is TORSION else 'lateral'}.png"
-        paths.append(waterfall(ds[name], signals, p, dim=dim, title=f"Fig. {fig_no}: {what}", **extra))
+        paths.append(waterfall(ds[name], signals, p, dim=dim, title=f"Fig. {fig_no}: {what}",
+                               fmax=float(ds[name].attrs["fmax"]), **extra))
 
     # line amplitudes along the sweeps (numbers for the report)
     p0 = Parameters()
