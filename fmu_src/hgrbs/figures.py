@@ -275,7 +275,7 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
         from dask.distributed import Client, LocalCluster
         import os
         cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=":0")
         client = Client(cluster)
     else:
         from dask.distributed import Client

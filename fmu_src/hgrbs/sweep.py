@@ -259,7 +259,7 @@ def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n
             else:
                 n = n_workers or os.cpu_count() or 1
                 own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=None)
+                                           dashboard_address=":0")
                 client = own_client = Client(own_cluster)
         try:
             spec_dict = {k: getattr(spec, k) for k in ("t_end", "t_skip", "dt_out", "fmax", "h")}

@@ -1,0 +1,117 @@
+"""Sweeps on dask.distributed: a small sweep on a LocalCluster gives a dataset with the right coordinates
+and physics in it; a resumed sweep computes nothing twice; a failed case is reported and the rest go on."""
+import numpy as np
+import pytest
+
+from hgrbs import ParameterError, Parameters
+from hgrbs.sweep import SweepSpec, open_sweep, parse_values, run_sweep
+
+distributed = pytest.importorskip("distributed", reason="dask.distributed is needed for the sweeps")
+
+SHORT = dict(t_end=0.25, t_skip=0.05, signals=("gear1.theta", "gear1.y", "mesh.F"))
+
+
+@pytest.fixture(scope="module")
+def client():
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    c = distributed.Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def test_sweep_dataset_coordinates_and_resume(client, tmp_path):
+    path = tmp_path / "speed.nc"
+    speeds = [400.0, 450.0, 500.0]
+    spec = SweepSpec({"n_in": speeds}, **SHORT)
+    ds = run_sweep(spec, path, client=client, progress=False)
+    assert ds.attrs["computed"] == 3 and ds.attrs["failed"] == 0
+    ds = open_sweep(path)
+    assert list(ds["n_in"].values) == speeds
+    assert ds["n_in"].attrs["units"] == "rpm"
+    assert list(ds["signal"].values) == list(SHORT["signals"])
+    assert ds["spectrum"].dims == ("n_in", "signal", "frequency")
+    assert ds["frequency"].attrs["units"] == "Hz" and ds["frequency"].values[-1] <= 1000.0
+    assert np.all(ds["status"].values == 1)
+    assert np.all(ds["p2p"].values > 0)
+    # physics in the data: the torsion's strongest line above 600 Hz is the mesh line z1 n / 60
+    f = ds["frequency"].values
+    band = (f > 600) & (f < 1000)
+    df = f[1] - f[0]
+    for n in speeds:
+        a = ds["spectrum"].sel(n_in=n, signal="gear1.theta").values
+        f_peak = f[band][np.argmax(a[band])]
+        assert abs(f_peak - Parameters().frequencies(n)["f_m"]) <= df
+    # the mean line-of-action force balances the input torque: T_in / r_b1
+    r_b1 = Parameters().base_radius(1)
+    assert ds["mean"].sel(signal="mesh.F").values == pytest.approx(Parameters()["T_in"] / r_b1, rel=0.03)
+    wall = ds["wall_time"].values.copy()
+
+    # rerun: nothing computed, the stored cases untouched
+    again = run_sweep(spec, path, client=client, progress=False)
+    assert again.attrs["computed"] == 0 and again.attrs["skipped"] == 3
+    assert np.array_equal(open_sweep(path)["wall_time"].values, wall)
+
+    # a larger sweep into the same file computes only the new case
+    spec2 = SweepSpec({"n_in": speeds + [550.0]}, **SHORT)
+    more = run_sweep(spec2, path, client=client, progress=False)
+    assert more.attrs["computed"] == 1 and more.attrs["skipped"] == 3
+    ds2 = open_sweep(path)
+    assert list(ds2["n_in"].values) == speeds + [550.0]
+    assert np.array_equal(ds2["wall_time"].values[:3], wall)
+    assert np.array_equal(ds2["spectrum"].values[:3], ds["spectrum"].values)
+
+    # other settings for the same file are refused, naming the setting
+    with pytest.raises(ParameterError, match="t_end"):
+        run_sweep(SweepSpec({"n_in": speeds}, **{**SHORT, "t_end": 0.3}), path, client=client, progress=False)
+
+
+def test_grid_with_alias_and_a_failed_case(client, tmp_path):
+    """Two swept names make a grid; a case whose integration blows up is reported, the rest go on."""
+    path = tmp_path / "grid.nc"
+    # mesh.k 1e4 x stiffer puts the mesh mode far past the RK4 stability limit at h = 2e-5 s
+    spec = SweepSpec({"mesh.k": [4.29e9, 4.29e13], "gamma_0": [3e-5, 6e-5]}, **SHORT)
+    logged = []
+    ds = run_sweep(spec, path, client=client, progress=False, log=logged.append)
+    assert ds.attrs["computed"] == 2 and ds.attrs["failed"] == 2
+    ds = open_sweep(path)
+    assert ds["status"].dims == ("mesh.k", "gamma_0")
+    assert ds["gamma_0"].attrs["units"] == "m" and "bearing4.gamma_0" in ds["gamma_0"].attrs["description"]
+    assert list(ds["status"].sel({"mesh.k": 4.29e9}).values) == [1, 1]
+    assert list(ds["status"].sel({"mesh.k": 4.29e13}).values) == [-1, -1]
+    assert all("IntegrationError" in str(e) for e in ds["error"].sel({"mesh.k": 4.29e13}).values)
+    assert sum(m.startswith("case mesh.k = 4.29e+13") and "failed" in m for m in logged) == 2
+    # clearance acts (clearance_model 0): the two good cases differ
+    a, b = ds["p2p"].sel({"mesh.k": 4.29e9}).values
+    assert not np.allclose(a, b)
+    # a rerun retries only the failed cases
+    again = run_sweep(spec, path, client=client, progress=False, log=logged.append)
+    assert again.attrs["skipped"] == 2 and again.attrs["failed"] == 2
+
+
+def test_own_local_cluster(tmp_path):
+    """Without a client, run_sweep starts (and closes) its own LocalCluster."""
+    ds = run_sweep(SweepSpec({"rho": [0.0]}, **SHORT), tmp_path / "one.nc", n_workers=1, progress=False)
+    assert ds.attrs["computed"] == 1 and float(ds["rho"][0]) == 0.0
+
+
+def test_bad_sweeps_are_refused_naming_the_value():
+    with pytest.raises(ParameterError, match="gear9.m"):
+        SweepSpec({"gear9.m": [1.0]})
+    with pytest.raises(ParameterError, match="n_in"):
+        SweepSpec({"n_in": [500.0, -5.0]})
+    with pytest.raises(ParameterError, match="rho_1"):
+        SweepSpec({"rho": [2e-3]})
+    with pytest.raises(ParameterError, match="t_end"):
+        SweepSpec({"n_in": [500.0]}, t_end=0.5, t_skip=0.5)
+    with pytest.raises(ParameterError, match="signals"):
+        SweepSpec({"n_in": [500.0]}, signals=("gear3.x",))
+
+
+def test_parse_values():
+    assert parse_values("300,500,700") == [300.0, 500.0, 700.0]
+    assert parse_values("300:900:100") == [300.0, 400.0, 500.0, 600.0, 700.0, 800.0, 900.0]
+    assert parse_values("0:1e-4:11j") == pytest.approx(list(np.linspace(0, 1e-4, 11)))
+    for bad in ("1:2", "a,b", "5:1:1", "0:1:0"):
+        with pytest.raises(ParameterError, match="values"):
+            parse_values(bad)
