@@ -359,3 +359,45 @@ def test_physics_comes_from_a_stable_cache_folder_in_a_fresh_process(fmu, tmp_pa
     assert d1 != d2
     assert f1 == f2 and f1.startswith(str(tmp_path / "cache"))
     assert not f1.startswith(d1)
+
+
+# ---- hgrbs simulate -------------------------------------------------------------------------------------
+def test_cli_simulate_writes_results_figures_and_lines(fmu, tmp_path, capsys):
+    from hgrbs.cli import main
+    out = tmp_path / "run.csv"
+    rc = main(["simulate", "--fmu", str(fmu), "--stop", "0.08", "--step", "1e-4", "--set", "n_in=600",
+               "--out", str(out), "--no-progress"])
+    text = capsys.readouterr().out
+    assert rc == 0
+    data = np.genfromtxt(out, delimiter=",", names=True)
+    assert len(data) == 801 and "mesh.F" in open(out).readline()
+    ref = GearStage().simulate(0.08, 1e-4, u=GearStage().inputs(n_in=600.0))
+    np.testing.assert_allclose(data["meshF"], ref["mesh.F"], rtol=1e-9, atol=1e-9 * np.ptp(ref["mesh.F"]))
+    assert (tmp_path / "run_waveforms.png").stat().st_size > 10_000
+    assert (tmp_path / "run_spectra.png").stat().st_size > 10_000
+    assert "spectral lines of mesh.F" in text and "f_t" in text      # the 159 Hz torque line is found
+    assert "f_m = 1000.00" in text                                   # 600 rpm x 100 teeth / 60
+
+
+def test_cli_simulate_netcdf_and_ssv(fmu, tmp_path):
+    import xarray as xr
+    from hgrbs.cli import main
+    ssv = hgrbs.Parameters({"gear2.m": 80.0}).to_ssv(tmp_path / "p.ssv", names=["gear2.m"])
+    out = tmp_path / "run.nc"
+    assert main(["simulate", "--fmu", str(fmu), "--ssv", str(ssv), "--stop", "0.02", "--out", str(out),
+                 "--no-progress", "--no-plots"]) == 0
+    ds = xr.open_dataset(out, engine="h5netcdf")
+    assert ds["n_out"].attrs["units"] == "rpm" and ds.attrs["param.gear2.m"] == 80.0
+    ref = GearStage(hgrbs.Parameters({"gear2.m": 80.0})).simulate(0.02, 1e-4)
+    assert rel_err(ds["gear2.y"].values, ref["gear2.y"], ref["gear2.y"]) < 1e-9
+    ds.close()
+
+
+def test_cli_simulate_reports_bad_values(fmu, tmp_path, capsys):
+    from hgrbs.cli import main
+    assert main(["simulate", "--fmu", str(fmu), "--set", "no.such=1", "--out", str(tmp_path / "x.csv")]) == 2
+    assert "no.such" in capsys.readouterr().err
+    rc = main(["simulate", "--fmu", str(fmu), "--set", "n_in=4000", "--stop", "0.01",
+               "--out", str(tmp_path / "x.csv"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 1 and "n_in" in err and "4000" in err and "[0, 3000]" in err

@@ -172,12 +172,18 @@ def simulate(fmu: Path | str | None = None, stop: float = 2.0, step: float = 1e-
             return True
     try:
         r = simulate_fmu(str(fmu), start_time=start, stop_time=stop, output_interval=step,
-                         start_values=sv, output=names, step_finished=step_finished, logger=log)
+                         start_values=sv, output=names, step_finished=step_finished, logger=log,
+                         debug_logging=True)   # pythonfmu forwards no message at all with loggingOn=false
     except FMICallException as exc:
         raise FMUHostError(f"{fmu.name}: {exc}", messages) from None
     finally:
         if bar is not None:
             bar.close()
+    # on fmi2Discard fmpy ends the run early (fmi2Terminated) without raising: an error is still an error
+    bad = [m for lvl, m in messages if lvl in ("discard", "error", "fatal")]
+    t_last = float(r["time"][-1]) if len(r) else start
+    if bad or t_last < stop - 0.5 * step:
+        raise FMUHostError(f"{fmu.name}: the run stopped at t = {t_last:.9g} s of {stop:g} s", messages)
     data = np.column_stack([r[n] for n in names])
     try:
         params, u = parameters_of(sv)
