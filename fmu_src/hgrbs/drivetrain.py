@@ -109,6 +109,8 @@ ROTOR_PARAMS = (
             FRACTION),
     DTParam("n_rotor0", 20.0, "rpm", "Rotor speed at t = 0 (the shaft starts twisted to the aerodynamic "
             "torque at the initial wind)", Rule(0.0, 60.0)),
+    DTParam("pitch0", 0.0, "rad", "Pitch angle at t = 0 (the controller's integrator starts holding it)",
+            Rule(0.0, 1.6)),
     DTParam("n_rated", 25.0, "rpm", "Rated rotor speed: the pitch controller's set point", POS),
     DTParam("Kp", 1.2, "s", "Proportional gain of the pitch controller [rad per rad/s]", NONNEG),
     DTParam("Ki", 0.5, "1", "Integral gain of the pitch controller [rad per rad]", NONNEG),
@@ -118,14 +120,6 @@ ROTOR_PARAMS = (
     DTParam("h", 5e-3, "s", "Internal RK4 step (sub-steps of each communication step)", Rule(1e-5, 0.1)),
 )
 
-GENERATOR_PARAMS = (
-    DTParam("k_opt", 0.0, "N.m.s2/rad2", "Torque constant of the k*omega^2 law below rated; 0: computed "
-            "from the rotor for optimal tip-speed tracking (see the drivetrain .ssv for the value used)", NONNEG),
-    DTParam("P_rated", 1.5e6, "W", "Rated power: constant-power torque P_rated/omega above rated speed", POS),
-    DTParam("tau_filt", 0.05, "s", "Time constant of the generator speed low-pass filter", POS),
-    DTParam("n_gen0", 1962.0, "rpm", "Initial value of the filtered speed (the filter then starts from the "
-            "measured speed at initialisation)", NONNEG),
-)
 
 
 def check_params(table, values: dict | None, component: str) -> dict:
@@ -157,6 +151,16 @@ def k_optimal(rotor: dict | None = None) -> float:
     lam, cpm = optimal_tsr()
     G = r["ratio_up"] * r["ratio_gs"]
     return r["eta_up"] * 0.5 * r["rho_air"] * math.pi * r["R"] ** 5 * cpm / (lam ** 3 * G ** 3)
+
+
+GENERATOR_PARAMS = (
+    DTParam("k_opt", round(k_optimal(), 6), "N.m.s2/rad2", "Torque constant of the k*omega^2 law below rated "
+            "speed (default: k_optimal() of the default rotor, optimal tip-speed ratio tracking)", POS),
+    DTParam("P_rated", 1.5e6, "W", "Rated power: constant-power torque P_rated/omega above rated speed", POS),
+    DTParam("tau_filt", 0.05, "s", "Time constant of the generator speed low-pass filter", POS),
+    DTParam("n_gen0", 1600.0, "rpm", "Initial state of the speed filter (set it to the generator speed the "
+            "run starts at: ratio_up * ratio_gs * n_rotor0)", NONNEG),
+)
 
 
 # ---- wind ---------------------------------------------------------------------------------------------
@@ -223,11 +227,13 @@ class Rotor:
         return self.area_r3 * v * v * c / max(lam, 1e-3), lam, c
 
     def initialize(self, v: float) -> np.ndarray:
-        """Start at n_rotor0 with the shaft twisted to carry the aerodynamic torque at wind v, pitch 0
-        (or, above rated speed, the integrator preloaded so the controller starts at its own pitch)."""
-        w0 = self.p["n_rotor0"] * RPM
-        T_a, _, _ = self.aero_torque(w0, v, 0.0)
-        self.x = np.array([w0, w0, T_a / self.p["k_shaft"], 0.0, 0.0])
+        """Start at n_rotor0 and pitch0, with the shaft twisted to carry the aerodynamic torque at wind v
+        and the pitch controller's integrator preloaded so that it holds pitch0 at zero speed error."""
+        p = self.p
+        w0 = p["n_rotor0"] * RPM
+        b0 = min(p["pitch0"], p["pitch_max"])
+        T_a, _, _ = self.aero_torque(w0, v, b0)
+        self.x = np.array([w0, w0, T_a / p["k_shaft"], b0, b0 / p["Ki"] if p["Ki"] > 0 else 0.0])
         return self.x
 
     def _pitch_cmd(self, e: float, integ: float) -> tuple[float, bool]:
@@ -297,15 +303,11 @@ class Generator:
     """Torque controller on the low-pass filtered generator speed: k omega^2 below rated speed
     omega_rated = (P_rated / k)^(1/3), P_rated / omega above (the two meet there, so T is continuous)."""
 
-    def __init__(self, params: dict | None = None, rotor: dict | None = None):
+    def __init__(self, params: dict | None = None):
         self.p = p = check_params(GENERATOR_PARAMS, params, "Generator")
-        self.k = p["k_opt"] if p["k_opt"] > 0 else k_optimal(rotor)
+        self.k = p["k_opt"]
         self.w_rated = (p["P_rated"] / self.k) ** (1.0 / 3.0)
         self.w_f = p["n_gen0"] * RPM
-
-    def initialize(self, n_gen: float):
-        if n_gen > 0:
-            self.w_f = n_gen * RPM
 
     def torque(self, w: float) -> float:
         w = max(w, 0.0)
@@ -329,12 +331,11 @@ def simulate_plain(t_end: float, dt: float = 1e-3, wind: dict | None = None, rot
     """Run wind + rotor + generator without the gear stage (rigid gear stage: n_out = ratio_gs * n_in),
     with the same Jacobi exchange as the co-simulation.  Returns arrays keyed by output name."""
     W, Rt = Wind(wind), Rotor(rotor)
-    Gn = Generator(generator, rotor)
+    Gn = Generator({"k_opt": k_optimal(rotor), "n_gen0": Rt.p["n_rotor0"] * Rt.G, **(generator or {})})
     i_gs = Rt.p["ratio_gs"] if ratio_gs is None else ratio_gs
     v = W.speed(0.0)
     Rt.initialize(v)
     ro = Rt.outputs(v)
-    Gn.initialize(ro["n_in"] * i_gs)
     go = Gn.outputs(ro["n_in"] * i_gs)
     n = int(round(t_end / dt))
     rec = {k: np.empty(n + 1) for k in ("t", "v", *Rotor.OUTPUTS, *Generator.OUTPUTS)}

@@ -1,0 +1,28 @@
+"""pythonfmu slave: the generator with its torque controller (hgrbs.drivetrain.Generator): k omega^2 below
+rated speed, constant power above, on the low-pass filtered speed.  Input ``n_gen`` [rpm] (the gear
+stage's n_out); outputs ``T_gen`` [N.m], ``P_gen`` [W], ``n_filt`` [rpm]."""
+from hgrbs.drivetrain import GENERATOR_PARAMS, Generator
+
+from hgrbs_drivetrain_fmi import DrivetrainSlave, variables
+
+VARIABLES = variables(
+    inputs=[("n_gen", "rpm", 1600.0, "Generator shaft speed (the gear stage's output speed n_out)")],
+    outputs=[("T_gen", "N.m", "Generator torque (air-gap torque set by the controller)"),
+             ("P_gen", "W", "Generator power T_gen * omega_gen"),
+             ("n_filt", "rpm", "Low-pass filtered generator speed the controller uses")],
+    params=GENERATOR_PARAMS)
+
+
+class DrivetrainGenerator(DrivetrainSlave):
+    description = "Generator torque controller: k*omega^2 below rated speed, constant power P_rated above"
+    VARIABLES = VARIABLES
+    COMPONENT = "Generator"
+
+    def make(self, params):
+        return Generator(params)
+
+    def step(self, obj, t, dt, inputs):
+        obj.advance(dt, inputs["n_gen"])
+
+    def outputs(self, obj, inputs):
+        return obj.outputs(inputs["n_gen"])

@@ -1,0 +1,28 @@
+"""pythonfmu slave: the wind source of the drivetrain (hgrbs.drivetrain.Wind): hub-height wind speed,
+mean plus seeded turbulence plus an IEC extreme operating gust.  No inputs; output ``v`` [m/s]."""
+from hgrbs.drivetrain import WIND_PARAMS, Wind
+
+from hgrbs_drivetrain_fmi import DrivetrainSlave, variables
+
+VARIABLES = variables(
+    inputs=[],
+    outputs=[("v", "m/s", "Hub-height wind speed")],
+    params=WIND_PARAMS)
+
+
+class DrivetrainWind(DrivetrainSlave):
+    description = "Wind source: mean speed + seeded Ornstein-Uhlenbeck turbulence + IEC extreme operating gust"
+    VARIABLES = VARIABLES
+    COMPONENT = "Wind"
+
+    def make(self, params):
+        return Wind(params)
+
+    def start(self, obj, inputs):
+        obj.t = self._t          # the wind is a function of time: the object carries the current time
+
+    def step(self, obj, t, dt, inputs):
+        obj.t = t + dt
+
+    def outputs(self, obj, inputs):
+        return {"v": obj.speed(obj.t)}

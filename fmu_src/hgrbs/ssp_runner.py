@@ -1,0 +1,500 @@
+"""Run an SSP 1.0 package (.ssp) of FMI 2.0 Co-Simulation FMUs with a fixed-step Jacobi master.
+
+fmpy reads the structure (``fmpy.ssp.ssd.read_ssd``: components, connectors, connections, bindings) but
+neither applies the parameter bindings nor initialises the connectors (its own ``simulate_ssp`` starts every
+connector at 0.0).  This runner does both:
+
+1. the package is checked before anything runs: zip members (no ``..``, no absolute path), well-formed
+   and schema-valid .ssd/.ssv, every referenced FMU and .ssv present, every bound parameter a settable
+   variable of its component, every unit convertible to the FMU's unit (``hgrbs.params.read_ssv``), every
+   connection between connectors of the same unit (no LinearTransformation is applied);
+2. each FMU is instantiated, the component-level ParameterBindings (then the extra ``ssv`` files) are applied
+   before initialisation, in the FMU's own units;
+3. initial values are propagated as libcosim's ``fixed_step_algorithm`` does: in initialization mode
+   N passes (N = number of components) of "set the connected inputs, read the outputs", then
+   exitInitializationMode, then the outputs read once more and passed to the inputs;
+4. each communication step is Jacobi: every FMU steps from the same input values, then all outputs are
+   read and transferred (libcosim's fixed-step algorithm is also Jacobi, so the two agree step for step).
+
+Everything is extracted into one temporary folder that is removed at the end; the only file written
+elsewhere is the requested output (CSV, or netCDF through xarray), after a successful run.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+
+import numpy as np
+
+SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+
+
+class SSPError(ValueError):
+    """A bad package or a bad request (names the file, element and value)."""
+
+
+class SSPRunError(RuntimeError):
+    """An FMU failed during the run (carries the FMU's logged messages)."""
+
+
+# ---- package checks ----------------------------------------------------------------------------------
+def _safe_members(zf: zipfile.ZipFile, name: str) -> list[str]:
+    out = []
+    for m in zf.namelist():
+        p = PurePosixPath(m.replace("\\", "/"))
+        if p.is_absolute() or m.startswith(("/", "\\")) or (len(m) > 1 and m[1] == ":") or ".." in p.parts:
+            raise SSPError(f"{name}: zip member {m!r} has an absolute path or '..': refusing to extract")
+        out.append(m)
+    return out
+
+
+def _schema(xsd: str):
+    from lxml import etree
+    import fmpy
+    return etree.XMLSchema(file=os.path.join(os.path.dirname(fmpy.__file__), "ssp", "schema", xsd))
+
+
+def _parse_valid(path: Path, xsd: str, label: str):
+    from lxml import etree
+    try:
+        tree = etree.parse(str(path))
+    except etree.XMLSyntaxError as exc:
+        raise SSPError(f"{label}: malformed XML: {exc}") from None
+    schema = _schema(xsd)
+    if not schema.validate(tree):
+        e = schema.error_log.last_error
+        raise SSPError(f"{label}: not valid against SSP 1.0 ({xsd}): line {e.line}: {e.message}")
+    return tree
+
+
+def _resolve(root: Path, source: str, label: str) -> Path:
+    if "://" in source or source.startswith("/") or ".." in PurePosixPath(source).parts:
+        raise SSPError(f"{label}: source {source!r} must be a relative path inside the package")
+    p = root / source
+    if not p.is_file():
+        raise SSPError(f"{label}: missing resource {source!r} (not in the package)")
+    return p
+
+
+# ---- model data -----------------------------------------------------------------------------------------
+@dataclass
+class Component:
+    name: str
+    source: str
+    fmu_path: Path
+    md: object = None                   # fmpy ModelDescription
+    variables: dict = field(default_factory=dict)
+    connectors: dict = field(default_factory=dict)   # name -> (kind, unit)
+    bindings: list = field(default_factory=list)     # [(ssv path, prefix, label)]
+    fmu: object = None
+    unzipdir: str | None = None
+    messages: list = field(default_factory=list)
+    # master buffers
+    out_vr: list = field(default_factory=list)
+    in_vr: list = field(default_factory=list)
+
+
+def _fmu_unit(v) -> str | None:
+    if v.unit is not None:
+        return v.unit
+    if v.declaredType is not None and getattr(v.declaredType, "unit", None):
+        return v.declaredType.unit
+    return None
+
+
+class SSPRunner:
+    """Load, check and run one .ssp.  Use as a context manager (or call ``close``)."""
+
+    def __init__(self, ssp: str | Path, ssv: list[str | Path] = (), keep_dir: bool = False):
+        self.ssp = Path(ssp)
+        self.extra_ssv = [Path(p) for p in ssv]
+        self._tmp = Path(tempfile.mkdtemp(prefix="hgrbs_ssp_"))
+        self._keep = keep_dir
+        try:
+            self._load()
+        except BaseException:
+            self.close()
+            raise
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        for c in getattr(self, "components", []):
+            if c.fmu is not None:
+                try:
+                    c.fmu.terminate()
+                except Exception:
+                    pass
+                try:
+                    c.fmu.freeInstance()
+                except Exception:
+                    pass
+                c.fmu = None
+        if not self._keep:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+
+    # ---- loading and checking ------------------------------------------------------------------------
+    def _load(self):
+        from fmpy import read_model_description
+        from fmpy.ssp.ssd import read_ssd
+
+        name = self.ssp.name
+        if not self.ssp.is_file():
+            raise SSPError(f"{self.ssp}: no such file")
+        try:
+            zf = zipfile.ZipFile(self.ssp)
+        except zipfile.BadZipFile:
+            raise SSPError(f"{name}: not a zip archive (an .ssp is a zip with SystemStructure.ssd)") from None
+        with zf:
+            members = _safe_members(zf, name)
+            if "SystemStructure.ssd" not in members:
+                raise SSPError(f"{name}: missing resource 'SystemStructure.ssd'")
+            root = self._tmp / "ssp"
+            zf.extractall(root)
+        tree = _parse_valid(root / "SystemStructure.ssd", "SystemStructureDescription.xsd",
+                            f"{name}/SystemStructure.ssd")
+        # every referenced file must be there before fmpy opens them
+        comps = {}
+        for el in tree.getroot().iter(f"{{{SSD_NS}}}Component"):
+            cname = el.get("name")
+            label = f"{name}/SystemStructure.ssd: component {cname!r}"
+            fmu = _resolve(root, el.get("source"), label)
+            c = Component(cname, el.get("source"), fmu)
+            for con in el.iterfind(f"{{{SSD_NS}}}Connectors/{{{SSD_NS}}}Connector"):
+                real = con.find(f"{{{SSC_NS}}}Real")
+                c.connectors[con.get("name")] = (con.get("kind"), None if real is None else real.get("unit"))
+            for pb in el.iterfind(f"{{{SSD_NS}}}ParameterBindings/{{{SSD_NS}}}ParameterBinding"):
+                prefix = pb.get("prefix", "")
+                src = pb.get("source")
+                if src is not None:
+                    ssv = _resolve(root, src, f"{label} ParameterBinding")
+                    c.bindings.append((ssv, prefix, f"{name}/{src}"))
+                else:
+                    inline = pb.find(f"{{{SSD_NS}}}ParameterValues/{{{SSV_NS}}}ParameterSet")
+                    if inline is not None:
+                        from lxml import etree
+                        p = self._tmp / f"inline_{cname}_{len(c.bindings)}.ssv"
+                        etree.ElementTree(inline).write(str(p))
+                        c.bindings.append((p, prefix, f"{label} inline ParameterValues"))
+            comps[cname] = c
+        for c in comps.values():
+            for ssv, _, label in c.bindings:
+                _parse_valid(ssv, "SystemStructureParameterValues.xsd", label)
+        for p in self.extra_ssv:
+            if not p.is_file():
+                raise SSPError(f"--ssv {p}: no such file")
+            _parse_valid(p, "SystemStructureParameterValues.xsd", str(p))
+        # the structure, through fmpy (the .ssd is valid and every file is present by now)
+        try:
+            self.ssd = read_ssd(str(self.ssp))
+        except Exception as exc:
+            raise SSPError(f"{name}: fmpy could not read the system: {exc}") from None
+        if any(e.__class__.__name__ == "System" for e in self.ssd.system.elements):
+            raise SSPError(f"{name}: nested systems are not supported by this runner")
+        for el in tree.getroot().iter(f"{{{SSD_NS}}}Connection"):
+            if el.find(f"{{{SSC_NS}}}LinearTransformation") is not None or \
+                    el.find(f"{{{SSD_NS}}}LinearTransformation") is not None:
+                raise SSPError(f"{name}: connection {el.get('startElement')}.{el.get('startConnector')} -> "
+                               f"{el.get('endElement')}.{el.get('endConnector')} has a LinearTransformation, "
+                               "which this runner does not apply")
+        self.components = [comps[e.name] for e in self.ssd.system.elements]
+        self.by_name = {c.name: c for c in self.components}
+        for c in self.components:
+            try:
+                c.md = read_model_description(str(c.fmu_path), validate=False)
+            except Exception as exc:
+                raise SSPError(f"{name}: component {c.name!r}: {c.source} is not a readable FMU: {exc}") from None
+            if c.md.coSimulation is None:
+                raise SSPError(f"{name}: component {c.name!r}: {c.source} has no Co-Simulation interface")
+            c.variables = {v.name: v for v in c.md.modelVariables}
+            for cn, (kind, unit) in c.connectors.items():
+                v = c.variables.get(cn)
+                if v is None:
+                    raise SSPError(f"{name}: connector {c.name}.{cn} is not a variable of {c.source}")
+                if unit is not None and _fmu_unit(v) is not None and unit != _fmu_unit(v):
+                    raise SSPError(f"{name}: connector {c.name}.{cn} has unit {unit!r}, the FMU variable has "
+                                   f"{_fmu_unit(v)!r}")
+        self.connections = []
+        for el in tree.getroot().iter(f"{{{SSD_NS}}}Connection"):
+            a, ac, b, bc = (el.get("startElement"), el.get("startConnector"), el.get("endElement"),
+                            el.get("endConnector"))
+            if a is None or b is None:
+                raise SSPError(f"{name}: connection {a}.{ac} -> {b}.{bc}: system-level connectors are not "
+                               "supported by this runner")
+            for comp, con in ((a, ac), (b, bc)):
+                if comp not in self.by_name or con not in self.by_name[comp].connectors:
+                    raise SSPError(f"{name}: connection {a}.{ac} -> {b}.{bc}: {comp}.{con} is not a connector")
+            ua, ub = self.by_name[a].connectors[ac][1], self.by_name[b].connectors[bc][1]
+            if ua != ub:
+                raise SSPError(f"{name}: connection {a}.{ac} [{ua}] -> {b}.{bc} [{ub}]: units differ "
+                               "(no LinearTransformation is applied)")
+            va, vb = self.by_name[a].variables[ac], self.by_name[b].variables[bc]
+            if va.type != "Real" or vb.type != "Real":
+                raise SSPError(f"{name}: connection {a}.{ac} -> {b}.{bc}: only Real connections are supported")
+            self.connections.append((a, ac, b, bc))
+        self._connected_inputs = {(b, bc) for _, _, b, bc in self.connections}
+        # all parameter values, checked (name, causality, unit) before any FMU is loaded
+        self.values: dict[str, dict[str, tuple]] = {c.name: {} for c in self.components}
+        for c in self.components:
+            for ssv, prefix, label in c.bindings:
+                self._bind(c, ssv, prefix, label)
+        for p in self.extra_ssv:
+            self._bind_extra(p)
+
+    def _bind(self, c: Component, ssv: Path, prefix: str, label: str, only: set | None = None):
+        from lxml import etree
+
+        from .params import ParameterError, read_ssv
+        params = [p.get("name") for p in etree.parse(str(ssv)).getroot().iter(f"{{{SSV_NS}}}Parameter")]
+        expected = {}
+        for n in params:
+            if only is not None and n not in only:
+                continue
+            if prefix and not n.startswith(prefix):
+                raise SSPError(f"{label}: parameter {n!r} does not start with the binding prefix {prefix!r}")
+            var = n[len(prefix):]
+            v = c.variables.get(var)
+            if v is None:
+                raise SSPError(f"{label}: parameter {n!r} is not a variable of component {c.name!r} "
+                               f"({c.source})")
+            if v.causality not in ("parameter", "input"):
+                raise SSPError(f"{label}: {c.name}.{var} has causality {v.causality!r}; only parameters and "
+                               "inputs can be bound")
+            if (c.name, var) in self._connected_inputs:
+                raise SSPError(f"{label}: {c.name}.{var} is an input driven by a connection; it cannot be "
+                               "set by a parameter set")
+            expected[n] = _fmu_unit(v) or "1"
+        try:
+            vals = read_ssv(ssv, expected_units=expected)
+        except ParameterError as exc:
+            raise SSPError(f"{label}: unit mismatch for {c.name}: {exc}") from None
+        except ValueError as exc:
+            raise SSPError(f"{label}: {exc}") from None
+        for n in expected:
+            value, unit = vals[n]
+            var = n[len(prefix):]
+            v = c.variables[var]
+            if v.type == "Integer" or v.type == "Enumeration":
+                if value != int(value):
+                    raise SSPError(f"{label}: {c.name}.{var} = {value!r} must be an integer")
+            elif v.type != "Real":
+                raise SSPError(f"{label}: {c.name}.{var} has type {v.type}, not supported")
+            self.values[c.name][var] = (value, v)
+
+    def _bind_extra(self, path: Path):
+        """An extra parameter set: names ``Component.variable``, or a variable of exactly one component."""
+        from lxml import etree
+        names = [p.get("name") for p in etree.parse(str(path)).getroot().iter(f"{{{SSV_NS}}}Parameter")]
+        groups: dict[str, list[str]] = {}
+        for n in names:
+            comp, _, rest = n.partition(".")
+            if comp in self.by_name and rest in self.by_name[comp].variables:
+                groups.setdefault(comp + "|prefixed", []).append(n)
+                continue
+            owners = [c.name for c in self.components if n in c.variables]
+            if not owners:
+                raise SSPError(f"{path}: parameter {n!r} is not a variable of any component "
+                               f"({', '.join(self.by_name)})")
+            if len(owners) > 1:
+                raise SSPError(f"{path}: parameter {n!r} is ambiguous (a variable of {', '.join(owners)}): "
+                               f"write it as Component.{n}")
+            groups.setdefault(owners[0], []).append(n)
+        for key, ns in groups.items():
+            comp, _, pre = key.partition("|")
+            c = self.by_name[comp]
+            self._bind(c, path, f"{comp}." if pre else "", str(path), only=set(ns))
+
+    # ---- running -------------------------------------------------------------------------------------
+    def _logger(self):
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        from fmpy import calloc, free
+        labels = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
+
+        def log(component, instance, status, category, message):
+            c = self.by_name.get(instance.decode("utf-8", "replace"))
+            msg = f"[{labels[status] if 0 <= status < 6 else status}] {message.decode('utf-8', 'replace')}"
+            if c is not None:
+                c.messages.append(msg)
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(ctypes.byref(cb))     # formats the printf-style varargs
+        except Exception:
+            pass
+        return cb
+
+    def _call(self, c: Component, what: str, fn, *args):
+        from fmpy.fmi1 import FMICallException
+        try:
+            return fn(*args)
+        except FMICallException as exc:
+            msgs = "; ".join(c.messages[-5:]) or "no message logged"
+            raise SSPRunError(f"component {c.name!r}: {what} failed ({exc}): {msgs}") from None
+
+    def run(self, stop: float, step: float, start: float = 0.0, record: list[str] | None = None,
+            record_every: int = 1):
+        """Run from ``start`` to ``stop`` with communication step ``step``; returns
+        ``(t, {"Component.variable": array})``.  ``record``: names (default: every output connector)."""
+        from fmpy import extract
+        from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
+
+        if not (math.isfinite(step) and step > 0):
+            raise SSPError(f"step = {step!r} s is not allowed; allowed: finite, > 0")
+        if not (math.isfinite(stop) and stop >= start):
+            raise SSPError(f"stop = {stop!r} s is not allowed; allowed: finite, >= start ({start})")
+        if record is None:
+            record = [f"{c.name}.{n}" for c in self.components for n, (k, _) in c.connectors.items()
+                      if k == "output"]
+        rec = []
+        for r in record:
+            comp, _, var = r.partition(".")
+            c = self.by_name.get(comp)
+            if c is None or var not in c.variables:
+                raise SSPError(f"record {r!r}: not Component.variable of this system "
+                               f"(components: {', '.join(self.by_name)})")
+            if c.variables[var].type != "Real":
+                raise SSPError(f"record {r!r}: only Real variables can be recorded")
+            rec.append((c, c.variables[var].valueReference))
+        n_steps = int(round((stop - start) / step))
+        if abs(start + n_steps * step - stop) > 1e-9 * max(1.0, abs(stop)):
+            raise SSPError(f"stop - start = {stop - start!r} s is not a whole number of steps of {step!r} s")
+
+        self._cb = self._logger()
+        for c in self.components:
+            c.unzipdir = extract(str(c.fmu_path), unzipdir=str(self._tmp / "fmu" / c.name))
+            c.fmu = FMU2Slave(guid=c.md.guid, unzipDirectory=c.unzipdir,
+                              modelIdentifier=c.md.coSimulation.modelIdentifier, instanceName=c.name)
+            self._call(c, "instantiate", c.fmu.instantiate, False, self._cb, True)
+            self._call(c, "setupExperiment", c.fmu.setupExperiment, None, start, None)
+            for var, (value, v) in self.values[c.name].items():
+                if v.type == "Real":
+                    self._call(c, f"setReal({var})", c.fmu.setReal, [v.valueReference], [float(value)])
+                else:
+                    self._call(c, f"setInteger({var})", c.fmu.setInteger, [v.valueReference], [int(value)])
+            if c.messages and any(m.startswith(("[ERROR]", "[FATAL]")) for m in c.messages):
+                raise SSPRunError(f"component {c.name!r}: refused a bound parameter: {'; '.join(c.messages)}")
+
+        # value buffers: per component, outputs it provides (connection sources + recorded) and inputs
+        outs = {c.name: [] for c in self.components}
+        for a, ac, _, _ in self.connections:
+            vr = self.by_name[a].variables[ac].valueReference
+            if vr not in outs[a]:
+                outs[a].append(vr)
+        for c, vr in rec:
+            if vr not in outs[c.name]:
+                outs[c.name].append(vr)
+        ins = {c.name: [] for c in self.components}
+        for _, _, b, bc in self.connections:
+            ins[b].append(self.by_name[b].variables[bc].valueReference)
+        buf = {}
+        for c in self.components:
+            o, i = outs[c.name], ins[c.name]
+            buf[c.name] = ((fmi2ValueReference * len(o))(*o), (fmi2Real * len(o))(), len(o),
+                           (fmi2ValueReference * len(i))(*i), (fmi2Real * len(i))(), len(i))
+        # connections as (source buffer, index, target buffer, index)
+        links = []
+        for a, ac, b, bc in self.connections:
+            ia = outs[a].index(self.by_name[a].variables[ac].valueReference)
+            ib = ins[b].index(self.by_name[b].variables[bc].valueReference)
+            links.append((buf[a][1], ia, buf[b][4], ib))
+        recix = [(buf[c.name][1], outs[c.name].index(vr)) for c, vr in rec]
+        # initial input values = the FMUs' start values, until the first transfer
+        for c in self.components:
+            vr_i, val_i, n_i = buf[c.name][3:6]
+            if n_i:
+                val_i[:] = c.fmu.getReal(list(vr_i))
+        comps = [(c, c.fmu, c.fmu.component, buf[c.name]) for c in self.components]
+
+        def get_all():
+            for c, f, h, (vr_o, val_o, n_o, *_rest) in comps:
+                if n_o:
+                    self._call(c, "getReal", f.fmi2GetReal, h, vr_o, n_o, val_o)
+
+        def transfer():
+            for src, ia, dst, ib in links:
+                dst[ib] = src[ia]
+
+        def set_all():
+            for c, f, h, (_, _, _, vr_i, val_i, n_i) in comps:
+                if n_i:
+                    self._call(c, "setReal", f.fmi2SetReal, h, vr_i, n_i, val_i)
+
+        for c in self.components:
+            self._call(c, "enterInitializationMode", c.fmu.enterInitializationMode)
+        for _ in range(len(self.components)):       # libcosim: N passes in initialization mode
+            set_all()
+            get_all()
+            transfer()
+        set_all()
+        for c in self.components:
+            self._call(c, "exitInitializationMode", c.fmu.exitInitializationMode)
+            if any(m.startswith(("[ERROR]", "[FATAL]")) for m in c.messages):
+                raise SSPRunError(f"component {c.name!r}: initialisation failed: {'; '.join(c.messages[-5:])}")
+        get_all()
+        transfer()
+
+        n_rec = n_steps // record_every + 1
+        t_out = np.empty(n_rec)
+        data = np.empty((n_rec, len(rec)))
+
+        def store(k, t):
+            t_out[k] = t
+            data[k] = [b[i] for b, i in recix]
+
+        store(0, start)
+        t = start
+        for k in range(1, n_steps + 1):
+            set_all()
+            for c, f, h, _ in comps:
+                self._call(c, f"doStep at t = {t:.9g} s", f.fmi2DoStep, h, t, step, 1)
+            t = start + k * step
+            get_all()
+            transfer()
+            if k % record_every == 0:
+                store(k // record_every, t)
+        return t_out, {r: data[:, j].copy() for j, r in enumerate(record)}
+
+
+def run_ssp(ssp, stop: float, step: float, ssv=(), record=None, out=None, start: float = 0.0,
+            record_every: int = 1):
+    """Load, run and (optionally) write the result; returns ``(t, {name: array})``."""
+    out = None if out is None else Path(out)
+    if out is not None and out.suffix.lower() not in (".csv", ".nc"):
+        raise SSPError(f"--out {out}: the output must be a .csv or a .nc (netCDF) file")
+    with SSPRunner(ssp, ssv) as r:
+        t, res = r.run(stop, step, start, record, record_every)
+        units = {n: _fmu_unit(r.by_name[n.partition('.')[0]].variables[n.partition('.')[2]]) or "1" for n in res}
+    if out is not None:
+        write_result(out, t, res, units, Path(ssp).name)
+    return t, res
+
+
+def write_result(path: Path, t, res: dict, units: dict, source: str = ""):
+    path = Path(path)
+    if path.suffix.lower() == ".nc":
+        import xarray as xr
+        ds = xr.Dataset({n: ("time", v, {"units": units.get(n, "1")}) for n, v in res.items()},
+                        coords={"time": ("time", t, {"units": "s"})}, attrs={"source": source})
+        ds.to_netcdf(path, engine="h5netcdf")
+    else:
+        header = ",".join(["time [s]"] + [f"{n} [{units.get(n, '1')}]" for n in res])
+        np.savetxt(path, np.column_stack([t] + list(res.values())), delimiter=",", header=header, comments="",
+                   fmt="%.17g")
+    return path

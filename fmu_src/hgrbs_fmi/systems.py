@@ -1,0 +1,327 @@
+"""The SSP systems: the readable sources in ``ssp/`` (SystemStructure.ssd and .ssv files, committed) and
+the packed archives ``build/<System>.ssp`` (zip: SystemStructure.ssd, the .ssv files, resources/*.fmu).
+
+- ``GearStage``: the gear stage FMU alone, bound to ``reference.ssv`` (every row of parameters.csv).
+- ``Drivetrain``: Wind -> Rotor -> GearStage -> Generator -> Rotor, the closed loop of a 1.5 MW turbine
+  (hgrbs.drivetrain); each extra component is its own small pythonfmu FMU (DrivetrainWind/Rotor/Generator).
+- ``ssp/cases/*.ssv``: the paper's cases as parameter sets of the gear stage component.
+
+Every component has exactly one ParameterBinding (an .ssv next to the .ssd, names = the FMU's variable
+names, no prefix): that is the form both libcosim (which applies only a component's first set by default)
+and the hgrbs runner apply.  No LinearTransformation: connected connectors carry the same unit.
+
+    python -m hgrbs_fmi.systems --write-sources ssp     # regenerate the committed sources
+    python build_fmu.py                                 # builds the FMUs, then calls build_systems()
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+
+SRC = Path(__file__).resolve().parent.parent          # fmu_src/
+ROOT = SRC.parent
+SSP_SOURCES = ROOT / "ssp"
+
+FMU_TYPE = "application/x-fmu-sharedlibrary"
+GEAR_STAGE_FMU = "HelicalGearStage.fmu"
+DRIVETRAIN_SLAVES = {             # component name -> slave script (module names are unique)
+    "Wind": "DrivetrainWind.py",
+    "Rotor": "DrivetrainRotor.py",
+    "Generator": "DrivetrainGenerator.py",
+}
+DRIVETRAIN_EXPERIMENT = {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3}
+
+# Drivetrain gear stage: RK4 at 5e-5 s (stable below 9.4e-5 s, MODEL.md) for speed in the system runs
+DRIVETRAIN_GEARSTAGE = {"solver.h": (5e-5, "s", "Real",
+                                     "RK4 step of the gear stage in the drivetrain (2.5x the reference 2e-5 s "
+                                     "for speed; stable up to 9.4e-5 s)")}
+
+CONNECTIONS = (   # (start element, start connector, end element, end connector)
+    ("Wind", "v", "Rotor", "v"),
+    ("Rotor", "n_in", "GearStage", "n_in"),
+    ("Rotor", "T_in", "GearStage", "T_in"),
+    ("GearStage", "n_out", "Generator", "n_gen"),
+    ("Generator", "T_gen", "Rotor", "T_gen"),
+)
+
+# the paper's cases (Sec. 3): speed, eccentricity of both gears, bearing clearance, both clearance models
+CASE_SPEEDS = (500, 700)                 # r/min
+CASE_ECCENTRICITIES = (50, 100)          # um
+CASE_CLEARANCES = (0, 30, 60, 100)       # um
+CASE_MODELS = (0, 1)
+
+
+# ---- component interfaces ----------------------------------------------------------------------------
+def gear_stage_connectors():
+    """(name, kind, unit) of the gear stage FMU's inputs and outputs (its public contract: hgrbs.dofs)."""
+    from hgrbs.dofs import INPUT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS
+    from hgrbs.params import SPEC
+    return [(n, "input", SPEC[n].unit) for n in INPUT_NAMES] + \
+           [(n, "output", OUTPUT_UNITS[n]) for n in OUTPUT_NAMES]
+
+
+def drivetrain_tables():
+    """Component name -> (connectors [(name, kind, unit)], DTParam table) of the drivetrain slaves."""
+    from hgrbs import drivetrain as dt
+    return {
+        "Wind": ([("v", "output", "m/s")], dt.WIND_PARAMS),
+        "Rotor": ([("v", "input", "m/s"), ("T_gen", "input", "N.m")]
+                  + [(n, "output", dt.Rotor.OUTPUT_UNITS[n]) for n in dt.Rotor.OUTPUTS], dt.ROTOR_PARAMS),
+        "Generator": ([("n_gen", "input", "rpm")]
+                      + [(n, "output", dt.Generator.OUTPUT_UNITS[n]) for n in dt.Generator.OUTPUTS],
+                      dt.GENERATOR_PARAMS),
+    }
+
+
+def drivetrain_values():
+    """The drivetrain's parameter values per component: the defaults of hgrbs.drivetrain, with the
+    generator's k_opt computed from the rotor and its filter starting at the rotor's initial speed."""
+    from hgrbs import drivetrain as dt
+    tables = drivetrain_tables()
+    vals = {c: {p.name: p.default for p in tables[c][1]} for c in tables}
+    # near rated wind with a gust in the 20 s default run; the rotor starts at lambda_opt of the mean wind
+    vals["Wind"].update({"v_mean": 11.0, "gust_V": 3.0, "gust_t0": 5.0})
+    lam, _ = dt.optimal_tsr()
+    rotor = vals["Rotor"]
+    rotor["n_rotor0"] = round(lam * vals["Wind"]["v_mean"] / rotor["R"] / dt.RPM, 3)
+    vals["Generator"]["k_opt"] = round(dt.k_optimal(rotor), 6)
+    vals["Generator"]["n_gen0"] = rotor["n_rotor0"] * rotor["ratio_up"] * rotor["ratio_gs"]
+    return vals
+
+
+# ---- XML writers ---------------------------------------------------------------------------------------
+def _ssd_root(name: str, description: str):
+    from lxml import etree
+    return etree.Element(f"{{{SSD_NS}}}SystemStructureDescription",
+                         nsmap={"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS},
+                         version="1.0", name=name, description=description,
+                         generationTool="hgrbs_fmi.systems")
+
+
+def _component(elements, name: str, source: str, connectors, binding: str, description: str):
+    from lxml import etree
+    c = etree.SubElement(elements, f"{{{SSD_NS}}}Component", name=name, type=FMU_TYPE, source=source,
+                         description=description)
+    cs = etree.SubElement(c, f"{{{SSD_NS}}}Connectors")
+    for cname, kind, unit in connectors:
+        ce = etree.SubElement(cs, f"{{{SSD_NS}}}Connector", name=cname, kind=kind)
+        etree.SubElement(ce, f"{{{SSC_NS}}}Real", unit=unit)
+    pb = etree.SubElement(c, f"{{{SSD_NS}}}ParameterBindings")
+    etree.SubElement(pb, f"{{{SSD_NS}}}ParameterBinding", source=binding)
+    return c
+
+
+def _finish_ssd(root, units, experiment):
+    from lxml import etree
+
+    from hgrbs.units import base_attributes
+    us = etree.SubElement(root, f"{{{SSD_NS}}}Units")
+    for u in units:
+        attrs = base_attributes(u)
+        if attrs is None:
+            continue
+        ue = etree.SubElement(us, f"{{{SSC_NS}}}Unit", name=u)
+        etree.SubElement(ue, f"{{{SSC_NS}}}BaseUnit", **attrs)
+    etree.SubElement(root, f"{{{SSD_NS}}}DefaultExperiment", startTime=repr(experiment["startTime"]),
+                     stopTime=repr(experiment["stopTime"]))
+
+
+def _write_xml(root, path: Path):
+    from lxml import etree
+    path.parent.mkdir(parents=True, exist_ok=True)
+    etree.ElementTree(root).write(str(path), xml_declaration=True, encoding="UTF-8", pretty_print=True)
+    return path
+
+
+def _units_of(connectors):
+    out = []
+    for _, _, u in connectors:
+        if u not in out:
+            out.append(u)
+    return out
+
+
+def write_gear_stage_sources(dest: Path) -> list[Path]:
+    from lxml import etree
+
+    from hgrbs.params import Parameters, SPEC, NAMES, write_ssv
+    dest = Path(dest)
+    root = _ssd_root("GearStage", "The 22-DOF helical gear stage alone, bound to the reference parameters")
+    system = etree.SubElement(root, f"{{{SSD_NS}}}System", name="GearStage")
+    elements = etree.SubElement(system, f"{{{SSD_NS}}}Elements")
+    cons = gear_stage_connectors()
+    _component(elements, "GearStage", f"resources/{GEAR_STAGE_FMU}", cons, "reference.ssv",
+               "HelicalGearStage FMU (hgrbs)")
+    _finish_ssd(root, _units_of(cons), {"startTime": 0.0, "stopTime": 2.0})
+    p = Parameters()
+    ssv = write_ssv(dest / "reference.ssv", {n: (p[n], SPEC[n].unit, SPEC[n].kind) for n in NAMES},
+                    name="reference", descriptions={n: SPEC[n].description for n in NAMES})
+    return [_write_xml(root, dest / "SystemStructure.ssd"), ssv]
+
+
+def write_drivetrain_sources(dest: Path) -> list[Path]:
+    from lxml import etree
+
+    from hgrbs.params import write_ssv
+    dest = Path(dest)
+    tables = drivetrain_tables()
+    values = drivetrain_values()
+    root = _ssd_root("Drivetrain", "1.5 MW wind-turbine drivetrain: wind, rotor with upstream stages and pitch "
+                     "control, the helical gear stage, generator with its torque controller")
+    system = etree.SubElement(root, f"{{{SSD_NS}}}System", name="Drivetrain")
+    elements = etree.SubElement(system, f"{{{SSD_NS}}}Elements")
+    units, out = [], []
+    descriptions = {"Wind": "Wind source (DrivetrainWind FMU)",
+                    "Rotor": "Rotor, low-speed shaft, upstream stages, pitch control (DrivetrainRotor FMU)",
+                    "Generator": "Generator torque controller (DrivetrainGenerator FMU)"}
+    for comp in ("Wind", "Rotor"):
+        cons, table = tables[comp]
+        _component(elements, comp, f"resources/{Path(DRIVETRAIN_SLAVES[comp]).stem}.fmu", cons,
+                   f"{comp.lower()}.ssv", descriptions[comp])
+        units += cons
+    gcons = gear_stage_connectors()
+    _component(elements, "GearStage", f"resources/{GEAR_STAGE_FMU}", gcons, "gearstage.ssv",
+               "HelicalGearStage FMU (hgrbs), reference parameters")
+    units += gcons
+    cons, table = tables["Generator"]
+    _component(elements, "Generator", f"resources/{Path(DRIVETRAIN_SLAVES['Generator']).stem}.fmu", cons,
+               "generator.ssv", descriptions["Generator"])
+    units += cons
+    conns = etree.SubElement(system, f"{{{SSD_NS}}}Connections")
+    for a, ac, b, bc in CONNECTIONS:
+        etree.SubElement(conns, f"{{{SSD_NS}}}Connection", startElement=a, startConnector=ac,
+                         endElement=b, endConnector=bc)
+    _finish_ssd(root, _units_of(units), DRIVETRAIN_EXPERIMENT)
+    out.append(_write_xml(root, dest / "SystemStructure.ssd"))
+    for comp in ("Wind", "Rotor", "Generator"):
+        table = tables[comp][1]
+        vals = {p.name: (values[comp][p.name], p.unit, p.kind) for p in table}
+        desc = {p.name: p.description for p in table}
+        if comp == "Generator":
+            desc["k_opt"] = ("Torque constant of the k*omega^2 law, computed from the rotor of rotor.ssv "
+                             "(hgrbs.drivetrain.k_optimal): eta_up 0.5 rho pi R^5 Cp_max / (lambda_opt^3 G^3)")
+            desc["n_gen0"] = "Initial filtered speed: n_rotor0 * ratio_up * ratio_gs of rotor.ssv"
+        out.append(write_ssv(dest / f"{comp.lower()}.ssv", vals, name=comp.lower(), descriptions=desc))
+    out.append(write_ssv(dest / "gearstage.ssv", {k: v[:3] for k, v in DRIVETRAIN_GEARSTAGE.items()},
+                         name="gearstage", descriptions={k: v[3] for k, v in DRIVETRAIN_GEARSTAGE.items()}))
+    return out
+
+
+def case_name(n: int, e_um: int, c_um: int, model: int) -> str:
+    return f"n{n}_e{e_um}_c{c_um}_m{model}"
+
+
+def write_cases(dest: Path) -> list[Path]:
+    from hgrbs.params import SPEC, write_ssv
+    dest = Path(dest)
+    out = []
+    for n in CASE_SPEEDS:
+        for e in CASE_ECCENTRICITIES:
+            for c in CASE_CLEARANCES:
+                for m in CASE_MODELS:
+                    vals = {"n_in": float(n), "rho_1": e / 1e6, "rho_2": e / 1e6}
+                    vals.update({f"bearing{j}.gamma_0": c / 1e6 for j in range(1, 5)})
+                    vals["clearance_model"] = m
+                    desc = {"n_in": f"{n} r/min", "rho_1": f"{e} um", "rho_2": f"{e} um",
+                            **{f"bearing{j}.gamma_0": f"{c} um" for j in range(1, 5)},
+                            "clearance_model": ("0: radial gap (physical)" if m == 0
+                                                else "1: as printed in Eqs. 14-16")}
+                    name = case_name(n, e, c, m)
+                    out.append(write_ssv(dest / f"{name}.ssv", {k: (v, SPEC[k].unit, SPEC[k].kind)
+                                                                for k, v in vals.items()},
+                                         name=name, descriptions=desc))
+    return out
+
+
+def write_sources(root: Path = SSP_SOURCES) -> list[Path]:
+    """(Re)write every file of ``ssp/``; returns the paths."""
+    root = Path(root)
+    return (write_gear_stage_sources(root / "GearStage") + write_drivetrain_sources(root / "Drivetrain")
+            + write_cases(root / "cases"))
+
+
+# ---- FMUs and archives ---------------------------------------------------------------------------------
+def build_drivetrain_fmus(build_dir: Path) -> dict[str, Path]:
+    """Build the three drivetrain component FMUs into ``build_dir``; returns component -> path."""
+    from .build import build_fmu
+    out = {}
+    for comp, script in DRIVETRAIN_SLAVES.items():
+        out[comp] = build_fmu(SRC / script, Path(build_dir) / f"{Path(script).stem}.fmu",
+                              project_files=[SRC / "hgrbs", SRC / "hgrbs_fmi", SRC / "hgrbs_drivetrain_fmi.py"],
+                              requirements=["numpy>=1.26", "scipy>=1.11"], experiment=DRIVETRAIN_EXPERIMENT)
+    return out
+
+
+def pack(system_dir: Path, fmus: list[Path], dest: Path) -> Path:
+    """Zip the system folder's .ssd/.ssv files and ``fmus`` (as resources/<name>) into ``dest``."""
+    system_dir, dest = Path(system_dir), Path(dest)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    part = dest.with_name(dest.name + ".part")
+    with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+        z.write(system_dir / "SystemStructure.ssd", "SystemStructure.ssd")
+        for f in sorted(system_dir.glob("*.ssv")):
+            z.write(f, f.name)
+        for f in fmus:
+            z.write(f, f"resources/{Path(f).name}")
+    part.replace(dest)
+    return dest
+
+
+def build_systems(build_dir: Path, gear_stage_fmu: Path, sources: Path = SSP_SOURCES) -> list[Path]:
+    """Build the drivetrain FMUs and pack ``build/GearStage.ssp`` and ``build/Drivetrain.ssp`` from the
+    committed ``ssp/`` sources (checked against what the parameters produce first)."""
+    build_dir = Path(build_dir)
+    stale = check_sources(sources)
+    if stale:
+        raise RuntimeError(f"ssp/ sources are out of date with the parameters ({', '.join(stale)}): run "
+                           "python -m hgrbs_fmi.systems --write-sources ssp")
+    gs = Path(gear_stage_fmu)
+    if gs.name != GEAR_STAGE_FMU:   # the .ssd refers to resources/HelicalGearStage.fmu
+        raise RuntimeError(f"gear stage FMU must be named {GEAR_STAGE_FMU}, got {gs.name}")
+    fmus = build_drivetrain_fmus(build_dir)
+    return [pack(Path(sources) / "GearStage", [gs], build_dir / "GearStage.ssp"),
+            pack(Path(sources) / "Drivetrain", [fmus["Wind"], fmus["Rotor"], gs, fmus["Generator"]],
+                 build_dir / "Drivetrain.ssp")]
+
+
+def check_sources(sources: Path = SSP_SOURCES) -> list[str]:
+    """Names of the files of ``sources`` that differ from (or are missing against) a fresh generation."""
+    sources = Path(sources)
+    with tempfile.TemporaryDirectory() as tmp:
+        fresh = write_sources(Path(tmp))
+        bad = []
+        for f in fresh:
+            rel = f.relative_to(tmp)
+            have = sources / rel
+            if not have.exists() or have.read_bytes() != f.read_bytes():
+                bad.append(str(rel))
+        return bad
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Write the SSP sources (ssp/) or check them")
+    ap.add_argument("--write-sources", type=Path, metavar="DIR", help="write the sources into DIR (e.g. ssp)")
+    ap.add_argument("--check", type=Path, metavar="DIR", help="list files of DIR that are out of date")
+    args = ap.parse_args(argv)
+    if args.write_sources:
+        for p in write_sources(args.write_sources):
+            print(p)
+    if args.check:
+        bad = check_sources(args.check)
+        for b in bad:
+            print(f"out of date: {b}")
+        return 1 if bad else 0
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
