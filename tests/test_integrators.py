@@ -93,3 +93,15 @@ def test_solver_settings_are_validated():
         SolverSettings(method="Euler")
     with pytest.raises(ParameterError, match=r"solver\.h.*-1"):
         SolverSettings(h=-1.0)
+
+
+def test_library_run_equals_stepwise_advance(ref_model, ref_static):
+    """simulate() records through a compiled loop; it must equal advance() called at every output point."""
+    u = ref_model.inputs()
+    res = ref_model.simulate(0.01, 1e-4, u=u, y0=ref_static.y)
+    y = ref_static.y.copy()
+    t = res.t
+    for k in range(len(t) - 1):
+        y = ref_model.advance(y, t[k], t[k + 1], u)
+    np.testing.assert_array_equal(res.y_final, y)
+    np.testing.assert_array_equal(res.data[-1], ref_model.outputs(t[-1], y, u))

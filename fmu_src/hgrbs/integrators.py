@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from .dofs import N_DOF
-from .kernel import JIT, rhs_into
+from .kernel import JIT, outputs_into, rhs_into
 
 # ---- tableaus --------------------------------------------------------------------------------------
 RK4_C = np.array([0.0, 0.5, 0.5, 1.0])
@@ -116,6 +116,22 @@ def erk_fixed_advance(y0, t0, t_end, h, A, B, C, P, U):
 def rk4_advance(y0, t0, t_end, h, P, U):
     """Classic RK4 with fixed step h from t0 to exactly t_end: (y, n_steps, ok)."""
     return erk_fixed_advance(y0, t0, t_end, h, RK4_A, RK4_B, RK4_C, P, U)
+
+
+@njit(**JIT)
+def rk4_record(y0, times, h, P, U, out):
+    """RK4 through the output times (each interval stepped exactly as ``rk4_advance`` steps it), writing
+    the outputs at every time into out[k].  Returns (y_final, n_done, ok): a library run in one call."""
+    f = np.empty(N_DOF)
+    fb = np.empty(12)
+    y = y0.copy()
+    outputs_into(times[0], y, P, U, out[0], f, fb)
+    for k in range(times.shape[0] - 1):
+        y, n, ok = erk_fixed_advance(y, times[k], times[k + 1], h, RK4_A, RK4_B, RK4_C, P, U)
+        if not ok:
+            return y, k, False
+        outputs_into(times[k + 1], y, P, U, out[k + 1], f, fb)
+    return y, times.shape[0] - 1, True
 
 
 @njit(**JIT)

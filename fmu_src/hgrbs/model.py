@@ -16,7 +16,7 @@ import scipy.optimize
 
 from . import kernel
 from .dofs import (DOF_NAMES, INPUT_NAMES, N_DOF, N_STATE, OUTPUT_NAMES, PHI, TH_D, U_RHO1, U_RHO2)
-from .integrators import dp5_advance, rk4_advance
+from .integrators import dp5_advance, rk4_advance, rk4_record
 from .layout import pack
 from .params import ParameterError, Parameters, Rule
 
@@ -242,11 +242,22 @@ class GearStage:
         n = int(round((t_end - t0) / dt_out))
         times = t0 + dt_out * np.arange(n + 1)
         out = np.empty((n + 1, len(OUTPUT_NAMES)))
-        f, fb = np.empty(N_DOF), np.empty(12)
-        kernel.outputs_into(times[0], y, self.P, u, out[0], f, fb)
-        for k in range(n):
-            y = self.advance(y, times[k], times[k + 1], u)
-            kernel.outputs_into(times[k + 1], y, self.P, u, out[k + 1], f, fb)
-            if progress is not None:
-                progress(k + 1, n)
+        if self.solver.method == "RK4":
+            # compiled through all output points in chunks (a chunk per progress report)
+            chunk = max(1, n // 50) if progress is not None else n
+            for k0 in range(0, n, chunk):
+                k1 = min(n, k0 + chunk)
+                y, done, ok = rk4_record(y, times[k0:k1 + 1], self.solver.h, self.P, u, out[k0:k1 + 1])
+                if not ok:
+                    raise IntegrationError(f"state stopped being finite near t = {times[k0 + done]:.9g} s")
+                if progress is not None:
+                    progress(k1, n)
+        else:
+            f, fb = np.empty(N_DOF), np.empty(12)
+            kernel.outputs_into(times[0], y, self.P, u, out[0], f, fb)
+            for k in range(n):
+                y = self.advance(y, times[k], times[k + 1], u)
+                kernel.outputs_into(times[k + 1], y, self.P, u, out[k + 1], f, fb)
+                if progress is not None:
+                    progress(k + 1, n)
         return Result(times, out, OUTPUT_NAMES, self.params, u, y_final=y)
