@@ -116,11 +116,10 @@ class DrivetrainSlave(Fmi2Slave):
                        f"[{v.min if v.min is not None else '-inf'}, {v.max if v.max is not None else 'inf'}]")
             return
         self._vals[i] = x
-        if v.causality == "input":
-            if self._initialized:
-                self._dirty = True
-            else:
-                self._preview()
+        if self._initialized:
+            self._dirty = True
+        else:
+            self._preview()      # before initialisation the outputs follow every value set
 
     # ---- the real getter in one pass (pythonfmu's default calls one closure per variable) -------------
     def get_real(self, vrs):

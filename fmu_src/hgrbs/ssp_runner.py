@@ -303,7 +303,8 @@ class SSPRunner:
             if comp in self.by_name and rest in self.by_name[comp].variables:
                 groups.setdefault(comp + "|prefixed", []).append(n)
                 continue
-            owners = [c.name for c in self.components if n in c.variables]
+            owners = [c.name for c in self.components if n in c.variables
+                      and c.variables[n].causality in ("parameter", "input")]
             if not owners:
                 raise SSPError(f"{path}: parameter {n!r} is not a variable of any component "
                                f"({', '.join(self.by_name)})")

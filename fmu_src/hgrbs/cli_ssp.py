@@ -1,0 +1,50 @@
+"""``hgrbs ssp run``: run an SSP package (.ssp) with the hgrbs fixed-step Jacobi master (hgrbs.ssp_runner).
+
+    hgrbs ssp run build/Drivetrain.ssp --stop 20 --step 1e-3 --out /tmp/dt.nc
+    hgrbs ssp run build/GearStage.ssp --stop 0.5 --ssv ssp/cases/n700_e100_c30_m0.ssv --record GearStage.mesh.F
+    hgrbs ssp run build/Drivetrain.ssp --stop 5 --ssv my_wind.ssv --record Rotor.n_rotor --record Generator.P_gen
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+
+def register(subparsers) -> None:
+    ap = subparsers.add_parser("ssp", help="SSP systems: run a packed .ssp", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="ssp_command", required=True)
+    run = sub.add_parser("run", help="run an .ssp with the fixed-step Jacobi master (as libcosim's)",
+                         description="Run an .ssp: component ParameterBindings applied, connectors started from "
+                                     "the FMUs' initial outputs, Jacobi fixed-step master.")
+    run.add_argument("ssp", type=Path, help="the package (.ssp, e.g. build/Drivetrain.ssp)")
+    run.add_argument("--stop", type=float, default=20.0, help="stop time [s] (default 20)")
+    run.add_argument("--start", type=float, default=0.0, help="start time [s] (default 0)")
+    run.add_argument("--step", type=float, default=1e-3, help="communication step [s] (default 1e-3)")
+    run.add_argument("--ssv", type=Path, action="append", default=[], metavar="FILE",
+                     help="extra parameter set applied after the package's bindings (repeatable); names are "
+                          "Component.variable, or a variable of exactly one component")
+    run.add_argument("--record", action="append", default=None, metavar="NAME",
+                     help="Component.variable to record (repeatable; default: every output connector)")
+    run.add_argument("--record-every", type=int, default=1, metavar="N", help="record every N-th step (default 1)")
+    run.add_argument("--out", type=Path, default=None, help="result file, .csv or .nc (default: print a summary)")
+    run.set_defaults(func=cmd_run)
+
+
+def cmd_run(args) -> int:
+    from .ssp_runner import SSPError, SSPRunError, run_ssp
+    if args.record_every < 1:
+        print(f"hgrbs ssp run: --record-every = {args.record_every} is not allowed; allowed: >= 1", file=sys.stderr)
+        return 2
+    try:
+        t, res = run_ssp(args.ssp, args.stop, args.step, ssv=args.ssv, record=args.record, out=args.out,
+                         start=args.start, record_every=args.record_every)
+    except (SSPError, SSPRunError) as exc:
+        print(f"hgrbs ssp run: {exc}", file=sys.stderr)
+        return 1
+    if args.out is not None:
+        print(args.out)
+    else:
+        print(f"{args.ssp.name}: {len(t)} samples, t = {t[0]:g} .. {t[-1]:g} s")
+        for name, v in res.items():
+            print(f"  {name:32s} first {v[0]:14.6g}  last {v[-1]:14.6g}  mean {v.mean():14.6g}")
+    return 0

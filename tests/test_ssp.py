@@ -1,0 +1,403 @@
+"""SSP systems: schema validity and freshness of ssp/, the runner against the FMU run directly and
+against libcosim, the drivetrain's physics in co-simulation, and bad packages."""
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+import shutil
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+SSP = ROOT / "ssp"
+SSP_FILES = sorted(p for p in SSP.rglob("*") if p.suffix in (".ssd", ".ssv"))
+
+
+def _schema(xsd):
+    import fmpy
+    from lxml import etree
+    return etree.XMLSchema(file=os.path.join(os.path.dirname(fmpy.__file__), "ssp", "schema", xsd))
+
+
+# ---- tier 1: the committed sources ----------------------------------------------------------------------
+def test_sources_exist():
+    names = {p.relative_to(SSP).as_posix() for p in SSP_FILES}
+    for need in ("GearStage/SystemStructure.ssd", "GearStage/reference.ssv", "Drivetrain/SystemStructure.ssd",
+                 "Drivetrain/rotor.ssv", "Drivetrain/wind.ssv", "Drivetrain/generator.ssv",
+                 "cases/n500_e50_c60_m0.ssv", "cases/n700_e100_c0_m1.ssv"):
+        assert need in names
+    assert len([n for n in names if n.startswith("cases/")]) == 2 * 2 * 4 * 2
+
+
+@pytest.mark.parametrize("path", SSP_FILES, ids=lambda p: p.relative_to(SSP).as_posix())
+def test_schema_valid(path):
+    from lxml import etree
+    schema = _schema("SystemStructureDescription.xsd" if path.suffix == ".ssd"
+                     else "SystemStructureParameterValues.xsd")
+    assert schema.validate(etree.parse(str(path))), schema.error_log
+
+
+def test_sources_equal_what_the_parameters_produce():
+    from hgrbs_fmi.systems import check_sources
+    assert check_sources(SSP) == []
+
+
+def test_reference_ssv_is_all_of_parameters_csv():
+    from hgrbs.params import NAMES, Parameters, read_ssv
+    vals = read_ssv(SSP / "GearStage" / "reference.ssv")
+    assert set(vals) == set(NAMES)
+    assert Parameters.from_ssv(SSP / "GearStage" / "reference.ssv") == Parameters()
+
+
+def test_cases_cover_the_paper_grid():
+    from hgrbs.params import Parameters
+    seen = set()
+    for p in (SSP / "cases").glob("*.ssv"):
+        q = Parameters.from_ssv(p)
+        assert q["rho_1"] == q["rho_2"]
+        assert len({q[f"bearing{j}.gamma_0"] for j in range(1, 5)}) == 1
+        seen.add((q["n_in"], round(q["rho_1"] * 1e6), round(q["bearing1.gamma_0"] * 1e6), q["clearance_model"]))
+    assert seen == {(n, e, c, m) for n in (500.0, 700.0) for e in (50, 100) for c in (0, 30, 60, 100)
+                    for m in (0, 1)}
+
+
+def test_drivetrain_numbers_are_a_consistent_1_5_MW_turbine():
+    from hgrbs import drivetrain as dt
+    from hgrbs.params import Parameters, read_ssv
+    units = {}
+    rotor = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "rotor.ssv",
+                                             {p.name: p.unit for p in dt.ROTOR_PARAMS}).items()}
+    gen = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "generator.ssv",
+                                           {p.name: p.unit for p in dt.GENERATOR_PARAMS}).items()}
+    assert rotor["ratio_gs"] == pytest.approx(Parameters().ratio)       # matches the gear stage's z1/z2
+    assert gen["k_opt"] == pytest.approx(dt.k_optimal(rotor), rel=1e-5)
+    g = dt.Generator(gen)
+    n_in_rated = g.w_rated / (rotor["ratio_gs"] * dt.RPM)
+    assert n_in_rated == pytest.approx(500.0, rel=0.03)                 # the paper's speed at rated
+    lam, cpm = dt.optimal_tsr()
+    v_rated = g.w_rated / rotor["ratio_up"] / rotor["ratio_gs"] * rotor["R"] / lam
+    assert 10.5 < v_rated < 12.5
+    assert 19.0 < n_in_rated / rotor["ratio_up"] < 26.0                 # rotor rpm
+
+
+# ---- building the packages ------------------------------------------------------------------------------
+@pytest.fixture(scope="session")
+def built(tmp_path_factory):
+    script = ROOT / "build_fmu.py"
+    if not script.exists() or not (ROOT / "fmu_src" / "HelicalGearStage.py").exists():
+        pytest.skip("build_fmu.py / the gear stage slave is not in this tree (FMU work not landed)")
+    spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu_for_ssp_tests", script)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    d = tmp_path_factory.mktemp("sspbuild")
+    assert mod.main(["--build-dir", str(d)]) == 0
+    for f in ("HelicalGearStage.fmu", "GearStage.ssp", "Drivetrain.ssp"):
+        assert (d / f).exists()
+    return d
+
+
+def test_fmu_units_match_every_ssv(built):
+    from fmpy import read_model_description
+    md = {f: {v.name: v for v in read_model_description(str(built / f)).modelVariables}
+          for f in ("HelicalGearStage.fmu", "DrivetrainWind.fmu", "DrivetrainRotor.fmu", "DrivetrainGenerator.fmu")}
+    which = {"GearStage": "HelicalGearStage.fmu", "cases": "HelicalGearStage.fmu"}
+    dtmap = {"wind.ssv": "DrivetrainWind.fmu", "rotor.ssv": "DrivetrainRotor.fmu",
+             "generator.ssv": "DrivetrainGenerator.fmu", "gearstage.ssv": "HelicalGearStage.fmu"}
+    from lxml import etree
+    for p in SSP_FILES:
+        if p.suffix != ".ssv":
+            continue
+        fmu = dtmap[p.name] if p.parent.name == "Drivetrain" else which[p.parent.name]
+        for par in etree.parse(str(p)).getroot().iter("{*}Parameter"):
+            v = md[fmu][par.get("name")]
+            el = par[0]
+            assert etree.QName(el).localname == v.type, (p.name, par.get("name"))
+            if v.type == "Real" and el.get("unit") is not None:
+                assert el.get("unit") == v.unit, (p.name, par.get("name"))
+
+
+def _ssv(path, values):
+    from hgrbs.params import write_ssv
+    return write_ssv(path, values, name="override")
+
+
+# ---- GearStage.ssp: runner == the FMU run directly --------------------------------------------------------
+def test_gear_stage_ssp_equals_fmu_run_directly(built):
+    from fmpy import simulate_fmu
+
+    from hgrbs.params import Parameters, SPEC
+    from hgrbs.ssp_runner import run_ssp
+    case = SSP / "cases" / "n700_e100_c30_m1.ssv"
+    names = ["GearStage.mesh.F", "GearStage.gear1.y", "GearStage.bearing3.F_x", "GearStage.n_out"]
+    t, res = run_ssp(built / "GearStage.ssp", 0.04, 1e-3, ssv=[case], record=names)
+    p = Parameters.from_ssv(case)
+    start = {n: p[n] for n in p if SPEC[n].causality == "parameter" or n in ("T_in", "n_in", "rho_1", "rho_2")}
+    direct = simulate_fmu(str(built / "HelicalGearStage.fmu"), stop_time=0.04, step_size=1e-3,
+                          output_interval=1e-3, start_values=start, output=[n.split(".", 1)[1] for n in names])
+    np.testing.assert_allclose(t, direct["time"], atol=1e-12)
+    for n in names:
+        # equal to round-off: fmpy accumulates its time (t += h), the runner computes t = k h
+        d = direct[n.split(".", 1)[1]]
+        np.testing.assert_allclose(res[n], d, rtol=1e-10, atol=1e-10 * np.abs(d).max(), err_msg=n)
+    # and the case did apply: 700 r/min, and the clearance model / eccentricity changed the response
+    assert res["GearStage.n_out"][0] == pytest.approx(700 * 4)
+    t0, ref = run_ssp(built / "GearStage.ssp", 0.04, 1e-3, record=names)
+    assert ref["GearStage.n_out"][0] == pytest.approx(500 * 4)
+
+
+# ---- libcosim: same packages, same Jacobi fixed-step algorithm ---------------------------------------------
+def _libcosim_run(ssp: Path, steps: int, step: float, names):
+    lc = pytest.importorskip("libcosimpy", reason="libcosimpy (libcosim) is not installed")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(step * 1e9)))
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    idx = {}
+    for n in names:
+        comp, _, var = n.partition(".")
+        i = ex.slave_index_from_instance_name(comp)
+        refs = {v.name.decode(): v.reference for v in ex.slave_variables(i)}
+        idx[n] = (i, refs[var])
+    out = np.empty((steps, len(names)))
+    for k in range(steps):
+        assert ex.step(1)
+        out[k] = [obs.last_real_values(i, [r])[0] for i, r in idx.values()]
+    del ex
+    return out
+
+
+@pytest.mark.parametrize("system,names,stop", [
+    ("GearStage", ["GearStage.mesh.F", "GearStage.bearing1.F_y", "GearStage.T_out"], 0.03),
+    ("Drivetrain", ["Rotor.n_in", "Rotor.T_in", "GearStage.mesh.F", "GearStage.n_out", "Generator.T_gen",
+                    "Wind.v"], 0.05),
+])
+def test_libcosim_agrees_with_runner(built, system, names, stop):
+    from hgrbs.ssp_runner import run_ssp
+    step = 1e-3
+    t, res = run_ssp(built / f"{system}.ssp", stop, step, record=names)
+    lc = _libcosim_run(built / f"{system}.ssp", len(t) - 1, step, names)
+    for j, n in enumerate(names):
+        # libcosim observes after each step: samples 1..N of the runner
+        np.testing.assert_allclose(lc[:, j], res[n][1:], rtol=1e-10, atol=1e-9 * np.abs(res[n]).max(), err_msg=n)
+    # the run is not trivial: the signals move
+    assert np.ptp(res[names[0]]) > 0
+
+
+# ---- the drivetrain in co-simulation ------------------------------------------------------------------
+def _steady(tmp_path, v, n_rotor0, pitch0=0.0, TI=0.0, gust=0.0, name="steady.ssv"):
+    from hgrbs import drivetrain as dt
+    g = 20.0 * 4.0
+    return _ssv(tmp_path / name, {
+        "Wind.v_mean": (v, "m/s", "Real"), "Wind.TI": (TI, "1", "Real"), "Wind.gust_V": (gust, "m/s", "Real"),
+        "Wind.gust_t0": (0.5, "s", "Real"), "Wind.gust_T": (1.5, "s", "Real"),
+        "Rotor.n_rotor0": (n_rotor0, "rpm", "Real"), "Rotor.pitch0": (pitch0, "rad", "Real"),
+        "Generator.n_gen0": (n_rotor0 * g, "rpm", "Real")})
+
+
+DT_REC = ["Wind.v", "Rotor.n_rotor", "Rotor.n_in", "Rotor.T_in", "Rotor.T_shaft", "Rotor.tsr", "Rotor.pitch",
+          "Rotor.P_aero", "Rotor.P_loss", "GearStage.T_in", "GearStage.T_out", "GearStage.n_out",
+          "GearStage.bearing1.F_x", "GearStage.bearing1.F_y", "GearStage.bearing3.F_x", "GearStage.bearing3.F_y",
+          "Generator.T_gen", "Generator.P_gen"]
+
+
+@pytest.fixture(scope="module")
+def below_rated(built, tmp_path_factory):
+    from hgrbs import drivetrain as dt
+    from hgrbs.ssp_runner import run_ssp
+    lam, _ = dt.optimal_tsr()
+    n0 = 0.9 * lam * 8.0 / 35.0 / dt.RPM                     # 10 % below the optimal speed
+    ssv = _steady(tmp_path_factory.mktemp("below"), 8.0, n0)
+    return run_ssp(built / "Drivetrain.ssp", 2.0, 1e-3, ssv=[ssv], record=DT_REC), n0
+
+
+def test_drivetrain_below_rated_tracks_the_optimal_tip_speed_ratio(below_rated):
+    from hgrbs import drivetrain as dt
+    (t, r), n0 = below_rated
+    lam, _ = dt.optimal_tsr()
+    # the co-simulated rotor follows the plain two-mass model (rigid gear stage) on its way to lambda_opt,
+    # which it reaches (test_drivetrain: within 0.2 % after 120 s)
+    plain = dt.simulate_plain(2.0, 1e-3, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": n0})
+    np.testing.assert_allclose(r["Rotor.n_rotor"], plain["n_rotor"], rtol=2e-4)
+    assert r["Rotor.tsr"][-1] > r["Rotor.tsr"][0]            # accelerating towards the optimum
+    assert r["Rotor.tsr"][-1] < lam
+    assert r["Rotor.pitch"].max() == 0.0
+    # the generator runs at the gear stage's output speed: ratio z1/z2 = 4 on the rotor's n_in
+    np.testing.assert_allclose(r["GearStage.n_out"][100:].mean(), 4 * r["Rotor.n_in"][100:].mean(), rtol=1e-4)
+
+
+def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_rated, built, tmp_path):
+    from hgrbs import GearStage
+    from hgrbs.dofs import OUTPUT
+    from hgrbs.ssp_runner import run_ssp
+    (t, r), _ = below_rated
+    # T_in is the shaft torque through the upstream stages (one communication step later: Jacobi)
+    np.testing.assert_array_equal(r["GearStage.T_in"][1:], r["Rotor.T_in"][:-1])
+    np.testing.assert_allclose(r["Rotor.T_in"], 0.97 * r["Rotor.T_shaft"] / 20.0, rtol=1e-12)
+    # the gear stage passes it on: mean T_out = T_in / i (the torque ripple averages out)
+    last = t > 1.0
+    assert r["GearStage.T_out"][last].mean() == pytest.approx(r["GearStage.T_in"][last].mean() / 4, rel=5e-3)
+    # bearing loads follow the torque: the mean load equals the static load at the mean torque,
+    # at 8 m/s and at 11 m/s (about twice the torque)
+    (t2, r2) = run_ssp(built / "Drivetrain.ssp", 0.6, 1e-3,
+                       ssv=[_steady(tmp_path, 11.0, 8.1 * 11.0 / 35.0 * 30 / math.pi)], record=DT_REC)
+    m = GearStage()
+    for tt, rr in ((t, r), (t2, r2)):
+        w = tt > tt[-1] - 0.2
+        T = rr["GearStage.T_in"][w].mean()
+        st = m.static_equilibrium(m.inputs(T_in=T, n_in=rr["Rotor.n_in"][w].mean()))
+        so = m.static_outputs(st)
+        for b in ("bearing1", "bearing3"):
+            F = math.hypot(rr[f"GearStage.{b}.F_x"][w].mean(), rr[f"GearStage.{b}.F_y"][w].mean())
+            Fs = math.hypot(so[OUTPUT[f"{b}.F_x"]], so[OUTPUT[f"{b}.F_y"]])
+            assert F == pytest.approx(Fs, rel=0.03), (b, T)
+    T8, T11 = r["GearStage.T_in"][t > 1.8].mean(), r2["GearStage.T_in"][t2 > 0.4].mean()
+    assert T11 > 1.6 * T8
+
+
+def test_drivetrain_above_rated_holds_power(built, tmp_path):
+    from hgrbs import drivetrain as dt
+    from hgrbs.ssp_runner import run_ssp
+    plain = dt.simulate_plain(90.0, 1e-2, wind={"v_mean": 16.0, "TI": 0.0}, rotor={"n_rotor0": 24.0})
+    pitch = float(plain["pitch"][-1])                       # the pitch that holds rated at 16 m/s
+    t, r = run_ssp(built / "Drivetrain.ssp", 1.5, 1e-3, ssv=[_steady(tmp_path, 16.0, 25.0, pitch)], record=DT_REC)
+    w = t > 0.2
+    np.testing.assert_allclose(r["Generator.P_gen"][w].mean(), 1.5e6, rtol=2e-3)
+    assert np.abs(r["Rotor.n_rotor"][w] / 25.0 - 1).max() < 2e-3
+    assert r["Rotor.pitch"][w].min() > math.radians(10)
+    # the aerodynamic power is rated plus the upstream loss
+    assert r["Rotor.P_aero"][w].mean() == pytest.approx(1.5e6 / 0.97, rel=5e-3)
+
+
+def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
+    from hgrbs import drivetrain as dt
+    from hgrbs.ssp_runner import run_ssp
+    ssv = _steady(tmp_path, 10.0, 8.1 * 10.0 / 35.0 * 30 / math.pi, TI=0.15, gust=4.0)
+    t, r = run_ssp(built / "Drivetrain.ssp", 2.0, 1e-3, ssv=[ssv], record=DT_REC)
+    assert np.ptp(r["Wind.v"]) > 3.0
+    p = dt.check_params(dt.ROTOR_PARAMS, None, "Rotor")
+    wr = r["Rotor.n_rotor"] * dt.RPM
+    wh = r["Rotor.n_in"] / p["ratio_up"] * dt.RPM
+    th = None
+    # kinetic energy of both masses and the shaft's strain energy
+    ke = 0.5 * p["J_rotor"] * wr ** 2 + 0.5 * p["J_hs"] * wh ** 2
+    T_s = r["Rotor.T_shaft"]
+    strain = 0.5 * T_s ** 2 / p["k_shaft"]     # approximate (damping part of T_shaft neglected)
+    e_in = np.trapezoid(r["Rotor.P_aero"], t)
+    e_out = (np.trapezoid(r["Generator.P_gen"][1:], t[1:]) + np.trapezoid(r["Rotor.P_loss"], t)
+             + (ke[-1] - ke[0]) + (strain[-1] - strain[0]))
+    assert e_out == pytest.approx(e_in, rel=0.01)
+    # the generator torque reflects the turbulence through the speed, not instantly: it is smooth
+    assert np.abs(np.diff(r["Generator.T_gen"])).max() < 0.01 * r["Generator.T_gen"].mean()
+
+
+# ---- bad packages ---------------------------------------------------------------------------------------
+def _rewrite(src: Path, dst: Path, drop=(), replace=None, add=()):
+    replace = replace or {}
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for it in zin.infolist():
+            if it.filename in drop:
+                continue
+            data = zin.read(it.filename)
+            if it.filename in replace:
+                data = replace[it.filename](data)
+            zout.writestr(it.filename, data)
+        for name, data in add:
+            zout.writestr(name, data)
+    return dst
+
+
+BAD = {
+    "missing_fmu": (dict(drop=("resources/HelicalGearStage.fmu",)), r"missing resource 'resources/HelicalGearStage.fmu'"),
+    "missing_ssv": (dict(drop=("reference.ssv",)), r"missing resource 'reference.ssv'"),
+    "dotdot_member": (dict(add=(("../evil.txt", b"x"),)), r"'\.\./evil\.txt' has an absolute path or '\.\.'"),
+    "absolute_member": (dict(add=(("/tmp/evil.txt", b"x"),)), r"'/tmp/evil\.txt' has an absolute path"),
+    "unknown_parameter": (dict(replace={"reference.ssv": lambda d: d.replace(b'name="gear1.m"', b'name="gear1.mass"')}),
+                          r"parameter 'gear1.mass' is not a variable of component 'GearStage'"),
+    "unit_mismatch": (dict(replace={"reference.ssv": lambda d: d.replace(
+        b'<ssv:Real value="450.0" unit="kg"/>', b'<ssv:Real value="450.0" unit="s"/>')}),
+        r"unit mismatch.*gear1\.m.*'s' of another dimension"),
+    "malformed_ssd": (dict(replace={"SystemStructure.ssd": lambda d: d[: len(d) // 2]}),
+                      r"SystemStructure.ssd: malformed XML"),
+    "malformed_ssv": (dict(replace={"reference.ssv": lambda d: d.replace(b"</ssv:Parameters>", b"")}),
+                      r"reference.ssv: malformed XML"),
+    "invalid_ssd": (dict(replace={"SystemStructure.ssd": lambda d: d.replace(b'kind="input"', b'kind="sideways"', 1)}),
+                    r"not valid against SSP 1.0"),
+    "connector_unit": (dict(replace={"SystemStructure.ssd": lambda d: d.replace(b'<ssc:Real unit="N.m"/>',
+                                                                             b'<ssc:Real unit="N"/>', 1)}),
+                       r"connector GearStage.T_in has unit 'N', the FMU variable has 'N.m'"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_package_clear_error_nothing_written(built, tmp_path, monkeypatch, case):
+    from hgrbs.ssp_runner import SSPError, run_ssp
+    kw, pattern = BAD[case]
+    bad = _rewrite(built / "GearStage.ssp", tmp_path / f"{case}.ssp", **kw)
+    tmp, cwd = tmp_path / "tmp", tmp_path / "cwd"
+    tmp.mkdir()
+    cwd.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    monkeypatch.chdir(cwd)
+    out = tmp_path / "out.csv"
+    with pytest.raises(SSPError, match=pattern):
+        run_ssp(bad, 0.01, 1e-3, out=out)
+    assert not out.exists()
+    assert list(cwd.iterdir()) == [] and list(tmp.iterdir()) == []     # the extraction folder is gone
+    assert not (tmp_path.parent / "evil.txt").exists() and not Path("/tmp/evil.txt").exists()
+
+
+def test_bad_extra_ssv(built, tmp_path):
+    from hgrbs.ssp_runner import SSPError, run_ssp
+    with pytest.raises(SSPError, match=r"'R' is not a variable of any component"):
+        run_ssp(built / "GearStage.ssp", 0.01, 1e-3, ssv=[SSP / "Drivetrain" / "rotor.ssv"])
+    amb = _ssv(tmp_path / "amb.ssv", {"v": (8.0, "m/s", "Real")})          # Wind has no input v, Rotor has
+    with pytest.raises(SSPError, match=r"Rotor.v is an input driven by a connection"):
+        run_ssp(built / "Drivetrain.ssp", 0.01, 1e-3, ssv=[amb])
+    unit = _ssv(tmp_path / "unit.ssv", {"Rotor.R": (35.0, "kg", "Real")})
+    with pytest.raises(SSPError, match=r"unit mismatch.*'kg' of another dimension"):
+        run_ssp(built / "Drivetrain.ssp", 0.01, 1e-3, ssv=[unit])
+
+
+def test_ssv_units_are_converted(built, tmp_path):
+    """A value in another unit of the same dimension is converted to the FMU's unit (rad/s -> rpm)."""
+    from hgrbs.ssp_runner import run_ssp
+    ssv = _ssv(tmp_path / "rads.ssv", {"n_in": (700 * math.pi / 30, "rad/s", "Real")})
+    t, r = run_ssp(built / "GearStage.ssp", 0.002, 1e-3, ssv=[ssv], record=["GearStage.n_out"])
+    assert r["GearStage.n_out"][0] == pytest.approx(2800.0, rel=1e-12)
+
+
+def test_refused_parameter_is_a_run_error(built, tmp_path):
+    from hgrbs.ssp_runner import SSPRunError, run_ssp
+    ssv = _ssv(tmp_path / "neg.ssv", {"Rotor.J_rotor": (-1.0, "kg.m2", "Real")})
+    with pytest.raises(SSPRunError, match=r"J_rotor"):
+        run_ssp(built / "Drivetrain.ssp", 0.01, 1e-3, ssv=[ssv])
+
+
+# ---- the command line -----------------------------------------------------------------------------------
+def test_cli_run_csv_and_netcdf(built, tmp_path, capsys):
+    import xarray as xr
+
+    from hgrbs.cli import main
+    csv = tmp_path / "r.csv"
+    assert main(["ssp", "run", str(built / "Drivetrain.ssp"), "--stop", "0.02", "--step", "1e-3",
+                 "--record", "Rotor.n_rotor", "--record", "GearStage.mesh.F", "--out", str(csv)]) == 0
+    head = csv.read_text().splitlines()
+    assert head[0] == "time [s],Rotor.n_rotor [rpm],GearStage.mesh.F [N]"
+    assert len(head) == 1 + 21
+    nc = tmp_path / "r.nc"
+    assert main(["ssp", "run", str(built / "GearStage.ssp"), "--stop", "0.01", "--ssv",
+                 str(SSP / "cases" / "n700_e50_c60_m0.ssv"), "--record", "GearStage.n_out", "--out", str(nc)]) == 0
+    ds = xr.open_dataset(nc, engine="h5netcdf")
+    assert ds["GearStage.n_out"].attrs["units"] == "rpm"
+    assert float(ds["GearStage.n_out"][0]) == pytest.approx(2800.0)
+    ds.close()
+    assert main(["ssp", "run", str(tmp_path / "nope.ssp"), "--stop", "0.01"]) == 1
+    assert "no such file" in capsys.readouterr().err
