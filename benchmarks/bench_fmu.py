@@ -31,6 +31,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "fmu_src"
+REPEATS = 3          # timings are the best of REPEATS (the machine is shared; the minimum is the cost)
 sys.path.insert(0, str(SRC))
 
 
@@ -65,13 +66,19 @@ def rss_mb() -> float:
 
 
 def bench_simulate_fmu(fmu: Path, t_end: float, step: float) -> dict:
+    """Whole simulate_fmu calls (extract, instantiate, static equilibrium, run, record): best and median
+    of REPEATS, as the machine is shared."""
     from fmpy import simulate_fmu
     from hgrbs import OUTPUT_NAMES
-    t0 = time.perf_counter()
-    r = simulate_fmu(str(fmu), stop_time=t_end, output_interval=step, output=list(OUTPUT_NAMES))
-    wall = time.perf_counter() - t0
-    assert abs(r["time"][-1] - t_end) < 1e-9 and np.all(np.isfinite(r["mesh.F"]))
-    return {"t_end": t_end, "step": step, "wall_s": wall, "rtf": t_end / wall}
+    walls = []
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        r = simulate_fmu(str(fmu), stop_time=t_end, output_interval=step, output=list(OUTPUT_NAMES))
+        walls.append(time.perf_counter() - t0)
+        assert abs(r["time"][-1] - t_end) < 1e-9 and np.all(np.isfinite(r["mesh.F"]))
+    wall = min(walls)
+    return {"t_end": t_end, "step": step, "wall_s": wall, "wall_median_s": float(np.median(walls)),
+            "rtf": t_end / wall, "rtf_median": t_end / float(np.median(walls))}
 
 
 def raw_calls(slave, vrs):
@@ -119,28 +126,37 @@ def bench_host_overhead(fmu: Path, n: int) -> dict:
                 step(t, h)
                 get()
                 t += h
-            t0 = time.perf_counter()
-            for k in range(n):
-                step(t, h)
-                get()
-                t += h
-            res[f"{label}_doStep_getReal_us"] = (time.perf_counter() - t0) / n * 1e6
-            t0 = time.perf_counter()
-            for k in range(n):
-                get()
-            res[f"{label}_getReal_38_us"] = (time.perf_counter() - t0) / n * 1e6
+            best = []
+            for _ in range(REPEATS):
+                t0 = time.perf_counter()
+                for k in range(n):
+                    step(t, h)
+                    get()
+                    t += h
+                best.append((time.perf_counter() - t0) / n)
+            res[f"{label}_doStep_getReal_us"] = min(best) * 1e6
+            best = []
+            for _ in range(REPEATS):
+                t0 = time.perf_counter()
+                for k in range(n):
+                    get()
+                best.append((time.perf_counter() - t0) / n)
+            res[f"{label}_getReal_38_us"] = min(best) * 1e6
     model = hgrbs.GearStage()
     y = model.static_equilibrium().y
     u = model.inputs()
     out = np.empty(len(hgrbs.OUTPUT_NAMES))
     f, fb = np.empty(22), np.empty(12)
     t = 0.0
-    t0 = time.perf_counter()
-    for k in range(n):
-        y = model.advance(y, t, t + h, u)
-        kernel.outputs_into(t + h, y, model.P, u, out, f, fb)
-        t += h
-    res["physics_us"] = (time.perf_counter() - t0) / n * 1e6
+    best = []
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        for k in range(n):
+            y = model.advance(y, t, t + h, u)
+            kernel.outputs_into(t + h, y, model.P, u, out, f, fb)
+            t += h
+        best.append((time.perf_counter() - t0) / n)
+    res["physics_us"] = min(best) * 1e6
     for label in ("fmpy", "raw"):
         res[f"{label}_overhead_us"] = res[f"{label}_doStep_getReal_us"] - res["physics_us"]
     return res
@@ -155,10 +171,13 @@ def bench_python_getters(n: int) -> dict:
     vrs = [v.value_reference for v in s.vars.values() if v.name in OUTPUT_NAMES]
     res = {}
     for label, fn in (("vectorised", s.get_real), ("pythonfmu_default", lambda v: Fmi2Slave.get_real(s, v))):
-        t0 = time.perf_counter()
-        for _ in range(n):
-            fn(vrs)
-        res[label + "_us"] = (time.perf_counter() - t0) / n * 1e6
+        best = []
+        for _ in range(REPEATS):
+            t0 = time.perf_counter()
+            for _ in range(n):
+                fn(vrs)
+            best.append((time.perf_counter() - t0) / n)
+        res[label + "_us"] = min(best) * 1e6
     return res
 
 
@@ -234,7 +253,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="smaller counts (smoke run)")
     ap.add_argument("--json", type=Path, help="also write the figures as JSON")
     args = ap.parse_args(argv)
-    n_over = 5_000 if args.quick else 50_000
+    n_over = 3_000 if args.quick else 20_000
     n_mem = 100_000 if args.quick else 1_000_000
     t_end = 0.2 if args.quick else 2.0
     out = {}
@@ -254,7 +273,7 @@ def main(argv=None) -> int:
             out["simulate_fmu"].append(r)
             tgt = " (target >= 15)" if step == 1e-3 else ""
             print(f"[simulate_fmu] {t_end:g} s at {step * 1e3:g} ms, all outputs: wall {r['wall_s']:.2f} s, "
-                  f"real-time factor {r['rtf']:.2f}{tgt}")
+                  f"real-time factor {r['rtf']:.2f}{tgt} (median of {REPEATS}: {r['rtf_median']:.2f})")
         out["python_getters"] = pg = bench_python_getters(n_over)
         print(f"[getReal, Python side, 38 outputs] vectorised {pg['vectorised_us']:.2f} us, pythonfmu default "
               f"{pg['pythonfmu_default_us']:.2f} us (ratio {pg['pythonfmu_default_us'] / pg['vectorised_us']:.1f}x)")

@@ -39,18 +39,31 @@ class FMUHostError(RuntimeError):
 # ---- the FMU file ----------------------------------------------------------------------------------
 def build(build_dir: Path | None = None) -> Path:
     """Build build/HelicalGearStage.fmu with the project's build_fmu.py (the one recipe)."""
+    if not (ROOT / "build_fmu.py").exists():
+        raise FileNotFoundError(f"cannot build the FMU: {ROOT / 'build_fmu.py'} is missing (not a source checkout); "
+                                "pass --fmu PATH")
     spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu", ROOT / "build_fmu.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return Path(mod.build_gear_stage(Path(build_dir) if build_dir else ROOT / "build"))
 
 
+def _sources_mtime() -> float:
+    src = ROOT / "fmu_src"
+    files = [src / "HelicalGearStage.py", ROOT / "build_fmu.py"]
+    for pkg in ("hgrbs", "hgrbs_fmi"):
+        files += [f for f in (src / pkg).rglob("*") if f.suffix in (".py", ".csv")]
+    return max((f.stat().st_mtime for f in files if f.exists()), default=0.0)
+
+
 def ensure_fmu(path: Path | str | None = None) -> Path:
-    """The FMU at ``path`` (default build/HelicalGearStage.fmu); the default one is built if missing."""
+    """The FMU at ``path`` (default build/HelicalGearStage.fmu); the default one is built when it is
+    missing or older than its sources.  Another path must exist."""
     p = Path(path) if path is not None else DEFAULT_FMU
-    if not p.exists():
-        if path is not None and p.resolve() != DEFAULT_FMU.resolve():
-            raise FileNotFoundError(f"FMU not found: {p}")
+    is_default = p.resolve() == DEFAULT_FMU.resolve()
+    if not p.exists() and not is_default:
+        raise FileNotFoundError(f"FMU not found: {p}")
+    if is_default and (not p.exists() or p.stat().st_mtime < _sources_mtime()):
         p = build(p.parent)
     return p
 
