@@ -117,7 +117,7 @@ def register(sub) -> None:
     ap.add_argument("--select", action="append", default=[], metavar="NAME=VALUE", help="fix another dimension")
     ap.add_argument("--side-by-side", default=None, metavar="NAME", help="one column per value of this dimension")
     ap.add_argument("--fmax", type=float, default=1000.0)
-    ap.add_argument("--linear", action="store_true", help="linear amplitude axis (default log10, five decades)")
+    ap.add_argument("--linear", action="store_true", help="linear amplitude axis (default log10, three decades)")
     ap.add_argument("--output", "-o", default=None, help="PNG path (default: next to FILE)")
     ap.set_defaults(func=_run(cmd_waterfall))
 

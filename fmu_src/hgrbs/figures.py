@@ -30,6 +30,7 @@ def _plt():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    plt.rcParams["axes.unicode_minus"] = False     # an ASCII minus survives the small fonts and the palette
     return plt
 
 
@@ -109,7 +110,8 @@ def waveforms_and_spectra(results, names, path, t_skip: float = 0.5, t_show: flo
 
 # ---- 3-D waterfalls from a sweep dataset -----------------------------------------------------------
 
-def _waterfall_axis(ax, ds, signal: str, dim: str, sel: dict, fmax: float, fmin: float = 0.5, log: bool = True):
+def _waterfall_axis(ax, ds, signal: str, dim: str, sel: dict, fmax: float, fmin: float = 0.5, log: bool = True,
+                    decades: float = 3.0):
     from .sweep import unit_of
     da = ds["spectrum"].sel(signal=signal, **sel)
     unit = ds.attrs["signal_units"].split(",")[list(ds["signal"].values).index(signal)]
@@ -120,24 +122,38 @@ def _waterfall_axis(ax, ds, signal: str, dim: str, sel: dict, fmax: float, fmin:
     vals = ds[dim].values
     status = ds["status"].sel(**sel).values
     import matplotlib
+    from matplotlib.collections import PolyCollection
     cmap = matplotlib.colormaps["viridis"]
     spectra = da.values[..., keep] * scale
     top = np.nanmax(spectra) if np.isfinite(spectra).any() else 1.0
-    floor = top * 1e-5          # log display: five decades below the largest line
+    floor = top * 10.0 ** -decades if log else 0.0
+    fk = f[keep]
+    verts, colors, zs = [], [], []
     for k, v in enumerate(vals):
         if status[k] != 1:
             continue
-        a = da.sel({dim: v}).values[keep] * scale
-        if log:
-            a = np.log10(np.maximum(a, floor))
-        ax.plot(f[keep], np.full(keep.sum(), v * cs), a, lw=0.5, color=cmap(k / max(1, len(vals) - 1)))
+        a = spectra[k]
+        a = np.log10(np.maximum(a, floor)) if log else a
+        base = np.log10(floor) if log else 0.0
+        verts.append(np.column_stack([np.r_[fk[0], fk, fk[-1]], np.r_[base, a, base]]))
+        colors.append(cmap(k / max(1, len(vals) - 1)))
+        zs.append(v * cs)
+    # filled (white) polygons hide the spectra behind each one: the classic hidden-line waterfall
+    pc = PolyCollection(verts, facecolors="white", edgecolors=colors, linewidths=0.5)
+    ax.add_collection3d(pc, zs=zs, zdir="y")
+    ax.set_xlim(fk[0], fk[-1])
+    if zs:
+        ax.set_ylim(min(zs), max(zs) if max(zs) > min(zs) else min(zs) + 1)
+        lo = np.log10(floor) if log else 0.0
+        hi = np.log10(top) if log else top
+        ax.set_zlim(lo, hi + 0.05 * (hi - lo) if hi > lo else lo + 1)
     ax.set_xlabel("frequency [Hz]", fontsize=7, labelpad=-2)
     ax.set_ylabel(f"{dim} [{cunit}]", fontsize=7, labelpad=-2)
     ax.set_zlabel(f"log10 amplitude [{dunit}]" if log else f"amplitude [{dunit}]", fontsize=7, labelpad=-2)
     ax.set_title(signal + ("" if not sel else "  (" + ", ".join(f"{k} = {v:g}" for k, v in sel.items()) + ")"),
                  fontsize=8)
     ax.tick_params(labelsize=6, pad=-2)
-    ax.view_init(elev=28, azim=-60)
+    ax.view_init(elev=30, azim=-75)
 
 
 def waterfall(ds, signals, path, dim: str | None = None, fmax: float = 1000.0, select: dict | None = None,
@@ -145,7 +161,7 @@ def waterfall(ds, signals, path, dim: str | None = None, fmax: float = 1000.0, s
     """3-D spectrum waterfalls: one panel per signal (amplitude over frequency and the swept ``dim``).
 
     ``side_by_side``: a second swept dimension whose every value gets its own column (e.g. the clearance
-    model); ``select``: fixed values of further dimensions.  ``log``: log10 amplitude (five decades), so
+    model); ``select``: fixed values of further dimensions.  ``log``: log10 amplitude (three decades below the largest line), so
     the weak lines (f3, f4, combinations) show beside the strong f_t and f2; else linear as in the paper."""
     plt = _plt()
     select = dict(select or {})
@@ -242,13 +258,16 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
         m = GearStage(Parameters())
         runs[key] = m.simulate(t_end, 1e-4, m.inputs(n_in=n_in, rho_1=rho, rho_2=rho))
         log(f"run n_in = {n_in:g} r/min, rho = {rho * 1e6:g} um: done")
+    def fmax_of(r):    # spectra shown up to past the mesh frequency (1 kHz at 500 r/min, 1.4 kHz at 700)
+        return max(1000.0, 100.0 * math.ceil(1.15 * r.params.frequencies(float(r.u[1]))["f_m"] / 100.0))
+
     for key, figs in (("500", (5, 6, 7)), ("700", (8, 9, 10))):
         r = runs[key]
         for fig_no, names, what in zip(figs, (LATERAL_DRIVING, LATERAL_DRIVEN, TORSION),
                                        ("driving gear and bearing 1", "driven gear and bearing 3",
                                         "torsion of the driving and driven gears")):
             p = out / f"fig{fig_no:02d}_{key}rpm_{'torsion' if names is TORSION else names[0].split('.')[0]}.png"
-            paths.append(waveforms_and_spectra(r, names, p, t_skip,
+            paths.append(waveforms_and_spectra(r, names, p, t_skip, fmax=fmax_of(r),
                                                title=f"Fig. {fig_no}: {what}, n_in = {key} r/min, "
                                                      "rho = 50 µm"))
     legends = ["ρ = 50 µm", "ρ = 100 µm"]
@@ -258,7 +277,7 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
         paths.append(waveforms_and_spectra([runs["500"], runs["500_rho100"]], names, p, t_skip, legends=legends,
                                            title=f"Fig. {fig_no}: {what}, 500 r/min, eccentricity 50 vs 100 µm"))
     sig = LATERAL_DRIVING + LATERAL_DRIVEN + TORSION + ("mesh.F",)
-    numbers["runs"] = {k: line_summary(r, sig, t_skip) for k, r in runs.items()}
+    numbers["runs"] = {k: line_summary(r, sig, t_skip, fmax=fmax_of(r)) for k, r in runs.items()}
 
     # Figs. 11-12, 16-17, 18-19: sweeps on dask
     kw = dict(t_end=t_end, t_skip=t_skip)
@@ -342,7 +361,7 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
                 float(v) for v in cl["p2p"].sel(signal=s, clearance_model=cm).values]
 
     # Campbell diagram
-    c = campbell(campbell_speeds, p0, fmax=1000.0)
+    c = campbell(campbell_speeds, p0, fmax=1500.0)     # modes tracked to 1.5 kHz (f_m crossings), drawn to 1 kHz
     p = out / "campbell.png"
     c.plot(p, fmax=1000.0)
     paths.append(p)
