@@ -401,3 +401,71 @@ def test_cli_simulate_reports_bad_values(fmu, tmp_path, capsys):
                "--out", str(tmp_path / "x.csv"), "--no-progress"])
     err = capsys.readouterr().err
     assert rc == 1 and "n_in" in err and "4000" in err and "[0, 3000]" in err
+
+
+# ---- the generic builder (hgrbs_fmi.build), as the drivetrain slaves use it --------------------------------
+TOY = '''
+from pythonfmu import Fmi2Slave
+from hgrbs_fmi import Var, register_all
+
+VARIABLES = [
+    Var("torque", "input", type="Real", start=10.0, unit="N.m", min=-100.0, max=100.0, description="input torque"),
+    Var("gain", "parameter", type="Real", start=2.0, unit="1", min=0.0, description="gain"),
+    Var("count", "parameter", type="Integer", start=3, min=1, max=9, description="an integer"),
+    Var("speed", "output", type="Real", unit="rpm", description="output speed"),
+]
+
+
+class ToyBuildSlave(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.torque, self.gain, self.count, self.speed = 10.0, 2.0, 3, 0.0
+        register_all(self, VARIABLES)
+
+    def do_step(self, t, dt):
+        self.speed = self.gain * self.torque * self.count
+        return True
+'''
+
+
+def test_build_fmu_generic_slave(tmp_path):
+    from fmpy import simulate_fmu
+    from fmpy.validation import validate_fmu
+    from hgrbs_fmi.build import build_fmu
+    script = tmp_path / "ToyBuildSlave.py"
+    script.write_text(TOY)
+    out = build_fmu(script, tmp_path / "out", requirements=["numpy"],
+                    experiment={"startTime": 0.0, "stopTime": 0.5, "stepSize": 0.1})
+    assert out == tmp_path / "out" / "ToyBuildSlave.fmu"
+    assert validate_fmu(str(out)) == []
+    with zipfile.ZipFile(out) as z:
+        root = etree.fromstring(z.read("modelDescription.xml"))
+        assert z.read("resources/requirements.txt").decode() == "numpy\n"
+    svs = {sv.get("name"): sv for sv in root.find("ModelVariables")}
+    assert svs["torque"][0].get("unit") == "N.m" and svs["torque"][0].get("max") == "100.0"
+    assert svs["count"][0].get("min") == "1" and svs["count"][0].get("start") == "3"
+    assert svs["speed"].get("initial") == "calculated" and svs["torque"].get("initial") is None
+    assert {u.get("name") for u in root.find("UnitDefinitions")} == {"N.m", "1", "rpm"}
+    assert float(root.find("DefaultExperiment").get("stopTime")) == 0.5
+    r = simulate_fmu(str(out), start_values={"gain": 3.0})
+    assert r["speed"][-1] == 3.0 * 10.0 * 3
+
+
+def test_build_fmu_refuses_a_real_without_unit(tmp_path):
+    from hgrbs_fmi.build import BuildError, build_fmu
+    script = tmp_path / "ToyNoUnitSlave.py"
+    script.write_text(TOY.replace('unit="rpm", ', "").replace("ToyBuildSlave", "ToyNoUnitSlave"))
+    with pytest.raises(BuildError, match="speed.*unit"):
+        build_fmu(script, tmp_path / "out")
+
+
+def test_var_defaults_follow_fmi_causality_rules():
+    from hgrbs_fmi import Var
+    assert (Var("p", "parameter", start=1.0, unit="m").variability, Var("p", "parameter", start=1.0).initial) == \
+        ("fixed", "exact")
+    assert (Var("y", "output", unit="m").variability, Var("y", "output").initial) == ("continuous", "calculated")
+    assert Var("u", "input", start=0.0).initial is None
+    with pytest.raises(ValueError, match="needs a start value"):
+        Var("u", "input")
+    with pytest.raises(ValueError, match="not finite"):
+        Var("p", "parameter", start=math.nan)
