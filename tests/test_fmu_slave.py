@@ -98,11 +98,12 @@ def test_outputs_at_start_are_the_static_equilibrium(ref_model, ref_static):
     assert errors(s) == []
 
 
-def test_do_step_equals_library_run():
+@pytest.mark.parametrize("method", ["RK4", "DP5"])
+def test_do_step_equals_library_run(method):
     n_in = 700.0
-    s = new_slave({"n_in": n_in, "gear1.m": 420.0})
+    s = new_slave({"n_in": n_in, "gear1.m": 420.0, "solver.method": method})
     times, out = run(s, 100)
-    model = GearStage(hgrbs.Parameters({"gear1.m": 420.0}))
+    model = GearStage(hgrbs.Parameters({"gear1.m": 420.0}), SolverSettings(method=method))
     ref = model.simulate(times[-1], H_COMM, u=model.inputs(n_in=n_in))
     scale = np.ptp(ref.data, axis=0) + 1e-300
     assert np.max(np.abs(out - ref.data) / scale) < 1e-9
