@@ -48,7 +48,9 @@ def test_rk4_advance_is_the_fixed_step_rk4(setup):
     a, n, ok = rk4_advance(y0, 0.0, 1e-3, 2e-5, P, u)
     b, _, _ = erk_fixed_advance(y0, 0.0, 1e-3, 2e-5, RK4_A, RK4_B, RK4_C, P, u)
     assert ok and n == 50
-    assert np.array_equal(a, b)
+    # the fused stage sums round differently from the general loop, nothing more
+    for part in (slice(0, N_DOF), slice(N_DOF, 2 * N_DOF), slice(2 * N_DOF, None)):
+        assert np.max(np.abs(a[part] - b[part])) <= 1e-12 * np.max(np.abs(b[part]))
 
 
 def test_dp5_meets_its_tolerance(setup):
