@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
+from numba import njit
 
 from .params import ParameterError, Rule
 
@@ -45,15 +46,63 @@ RPM = math.pi / 30.0   # rad/s per rpm
 CP_C = (0.5176, 116.0, 0.4, 5.0, 21.0, 0.0068)
 
 
-def cp(tsr: float, pitch: float) -> float:
-    """Power coefficient at tip-speed ratio ``tsr`` and pitch angle ``pitch`` [rad] (>= 0)."""
-    c1, c2, c3, c4, c5, c6 = CP_C
-    b = math.degrees(pitch)
+@njit(cache=True)
+def _cp(tsr, pitch):
+    c1, c2, c3, c4, c5, c6 = CP_C       # a global tuple: a compile-time constant for numba
+    b = pitch * (180.0 / math.pi)
     lam = max(tsr, 1e-3)
-    inv = 1.0 / (lam + 0.08 * b) - 0.035 / (b ** 3 + 1.0)
+    inv = 1.0 / (lam + 0.08 * b) - 0.035 / (b * b * b + 1.0)
     if inv <= 0.0:
         return 0.0
     return max(0.0, c1 * (c2 * inv - c3 * b - c4) * math.exp(-c5 * inv) + c6 * lam)
+
+
+def cp(tsr: float, pitch: float) -> float:
+    """Power coefficient at tip-speed ratio ``tsr`` and pitch angle ``pitch`` [rad] (>= 0)."""
+    return float(_cp(float(tsr), float(pitch)))
+
+
+# Rotor dynamics compiled with numba: a 5-state system stepped once per 1 ms communication step, where
+# Python's per-operation overhead (not arithmetic) would otherwise dominate the drivetrain's speed.
+# P = [R, 0.5 rho pi R^3, k_shaft, c_shaft, J_rotor, J_hs, eta_up, G, omega_rated, Kp, Ki, pitch_max,
+#      pitch_rate, pitch_tau]
+@njit(cache=True)
+def _rotor_rhs(x, v, T_gen, P, dx):
+    wr, wh, th, beta, integ = x[0], x[1], x[2], x[3], x[4]
+    T_a = 0.0
+    if v > 0.0:
+        lam = wr * P[0] / v
+        T_a = P[1] * v * v * _cp(lam, beta) / max(lam, 1e-3)
+    T_s = P[2] * th + P[3] * (wr - wh)
+    e = wh - P[8]
+    raw = P[9] * e + P[10] * integ
+    sat = (raw <= 0.0 and e < 0.0) or (raw >= P[11] and e > 0.0)
+    cmd = min(max(raw, 0.0), P[11])
+    dx[0] = (T_a - T_s) / P[4]
+    dx[1] = (P[6] * T_s - P[7] * T_gen) / P[5]
+    dx[2] = wr - wh
+    dx[3] = min(max((cmd - beta) / P[13], -P[12]), P[12])
+    dx[4] = 0.0 if sat else e          # conditional integration (anti-windup)
+
+
+@njit(cache=True)
+def _rotor_advance(x, v, T_gen, dt, hmax, P):
+    n = max(1, int(math.ceil(dt / hmax - 1e-9)))
+    h = dt / n
+    k1, k2, k3, k4 = np.empty(5), np.empty(5), np.empty(5), np.empty(5)
+    y = x.copy()
+    for _ in range(n):
+        _rotor_rhs(y, v, T_gen, P, k1)
+        _rotor_rhs(y + 0.5 * h * k1, v, T_gen, P, k2)
+        _rotor_rhs(y + 0.5 * h * k2, v, T_gen, P, k3)
+        _rotor_rhs(y + h * k3, v, T_gen, P, k4)
+        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        y[3] = min(max(y[3], 0.0), P[11])
+    ok = True
+    for i in range(5):
+        if not math.isfinite(y[i]):
+            ok = False
+    return y, ok
 
 
 def optimal_tsr() -> tuple[float, float]:
@@ -216,6 +265,9 @@ class Rotor:
         self.G = p["ratio_up"] * p["ratio_gs"]
         self.w_rated = p["n_rated"] * RPM
         self.area_r3 = 0.5 * p["rho_air"] * math.pi * p["R"] ** 3
+        self.P = np.array([p["R"], self.area_r3, p["k_shaft"], p["c_shaft"], p["J_rotor"], p["J_hs"],
+                           p["eta_up"], self.G, self.w_rated, p["Kp"], p["Ki"], p["pitch_max"],
+                           p["pitch_rate"], p["pitch_tau"]])
         self.x = np.zeros(5)
 
     def aero_torque(self, omega_r: float, v: float, pitch: float) -> tuple[float, float, float]:
@@ -236,41 +288,16 @@ class Rotor:
         self.x = np.array([w0, w0, T_a / p["k_shaft"], b0, b0 / p["Ki"] if p["Ki"] > 0 else 0.0])
         return self.x
 
-    def _pitch_cmd(self, e: float, integ: float) -> tuple[float, bool]:
-        p = self.p
-        raw = p["Kp"] * e + p["Ki"] * integ
-        sat = raw <= 0.0 and e < 0.0 or raw >= p["pitch_max"] and e > 0.0
-        return min(max(raw, 0.0), p["pitch_max"]), sat
-
-    def rhs(self, x: np.ndarray, v: float, T_gen: float) -> np.ndarray:
-        p = self.p
-        wr, wh, th, beta, integ = x
-        T_a, _, _ = self.aero_torque(wr, v, beta)
-        T_s = p["k_shaft"] * th + p["c_shaft"] * (wr - wh)
-        e = wh - self.w_rated
-        cmd, sat = self._pitch_cmd(e, integ)
-        rate = min(max((cmd - beta) / p["pitch_tau"], -p["pitch_rate"]), p["pitch_rate"])
-        return np.array([
-            (T_a - T_s) / p["J_rotor"],
-            (p["eta_up"] * T_s - self.G * T_gen) / p["J_hs"],
-            wr - wh,
-            rate,
-            0.0 if sat else e,      # conditional integration (anti-windup)
-        ])
+    def rhs(self, x, v: float, T_gen: float) -> np.ndarray:
+        """Time derivative of the state ``x`` at wind ``v`` and generator torque ``T_gen``."""
+        dx = np.empty(5)
+        _rotor_rhs(np.asarray(x, dtype=float), float(v), float(T_gen), self.P, dx)
+        return dx
 
     def advance(self, t: float, dt: float, v: float, T_gen: float) -> np.ndarray:
         """RK4 over [t, t + dt] in equal sub-steps no longer than ``h``; inputs held."""
-        n = max(1, int(math.ceil(dt / self.p["h"] - 1e-9)))
-        h = dt / n
-        x = self.x
-        for _ in range(n):
-            k1 = self.rhs(x, v, T_gen)
-            k2 = self.rhs(x + 0.5 * h * k1, v, T_gen)
-            k3 = self.rhs(x + 0.5 * h * k2, v, T_gen)
-            k4 = self.rhs(x + h * k3, v, T_gen)
-            x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-            x[3] = min(max(x[3], 0.0), self.p["pitch_max"])
-        if not np.all(np.isfinite(x)):
+        x, ok = _rotor_advance(self.x, float(v), float(T_gen), float(dt), self.p["h"], self.P)
+        if not ok:
             raise FloatingPointError(f"rotor state stopped being finite at t = {t + dt:.6g} s")
         self.x = x
         return x

@@ -26,6 +26,7 @@ import math
 import os
 import shutil
 import tempfile
+import time
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
@@ -460,16 +461,46 @@ class SSPRunner:
             data[k] = [b[i] for b, i in recix]
 
         store(0, start)
+        # the stepping loop calls the FMI functions directly (fmpy raises FMICallException on a status
+        # worse than warning); ``cur`` names the component of the call in flight for the error message
+        clock = time.perf_counter
+        spent = [0.0] * len(comps)          # wall time in each component's doStep (self.timing)
+        # the raw ctypes functions (fmpy's wrappers add ~2 us of Python per call, 11 calls per step):
+        # each returns the fmi2Status, checked here (> fmi2Warning is a failure)
+        def raw(f, name):
+            return f._functions[name] if hasattr(f, "_functions") else getattr(f, name)
+
+        getters = [(raw(f, "fmi2GetReal"), h, b[0], b[1], b[2], c) for c, f, h, b in comps if b[2]]
+        setters = [(raw(f, "fmi2SetReal"), h, b[3], b[4], b[5], c) for c, f, h, b in comps if b[5]]
+        steppers = [(j, raw(f, "fmi2DoStep"), h, c) for j, (c, f, h, _) in enumerate(comps)]
+        status_names = {2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal", 5: "fmi2Pending"}
+
+        def failed(c, what, st):
+            msgs = "; ".join(c.messages[-5:]) or "no message logged"
+            return SSPRunError(f"component {c.name!r}: {what} returned {status_names.get(st, st)}: {msgs}")
+
         t = start
         for k in range(1, n_steps + 1):
-            set_all()
-            for c, f, h, _ in comps:
-                self._call(c, f"doStep at t = {t:.9g} s", f.fmi2DoStep, h, t, step, 1)
+            for fn, h, vr, val, n, c in setters:
+                st = fn(h, vr, n, val)
+                if st > 1:
+                    raise failed(c, f"setReal at t = {t:.9g} s", st)
+            for j, fn, h, c in steppers:
+                t0 = clock()
+                st = fn(h, t, step, 1)
+                spent[j] += clock() - t0
+                if st > 1:
+                    raise failed(c, f"doStep at t = {t:.9g} s", st)
             t = start + k * step
-            get_all()
-            transfer()
+            for fn, h, vr, val, n, c in getters:
+                st = fn(h, vr, n, val)
+                if st > 1:
+                    raise failed(c, f"getReal at t = {t:.9g} s", st)
+            for src, ia, dst, ib in links:
+                dst[ib] = src[ia]
             if k % record_every == 0:
                 store(k // record_every, t)
+        self.timing = {c.name: spent[j] for j, (c, *_r) in enumerate(comps)}
         return t_out, {r: data[:, j].copy() for j, r in enumerate(record)}
 
 

@@ -1,0 +1,65 @@
+"""Drivetrain co-simulation speed: real-time factor of build/Drivetrain.ssp at a 1 ms communication step
+with the hgrbs Jacobi runner (target >= 10x faster than real time), with the share of each component.
+
+    .venv/bin/python benchmarks/bench_ssp.py [--stop 5] [--step 1e-3] [--ssp build/Drivetrain.ssp]
+
+Builds the packages into a temporary folder if build/Drivetrain.ssp does not exist.  Prints measured
+numbers only (no assertion: speed targets live here, not in the tests).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+TARGET = 10.0
+
+
+def _packages(ssp: Path | None, tmp: Path) -> Path:
+    if ssp is not None and ssp.exists():
+        return ssp
+    spec = importlib.util.spec_from_file_location("_bench_build_fmu", ROOT / "build_fmu.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    mod.main(["--build-dir", str(tmp)])
+    return tmp / "Drivetrain.ssp"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ssp", type=Path, default=ROOT / "build" / "Drivetrain.ssp")
+    ap.add_argument("--stop", type=float, default=5.0, help="simulated time [s] (default 5)")
+    ap.add_argument("--step", type=float, default=1e-3, help="communication step [s] (default 1e-3)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs; the fastest is reported (shared machine)")
+    args = ap.parse_args(argv)
+    from hgrbs.ssp_runner import SSPRunner
+    with tempfile.TemporaryDirectory() as tmp:
+        ssp = _packages(args.ssp, Path(tmp))
+        with SSPRunner(ssp) as r:               # warm-up: numba JIT and caches
+            r.run(0.01, args.step)
+        best = None
+        for _ in range(max(1, args.repeat)):
+            with SSPRunner(ssp) as r:
+                t0 = time.perf_counter()
+                r.run(args.stop, args.step, record=["Rotor.n_rotor", "Generator.P_gen"])
+                wall = time.perf_counter() - t0
+                if best is None or wall < best[0]:
+                    best = (wall, r.timing)
+        wall, timing = best
+    rtf = args.stop / wall
+    print(f"Drivetrain.ssp: {args.stop:g} s simulated at a {args.step:g} s step in {wall:.3f} s wall "
+          f"(including instantiation and initialisation)")
+    print(f"real-time factor: {rtf:.1f}x (target >= {TARGET:g}x): {'met' if rtf >= TARGET else 'NOT met'}")
+    steps = wall and sum(timing.values())
+    for name, s in timing.items():
+        print(f"  doStep {name:10s} {s:7.3f} s  {100 * s / wall:5.1f} % of wall  "
+              f"{1e6 * s / (args.stop / args.step):8.1f} us per step")
+    print(f"  master (set/get/transfer/record, init) {wall - steps:7.3f} s  {100 * (wall - steps) / wall:5.1f} %")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
