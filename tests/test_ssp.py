@@ -401,3 +401,61 @@ def test_cli_run_csv_and_netcdf(built, tmp_path, capsys):
     ds.close()
     assert main(["ssp", "run", str(tmp_path / "nope.ssp"), "--stop", "0.01"]) == 1
     assert "no such file" in capsys.readouterr().err
+
+
+# ---- the drivetrain FMUs on their own: FMU state covers the physics, not only the variables -------------
+@pytest.mark.parametrize("fmu,inputs,outputs", [
+    ("DrivetrainRotor.fmu", {"v": 13.0, "T_gen": 6000.0}, ["n_rotor", "T_in", "pitch"]),
+    ("DrivetrainWind.fmu", {}, ["v"]),
+    ("DrivetrainGenerator.fmu", {"n_gen": 2100.0}, ["T_gen", "n_filt"]),
+])
+def test_drivetrain_fmu_state_restores_the_physics(built, fmu, inputs, outputs):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(str(built / fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    d = extract(str(built / fmu))
+    f = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="x")
+    try:
+        f.instantiate()
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+        for n, x in inputs.items():
+            f.setReal([vr[n]], [x])
+        ovr = [vr[n] for n in outputs]
+
+        def run(k0, n):
+            out = []
+            for k in range(k0, k0 + n):
+                f.doStep(k * 0.05, 0.05)
+                out.append(f.getReal(ovr))
+            return np.array(out)
+
+        run(0, 10)
+        s = f.getFMUstate()
+        blob = f.serializeFMUstate(s)
+        a = run(10, 10)
+        f.setFMUstate(s)
+        b = run(10, 10)
+        f.setFMUstate(f.deSerializeFMUstate(blob))
+        c = run(10, 10)
+        f.freeFMUstate(s)
+        assert np.ptp(a, axis=0).max() > 0          # the state moves over the 10 steps
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(a, c)
+        f.terminate()
+    finally:
+        f.freeInstance()
+        shutil.rmtree(d, ignore_errors=True)
+
+
+@pytest.mark.parametrize("fmu", ["DrivetrainWind.fmu", "DrivetrainRotor.fmu", "DrivetrainGenerator.fmu"])
+def test_drivetrain_fmus_validate(built, fmu):
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+    assert validate_fmu(str(built / fmu)) == []
+    md = read_model_description(str(built / fmu))
+    assert all(v.unit for v in md.modelVariables if v.type == "Real")     # units declared
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
