@@ -209,7 +209,7 @@ class HelicalGearStage(Fmi2Slave):
         self._fbp0 = self._o0 + N_OUTPUT           # 4 ball-pass frequencies
         self._f = np.empty(N_DOF)
         self._fb = np.empty(12)
-        self._real_ix: dict[tuple, np.ndarray] = {}
+        self._last_get = (None, None)             # last getReal request and its index
         self._param_names = [v.name for v in table if v.causality == "parameter"
                              and v.name in hg.params.SPEC]
         self.model = None
@@ -311,20 +311,26 @@ class HelicalGearStage(Fmi2Slave):
 
     # ---- FMI getters/setters (override pythonfmu's: one array, never raise) -------------------------
     def get_real(self, vrs):
-        # pythonfmu's default calls one Python getter per variable (~0.5 us each); this is one gather.
-        # The C wrapper needs a list back (it reads it with PyList_GetItem).
+        # pythonfmu's default calls one Python getter per variable (~0.15 us each, ~6 us for the outputs);
+        # this is one gather from the value array.  Hosts ask for the same references every step, so the
+        # last request is kept (a contiguous run becomes a slice).  The C wrapper needs a list back (it
+        # reads the result with PyList_GetItem).
         try:
-            key = tuple(vrs)
-            ix = self._real_ix.get(key)
-            if ix is None:
-                ix = np.asarray(key, dtype=np.intp)
-                bad = [r for r in key if not (0 <= r < len(self._table)) or self._table[r].type != "Real"]
-                if bad:
-                    self._fail(f"getReal: value reference {bad[0]} is not a Real variable of this FMU")
-                    return [math.nan] * len(key)
-                if len(self._real_ix) < 64:
-                    self._real_ix[key] = ix
-            return self._values.take(ix).tolist()
+            last = self._last_get
+            if vrs == last[0]:
+                return self._values[last[1]].tolist()
+            n = len(self._table)
+            bad = [r for r in vrs if not (0 <= r < n) or self._table[r].type != "Real"]
+            if bad:
+                self._fail(f"getReal: value reference {bad[0]} is not a Real variable of this FMU")
+                return [math.nan] * len(vrs)
+            lo = vrs[0] if len(vrs) else 0
+            if list(vrs) == list(range(lo, lo + len(vrs))):
+                ix = slice(lo, lo + len(vrs))
+            else:
+                ix = np.asarray(vrs, dtype=np.intp)
+            self._last_get = (list(vrs), ix)
+            return self._values[ix].tolist()
         except Exception as exc:            # never escape (fatal)
             self._fail(f"getReal failed: {exc!r}")
             return [math.nan] * len(vrs)

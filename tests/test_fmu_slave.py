@@ -270,3 +270,19 @@ def test_solver_settings_reach_the_model():
     assert s.model.solver == SolverSettings(method="DP5", rtol=1e-7, atol=1e-10)
     run(s, 5)
     assert s.model.h_next != s.model.solver.h    # DP5 adapted its step: the memory the state saves
+
+
+def test_getter_handles_any_reference_list_and_never_raises():
+    s = new_slave()
+    run(s, 3)
+    outs = out_vrs(s)
+    perm = outs[::-3] + outs[:2]                       # reversed, strided, repeated
+    want = Fmi2Slave.get_real(s, perm)
+    assert s.get_real(perm) == want and s.get_real(perm) == want   # miss, then the kept request
+    assert s.get_real(outs[5:9]) == Fmi2Slave.get_real(s, outs[5:9])
+    assert s.get_real([]) == []
+    method_vr = vr_of(s, "solver.method")
+    got = s.get_real([outs[0], method_vr])              # a String's reference: an error, not an exception
+    assert len(got) == 2 and all(math.isnan(x) for x in got)
+    assert f"value reference {method_vr}" in errors(s)[0]
+    assert s.get_real([10_000])[0] != s.get_real([10_000])[0]   # NaN, no IndexError
