@@ -177,6 +177,9 @@ class SSPRunner:
                 real = con.find(f"{{{SSC_NS}}}Real")
                 c.connectors[con.get("name")] = (con.get("kind"), None if real is None else real.get("unit"))
             for pb in el.iterfind(f"{{{SSD_NS}}}ParameterBindings/{{{SSD_NS}}}ParameterBinding"):
+                if pb.find(f"{{{SSD_NS}}}ParameterMapping") is not None:
+                    raise SSPError(f"{label}: ParameterBinding with a ParameterMapping (.ssm) is not "
+                                   "supported by this runner")
                 prefix = pb.get("prefix", "")
                 src = pb.get("source")
                 if src is not None:
