@@ -21,6 +21,7 @@ import os
 import shutil
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +54,26 @@ def _content_key(src: Path) -> str:
     return h.hexdigest()[:20]
 
 
+CACHE_KEEP_DAYS = 14
+
+
+def _mark_used_and_prune(root: Path, current: Path) -> None:
+    """Touch the folder in use; remove copies of other source versions unused for CACHE_KEEP_DAYS (every
+    edit of the physics makes a new one).  Best effort: never fails a load."""
+    try:
+        (current / ".last-used").touch()
+        horizon = time.time() - CACHE_KEEP_DAYS * 86400.0
+        for d in root.iterdir():
+            if d == current or not d.is_dir():
+                continue
+            stamp = d / ".last-used"
+            used = stamp.stat().st_mtime if stamp.exists() else d.stat().st_mtime
+            if used < horizon:
+                shutil.rmtree(d, ignore_errors=True)
+    except OSError:
+        pass
+
+
 def _physics(resources: str | None):
     """Return the ``hgrbs`` module to use.
 
@@ -83,6 +104,7 @@ def _physics(resources: str | None):
                 os.rename(tmp, target)          # atomic; a concurrent first load may have won
             except OSError:
                 shutil.rmtree(tmp, ignore_errors=True)
+        _mark_used_and_prune(root, target)
     except OSError:
         target = None                           # read-only home: fall back to the extraction folder
     where = str(target) if target is not None else str(resources)

@@ -286,3 +286,23 @@ def test_getter_handles_any_reference_list_and_never_raises():
     assert len(got) == 2 and all(math.isnan(x) for x in got)
     assert f"value reference {method_vr}" in errors(s)[0]
     assert s.get_real([10_000])[0] != s.get_real([10_000])[0]   # NaN, no IndexError
+
+
+def test_jit_cache_copy_is_keyed_by_content_and_old_copies_are_pruned(tmp_path, monkeypatch):
+    import os
+    import shutil
+    import time
+    src = tmp_path / "res"
+    shutil.copytree(FMU_SRC / "hgrbs", src / "hgrbs", ignore=shutil.ignore_patterns("__pycache__"))
+    key = slave_module._content_key(src / "hgrbs")
+    (src / "hgrbs" / "units.py").write_text((src / "hgrbs" / "units.py").read_text() + "\n# edit\n")
+    assert slave_module._content_key(src / "hgrbs") != key           # any edit: a new cache folder
+    root = tmp_path / "cache"
+    for name, age_days in (("stale", 30), ("recent", 1)):
+        (root / name).mkdir(parents=True)
+        (root / name / ".last-used").touch()
+        t = time.time() - age_days * 86400
+        os.utime(root / name / ".last-used", (t, t))
+    (root / "current").mkdir()
+    slave_module._mark_used_and_prune(root, root / "current")
+    assert sorted(p.name for p in root.iterdir()) == ["current", "recent"]
