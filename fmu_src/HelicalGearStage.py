@@ -307,7 +307,7 @@ class HelicalGearStage(Fmi2Slave):
             try:
                 return hg.params.check_value(name, x)
             except hg.ParameterError as exc:
-                raise ValueError(f"{exc} [{v.unit or '1'}]") from None
+                raise ValueError(f"{exc} [{v.unit}]" if v.unit and v.unit != "1" else str(exc)) from None
         raise ValueError(f"variable '{name}' cannot be set (causality {v.causality})")
 
     def _set(self, i: int, value) -> None:
