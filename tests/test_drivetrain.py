@@ -57,6 +57,8 @@ def test_below_rated_settles_at_optimal_tip_speed_ratio():
     # and balances the generator torque through the gear stage ratio
     assert r["T_in"][-1] == pytest.approx(4.0 * r["T_gen"][-1], rel=1e-3)
     assert r["n_in"][-1] == pytest.approx(20.0 * r["n_rotor"][-1], rel=1e-3)
+    # and the generator receives the aerodynamic power less the upstream loss
+    assert r["P_gen"][-1] == pytest.approx(0.97 * r["P_aero"][-1], rel=1e-3)
 
 
 def test_above_rated_power_and_speed_hold():

@@ -215,20 +215,24 @@ def below_rated(built, tmp_path_factory):
     lam, _ = dt.optimal_tsr()
     n0 = 0.9 * lam * 8.0 / 35.0 / dt.RPM                     # 10 % below the optimal speed
     ssv = _steady(tmp_path_factory.mktemp("below"), 8.0, n0)
-    return run_ssp(built / "Drivetrain.ssp", 2.0, 1e-3, ssv=[ssv], record=DT_REC), n0
+    return run_ssp(built / "Drivetrain.ssp", 25.0, 1e-3, ssv=[ssv], record=DT_REC, record_every=5), n0
 
 
-def test_drivetrain_below_rated_tracks_the_optimal_tip_speed_ratio(below_rated):
+def test_drivetrain_below_rated_settles_at_the_optimal_tip_speed_ratio(below_rated):
     from hgrbs import drivetrain as dt
     (t, r), n0 = below_rated
     lam, _ = dt.optimal_tsr()
-    # the co-simulated rotor follows the plain two-mass model (rigid gear stage) on its way to lambda_opt,
-    # which it reaches (test_drivetrain: within 0.2 % after 120 s)
-    plain = dt.simulate_plain(2.0, 1e-3, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": n0})
-    np.testing.assert_allclose(r["Rotor.n_rotor"], plain["n_rotor"], rtol=2e-4)
-    assert r["Rotor.tsr"][-1] > r["Rotor.tsr"][0]            # accelerating towards the optimum
-    assert r["Rotor.tsr"][-1] < lam
+    # from 10 % below, the generator's k*omega^2 law brings the rotor to lambda_opt (25 s: within 0.5 %)
+    assert r["Rotor.tsr"][0] == pytest.approx(0.9 * lam, rel=1e-6)
+    assert r["Rotor.tsr"][-1] == pytest.approx(lam, rel=5e-3)
+    assert np.all(np.diff(r["Rotor.tsr"][::200]) > 0)        # monotonic approach, no overshoot
     assert r["Rotor.pitch"].max() == 0.0
+    # the co-simulated rotor follows the plain two-mass model (rigid gear stage, hgrbs.drivetrain)
+    plain = dt.simulate_plain(25.0, 1e-3, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": n0})
+    np.testing.assert_allclose(r["Rotor.n_rotor"], plain["n_rotor"][::5], rtol=2e-4)
+    # and so does the power reaching the generator through the gear stage (still 0.7 % short of
+    # eta_up * P_aero while the rotor accelerates; steady state: test_drivetrain)
+    assert r["Generator.P_gen"][-1] == pytest.approx(plain["P_gen"][-1], rel=1e-3)
     # the generator runs at the gear stage's output speed: ratio z1/z2 = 4 on the rotor's n_in
     np.testing.assert_allclose(r["GearStage.n_out"][100:].mean(), 4 * r["Rotor.n_in"][100:].mean(), rtol=1e-4)
 
@@ -239,10 +243,11 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
     from hgrbs.ssp_runner import run_ssp
     (t, r), _ = below_rated
     # T_in is the shaft torque through the upstream stages (one communication step later: Jacobi)
-    np.testing.assert_array_equal(r["GearStage.T_in"][1:], r["Rotor.T_in"][:-1])
+    (t1, r1) = run_ssp(built / "Drivetrain.ssp", 0.05, 1e-3, record=DT_REC)
+    np.testing.assert_array_equal(r1["GearStage.T_in"][1:], r1["Rotor.T_in"][:-1])
     np.testing.assert_allclose(r["Rotor.T_in"], 0.97 * r["Rotor.T_shaft"] / 20.0, rtol=1e-12)
     # the gear stage passes it on: mean T_out = T_in / i (the torque ripple averages out)
-    last = t > 1.0
+    last = t > t[-1] - 1.0
     assert r["GearStage.T_out"][last].mean() == pytest.approx(r["GearStage.T_in"][last].mean() / 4, rel=5e-3)
     # bearing loads follow the torque: the mean load equals the static load at the mean torque,
     # at 8 m/s and at 11 m/s (about twice the torque)
@@ -258,7 +263,7 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
             F = math.hypot(rr[f"GearStage.{b}.F_x"][w].mean(), rr[f"GearStage.{b}.F_y"][w].mean())
             Fs = math.hypot(so[OUTPUT[f"{b}.F_x"]], so[OUTPUT[f"{b}.F_y"]])
             assert F == pytest.approx(Fs, rel=0.03), (b, T)
-    T8, T11 = r["GearStage.T_in"][t > 1.8].mean(), r2["GearStage.T_in"][t2 > 0.4].mean()
+    T8, T11 = r["GearStage.T_in"][t > t[-1] - 0.2].mean(), r2["GearStage.T_in"][t2 > 0.4].mean()
     assert T11 > 1.6 * T8
 
 

@@ -257,7 +257,7 @@ def build_drivetrain_fmus(build_dir: Path) -> dict[str, Path]:
     for comp, script in DRIVETRAIN_SLAVES.items():
         out[comp] = build_fmu(SRC / script, Path(build_dir) / f"{Path(script).stem}.fmu",
                               project_files=[SRC / "hgrbs", SRC / "hgrbs_fmi", SRC / "hgrbs_drivetrain_fmi.py"],
-                              requirements=["numpy>=1.26", "scipy>=1.11"], experiment=DRIVETRAIN_EXPERIMENT)
+                              requirements=["numpy>=1.26", "scipy>=1.11", "numba>=0.59"], experiment=DRIVETRAIN_EXPERIMENT)
     return out
 
 
