@@ -469,3 +469,35 @@ def test_var_defaults_follow_fmi_causality_rules():
         Var("u", "input")
     with pytest.raises(ValueError, match="not finite"):
         Var("p", "parameter", start=math.nan)
+
+
+LIBCOSIM_BAD = r"""
+import sys
+from fmpy import read_model_description
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimSlave import CosimLocalSlave
+log_output_level(CosimLogLevel.ERROR)
+fmu = sys.argv[1]
+vr = {v.name: v.valueReference for v in read_model_description(fmu).modelVariables}
+ex = CosimExecution.from_step_size(100000)
+idx = ex.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name="bad"))
+ex.real_initial_value(idx, vr["n_in"], 5000.0)
+print("BAD_STEP", ex.step(1), ex.status().state)
+ex2 = CosimExecution.from_step_size(100000)
+ex2.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name="good"))
+print("GOOD_STEP", ex2.step(3))
+"""
+
+
+def test_libcosim_survives_a_bad_input(fmu):
+    """libcosim sees the refused step as an error of the execution, logs the FMU's message, and the
+    process goes on (run in a subprocess: a host that aborted on fmi2Fatal would take pytest with it)."""
+    pytest.importorskip("libcosimpy", reason="libcosimpy (OSP libcosim) is not installed: second host missing")
+    r = subprocess.run([sys.executable, "-c", LIBCOSIM_BAD, str(fmu)], capture_output=True, text=True,
+                       timeout=300, cwd=str(fmu.parent))
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "BAD_STEP False CosimExecutionState.ERROR" in r.stdout
+    assert "GOOD_STEP True" in r.stdout
+    log = r.stdout + r.stderr
+    assert "input 'n_in' = 5000.0 rpm is out of range" in log and "[0, 3000]" in log
