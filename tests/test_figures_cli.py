@@ -76,3 +76,33 @@ def test_campbell_entry_point(tmp_path):
     assert r.returncode == 0, r.stderr
     assert out.stat().st_size > 10_000
     assert "f4" in r.stdout and "n_in [r/min]" in r.stdout
+
+
+def test_sweep_subcommand_on_an_existing_scheduler(tmp_path, capsys):
+    """hgrbs sweep --scheduler ADDRESS: a grid of two names on a cluster started elsewhere."""
+    import distributed
+    from hgrbs.sweep import open_sweep
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as cluster:
+        out = tmp_path / "g.nc"
+        argv = ["sweep", str(out), "-p", "n_in=400:500:100", "-p", "rho=0,1e-4", "--t-end", "0.2",
+                "--t-skip", "0.05", "--signals", "gear1.y,gear1.theta", "--set", "T_in=20000",
+                "--scheduler", cluster.scheduler_address, "--no-progress"]
+        assert main(argv) == 0
+        ds = open_sweep(out)
+        assert ds["status"].dims == ("n_in", "rho") and ds["status"].values.tolist() == [[1, 1], [1, 1]]
+        assert list(ds["signal"].values) == ["gear1.y", "gear1.theta"]
+        assert "T_in" in ds.attrs["base"]
+        # eccentricity drives the f1 line of the torsion: zero without it
+        f = ds["frequency"].values
+        k = int(round(_f1(500.0) / (f[1] - f[0])))
+        a0 = ds["spectrum"].sel(n_in=500.0, rho=0.0, signal="gear1.theta").values
+        a1 = ds["spectrum"].sel(n_in=500.0, rho=1e-4, signal="gear1.theta").values
+        assert a1[k - 1:k + 2].max() > 10 * a0[k - 1:k + 2].max()
+        assert main(argv) == 0                       # rerun: nothing left to compute
+        assert "0 computed" in capsys.readouterr().out
+
+
+def _f1(n):
+    from hgrbs import Parameters
+    return Parameters().frequencies(n)["f1"]
