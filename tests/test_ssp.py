@@ -69,7 +69,6 @@ def test_cases_cover_the_paper_grid():
 def test_drivetrain_numbers_are_a_consistent_1_5_MW_turbine():
     from hgrbs import drivetrain as dt
     from hgrbs.params import Parameters, read_ssv
-    units = {}
     rotor = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "rotor.ssv",
                                              {p.name: p.unit for p in dt.ROTOR_PARAMS}).items()}
     gen = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "generator.ssv",
@@ -152,7 +151,7 @@ def test_gear_stage_ssp_equals_fmu_run_directly(built):
 
 # ---- libcosim: same packages, same Jacobi fixed-step algorithm ---------------------------------------------
 def _libcosim_run(ssp: Path, steps: int, step: float, names):
-    lc = pytest.importorskip("libcosimpy", reason="libcosimpy (libcosim) is not installed")
+    pytest.importorskip("libcosimpy", reason="libcosimpy (libcosim) is not installed")
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
@@ -290,7 +289,6 @@ def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
     p = dt.check_params(dt.ROTOR_PARAMS, None, "Rotor")
     wr = r["Rotor.n_rotor"] * dt.RPM
     wh = r["Rotor.n_in"] / p["ratio_up"] * dt.RPM
-    th = None
     # kinetic energy of both masses and the shaft's strain energy
     ke = 0.5 * p["J_rotor"] * wr ** 2 + 0.5 * p["J_hs"] * wh ** 2
     T_s = r["Rotor.T_shaft"]

@@ -16,8 +16,6 @@ and the hgrbs runner apply.  No LinearTransformation: connected connectors carry
 from __future__ import annotations
 
 import argparse
-import math
-import shutil
 import sys
 import tempfile
 import zipfile
@@ -257,7 +255,8 @@ def build_drivetrain_fmus(build_dir: Path) -> dict[str, Path]:
     for comp, script in DRIVETRAIN_SLAVES.items():
         out[comp] = build_fmu(SRC / script, Path(build_dir) / f"{Path(script).stem}.fmu",
                               project_files=[SRC / "hgrbs", SRC / "hgrbs_fmi", SRC / "hgrbs_drivetrain_fmi.py"],
-                              requirements=["numpy>=1.26", "scipy>=1.11", "numba>=0.59"], experiment=DRIVETRAIN_EXPERIMENT)
+                              requirements=["numpy>=1.26", "scipy>=1.11", "numba>=0.59"],
+                              experiment=DRIVETRAIN_EXPERIMENT)
     return out
 
 
