@@ -86,6 +86,14 @@ def _all_finite(y):
 
 
 @njit(**JIT)
+def _step_count(t0, t_end, h):
+    """Steps of h to cover [t0, t_end], the last one shortened; a remainder below TIME_EPS of a step is
+    merged into the previous step rather than taken as a step of its own."""
+    span = t_end - t0
+    return int(math.ceil(span / h - TIME_EPS * (1.0 + span / h))) if span > 0 else 0
+
+
+@njit(**JIT)
 def erk_fixed_advance(y0, t0, t_end, h, A, B, C, P, U):
     """Fixed-step explicit RK with tableau (A, B, C) from t0 to exactly t_end (the last step shortened).
     Returns (y, n_steps, ok); ok is False when the state stopped being finite (y is then the last finite
@@ -98,8 +106,7 @@ def erk_fixed_advance(y0, t0, t_end, h, A, B, C, P, U):
     ytmp = np.empty(n)
     f = np.empty(N_DOF)
     fb = np.empty(12)
-    span = t_end - t0
-    nsteps = int(math.ceil(span / h - TIME_EPS * (1.0 + span / h))) if span > 0 else 0
+    nsteps = _step_count(t0, t_end, h)
     for k in range(nsteps):
         t = t0 + k * h
         hk = h if k < nsteps - 1 else t_end - t
@@ -129,8 +136,7 @@ def rk4_advance(y0, t0, t_end, h, P, U):
     ynew = np.empty(n)
     f = np.empty(N_DOF)
     fb = np.empty(12)
-    span = t_end - t0
-    nsteps = int(math.ceil(span / h - TIME_EPS * (1.0 + span / h))) if span > 0 else 0
+    nsteps = _step_count(t0, t_end, h)
     for k in range(nsteps):
         t = t0 + k * h
         hk = h if k < nsteps - 1 else t_end - t

@@ -176,29 +176,23 @@ def _accelerations(P, U, f, a, c1, s1, c2, s2):
         a[ib + 2] = f[ib + 2] * im
     a[TH_D] = f[TH_D] * P[P_IJD]
     a[TH_L] = f[TH_L] * P[P_IJL]
-    # gear 1: M = [[m, 0, -ea], [0, m, eb], [-ea, eb, J + m rho^2]], ea = m rho sin(phi), eb = m rho cos(phi);
-    # the Schur complement of the theta entry is J + m rho^2 - m rho^2 = J.
-    im = P[P_IM1]
-    ea = U[U_RHO1] * s1            # (m rho sin) / m
-    eb = U[U_RHO1] * c1
-    r1 = f[X1]
-    r2 = f[Y1]
-    tdd = (f[TH1] + ea * r1 - eb * r2) * P[P_IJ1]
-    a[TH1] = tdd
-    a[X1] = r1 * im + ea * tdd
-    a[Y1] = r2 * im - eb * tdd
-    a[Z1] = f[Z1] * im
+    # gear 1: M = [[m, 0, -m ea], [0, m, m eb], [-m ea, m eb, J + m rho^2]], ea = rho sin(phi), eb = rho cos(phi)
+    _gear_block(f, a, X1, TH1, P[P_IM1], P[P_IJ1], U[U_RHO1] * s1, U[U_RHO1] * c1)
     # gear 2: y_g2 = y2 - rho2 sin(phi2) flips the sign of eb
-    im = P[P_IM2]
-    ea = U[U_RHO2] * s2
-    eb = -U[U_RHO2] * c2
-    r1 = f[X2]
-    r2 = f[Y2]
-    tdd = (f[TH2] + ea * r1 - eb * r2) * P[P_IJ2]
-    a[TH2] = tdd
-    a[X2] = r1 * im + ea * tdd
-    a[Y2] = r2 * im - eb * tdd
-    a[Z2] = f[Z2] * im
+    _gear_block(f, a, X2, TH2, P[P_IM2], P[P_IJ2], U[U_RHO2] * s2, -U[U_RHO2] * c2)
+
+
+@njit(**JIT)
+def _gear_block(f, a, ix, ith, im, ij, ea, eb):
+    """Closed-form solve of one gear's (x, y, theta) eccentric mass block (z decoupled).  The Schur
+    complement of the theta entry is J + m rho^2 - m rho^2 = J, so theta'' comes first."""
+    r1 = f[ix]
+    r2 = f[ix + 1]
+    tdd = (f[ith] + ea * r1 - eb * r2) * ij
+    a[ith] = tdd
+    a[ix] = r1 * im + ea * tdd
+    a[ix + 1] = r2 * im - eb * tdd
+    a[ix + 2] = f[ix + 2] * im
 
 
 @njit(**JIT)

@@ -47,31 +47,19 @@ class Result:
 
     # ---- plots -------------------------------------------------------------------------------------
     def plot_waveforms(self, names, path: str | Path, t_skip: float = 0.5, title: str = ""):
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
         w = self.window(t_skip)
-        fig, axes = plt.subplots(len(names), 1, figsize=(9, 1.9 * len(names) + 0.6), sharex=True, squeeze=False)
-        for ax, n in zip(axes[:, 0], names):
+        fig, axes = _stack(len(names))
+        for ax, n in zip(axes, names):
             scale, unit = _display_scale(self.unit(n))
             ax.plot(w.t, w[n] * scale, lw=0.6)
             ax.set_ylabel(f"{n}\n[{unit}]", fontsize=8)
             ax.grid(alpha=0.3)
-        axes[-1, 0].set_xlabel("time [s]")
-        if title:
-            fig.suptitle(title)
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        return Path(path)
+        return _save(fig, axes, "time [s]", title, path)
 
     def plot_spectra(self, names, path: str | Path, t_skip: float = 0.5, fmax: float = 1000.0,
                      lines: dict[str, float] | None = None, title: str = ""):
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, axes = plt.subplots(len(names), 1, figsize=(9, 1.9 * len(names) + 0.6), sharex=True, squeeze=False)
-        for ax, n in zip(axes[:, 0], names):
+        fig, axes = _stack(len(names))
+        for ax, n in zip(axes, names):
             f, a = self.spectrum(n, t_skip)
             keep = (f > 0) & (f <= fmax)
             scale, unit = _display_scale(self.unit(n))
@@ -82,13 +70,27 @@ class Result:
                 if 0 < fl <= fmax:
                     ax.axvline(fl, color="C3", lw=0.5, alpha=0.5)
                     ax.text(fl, ax.get_ylim()[1], lab, fontsize=6, color="C3", rotation=90, va="top")
-        axes[-1, 0].set_xlabel("frequency [Hz]")
-        if title:
-            fig.suptitle(title)
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        return Path(path)
+        return _save(fig, axes, "frequency [Hz]", title, path)
+
+
+def _stack(n):
+    """n axes stacked over a shared x axis (matplotlib without a display)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(n, 1, figsize=(9, 1.9 * n + 0.6), sharex=True, squeeze=False)
+    return fig, list(axes[:, 0])
+
+
+def _save(fig, axes, xlabel, title, path):
+    import matplotlib.pyplot as plt
+    axes[-1].set_xlabel(xlabel)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
 
 
 def _display_scale(unit: str):
