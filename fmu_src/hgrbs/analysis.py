@@ -185,7 +185,7 @@ class Line:
     amplitude: float     # in the unit of the signal (window-corrected)
     floor: float         # local spectrum floor (median around it, line bins excluded)
     ratio: float         # amplitude / floor
-    present: bool        # ratio >= the threshold and the peak is a local maximum
+    present: bool        # a local maximum within 0.3 bin of f_expected, ratio >= threshold, not a sidelobe
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -199,11 +199,11 @@ def identify_lines(t: np.ndarray, x: np.ndarray, params, n_in: float | None = No
 
     Every candidate of ``CANDIDATES`` below ``fmax`` is looked for within 2 bins of its expected frequency
     (the peak is read with ``hann_line``, or ``line_amplitude`` for another window; its floor with
-    ``local_floor``); it is ``present`` when it
-    is a local maximum at least ``threshold`` times its local floor.  Candidates closer than 2 bins to a
-    higher-priority one share its peak and are dropped (the first name is kept).  The ``unlabelled``
+    ``local_floor``); it is ``present`` when it is a local maximum at least ``threshold`` times its local
+    floor.  Candidates closer than 2 bins to a present higher-priority one share its peak and are dropped
+    (the first name is kept).  The ``unlabelled``
     strongest remaining peaks (local maxima ``threshold`` above their floor, e.g. a natural frequency) are
-    appended as label "peak", or "fn=<f>" when within 3 % of a natural frequency in ``natural`` [Hz].
+    appended as label "peak", or "fn=<f>" when within 1.5 % of a natural frequency in ``natural`` [Hz].
     A candidate's peak must lie within 0.3 bin of its expected frequency (a line read off a neighbouring
     peak is not that line).  Lines come back sorted by frequency.
     """
@@ -218,14 +218,16 @@ def identify_lines(t: np.ndarray, x: np.ndarray, params, n_in: float | None = No
     for label, f0 in candidate_lines(base, min(fmax, f[-1] - 3 * df)):
         if f0 < 3 * df or any(abs(f0 - g) < 2 * df for g in taken):
             continue
-        taken.append(f0)
         amp, ff = read(f, a, f0, 2)
         k = int(round(ff / df))
         is_max = 0 < k < a.size - 1 and a[k] >= a[k - 1] and a[k] >= a[k + 1]
         fl = local_floor(f, a, f0)
         ratio = amp / fl if fl > 0 else float("inf")
         near = abs(ff - f0) <= 0.3 * df
-        lines.append(Line(label, f0, ff, amp, fl, ratio, bool(is_max and near and ratio >= threshold)))
+        present = bool(is_max and near and ratio >= threshold)
+        if present:
+            taken.append(f0)
+        lines.append(Line(label, f0, ff, amp, fl, ratio, present))
     # a weak "line" a few bins from a strong one may be its window sidelobe: not present
     strong = sorted((ln for ln in lines if ln.present), key=lambda ln: -ln.amplitude)
     for ln in lines:
@@ -253,7 +255,7 @@ def identify_lines(t: np.ndarray, x: np.ndarray, params, n_in: float | None = No
             if natural is not None and len(natural):
                 nat = np.asarray(natural, dtype=float)
                 j = int(np.argmin(np.abs(nat - ff)))
-                if abs(nat[j] - ff) <= 0.03 * nat[j]:
+                if abs(nat[j] - ff) <= 0.015 * nat[j]:
                     label = f"fn={nat[j]:.1f}"
             lines.append(Line(label, float("nan"), ff, amp, fl, ratio, True))
             taken.append(float(f[k]))
