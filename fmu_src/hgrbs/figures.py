@@ -190,13 +190,15 @@ def waterfall(ds, signals, path, dim: str | None = None, fmax: float = 1000.0, s
         panels = [(s, select) for s in signals]
         ncols = min(ncols, len(panels))
     nrows = math.ceil(len(panels) / ncols)
-    fig = plt.figure(figsize=(4.2 * ncols, 3.4 * nrows + 0.5))
+    w, h = (5.6, 4.6) if len(panels) <= 2 else (4.2, 3.4)
+    fig = plt.figure(figsize=(w * ncols, h * nrows + 0.6))
     for i, (s, sel) in enumerate(panels):
         ax = fig.add_subplot(nrows, ncols, i + 1, projection="3d")
         _waterfall_axis(ax, ds, s, dim, sel, fmax, log=log)
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.subplots_adjust(left=0.02, right=0.97, bottom=0.04, top=0.93 if title else 0.97, wspace=0.12, hspace=0.2)
+    top = 1.0 - (0.6 if title else 0.25) / (h * nrows + 0.6)      # keep the title clear of the panel titles
+    fig.subplots_adjust(left=0.02, right=0.97, bottom=0.04, top=top, wspace=0.12, hspace=0.2)
     save_png(fig, path, dpi=75)
     plt.close(fig)
     return Path(path)
