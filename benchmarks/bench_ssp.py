@@ -47,17 +47,28 @@ def main(argv=None) -> int:
                 r.run(args.stop, args.step, record=["Rotor.n_rotor", "Generator.P_gen"])
                 wall = time.perf_counter() - t0
                 if best is None or wall < best[0]:
-                    best = (wall, r.timing)
-        wall, timing = best
+                    best = (wall, r.timing, r.timing_io)
+        wall, timing, timing_io = best
+        init = None
+        for _ in range(max(1, args.repeat)):    # instantiation + initialisation alone (0 steps)
+            with SSPRunner(ssp) as r:
+                t0 = time.perf_counter()
+                r.run(0.0, args.step)
+                w0 = time.perf_counter() - t0
+                init = w0 if init is None else min(init, w0)
     rtf = args.stop / wall
+    rtf_step = args.stop / max(wall - init, 1e-9)
     print(f"Drivetrain.ssp: {args.stop:g} s simulated at a {args.step:g} s step in {wall:.3f} s wall "
-          f"(including instantiation and initialisation)")
-    print(f"real-time factor: {rtf:.1f}x (target >= {TARGET:g}x): {'met' if rtf >= TARGET else 'NOT met'}")
-    steps = wall and sum(timing.values())
+          f"(best of {args.repeat}; instantiation and initialisation {init:.3f} s of it)")
+    print(f"real-time factor: {rtf:.1f}x overall, {rtf_step:.1f}x stepping only "
+          f"(target >= {TARGET:g}x): {'met' if rtf >= TARGET else 'NOT met'}")
+    n = args.stop / args.step
     for name, s in timing.items():
-        print(f"  doStep {name:10s} {s:7.3f} s  {100 * s / wall:5.1f} % of wall  "
-              f"{1e6 * s / (args.stop / args.step):8.1f} us per step")
-    print(f"  master (set/get/transfer/record, init) {wall - steps:7.3f} s  {100 * (wall - steps) / wall:5.1f} %")
+        io = timing_io[name]
+        print(f"  {name:10s} doStep {1e6 * s / n:6.1f} us/step ({100 * s / wall:4.1f} %)   "
+              f"setReal+getReal {1e6 * io / n:6.1f} us/step ({100 * io / wall:4.1f} %)")
+    rest = wall - init - sum(timing.values()) - sum(timing_io.values())
+    print(f"  master loop (transfer, record, timers) {1e6 * rest / n:6.1f} us/step ({100 * rest / wall:4.1f} %)")
     return 0
 
 

@@ -473,8 +473,12 @@ class SSPRunner:
         def raw(f, name):
             return f._functions[name] if hasattr(f, "_functions") else getattr(f, name)
 
-        getters = [(raw(f, "fmi2GetReal"), h, b[0], b[1], b[2], c) for c, f, h, b in comps if b[2]]
-        setters = [(raw(f, "fmi2SetReal"), h, b[3], b[4], b[5], c) for c, f, h, b in comps if b[5]]
+        index = {c.name: j for j, (c, *_r) in enumerate(comps)}
+        getters = [(raw(f, "fmi2GetReal"), h, b[0], b[1], b[2], c, index[c.name])
+                   for c, f, h, b in comps if b[2]]
+        setters = [(raw(f, "fmi2SetReal"), h, b[3], b[4], b[5], c, index[c.name])
+                   for c, f, h, b in comps if b[5]]
+        spent_io = [0.0] * len(comps)       # wall time in each component's setReal + getReal
         steppers = [(j, raw(f, "fmi2DoStep"), h, c) for j, (c, f, h, _) in enumerate(comps)]
         status_names = {2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal", 5: "fmi2Pending"}
 
@@ -484,8 +488,10 @@ class SSPRunner:
 
         t = start
         for k in range(1, n_steps + 1):
-            for fn, h, vr, val, n, c in setters:
+            for fn, h, vr, val, n, c, j in setters:
+                t0 = clock()
                 st = fn(h, vr, n, val)
+                spent_io[j] += clock() - t0
                 if st > 1:
                     raise failed(c, f"setReal at t = {t:.9g} s", st)
             for j, fn, h, c in steppers:
@@ -495,8 +501,10 @@ class SSPRunner:
                 if st > 1:
                     raise failed(c, f"doStep at t = {t:.9g} s", st)
             t = start + k * step
-            for fn, h, vr, val, n, c in getters:
+            for fn, h, vr, val, n, c, j in getters:
+                t0 = clock()
                 st = fn(h, vr, n, val)
+                spent_io[j] += clock() - t0
                 if st > 1:
                     raise failed(c, f"getReal at t = {t:.9g} s", st)
             for src, ia, dst, ib in links:
@@ -504,6 +512,7 @@ class SSPRunner:
             if k % record_every == 0:
                 store(k // record_every, t)
         self.timing = {c.name: spent[j] for j, (c, *_r) in enumerate(comps)}
+        self.timing_io = {c.name: spent_io[j] for j, (c, *_r) in enumerate(comps)}
         return t_out, {r: data[:, j].copy() for j, r in enumerate(record)}
 
 
