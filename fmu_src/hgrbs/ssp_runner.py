@@ -98,9 +98,6 @@ class Component:
     fmu: object = None
     unzipdir: str | None = None
     messages: list = field(default_factory=list)
-    # master buffers
-    out_vr: list = field(default_factory=list)
-    in_vr: list = field(default_factory=list)
 
 
 def _fmu_unit(v) -> str | None:
@@ -360,6 +357,8 @@ class SSPRunner:
         from fmpy import extract
         from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
+        if getattr(self, "_ran", False):
+            raise SSPError("this SSPRunner has run already: create a new one for another run")
         if not (math.isfinite(step) and step > 0):
             raise SSPError(f"step = {step!r} s is not allowed; allowed: finite, > 0")
         if not (math.isfinite(stop) and stop >= start):
@@ -381,6 +380,7 @@ class SSPRunner:
         if abs(start + n_steps * step - stop) > 1e-9 * max(1.0, abs(stop)):
             raise SSPError(f"stop - start = {stop - start!r} s is not a whole number of steps of {step!r} s")
 
+        self._ran = True
         self._cb = self._logger()
         for c in self.components:
             c.unzipdir = extract(str(c.fmu_path), unzipdir=str(self._tmp / "fmu" / c.name))
@@ -420,11 +420,6 @@ class SSPRunner:
             ib = ins[b].index(self.by_name[b].variables[bc].valueReference)
             links.append((buf[a][1], ia, buf[b][4], ib))
         recix = [(buf[c.name][1], outs[c.name].index(vr)) for c, vr in rec]
-        # initial input values = the FMUs' start values, until the first transfer
-        for c in self.components:
-            vr_i, val_i, n_i = buf[c.name][3:6]
-            if n_i:
-                val_i[:] = c.fmu.getReal(list(vr_i))
         comps = [(c, c.fmu, c.fmu.component, buf[c.name]) for c in self.components]
 
         def get_all():
@@ -443,8 +438,11 @@ class SSPRunner:
 
         for c in self.components:
             self._call(c, "enterInitializationMode", c.fmu.enterInitializationMode)
-        for _ in range(len(self.components)):       # libcosim: N passes in initialization mode
-            set_all()
+        # libcosim: N passes in initialization mode; the first one sets nothing (an input keeps its start
+        # value until a connected output has been read)
+        for i in range(len(self.components)):
+            if i > 0:
+                set_all()
             get_all()
             transfer()
         set_all()
@@ -522,6 +520,8 @@ def run_ssp(ssp, stop: float, step: float, ssv=(), record=None, out=None, start:
     out = None if out is None else Path(out)
     if out is not None and out.suffix.lower() not in (".csv", ".nc"):
         raise SSPError(f"--out {out}: the output must be a .csv or a .nc (netCDF) file")
+    if out is not None and not out.parent.is_dir():
+        raise SSPError(f"--out {out}: folder {out.parent} does not exist")
     with SSPRunner(ssp, ssv) as r:
         t, res = r.run(stop, step, start, record, record_every)
         units = {n: _fmu_unit(r.by_name[n.partition('.')[0]].variables[n.partition('.')[2]]) or "1" for n in res}
