@@ -104,6 +104,8 @@ def test_bad_sweeps_are_refused_naming_the_value():
         SweepSpec({"rho": [2e-3]})
     with pytest.raises(ParameterError, match="t_end"):
         SweepSpec({"n_in": [500.0]}, t_end=0.5, t_skip=0.5)
+    with pytest.raises(ParameterError, match="solver.h"):
+        SweepSpec({"n_in": [500.0]}, h=-1e-5)
     with pytest.raises(ParameterError, match="signals"):
         SweepSpec({"n_in": [500.0]}, signals=("gear3.x",))
 

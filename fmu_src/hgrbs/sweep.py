@@ -103,6 +103,9 @@ class SweepSpec:
         if not math.isfinite(self.t_end) or n_keep < 64:
             raise ParameterError("t_end", self.t_end, f"> t_skip + 64 dt_out = {self.t_skip + 64 * self.dt_out:g} s",
                                  reason="too short for a spectrum")
+        if self.h is not None:
+            from .model import SolverSettings
+            SolverSettings(h=self.h)                  # raises ParameterError naming solver.h
         self.base = dict(expand_case(self.base)) if self.base else {}
         Parameters(self.base_params_dict())            # validates the base set (raises ParameterError)
 
