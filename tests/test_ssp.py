@@ -261,7 +261,7 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
         for b in ("bearing1", "bearing3"):
             F = math.hypot(rr[f"GearStage.{b}.F_x"][w].mean(), rr[f"GearStage.{b}.F_y"][w].mean())
             Fs = math.hypot(so[OUTPUT[f"{b}.F_x"]], so[OUTPUT[f"{b}.F_y"]])
-            assert F == pytest.approx(Fs, rel=0.03), (b, T)
+            assert F == pytest.approx(Fs, rel=0.015), (b, T)    # measured < 0.5 %
     T8, T11 = r["GearStage.T_in"][t > t[-1] - 0.2].mean(), r2["GearStage.T_in"][t2 > 0.4].mean()
     assert T11 > 1.6 * T8
 
@@ -296,7 +296,7 @@ def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
     e_in = np.trapezoid(r["Rotor.P_aero"], t)
     e_out = (np.trapezoid(r["Generator.P_gen"][1:], t[1:]) + np.trapezoid(r["Rotor.P_loss"], t)
              + (ke[-1] - ke[0]) + (strain[-1] - strain[0]))
-    assert e_out == pytest.approx(e_in, rel=0.01)
+    assert e_out == pytest.approx(e_in, rel=2e-3)      # measured ~5e-4
     # the generator torque reflects the turbulence through the speed, not instantly: it is smooth
     assert np.abs(np.diff(r["Generator.T_gen"])).max() < 0.01 * r["Generator.T_gen"].mean()
 
