@@ -2,6 +2,7 @@
 import math
 
 import numpy as np
+from scipy.integrate import trapezoid
 import pytest
 
 from hgrbs import ParameterError
@@ -77,8 +78,8 @@ def test_energy_balance_in_turbulence():
     p = dt.check_params(dt.ROTOR_PARAMS, None, "Rotor")
     wr, wh = r["n_rotor"] * dt.RPM, r["n_in"] / p["ratio_up"] * dt.RPM
     dke = 0.5 * p["J_rotor"] * (wr[-1] ** 2 - wr[0] ** 2) + 0.5 * p["J_hs"] * (wh[-1] ** 2 - wh[0] ** 2)
-    e_aero = np.trapezoid(r["P_aero"], t)
-    e_out = np.trapezoid(r["P_gen"], t) + np.trapezoid(r["P_loss"], t) + dke
+    e_aero = trapezoid(r["P_aero"], t)
+    e_out = trapezoid(r["P_gen"], t) + trapezoid(r["P_loss"], t) + dke
     assert r["v"].std() > 0.8                       # the run is turbulent
     assert e_out == pytest.approx(e_aero, rel=2e-3)  # shaft damping is the only loss not counted
 

@@ -11,6 +11,7 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+from scipy.integrate import trapezoid
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -293,8 +294,8 @@ def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
     ke = 0.5 * p["J_rotor"] * wr ** 2 + 0.5 * p["J_hs"] * wh ** 2
     T_s = r["Rotor.T_shaft"]
     strain = 0.5 * T_s ** 2 / p["k_shaft"]     # approximate (damping part of T_shaft neglected)
-    e_in = np.trapezoid(r["Rotor.P_aero"], t)
-    e_out = (np.trapezoid(r["Generator.P_gen"][1:], t[1:]) + np.trapezoid(r["Rotor.P_loss"], t)
+    e_in = trapezoid(r["Rotor.P_aero"], t)
+    e_out = (trapezoid(r["Generator.P_gen"][1:], t[1:]) + trapezoid(r["Rotor.P_loss"], t)
              + (ke[-1] - ke[0]) + (strain[-1] - strain[0]))
     assert e_out == pytest.approx(e_in, rel=2e-3)      # measured ~5e-4
     # the generator torque reflects the turbulence through the speed, not instantly: it is smooth
