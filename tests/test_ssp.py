@@ -227,6 +227,11 @@ def test_drivetrain_below_rated_settles_at_the_optimal_tip_speed_ratio(below_rat
     assert r["Rotor.tsr"][-1] == pytest.approx(lam, rel=5e-3)
     assert np.all(np.diff(r["Rotor.tsr"][::200]) > 0)        # monotonic approach, no overshoot
     assert r["Rotor.pitch"].max() == 0.0
+    # connectors start from the FMUs' initial outputs: the start-time record is consistent
+    assert r["GearStage.T_in"][0] == r["Rotor.T_in"][0] and r["GearStage.n_out"][0] == pytest.approx(
+        4 * r["Rotor.n_in"][0], rel=1e-12)
+    assert r["Generator.P_gen"][0] == pytest.approx(r["Generator.T_gen"][0] * r["GearStage.n_out"][0] * dt.RPM,
+                                                    rel=1e-12)
     # the co-simulated rotor follows the plain two-mass model (rigid gear stage, hgrbs.drivetrain)
     plain = dt.simulate_plain(25.0, 1e-3, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": n0})
     np.testing.assert_allclose(r["Rotor.n_rotor"], plain["n_rotor"][::5], rtol=2e-4)
@@ -415,6 +420,10 @@ def test_cli_run_csv_and_netcdf(built, tmp_path, capsys):
     assert ds["GearStage.n_out"].attrs["units"] == "rpm"
     assert float(ds["GearStage.n_out"][0]) == pytest.approx(2800.0)
     ds.close()
+    png = tmp_path / "r.png"
+    assert main(["ssp", "run", str(built / "Drivetrain.ssp"), "--stop", "0.01", "--record", "Wind.v",
+                 "--record", "Rotor.T_in", "--plot", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
     assert main(["ssp", "run", str(tmp_path / "nope.ssp"), "--stop", "0.01"]) == 1
     assert "no such file" in capsys.readouterr().err
 

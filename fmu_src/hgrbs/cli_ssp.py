@@ -27,11 +27,16 @@ def register(subparsers) -> None:
                      help="Component.variable to record (repeatable; default: every output connector)")
     run.add_argument("--record-every", type=int, default=1, metavar="N", help="record every N-th step (default 1)")
     run.add_argument("--out", type=Path, default=None, help="result file, .csv or .nc (default: print a summary)")
+    run.add_argument("--plot", type=Path, default=None, metavar="PNG",
+                     help="also plot every recorded signal against time into this PNG")
     run.set_defaults(func=cmd_run)
 
 
 def cmd_run(args) -> int:
     from .ssp_runner import SSPError, SSPRunError, run_ssp
+    if args.plot is not None and (args.plot.suffix.lower() != ".png" or not args.plot.parent.is_dir()):
+        print(f"hgrbs ssp run: --plot {args.plot}: must be a .png in an existing folder", file=sys.stderr)
+        return 2
     if args.record_every < 1:
         print(f"hgrbs ssp run: --record-every = {args.record_every} is not allowed; allowed: >= 1", file=sys.stderr)
         return 2
@@ -41,6 +46,9 @@ def cmd_run(args) -> int:
     except (SSPError, SSPRunError) as exc:
         print(f"hgrbs ssp run: {exc}", file=sys.stderr)
         return 1
+    if args.plot is not None:
+        plot(t, res, args.plot, title=args.ssp.name)
+        print(args.plot)
     if args.out is not None:
         print(args.out)
     else:
@@ -48,3 +56,22 @@ def cmd_run(args) -> int:
         for name, v in res.items():
             print(f"  {name:32s} first {v[0]:14.6g}  last {v[-1]:14.6g}  mean {v.mean():14.6g}")
     return 0
+
+
+def plot(t, res: dict, path: Path, title: str = "") -> Path:
+    """One panel per recorded signal (name and unit-free values) against time."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    n = max(1, len(res))
+    fig, axes = plt.subplots(n, 1, sharex=True, figsize=(8, 1.6 * n + 0.8), squeeze=False)
+    for ax, (name, v) in zip(axes[:, 0], res.items()):
+        ax.plot(t, v, lw=0.8)
+        ax.set_ylabel(name, fontsize=8, rotation=0, ha="right", va="center")
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

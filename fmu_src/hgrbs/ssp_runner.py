@@ -12,7 +12,9 @@ connector at 0.0).  This runner does both:
    before initialisation, in the FMU's own units;
 3. initial values are propagated as libcosim's ``fixed_step_algorithm`` does: in initialization mode
    N passes (N = number of components) of "set the connected inputs, read the outputs", then
-   exitInitializationMode, then the outputs read once more and passed to the inputs;
+   exitInitializationMode, then the outputs read once more and passed to the inputs (plus one pass that
+   sets them and reads the outputs again, so the start-time record is consistent; the inputs are the
+   ones libcosim sets before its first step, so the trajectory is the same);
 4. each communication step is Jacobi: every FMU steps from the same input values, then all outputs are
    read and transferred (libcosim's fixed-step algorithm is also Jacobi, so the two agree step for step).
 
@@ -450,6 +452,12 @@ class SSPRunner:
             self._call(c, "exitInitializationMode", c.fmu.exitInitializationMode)
             if any(m.startswith(("[ERROR]", "[FATAL]")) for m in c.messages):
                 raise SSPRunError(f"component {c.name!r}: initialisation failed: {'; '.join(c.messages[-5:])}")
+        get_all()
+        transfer()
+        # one more pass so that the outputs recorded at the start time see the post-initialisation inputs
+        # (outputs with direct feedthrough, e.g. P_gen = T_gen * omega_gen).  These are the values every
+        # input gets before the first step anyway (libcosim sets them there), so the run is unchanged.
+        set_all()
         get_all()
         transfer()
 
