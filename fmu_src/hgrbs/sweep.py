@@ -8,7 +8,8 @@ h5netcdf) with the swept parameters as coordinates (a full grid, one dimension p
 
 A rerun with the same file skips every case already present (status 1) and computes only the others; a
 failed case is recorded (status -1 and its error text), reported, and the rest go on.  The file is
-rewritten (atomically) after every finished case, so an interrupted sweep resumes where it stopped.
+rewritten (atomically) every 2 s while cases finish and at the end, so an interrupted sweep resumes where
+it stopped (losing at most the last 2 s of finished cases).
 
 Per case and signal the dataset holds the one-sided amplitude spectrum up to ``fmax`` (Hann window,
 amplitude-correct, see analysis.py) of the record after ``t_skip``, and its peak-to-peak, mean and RMS.
@@ -239,7 +240,7 @@ def _merge_existing(spec: SweepSpec, path: Path):
 
 
 def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n_workers: int | None = None,
-              progress: bool = True, client=None, log=print):
+              progress: bool = True, client=None, log=print, write_every: float = 2.0):
     """Run every case of ``spec`` not yet in ``path`` on dask.distributed; returns the dataset.
 
     ``scheduler``: address of an existing cluster; else a LocalCluster with ``n_workers`` processes
@@ -274,6 +275,7 @@ def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n
                 fut = client.submit(run_case, case, spec_dict, pure=False, key=f"hgrbs-case-{_case_key(case)}")
                 futures[fut] = c
             bar = tqdm(total=len(todo), desc=f"sweep {path.name}", unit="case", disable=not progress)
+            last_write = time.perf_counter()
             for fut in as_completed(futures):
                 c = futures[fut]
                 sel = dict(zip(spec.dims, c))
@@ -293,9 +295,14 @@ def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n
                     ds["status"].loc[sel] = 1
                     ds["error"].loc[sel] = ""
                     computed.append(sel)
-                _write(ds, path)
+                # the file is rewritten at most every write_every seconds (a 6 MB rewrite takes ~40 ms of
+                # the client's core): an interrupted sweep loses at most that much finished work
+                if time.perf_counter() - last_write >= write_every:
+                    _write(ds, path)
+                    last_write = time.perf_counter()
                 bar.update(1)
             bar.close()
+            _write(ds, path)
         finally:
             if own_client is not None:
                 own_client.close()
