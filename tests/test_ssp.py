@@ -45,7 +45,8 @@ def test_schema_valid(path):
 
 def test_sources_equal_what_the_parameters_produce():
     from hgrbs_fmi.systems import check_sources
-    assert check_sources(SSP) == []
+    stale = check_sources(SSP)
+    assert stale == [], f"ssp/ is out of date ({stale}): run python -m hgrbs_fmi.systems --write-sources ssp"
 
 
 def test_reference_ssv_is_all_of_parameters_csv():
