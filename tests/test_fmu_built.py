@@ -397,6 +397,8 @@ def test_cli_simulate_reports_bad_values(fmu, tmp_path, capsys):
     from hgrbs.cli import main
     assert main(["simulate", "--fmu", str(fmu), "--set", "no.such=1", "--out", str(tmp_path / "x.csv")]) == 2
     assert "no.such" in capsys.readouterr().err
+    assert main(["simulate", "--fmu", str(fmu), "--set", "mesh.F=1", "--out", str(tmp_path / "x.csv")]) == 2
+    assert "mesh.F" in capsys.readouterr().err
     rc = main(["simulate", "--fmu", str(fmu), "--set", "n_in=4000", "--stop", "0.01",
                "--out", str(tmp_path / "x.csv"), "--no-progress"])
     err = capsys.readouterr().err

@@ -135,6 +135,9 @@ def start_values(params: Parameters | None = None, ssv: Path | str | None = None
         for k in out:
             if k not in fmu_vars:
                 raise ParameterError(k, out[k], "a variable of the FMU", reason="not a variable of the FMU")
+            if fmu_vars[k].causality not in ("input", "parameter"):
+                raise ParameterError(k, out[k], "an input or parameter of the FMU",
+                                     reason=f"of causality {fmu_vars[k].causality}, which cannot be set")
     return out
 
 
