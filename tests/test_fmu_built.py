@@ -331,7 +331,7 @@ def test_physics_comes_from_a_stable_cache_folder_in_a_fresh_process(fmu, tmp_pa
     import the same cached copy of the packaged sources (so numba's cache next to it is reused)."""
     env = dict(os.environ, HGRBS_FMU_CACHE=str(tmp_path / "cache"), PYTHONNOUSERSITE="1")
     script = textwrap.dedent(f"""
-        import sys
+        import shutil, sys
         # hide the editable install: hgrbs must come from the FMU's resources (via the cache copy)
         sys.path[:] = [p for p in sys.path if not p.rstrip("/").endswith("fmu_src")]
         from fmpy import extract, read_model_description
@@ -350,6 +350,7 @@ def test_physics_comes_from_a_stable_cache_folder_in_a_fresh_process(fmu, tmp_pa
             paths.append((sys.modules["hgrbs"].__file__, str(d)))
             s.terminate()
             s.freeInstance()
+            shutil.rmtree(d)        # as fmpy does: the second load must not need the first folder
         print(repr(paths))
     """)
     r = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
