@@ -7,6 +7,7 @@ _get_fmu_state, ...).  Its errors are read from the log queue the wrapper forwar
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +24,9 @@ from hgrbs.model import SolverSettings  # noqa: E402
 
 FMU_SRC = Path(__file__).resolve().parents[1] / "fmu_src"
 
-import HelicalGearStage as slave_module  # noqa: E402  (fmu_src is on sys.path via the editable install)
+if str(FMU_SRC) not in sys.path:          # the slave script lives beside the package, not in it
+    sys.path.insert(0, str(FMU_SRC))
+import HelicalGearStage as slave_module  # noqa: E402
 
 Slave = slave_module.HelicalGearStage
 H_COMM = 1e-4
