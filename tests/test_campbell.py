@@ -59,3 +59,16 @@ def test_plot_and_bad_input(diagram, tmp_path):
         excitation_frequency(Parameters(), "f9", 500.0)
     with pytest.raises(ParameterError, match="speeds"):
         campbell([500.0])
+
+
+def test_a_run_sees_the_f4_crossing_the_diagram_predicts():
+    """The Campbell diagram puts f4 on the 280.1 Hz mode at 718 r/min: a run there shows a much larger f4
+    line in the driven bearing than a run at 620 r/min, clear of the f4 crossings (539, 718 r/min)."""
+    from hgrbs.analysis import hann_line, spectrum_of
+    m = GearStage()
+    amp = {}
+    for n in (620.0, 718.0):
+        res = m.simulate(1.5, 1e-4, m.inputs(n_in=n))
+        f, a = spectrum_of(res.t, res["bearing3.x"], t_skip=0.5)
+        amp[n] = hann_line(f, a, m.params.frequencies(n)["f4"])[0]
+    assert amp[718.0] > 3.0 * amp[620.0]

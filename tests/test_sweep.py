@@ -117,3 +117,35 @@ def test_parse_values():
     for bad in ("1:2", "a,b", "5:1:1", "0:1:0"):
         with pytest.raises(ParameterError, match="values"):
             parse_values(bad)
+
+
+def test_clearance_is_inert_as_printed_and_acts_as_a_gap(client, tmp_path):
+    """The paper's finding 'clearance hardly matters' holds for clearance_model 1 (Eqs. 14-16 as printed)
+    and not for the physical radial gap (clearance_model 0)."""
+    spec = SweepSpec({"clearance_model": [0, 1], "gamma_0": [3e-5, 9e-5]}, t_end=0.6, t_skip=0.2,
+                     signals=("gear1.y", "bearing1.y", "bearing3.x"))
+    ds = run_sweep(spec, tmp_path / "cl.nc", client=client, progress=False)
+    assert ds.attrs["computed"] == 4
+    p2p = ds["p2p"]
+    for s in ("gear1.y", "bearing1.y"):
+        printed = p2p.sel(clearance_model=1, signal=s).values
+        physical = p2p.sel(clearance_model=0, signal=s).values
+        assert abs(printed[1] / printed[0] - 1) < 2e-3, s
+        assert abs(physical[1] / physical[0] - 1) > 2e-2, s
+    # the mean bearing deflection moves with a physical gap (the shaft sinks into it), not as printed
+    m = ds["mean"]
+    assert np.ptp(m.sel(clearance_model=1, signal="bearing3.x").values) < 1e-7
+    assert np.ptp(m.sel(clearance_model=0, signal="bearing3.x").values) > 1e-6
+
+
+def test_eccentricity_lines_scale_with_rho(client, tmp_path):
+    """From 50 to 100 um the eccentricity-driven f1 line doubles; the torque line f_t does not move."""
+    from hgrbs.analysis import hann_line
+    spec = SweepSpec({"rho": [5e-5, 1e-4]}, t_end=1.0, t_skip=0.5, signals=("gear1.theta", "gear1.y"))
+    ds = run_sweep(spec, tmp_path / "ecc.nc", client=client, progress=False)
+    f = ds["frequency"].values
+    fr = Parameters().frequencies(500.0)
+    amp = {(r, lab): hann_line(f, ds["spectrum"].sel(rho=r, signal="gear1.theta").values.astype(float), fr[lab])[0]
+           for r in (5e-5, 1e-4) for lab in ("f1", "f_t")}
+    assert amp[(1e-4, "f1")] / amp[(5e-5, "f1")] == pytest.approx(2.0, rel=0.03)
+    assert amp[(1e-4, "f_t")] / amp[(5e-5, "f_t")] == pytest.approx(1.0, rel=0.01)
