@@ -332,7 +332,7 @@ def write_ssv(path: str | Path, values: Mapping[str, tuple[float, str, str]], na
     for pname, (value, unit, kind) in values.items():
         p = etree.SubElement(pars, f"{{{SSV_NS}}}Parameter", name=pname)
         if descriptions and pname in descriptions:
-            p.set("description", descriptions[pname])  # not in the 1.0 schema: kept out by default
+            p.set("description", descriptions[pname])
         if kind == "Integer":
             etree.SubElement(p, f"{{{SSV_NS}}}Integer", value=str(int(value)))
         else:
