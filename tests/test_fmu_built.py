@@ -36,7 +36,6 @@ FMI2_DISCARD, FMI2_ERROR = 2, 3
 @pytest.fixture(scope="module")
 def fmu(tmp_path_factory):
     import importlib.util
-    from fmpy.util import fmu_info  # noqa: F401  (fmpy's platform support is there)
     from pythonfmu.builder import FmuBuilder
     if not FmuBuilder.has_binary():
         pytest.skip("pythonfmu has no FMI binary for this platform")

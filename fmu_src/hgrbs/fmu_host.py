@@ -12,9 +12,7 @@ from __future__ import annotations
 
 import ctypes
 import importlib.util
-import math
 import shutil
-import tempfile
 from pathlib import Path
 from typing import Callable, Mapping
 

@@ -13,7 +13,6 @@ re-zipped (a zip member cannot be replaced in place), so that ``fmpy validate`` 
 from __future__ import annotations
 
 import importlib.util
-import shutil
 import sys
 import tempfile
 import zipfile
