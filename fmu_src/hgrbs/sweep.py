@@ -146,8 +146,9 @@ def run_case(case: dict[str, float], spec_dict: dict) -> dict:
     model = GearStage(params, solver)
     u = model.inputs(**inputs)
     res = model.simulate(spec_dict["t_end"], spec_dict["dt_out"], u)
-    keep = res.t >= spec_dict["t_skip"] - 1e-9
     dt = spec_dict["dt_out"]
+    n_keep = int(round((spec_dict["t_end"] - spec_dict["t_skip"]) / dt)) + 1    # as SweepSpec.frequencies
+    keep = slice(res.t.size - n_keep, None)
     spectra, p2p, mean, rms = [], [], [], []
     for s in spec_dict["signals"]:
         x = res[s][keep]
@@ -281,6 +282,9 @@ def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n
                 sel = dict(zip(spec.dims, c))
                 try:
                     r = fut.result()
+                    if r["spectrum"].shape != ds["spectrum"].loc[sel].shape:
+                        raise ValueError(f"spectrum shape {r['spectrum'].shape} != the dataset's "
+                                         f"{ds['spectrum'].loc[sel].shape}")
                 except Exception as exc:       # a failed case is reported; the others go on
                     msg = f"{type(exc).__name__}: {exc}"
                     ds["status"].loc[sel] = -1
