@@ -100,3 +100,15 @@ def test_derived_frequencies_match_the_paper():
     assert f["f_t"] == pytest.approx(159.15, abs=0.01)
     assert f["f3"] == pytest.approx(52.0, abs=0.05)
     assert f["f4"] == pytest.approx(195.0, abs=0.1)
+
+
+def test_ssv_string_values_pass_through(tmp_path):
+    path = write_ssv(tmp_path / "s.ssv", {"n_in": (600.0, "rpm", "Real")})
+    path.write_text(path.read_text().replace(
+        '<ssv:Parameters>', '<ssv:Parameters><ssv:Parameter name="solver.method"><ssv:String value="DP5"/>'
+        '</ssv:Parameter>'))
+    vals = read_ssv(path)
+    assert vals["solver.method"] == ("DP5", "") and vals["n_in"] == (600.0, "rpm")
+    with pytest.raises(ParameterError, match="solver.method"):     # not a model parameter
+        Parameters.from_ssv(path)
+    assert Parameters.from_ssv(path, strict=False)["n_in"] == 600.0

@@ -260,7 +260,8 @@ class SSVError(ValueError):
 
 
 def read_ssv(path: str | Path, expected_units: Mapping[str, str] | None = None) -> dict[str, tuple[float, str]]:
-    """Parse an SSV file into ``{name: (value_in_expected_unit, expected_unit)}``.
+    """Parse an SSV file into ``{name: (value_in_expected_unit, expected_unit)}`` (ssv:String values come
+    back as str with unit "").
 
     Values are converted to the expected unit (``expected_units`` or the gear stage's parameters.csv);
     a unit of another dimension, or an unknown unit name without a BaseUnit definition, is an error."""
@@ -288,6 +289,9 @@ def read_ssv(path: str | Path, expected_units: Mapping[str, str] | None = None) 
             raise SSVError(f"{path.name}: parameter '{name}' has no value")
         kind = etree.QName(vel).localname
         raw = vel.get("value")
+        if kind == "String":          # e.g. the FMU's solver.method: passed on as it is, no unit
+            out[name] = (raw, "")
+            continue
         if kind == "Boolean":
             value = 1.0 if raw in ("true", "1") else 0.0
         elif kind in ("Real", "Integer", "Enumeration"):
