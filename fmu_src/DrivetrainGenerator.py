@@ -1,9 +1,17 @@
 """pythonfmu slave: the generator with its torque controller (hgrbs.drivetrain.Generator): k omega^2 below
 rated speed, constant power above, on the low-pass filtered speed.  Input ``n_gen`` [rpm] (the gear
 stage's n_out); outputs ``T_gen`` [N.m], ``P_gen`` [W], ``n_filt`` [rpm]."""
-from hgrbs.drivetrain import GENERATOR_PARAMS, Generator
+from pathlib import Path
 
-from hgrbs_drivetrain_fmi import DrivetrainSlave, variables
+from hgrbs_fmi.physics import load_hgrbs
+
+# before anything imports hgrbs: this module is the first load of an FMU's script, from its resources
+# folder (the script's own folder); later loads in the process reuse sys.modules (hgrbs_fmi.physics)
+load_hgrbs(Path(__file__).resolve().parent)
+
+from hgrbs.drivetrain import GENERATOR_PARAMS, Generator  # noqa: E402
+
+from hgrbs_drivetrain_fmi import DrivetrainSlave, variables  # noqa: E402
 
 VARIABLES = variables(
     inputs=[("n_gen", "rpm", 1600.0, "Generator shaft speed (the gear stage's output speed n_out)")],

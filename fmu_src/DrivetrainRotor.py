@@ -1,9 +1,17 @@
 """pythonfmu slave: the rotor with its upstream stages and pitch controller (hgrbs.drivetrain.Rotor).
 Inputs wind speed ``v`` and generator torque ``T_gen``; outputs the gear stage's inputs ``n_in`` and
 ``T_in`` and the rotor's own signals (speed, aerodynamic torque and power, tip-speed ratio, Cp, pitch)."""
-from hgrbs.drivetrain import ROTOR_PARAMS, Rotor
+from pathlib import Path
 
-from hgrbs_drivetrain_fmi import DrivetrainSlave, variables
+from hgrbs_fmi.physics import load_hgrbs
+
+# before anything imports hgrbs: this module is the first load of an FMU's script, from its resources
+# folder (the script's own folder); later loads in the process reuse sys.modules (hgrbs_fmi.physics)
+load_hgrbs(Path(__file__).resolve().parent)
+
+from hgrbs.drivetrain import ROTOR_PARAMS, Rotor  # noqa: E402
+
+from hgrbs_drivetrain_fmi import DrivetrainSlave, variables  # noqa: E402
 
 _DESC = {
     "n_in": "Gear stage input speed: gearbox-side low-speed shaft speed times ratio_up",

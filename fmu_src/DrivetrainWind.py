@@ -1,8 +1,16 @@
 """pythonfmu slave: the wind source of the drivetrain (hgrbs.drivetrain.Wind): hub-height wind speed,
 mean plus seeded turbulence plus an IEC extreme operating gust.  No inputs; output ``v`` [m/s]."""
-from hgrbs.drivetrain import WIND_PARAMS, Wind
+from pathlib import Path
 
-from hgrbs_drivetrain_fmi import DrivetrainSlave, variables
+from hgrbs_fmi.physics import load_hgrbs
+
+# before anything imports hgrbs: this module is the first load of an FMU's script, from its resources
+# folder (the script's own folder); later loads in the process reuse sys.modules (hgrbs_fmi.physics)
+load_hgrbs(Path(__file__).resolve().parent)
+
+from hgrbs.drivetrain import WIND_PARAMS, Wind  # noqa: E402
+
+from hgrbs_drivetrain_fmi import DrivetrainSlave, variables  # noqa: E402
 
 VARIABLES = variables(
     inputs=[],

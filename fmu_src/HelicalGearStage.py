@@ -4,7 +4,8 @@
 - One table of variables (``VARIABLES``, hgrbs_fmi.Var rows) is both registered, in one loop, by
   ``__init__`` and read by ``hgrbs_fmi.build`` to write units/ranges/descriptions into modelDescription.xml.
   It is built from ``hgrbs.SPECS`` (parameters.csv), so it is computed on first access (PEP 562 module
-  ``__getattr__``): the slave must first decide where the physics package comes from (see ``_physics``).
+  ``__getattr__``): the slave must first decide where the physics package comes from
+  (``hgrbs_fmi.physics.load_hgrbs``: a stable per-user copy, so numba's cache survives extraction folders).
 - All variable values live in one float array indexed by value reference (strings apart), so the real
   getter is one numpy gather instead of pythonfmu's per-variable getter calls.
 - Nothing ever raises out of a slave method (pythonfmu would turn it into fmi2Fatal): bad values are
@@ -14,106 +15,20 @@
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
-import os
-import shutil
-import sys
-import tempfile
-import time
-from pathlib import Path
 
 import numpy as np
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from hgrbs_fmi import Var, escape_log, register_all
+from hgrbs_fmi.physics import load_hgrbs, mismatch
 
 STATE_FORMAT = "hgrbs.HelicalGearStage.state/1"
 N_MAX_DEFAULT = 3000.0
 SOLVER_METHODS = ("RK4", "DP5")
-
-
-# ---- where the physics package comes from ---------------------------------------------------------
-def _cache_root() -> Path:
-    env = os.environ.get("HGRBS_FMU_CACHE")
-    if env:
-        return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "hgrbs-fmu"
-
-
-def _content_key(src: Path) -> str:
-    h = hashlib.sha256()
-    for p in sorted(q for q in src.rglob("*") if q.is_file() and "__pycache__" not in q.parts):
-        h.update(p.relative_to(src).as_posix().encode())
-        h.update(b"\0")
-        h.update(p.read_bytes())
-        h.update(b"\0")
-    return h.hexdigest()[:20]
-
-
-CACHE_KEEP_DAYS = 14
-
-
-def _mark_used_and_prune(root: Path, current: Path) -> None:
-    """Touch the folder in use; remove copies of other source versions unused for CACHE_KEEP_DAYS (every
-    edit of the physics makes a new one).  Best effort: never fails a load."""
-    try:
-        (current / ".last-used").touch()
-        horizon = time.time() - CACHE_KEEP_DAYS * 86400.0
-        for d in root.iterdir():
-            if d == current or not d.is_dir():
-                continue
-            stamp = d / ".last-used"
-            used = stamp.stat().st_mtime if stamp.exists() else d.stat().st_mtime
-            if used < horizon:
-                shutil.rmtree(d, ignore_errors=True)
-    except OSError:
-        pass
-
-
-def _physics(resources: str | None):
-    """Return the ``hgrbs`` module to use.
-
-    numba's ``cache=True`` keys its on-disk cache on the source file's path and mtime, and fmpy extracts
-    every FMU into a new temporary folder, so importing ``hgrbs`` from the extraction folder would
-    compile the kernel afresh on every load.  Instead: an ``hgrbs`` already imported in this process is
-    used as is (e.g. the installed package in a Python host); otherwise the packaged sources are copied
-    once (mtimes kept) to a stable per-user folder keyed by their content hash, and imported from there,
-    so the JIT cache next to them survives extraction folders.
-    """
-    hg = sys.modules.get("hgrbs")
-    if hg is not None:
-        return hg
-    if resources is None:
-        import hgrbs as hg
-        return hg
-    src = Path(resources) / "hgrbs"
-    target = None
-    try:
-        root = _cache_root()
-        target = root / _content_key(src)
-        if not (target / "hgrbs" / "__init__.py").exists():
-            root.mkdir(parents=True, exist_ok=True)
-            tmp = Path(tempfile.mkdtemp(prefix=".tmp-", dir=root))
-            shutil.copytree(src, tmp / "hgrbs", copy_function=shutil.copy2,
-                            ignore=shutil.ignore_patterns("__pycache__"))
-            try:
-                os.rename(tmp, target)          # atomic; a concurrent first load may have won
-            except OSError:
-                shutil.rmtree(tmp, ignore_errors=True)
-        _mark_used_and_prune(root, target)
-    except OSError:
-        target = None                           # read-only home: fall back to the extraction folder
-    where = str(target) if target is not None else str(resources)
-    sys.path.insert(0, where)
-    try:
-        import hgrbs as hg
-    finally:
-        sys.path.remove(where)
-    return hg
+_OUT, _FBP, _CALC = 1, 2, 4          # what a read needs up to date: kernel outputs, ball-pass, calculated
 
 
 # ---- the variable table ---------------------------------------------------------------------------
@@ -190,7 +105,7 @@ def __getattr__(name):
     global _TABLE
     if name == "VARIABLES":
         if _TABLE is None:
-            _TABLE = _build_table(_physics(None))
+            _TABLE = _build_table(load_hgrbs(None))
         return _TABLE
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
@@ -205,7 +120,7 @@ class HelicalGearStage(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         global _TABLE
-        hg = _physics(self.resources)
+        hg = load_hgrbs(self.resources)     # before anything imports hgrbs (the drivetrain slaves too)
         if _TABLE is None:
             _TABLE = _build_table(hg)
         self._hg = hg
@@ -231,7 +146,21 @@ class HelicalGearStage(Fmi2Slave):
         self._fbp0 = self._o0 + N_OUTPUT           # 4 ball-pass frequencies
         self._f = np.empty(N_DOF)
         self._fb = np.empty(12)
-        self._last_get = (None, None)             # last getReal request and its index
+        # what a getReal reference needs brought up to date first (bit flags, see _refresh)
+        self._needs = np.zeros(n, dtype=np.int64)
+        self._needs[self._o0:self._o0 + N_OUTPUT] = _OUT
+        self._needs[self._fbp0:self._fbp0 + 4] = _FBP
+        for i, v in enumerate(table):
+            if v.causality == "calculatedParameter":
+                self._needs[i] = _CALC
+        self._last_get = (None, None, 0)          # last getReal request, its index and its needs
+        self._fbp_n = math.nan                    # the n_in the ball-pass outputs were computed for
+        # initialization mode: outputs and calculated parameters follow the parameters and inputs set so
+        # far, computed lazily when read (_refresh): the static solve (~0.15 s) only when an output is
+        # read and something changed since the last solve, never on a set
+        self._stale_calc = True
+        self._stale_static = True
+        self._static_ok = False                   # self._y is the static state of the current values
         self._param_names = [v.name for v in table if v.causality == "parameter"
                              and v.name in hg.params.SPEC]
         self.model = None
@@ -242,6 +171,10 @@ class HelicalGearStage(Fmi2Slave):
         refs = register_all(self, table, getter=self._make_getter, setter=self._make_setter)
         assert all(refs[v.name] == i for i, v in enumerate(table)), "value references must follow the table"
         self._update_calculated()
+        self._stale_calc = False
+        warn = mismatch(hg, self.resources)      # an hgrbs the host imported before: used, but said
+        if warn is not None:
+            self._warn(warn)
 
     # ---- per-variable access (pythonfmu's default path; used for start values at build time) ------
     def _make_getter(self, i, v):
@@ -250,6 +183,9 @@ class HelicalGearStage(Fmi2Slave):
             return lambda: self._strings[i]
         if v.type == "Integer":
             return lambda: int(vals[i])
+        need = int(self._needs[i])
+        if need:
+            return lambda: (self._refresh(need), vals[i])[1]
         return lambda: vals[i]
 
     def _make_setter(self, i, v):
@@ -264,6 +200,12 @@ class HelicalGearStage(Fmi2Slave):
         except Exception:
             pass
         return False
+
+    def _warn(self, msg: str) -> None:
+        try:
+            self.log(escape_log(f"[{self.instance_name}] {msg}"), Fmi2Status.warning)
+        except Exception:
+            pass
 
     # ---- validation of one value -------------------------------------------------------------------
     def _check(self, i: int, value):
@@ -327,9 +269,9 @@ class HelicalGearStage(Fmi2Slave):
         if v.type == "String":
             self._strings[i] = x
         else:
-            self._values[i] = x
-            if v.name == "n_in":
-                self._update_ballpass()
+            self._values[i] = x           # the ball-pass outputs follow n_in when read (_refresh)
+        if not self._initialized:
+            self._stale_calc = self._stale_static = True
 
     # ---- FMI getters/setters (override pythonfmu's: one array, never raise) -------------------------
     def get_real(self, vrs):
@@ -340,18 +282,22 @@ class HelicalGearStage(Fmi2Slave):
         try:
             last = self._last_get
             if vrs == last[0]:
-                return self._values[last[1]].tolist()
-            n = len(self._table)
-            bad = [r for r in vrs if not (0 <= r < n) or self._table[r].type != "Real"]
-            if bad:
-                self._fail(f"getReal: value reference {bad[0]} is not a Real variable of this FMU")
-                return [math.nan] * len(vrs)
-            lo = vrs[0] if len(vrs) else 0
-            if list(vrs) == list(range(lo, lo + len(vrs))):
-                ix = slice(lo, lo + len(vrs))
+                ix, need = last[1], last[2]
             else:
-                ix = np.asarray(vrs, dtype=np.intp)
-            self._last_get = (list(vrs), ix)
+                n = len(self._table)
+                bad = [r for r in vrs if not (0 <= r < n) or self._table[r].type != "Real"]
+                if bad:
+                    self._fail(f"getReal: value reference {bad[0]} is not a Real variable of this FMU")
+                    return [math.nan] * len(vrs)
+                lo = vrs[0] if len(vrs) else 0
+                if list(vrs) == list(range(lo, lo + len(vrs))):
+                    ix = slice(lo, lo + len(vrs))
+                else:
+                    ix = np.asarray(vrs, dtype=np.intp)
+                need = int(np.bitwise_or.reduce(self._needs[ix])) if len(vrs) else 0
+                self._last_get = (list(vrs), ix, need)
+            if need and (need & _FBP or not self._initialized):
+                self._refresh(need)
             return self._values[ix].tolist()
         except Exception as exc:            # never escape (fatal)
             self._fail(f"getReal failed: {exc!r}")
@@ -420,9 +366,44 @@ class HelicalGearStage(Fmi2Slave):
         p = getattr(self, "_params_for_fbp", None)
         if p is None:
             return
-        fr = p.frequencies(float(self._u[1]))
+        n_in = float(self._u[1])
+        fr = p.frequencies(n_in)
         for j in range(4):
             self._values[self._fbp0 + j] = fr[f"bearing{j + 1}.f_ballpass"]
+        self._fbp_n = n_in
+
+    def _refresh(self, need: int) -> None:
+        """Bring what a read needs up to date: the ball-pass frequencies at the current n_in (they are
+        not recomputed on every n_in set, ~13 us, but when read and n_in changed); in initialization mode
+        the calculated parameters and the outputs: the static equilibrium of the current parameters and
+        inputs, as exitInitializationMode will make it."""
+        if not self._initialized and self._error is None:
+            if self._stale_calc:
+                self._stale_calc = False
+                self._fbp_n = math.nan
+                try:
+                    self._update_calculated(self._current_params())
+                except Exception as exc:
+                    self._warn(f"initialization mode: calculated parameters not updated: {exc}")
+            if need & _OUT and self._stale_static:
+                self._preview_static()
+        if need & _FBP and self._u[1] != self._fbp_n:
+            self._update_ballpass()
+
+    def _preview_static(self) -> None:
+        self._stale_static = False
+        self._static_ok = False
+        try:
+            ready = self._prepare("initialization mode (outputs read)", fail=self._warn)
+            if ready is None:
+                return
+            st = self._static_state(*ready)
+            if st is not None:
+                self._y = st.y.copy()
+                self._write_outputs(self._t)
+                self._static_ok = True
+        except Exception as exc:           # never escape (fatal); exitInitializationMode reports it
+            self._warn(f"initialization mode: outputs not computed: {type(exc).__name__}: {exc}")
 
     def _write_outputs(self, t):
         self._kernel.outputs_into(t, self._y, self.model.P, self._u, self._out, self._f, self._fb)
@@ -430,49 +411,69 @@ class HelicalGearStage(Fmi2Slave):
     # ---- FMI life cycle ----------------------------------------------------------------------------
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._t = float(start_time)
+        self._stale_static = True            # the static state depends on the start time (mesh phase)
 
     def enter_initialization_mode(self):
         pass
 
-    def exit_initialization_mode(self):
-        """Build the model from the parameters set in initialization mode and solve the static
-        equilibrium of the current parameters and inputs: the outputs at the start time are that state.
-        (pythonfmu ignores the return value: a failure is logged and the next do_step refuses.)"""
-        if self._error is not None:
-            self._fail(f"exitInitializationMode: the instance has an error: {self._error}")
-            return
-        hg = self._hg
-        try:
-            try:
-                params = self._current_params()
-            except hg.ParameterError as exc:
-                self._fail(f"{exc}")
-                return
-            solver = hg.SolverSettings(method=self._strings[self._index["solver.method"]],
+    def _solver_settings(self):
+        return self._hg.SolverSettings(method=self._strings[self._index["solver.method"]],
                                        h=float(self._values[self._index["solver.h"]]),
                                        rtol=float(self._values[self._index["solver.rtol"]]),
                                        atol=float(self._values[self._index["solver.atol"]]),
                                        hmax=float(self._values[self._index["solver.hmax"]]))
-            n_max = float(self._values[self._index["n_max"]])
-            u = self._u.copy()
-            try:
-                hg.check_inputs(u, n_max)
-            except hg.ParameterError as exc:
-                self._fail(f"input '{exc.name}' = {exc.value!r} is out of range; allowed: {exc.allowed} "
-                           f"(n_max = {n_max:g} rpm)")
+
+    def _prepare(self, where: str, fail):
+        """The model of the current parameters and solver settings (built anew only when they changed)
+        and the checked inputs; ``fail(message)`` and None when a value is not allowed."""
+        hg = self._hg
+        try:
+            params = self._current_params()
+        except hg.ParameterError as exc:
+            fail(f"{where}: {exc}")
+            return None
+        solver = self._solver_settings()
+        n_max = float(self._values[self._index["n_max"]])
+        u = self._u.copy()
+        try:
+            hg.check_inputs(u, n_max)
+        except hg.ParameterError as exc:
+            fail(f"input '{exc.name}' = {exc.value!r} is out of range; allowed: {exc.allowed} "
+                 f"(n_max = {n_max:g} rpm)")
+            return None
+        if self.model is None or self.model.params != params or self.model.solver != solver:
+            self.model = hg.GearStage(params, solver)
+        self._update_calculated(params)
+        return u, fail
+
+    def _static_state(self, u, fail):
+        st = self.model.static_equilibrium(u, t=self._t)
+        if not np.all(np.isfinite(st.y)):
+            fail("the static equilibrium is not finite")
+            return None
+        if st.residual > 1e-3:
+            self._warn(f"static equilibrium residual {st.residual:.3g} (N or N.m) after {st.iterations} "
+                       "iterations")
+        return st
+
+    def exit_initialization_mode(self):
+        """Build the model from the parameters set in initialization mode and solve the static
+        equilibrium of the current parameters and inputs: the outputs at the start time are that state
+        (already solved if an output was read in initialization mode since the last change).
+        (pythonfmu ignores the return value: a failure is logged and the next do_step refuses.)"""
+        if self._error is not None:
+            self._fail(f"exitInitializationMode: the instance has an error: {self._error}")
+            return
+        try:
+            ready = self._prepare("exitInitializationMode", fail=self._fail)
+            if ready is None:
                 return
-            if self.model is None or self.model.params != params or self.model.solver != solver:
-                self.model = hg.GearStage(params, solver)
-            self.model.h_next = solver.h
-            self._update_calculated(params)
-            st = self.model.static_equilibrium(u, t=self._t)
-            if not np.all(np.isfinite(st.y)):
-                self._fail("exitInitializationMode: the static equilibrium is not finite")
-                return
-            if st.residual > 1e-3:
-                self.log(escape_log(f"static equilibrium residual {st.residual:.3g} (N or N.m) after "
-                                    f"{st.iterations} iterations"), Fmi2Status.warning)
-            self._y = st.y.copy()
+            self.model.h_next = self.model.solver.h
+            if not (self._static_ok and not self._stale_static):
+                st = self._static_state(ready[0], lambda m: self._fail(f"exitInitializationMode: {m}"))
+                if st is None:
+                    return
+                self._y = st.y.copy()
             self._write_outputs(self._t)
             self._initialized = True
         except Exception as exc:           # never escape (fatal)
@@ -529,14 +530,13 @@ class HelicalGearStage(Fmi2Slave):
             self._initialized = bool(state["initialized"])
             self._error = state["error"]
             self._y = None if state["y"] is None else np.array(state["y"], dtype=float)
+            self._fbp_n = math.nan                   # derived values: recomputed when next read
+            self._stale_calc = self._stale_static = True
+            self._static_ok = False
             hg = self._hg
             if self._initialized:
                 params = self._current_params()
-                solver = hg.SolverSettings(method=self._strings[self._index["solver.method"]],
-                                           h=float(self._values[self._index["solver.h"]]),
-                                           rtol=float(self._values[self._index["solver.rtol"]]),
-                                           atol=float(self._values[self._index["solver.atol"]]),
-                                           hmax=float(self._values[self._index["solver.hmax"]]))
+                solver = self._solver_settings()
                 if self.model is None or self.model.params != params or self.model.solver != solver:
                     self.model = hg.GearStage(params, solver)
                 self._update_calculated(params)

@@ -21,6 +21,7 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from hgrbs_fmi import Var, escape_log, register_all
+from hgrbs_fmi.physics import load_hgrbs, mismatch
 
 
 def variables(inputs, outputs, params) -> list[Var]:
@@ -52,6 +53,7 @@ class DrivetrainSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        hg = load_hgrbs(self.resources)      # loaded by the script's import already: a sys.modules hit
         table = self.VARIABLES
         self._table = table
         self._vals = [v.start if v.start is not None else 0.0 for v in table]
@@ -65,6 +67,12 @@ class DrivetrainSlave(Fmi2Slave):
         self._dirty = False        # an input changed since the outputs were computed
         register_all(self, table, getter=lambda i, v: (lambda: self._vals[i]),
                      setter=lambda i, v: (lambda x: self._set(i, x)))
+        warn = mismatch(hg, self.resources)    # an hgrbs the host imported before: used, but said
+        if warn is not None:
+            try:
+                self.log(escape_log(f"[{self.instance_name}] {warn}"), Fmi2Status.warning)
+            except Exception:
+                pass
         self._preview()
 
     # ---- errors never escape -----------------------------------------------------------------------

@@ -58,6 +58,19 @@ def library_run():
     return m.simulate(T_END, H)
 
 
+@pytest.fixture
+def cosim():
+    """libcosim executions, deleted deterministically at teardown (pass or fail): an execution still
+    alive at interpreter exit aborts the process about 1 run in 10 (libcosim's teardown of a Python-based
+    FMU, "corrupted double-linked list").  ``cosim(execution)`` registers one and returns it."""
+    pytest.importorskip("libcosimpy", reason="libcosimpy (OSP libcosim) is not installed: second host missing")
+    import gc
+    alive = []
+    yield lambda ex: alive.append(ex) or ex
+    alive.clear()              # the only references: the executions (and their slaves) are destroyed here
+    gc.collect()
+
+
 def rel_err(a, b, ref):
     return float(np.max(np.abs(np.asarray(a) - np.asarray(b)) / (np.ptp(ref, axis=0) + 1e-300)))
 
@@ -162,8 +175,7 @@ def test_fmu2slave_loop_equals_the_library_run(fmu, library_run):
     assert rel_err(out, library_run.data, library_run.data) < 1e-9
 
 
-def test_libcosim_agrees_with_fmpy(fmu):
-    pytest.importorskip("libcosimpy", reason="libcosimpy (OSP libcosim) is not installed: second host missing")
+def test_libcosim_agrees_with_fmpy(fmu, cosim):
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
@@ -172,10 +184,10 @@ def test_libcosim_agrees_with_fmpy(fmu):
     log_output_level(CosimLogLevel.ERROR)
     with GearStageInstance(fmu) as g:
         vr = g.vr
-    execution = CosimExecution.from_step_size(int(round(H * 1e9)))     # nanoseconds
+    execution = cosim(CosimExecution.from_step_size(int(round(H * 1e9))))     # nanoseconds
     idx = execution.add_local_slave(CosimLocalSlave(fmu_path=str(fmu), instance_name="gear_stage"))
     assert execution.real_initial_value(idx, vr["n_in"], 700.0)
-    observer = CosimObserver.create_last_value()
+    observer = cosim(CosimObserver.create_last_value())
     execution.add_observer(observer)
     vrs = [vr[n] for n in OUTPUT_NAMES]
     n = int(round(T_END / H))
@@ -183,8 +195,63 @@ def test_libcosim_agrees_with_fmpy(fmu):
     for _ in range(n):
         assert execution.step(1)
         out.append(observer.last_real_values(idx, vrs))
+    del execution, observer          # the fixture holds the last references
     ref = simulate(fmu, stop=T_END, step=H, start_values={"n_in": 700.0}, progress=False)
     assert rel_err(np.array(out), ref.data[1:], ref.data) < 1e-9
+
+
+# ---- initialization mode: outputs readable before exitInitializationMode -------------------------------
+def test_outputs_in_initialization_mode_through_fmpy(fmu):
+    """A master that iterates initial values reads the static equilibrium of what it has set so far
+    (not 0), and exitInitializationMode starts from exactly that state."""
+    with GearStageInstance(fmu) as g:
+        g.slave.setupExperiment(startTime=0.0)
+        g.slave.enterInitializationMode()
+        g.set({"n_in": 700.0, "T_in": 14000.0})
+        during = g.outputs()
+        assert g.get("n_out") == pytest.approx(700.0 * hgrbs.Parameters().ratio, rel=1e-12)
+        g.set({"T_in": 11000.0, "rho_1": 5e-5})
+        during2 = g.outputs()
+        g.slave.exitInitializationMode()
+        after = g.outputs()
+        assert g.errors() == []
+    m = GearStage()
+    for got, u in ((during, m.inputs(n_in=700.0, T_in=14000.0)),
+                   (during2, m.inputs(n_in=700.0, T_in=11000.0, rho_1=5e-5))):
+        np.testing.assert_array_equal(got, m.outputs(0.0, m.static_equilibrium(u).y, u))
+    np.testing.assert_array_equal(after, during2)
+    i = OUTPUT_NAMES.index("mesh.F")
+    assert during2[i] < during[i]                       # the lower torque moved the static state
+
+
+def _variant(fmu: Path, dest: Path, edit) -> Path:
+    """A copy of the FMU whose packaged hgrbs/__init__.py is edited by ``edit(text) -> text``."""
+    with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+        for it in zin.infolist():
+            data = zin.read(it.filename)
+            if it.filename == "resources/hgrbs/__init__.py":
+                data = edit(data.decode()).encode()
+            zout.writestr(it, data)
+    return dest
+
+
+@pytest.mark.parametrize("edit,words", [
+    (lambda t: t.replace(f'__version__ = "{hgrbs.__version__}"', '__version__ = "99.0"'),
+     ["version " + hgrbs.__version__, "(99.0)", "the imported one is used"]),
+    (lambda t: t + "\n# another edit\n", ["same version", "other sources", "the imported one is used"]),
+], ids=["other_version", "other_content"])
+def test_an_hgrbs_imported_before_is_used_with_a_warning_when_it_differs(fmu, tmp_path, edit, words):
+    """In this process hgrbs is the installed package; an FMU packaging another version (or other
+    sources) still loads and runs on the imported one, and says so at warning level (never an error)."""
+    variant = _variant(fmu, tmp_path / "HelicalGearStage.fmu", edit)
+    with GearStageInstance(variant) as g:
+        g.initialize()
+        assert g.step(H) == 0 and g.errors() == []
+        warnings = [m for lvl, m in g.log if lvl == "warning" and "hgrbs" in m]
+    assert len(warnings) == 1 and all(w in warnings[0] for w in words), warnings
+    with GearStageInstance(fmu) as g:                    # the FMU as built: same version, no such warning
+        # (other sources can happen here: the tree may be edited after the build; another version cannot)
+        assert not any("is not the version" in m for lvl, m in g.log if lvl == "warning")
 
 
 # ---- state, reset, instances, step size --------------------------------------------------------------------

@@ -295,11 +295,12 @@ def test_jit_cache_copy_is_keyed_by_content_and_old_copies_are_pruned(tmp_path, 
     import os
     import shutil
     import time
+    from hgrbs_fmi import physics
     src = tmp_path / "res"
     shutil.copytree(FMU_SRC / "hgrbs", src / "hgrbs", ignore=shutil.ignore_patterns("__pycache__"))
-    key = slave_module._content_key(src / "hgrbs")
+    key = physics.content_key(src / "hgrbs")
     (src / "hgrbs" / "units.py").write_text((src / "hgrbs" / "units.py").read_text() + "\n# edit\n")
-    assert slave_module._content_key(src / "hgrbs") != key           # any edit: a new cache folder
+    assert physics.content_key(src / "hgrbs") != key           # any edit: a new cache folder
     root = tmp_path / "cache"
     for name, age_days in (("stale", 30), ("recent", 1)):
         (root / name).mkdir(parents=True)
@@ -307,5 +308,105 @@ def test_jit_cache_copy_is_keyed_by_content_and_old_copies_are_pruned(tmp_path, 
         t = time.time() - age_days * 86400
         os.utime(root / name / ".last-used", (t, t))
     (root / "current").mkdir()
-    slave_module._mark_used_and_prune(root, root / "current")
+    physics.mark_used_and_prune(root, root / "current")
     assert sorted(p.name for p in root.iterdir()) == ["current", "recent"]
+
+
+# ---- initialization mode: outputs follow the values set, solved lazily ------------------------------------
+@pytest.fixture
+def count_static(monkeypatch):
+    """Counts GearStage.static_equilibrium calls (the ~0.15 s solve)."""
+    calls = []
+    orig = GearStage.static_equilibrium
+
+    def counted(self, *a, **kw):
+        calls.append(a)
+        return orig(self, *a, **kw)
+    monkeypatch.setattr(GearStage, "static_equilibrium", counted)
+    return calls
+
+
+def test_outputs_in_initialization_mode_are_the_static_equilibrium_of_the_values_set(count_static):
+    s = new_slave(init=False)
+    s.setup_experiment(0.0)
+    s.enter_initialization_mode()
+    vrs = out_vrs(s)
+    ix = {n: i for i, n in enumerate(OUTPUT_NAMES)}
+    for k, v in (("n_in", 700.0), ("T_in", 15000.0), ("gear1.m", 420.0), ("gear1.teeth", 90)):
+        ({"gear1.teeth": s.set_integer}.get(k, s.set_real))([vr_of(s, k)], [v])
+    assert count_static == []                            # setting solves nothing
+    got = np.array(s.get_real(vrs))
+    p = hgrbs.Parameters({"gear1.m": 420.0, "gear1.teeth": 90})
+    m = GearStage(p)
+    u = m.inputs(n_in=700.0, T_in=15000.0)
+    want = m.outputs(0.0, m.static_equilibrium(u).y, u)
+    np.testing.assert_array_equal(got, want)
+    assert got[ix["n_out"]] == pytest.approx(700.0 * p.ratio, rel=1e-12) and p.ratio != hgrbs.Parameters().ratio
+    assert got[ix["n_out"]] != 0.0 and got[ix["mesh.F"]] > 0.0
+    assert len(count_static) == 2                         # the slave's solve, and this test's own
+    assert s.get_real(vrs) == got.tolist() and len(count_static) == 2     # nothing changed: no new solve
+    # calculated parameters and ball-pass outputs follow too, without a static solve
+    assert s.get_real([vr_of(s, "gear1.r_b")])[0] == pytest.approx(p.base_radius(1), rel=1e-15)
+    s.set_integer([vr_of(s, "bearing3.N_b")], [13])
+    q = p.replace({"bearing3.N_b": 13})
+    assert s.get_real([vr_of(s, "bearing3.f_ballpass")])[0] == pytest.approx(
+        q.frequencies(700.0)["bearing3.f_ballpass"], rel=1e-15)
+    assert len(count_static) == 2
+    # a change, a read: one new solve; exitInitializationMode reuses it and the outputs stay the same
+    s.set_real([vr_of(s, "T_in")], [12000.0])
+    again = np.array(s.get_real(vrs))
+    assert len(count_static) == 3 and again[ix["mesh.F"]] < got[ix["mesh.F"]]
+    s.exit_initialization_mode()
+    assert len(count_static) == 3
+    np.testing.assert_array_equal(s.get_real(vrs), again)
+    assert errors(s) == []
+    # and the run from there equals the library's from its own initialisation
+    _, out = run(s, 20)
+    ref = GearStage(q).simulate(20 * H_COMM, H_COMM, u=GearStage(q).inputs(n_in=700.0, T_in=12000.0))
+    assert np.max(np.abs(out - ref.data) / (np.ptp(ref.data, axis=0) + 1e-300)) < 1e-9
+
+
+def test_exit_solves_when_nothing_was_read_or_something_changed_after_the_read(count_static):
+    s = new_slave({"n_in": 650.0})
+    assert len(count_static) == 1                         # nothing read in initialization mode
+    s = new_slave(init=False)
+    s.enter_initialization_mode()
+    s.get_real(out_vrs(s))
+    s.set_real([vr_of(s, "n_in")], [650.0])
+    s.exit_initialization_mode()
+    assert len(count_static) == 3
+    ref = new_slave({"n_in": 650.0})
+    assert s.get_real(out_vrs(s)) == ref.get_real(out_vrs(ref))
+
+
+def test_initialization_mode_read_with_a_bad_combination_warns_and_never_raises():
+    s = new_slave({"bearing1.d_m": 0.03}, init=False)     # smaller than the ball diameter: rule at init
+    s.enter_initialization_mode()
+    got = s.get_real(out_vrs(s))
+    assert len(got) == len(OUTPUT_NAMES) and all(np.isfinite(got))
+    warn = [m.msg for m in s.log_queue if m.status == Fmi2Status.warning]
+    assert any("bearing1.d_m" in w for w in warn), warn
+    assert errors(s) == []                                # a read is not an error; exit is
+    s.exit_initialization_mode()
+    assert s.do_step(0.0, H_COMM) is False and "bearing1.d_m" in errors(s)[0]
+
+
+def test_ball_pass_outputs_follow_n_in_when_read_not_on_every_set(monkeypatch):
+    s = new_slave()
+    calls = []
+    orig = hgrbs.Parameters.frequencies
+
+    def counted(self, *a, **kw):
+        calls.append(a)
+        return orig(self, *a, **kw)
+    monkeypatch.setattr(hgrbs.Parameters, "frequencies", counted)
+    n_vr, fb = vr_of(s, "n_in"), [vr_of(s, f"bearing{j}.f_ballpass") for j in range(1, 5)]
+    for k in range(50):                                   # as a master sets n_in every step
+        s.set_real([n_vr], [500.0 + k])
+        assert s.do_step(k * H_COMM, H_COMM)
+    assert calls == []
+    got = s.get_real(fb)
+    want = orig(hgrbs.Parameters(), 549.0)
+    assert got == pytest.approx([want[f"bearing{j}.f_ballpass"] for j in range(1, 5)], rel=1e-15)
+    assert s.get_real(fb) == got and len(calls) == 1      # n_in unchanged: not recomputed
+    assert Fmi2Slave.get_real(s, fb) == got               # pythonfmu's per-variable getters agree

@@ -4,6 +4,9 @@
 - ``register_all(slave, VARIABLES, getter, setter)``: the one registration loop a slave's ``__init__`` runs;
 - ``build.build_fmu(script, dest, project_files, requirements, experiment)``: pythonfmu's builder plus the
   modelDescription.xml post-processing pythonfmu 0.7 lacks (units, ranges, descriptions, InitialUnknowns).
+- ``physics.load_hgrbs(resources_dir)``: where every slave's physics package comes from (a stable per-user
+  copy of the packaged ``hgrbs``, so numba's cache survives extraction folders; one ``hgrbs`` per process);
+  ``physics.mismatch(hgrbs, resources_dir)``: how an ``hgrbs`` the host imported before differs from it.
 
 Only ``register_all`` needs pythonfmu, and imports it when called.
 """

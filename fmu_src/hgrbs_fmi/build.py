@@ -36,6 +36,9 @@ def load_variables(script: Path) -> list[Var]:
     """Import the slave script from its path under a private module name (so the slave's own module
     name stays free for the FMU runtime) and return its ``VARIABLES`` table."""
     script = Path(script).resolve()
+    # the table is read with the installed physics package: a slave script that loads hgrbs from its own
+    # folder (hgrbs_fmi.physics.load_hgrbs) then finds it in sys.modules instead of copying the sources
+    import hgrbs  # noqa: F401
     name = f"_hgrbs_fmi_meta_{script.stem}"
     spec = importlib.util.spec_from_file_location(name, script)
     mod = importlib.util.module_from_spec(spec)
