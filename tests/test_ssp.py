@@ -3,10 +3,14 @@ against libcosim, the drivetrain's physics in co-simulation, and bad packages.""
 from __future__ import annotations
 
 import importlib.util
+import json
 import math
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
+import textwrap
 import zipfile
 from pathlib import Path
 
@@ -152,14 +156,26 @@ def test_gear_stage_ssp_equals_fmu_run_directly(built):
 
 
 # ---- libcosim: same packages, same Jacobi fixed-step algorithm ---------------------------------------------
-def _libcosim_run(ssp: Path, steps: int, step: float, names):
+@pytest.fixture
+def cosim():
+    """libcosim executions, deleted deterministically at teardown (pass or fail): an execution still
+    alive at interpreter exit aborts the process about 1 run in 10 (libcosim's teardown of a Python-based
+    FMU, "corrupted double-linked list").  ``cosim(obj)`` registers an execution/observer, returns it."""
     pytest.importorskip("libcosimpy", reason="libcosimpy (libcosim) is not installed")
+    import gc
+    alive = []
+    yield lambda obj: alive.append(obj) or obj
+    alive.clear()              # the only references: the executions (and their FMU instances) go here
+    gc.collect()
+
+
+def _libcosim_run(cosim, ssp: Path, steps: int, step: float, names):
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
     log_output_level(CosimLogLevel.ERROR)
-    ex = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(step * 1e9)))
-    obs = CosimObserver.create_last_value()
+    ex = cosim(CosimExecution.from_ssp_file(str(ssp), step_size=int(round(step * 1e9))))
+    obs = cosim(CosimObserver.create_last_value())
     ex.add_observer(obs)
     idx = {}
     for n in names:
@@ -171,7 +187,6 @@ def _libcosim_run(ssp: Path, steps: int, step: float, names):
     for k in range(steps):
         assert ex.step(1)
         out[k] = [obs.last_real_values(i, [r])[0] for i, r in idx.values()]
-    del ex
     return out
 
 
@@ -180,16 +195,84 @@ def _libcosim_run(ssp: Path, steps: int, step: float, names):
     ("Drivetrain", ["Rotor.n_in", "Rotor.T_in", "GearStage.mesh.F", "GearStage.n_out", "Generator.T_gen",
                     "Wind.v"], 0.05),
 ])
-def test_libcosim_agrees_with_runner(built, system, names, stop):
+def test_libcosim_agrees_with_runner(built, cosim, system, names, stop):
     from hgrbs.ssp_runner import run_ssp
     step = 1e-3
     t, res = run_ssp(built / f"{system}.ssp", stop, step, record=names)
-    lc = _libcosim_run(built / f"{system}.ssp", len(t) - 1, step, names)
+    lc = _libcosim_run(cosim, built / f"{system}.ssp", len(t) - 1, step, names)
     for j, n in enumerate(names):
         # libcosim observes after each step: samples 1..N of the runner
         np.testing.assert_allclose(lc[:, j], res[n][1:], rtol=1e-10, atol=1e-9 * np.abs(res[n]).max(), err_msg=n)
     # the run is not trivial: the signals move
     assert np.ptp(res[names[0]]) > 0
+
+
+# ---- initialisation: every FMU reports its outputs in initialization mode -----------------------------------
+def test_initial_values_are_settled_before_exit_and_the_extra_pass_changes_nothing(built):
+    """The gear stage (static equilibrium of what is set) and the drivetrain slaves report their outputs in
+    initialization mode, so libcosim's N passes settle the drivetrain's initial values before
+    exitInitializationMode: the outputs after exit equal those read in initialization mode, and the
+    runner's extra set/get pass after exit (kept for FMUs that only compute outputs at exit) changes
+    nothing.  The generator filter's n_gen0 agrees with the speed the gear stage reports."""
+    from hgrbs.ssp_runner import SSPRunner
+    with SSPRunner(built / "Drivetrain.ssp") as r:
+        t, res = r.run(0.002, 1e-3, record=["GearStage.n_out", "GearStage.mesh.F", "Generator.n_filt",
+                                            "Generator.P_gen", "Generator.T_gen", "Rotor.n_in"])
+        snap = r.initial_outputs
+    assert snap["initialization_mode"] == snap["after_exit"] == snap["after_extra_pass"]
+    init = snap["initialization_mode"]
+    assert init["GearStage.n_out"] == pytest.approx(4 * init["Rotor.n_in"], rel=1e-12) and init["Rotor.n_in"] > 0
+    assert init["GearStage.mesh.F"] > 0
+    assert res["Generator.n_filt"][0] == pytest.approx(res["GearStage.n_out"][0], rel=1e-6)
+
+
+def test_gear_stage_loads_its_physics_from_the_stable_cache_after_the_drivetrain_fmus(built, tmp_path):
+    """A process that loads the drivetrain FMUs first (their scripts import hgrbs.drivetrain at module
+    import) and then the gear stage: every FMU uses the stable per-user copy of hgrbs (never an extraction
+    folder), so with a warm cache the gear stage's kernel is not compiled again (measured ~0.05 s to its
+    first step; a cold compile in an extraction folder takes ~4 s on every run)."""
+    env = dict(os.environ, HGRBS_FMU_CACHE=str(tmp_path / "cache"), PYTHONNOUSERSITE="1")
+    script = textwrap.dedent(f"""
+        import json, shutil, sys, time
+        # hide the editable install: hgrbs must come from the FMUs' resources (via the cache copy)
+        sys.path[:] = [p for p in sys.path if not p.rstrip("/").endswith("fmu_src")]
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        out, live = {{}}, []
+        for name in ("DrivetrainWind", "DrivetrainRotor", "DrivetrainGenerator", "HelicalGearStage"):
+            fmu = {str(built)!r} + "/" + name + ".fmu"
+            t0 = time.perf_counter()
+            d = extract(fmu)
+            md = read_model_description(fmu)
+            s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                          instanceName=name)
+            s.instantiate()
+            s.setupExperiment(startTime=0.0)
+            s.enterInitializationMode()
+            s.exitInitializationMode()
+            s.doStep(0.0, 1e-3)
+            out[name] = {{"first_step_s": time.perf_counter() - t0, "hgrbs": sys.modules["hgrbs"].__file__,
+                         "unzip": str(d)}}
+            live.append((s, d))
+        for s, d in live:
+            s.terminate()
+            s.freeInstance()
+            shutil.rmtree(d, ignore_errors=True)
+        print(json.dumps(out))
+    """)
+    runs = []
+    for _ in range(2):              # the first run fills the (empty) cache and compiles; the second is warm
+        r = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600,
+                           cwd=str(tmp_path))
+        assert r.returncode == 0, r.stderr[-3000:]
+        runs.append(json.loads(r.stdout.strip().splitlines()[-1]))
+    cache = str(tmp_path / "cache")
+    for run in runs:
+        files = {v["hgrbs"] for v in run.values()}
+        assert len(files) == 1 and files.pop().startswith(cache), run
+        assert not any(v["hgrbs"].startswith(v["unzip"]) for v in run.values())
+    assert runs[0]["HelicalGearStage"]["hgrbs"] == runs[1]["HelicalGearStage"]["hgrbs"]
+    assert runs[1]["HelicalGearStage"]["first_step_s"] < 2.0, runs[1]
 
 
 # ---- the drivetrain in co-simulation ------------------------------------------------------------------

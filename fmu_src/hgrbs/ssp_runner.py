@@ -13,8 +13,10 @@ connector at 0.0).  This runner does both:
 3. initial values are propagated as libcosim's ``fixed_step_algorithm`` does: in initialization mode
    N passes (N = number of components) of "set the connected inputs, read the outputs", then
    exitInitializationMode, then the outputs read once more and passed to the inputs (plus one pass that
-   sets them and reads the outputs again, so the start-time record is consistent; the inputs are the
-   ones libcosim sets before its first step, so the trajectory is the same);
+   sets them and reads the outputs again, so the start-time record is consistent for FMUs whose outputs
+   only settle at exitInitializationMode; the inputs are the ones libcosim sets before its first step, so
+   the trajectory is the same).  The project's FMUs report their outputs in initialization mode, so for
+   them the values are settled before exit and the extra pass changes nothing (``initial_outputs``);
 4. each communication step is Jacobi: every FMU steps from the same input values, then all outputs are
    read and transferred (libcosim's fixed-step algorithm is also Jacobi, so the two agree step for step).
 
@@ -438,6 +440,12 @@ class SSPRunner:
                 if n_i:
                     self._call(c, "setReal", f.fmi2SetReal, h, vr_i, n_i, val_i)
 
+        def snapshot():
+            return {f"{c.name}.{var}": float(buf[c.name][1][j]) for c in self.components
+                    for j, var in enumerate(vr_name[c.name][vr] for vr in outs[c.name])}
+
+        vr_name = {c.name: {v.valueReference: n for n, v in c.variables.items() if v.type == "Real"}
+                   for c in self.components}
         for c in self.components:
             self._call(c, "enterInitializationMode", c.fmu.enterInitializationMode)
         # libcosim: N passes in initialization mode; the first one sets nothing (an input keeps its start
@@ -448,18 +456,25 @@ class SSPRunner:
             get_all()
             transfer()
         set_all()
+        in_init = snapshot()
         for c in self.components:
             self._call(c, "exitInitializationMode", c.fmu.exitInitializationMode)
             if any(m.startswith(("[ERROR]", "[FATAL]")) for m in c.messages):
                 raise SSPRunError(f"component {c.name!r}: initialisation failed: {'; '.join(c.messages[-5:])}")
         get_all()
         transfer()
+        after_exit = snapshot()
         # one more pass so that the outputs recorded at the start time see the post-initialisation inputs
-        # (outputs with direct feedthrough, e.g. P_gen = T_gen * omega_gen).  These are the values every
-        # input gets before the first step anyway (libcosim sets them there), so the run is unchanged.
+        # (outputs with direct feedthrough, e.g. P_gen = T_gen * omega_gen), for FMUs whose outputs only
+        # settle at exitInitializationMode.  These are the values every input gets before the first step
+        # anyway (libcosim sets them there), so the run is unchanged.  The project's FMUs report their
+        # outputs in initialization mode, so for them this pass changes nothing: ``initial_outputs`` keeps
+        # the three snapshots (the tests compare them).
         set_all()
         get_all()
         transfer()
+        self.initial_outputs = {"initialization_mode": in_init, "after_exit": after_exit,
+                                "after_extra_pass": snapshot()}
 
         n_rec = n_steps // record_every + 1
         t_out = np.empty(n_rec)
