@@ -267,10 +267,13 @@ class HelicalGearStage(Fmi2Slave):
             self._fail(str(exc))
             return
         if v.type == "String":
+            changed = self._strings[i] != x
             self._strings[i] = x
         else:
+            changed = self._values[i] != x
             self._values[i] = x           # the ball-pass outputs follow n_in when read (_refresh)
-        if not self._initialized:
+        if changed and not self._initialized:
+            # a master iterating initial values sets the same values again: no new static solve then
             self._stale_calc = self._stale_static = True
 
     # ---- FMI getters/setters (override pythonfmu's: one array, never raise) -------------------------

@@ -410,3 +410,17 @@ def test_ball_pass_outputs_follow_n_in_when_read_not_on_every_set(monkeypatch):
     assert got == pytest.approx([want[f"bearing{j}.f_ballpass"] for j in range(1, 5)], rel=1e-15)
     assert s.get_real(fb) == got and len(calls) == 1      # n_in unchanged: not recomputed
     assert Fmi2Slave.get_real(s, fb) == got               # pythonfmu's per-variable getters agree
+
+
+def test_setting_the_same_values_again_in_initialization_mode_solves_nothing_new(count_static):
+    """As a master's N initialisation passes do: set, read, set the same, read."""
+    s = new_slave(init=False)
+    s.enter_initialization_mode()
+    vrs, n_vr = out_vrs(s), vr_of(s, "n_in")
+    for _ in range(4):
+        s.set_real([n_vr], [640.0])
+        s.set_string([vr_of(s, "solver.method")], ["RK4"])
+        got = s.get_real(vrs)
+    assert len(count_static) == 1
+    s.set_real([n_vr], [641.0])
+    assert s.get_real(vrs) != got and len(count_static) == 2
