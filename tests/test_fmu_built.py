@@ -62,12 +62,21 @@ def library_run():
 def cosim():
     """libcosim executions, deleted deterministically at teardown (pass or fail): an execution still
     alive at interpreter exit aborts the process about 1 run in 10 (libcosim's teardown of a Python-based
-    FMU, "corrupted double-linked list").  ``cosim(execution)`` registers one and returns it."""
+    FMU, "corrupted double-linked list").  ``cosim(obj)`` registers an execution/observer, returns it."""
     pytest.importorskip("libcosimpy", reason="libcosimpy (OSP libcosim) is not installed: second host missing")
     import gc
     alive = []
-    yield lambda ex: alive.append(ex) or ex
-    alive.clear()              # the only references: the executions (and their slaves) are destroyed here
+    yield lambda obj: alive.append(obj) or obj
+    # destroyed here even when a failed test's traceback still holds the objects (pytest keeps it for the
+    # report): the C object is released now and the pointer cleared, so the later __del__ is a no-op.
+    # Executions (with their FMU instances) first, then observers.
+    alive.sort(key=lambda o: type(o).__name__ != "CosimExecution")
+    for obj in alive:
+        attr = f"_{type(obj).__name__}__ptr"            # libcosimpy's private pointer (name-mangled)
+        if getattr(obj, attr, None) is not None:
+            obj.__del__()
+            setattr(obj, attr, None)
+    alive.clear()
     gc.collect()
 
 
@@ -127,6 +136,10 @@ def test_structure_experiment_and_capabilities(md_root):
     assert [int(u.get("index")) for u in ms.find("Outputs")] == outputs
     initial = {int(u.get("index")) for u in ms.find("InitialUnknowns")}
     assert set(outputs) <= initial
+    # outputs are readable in initialization mode, computed from all inputs and parameters (the static
+    # equilibrium): initial = calculated, and InitialUnknowns without a dependencies list (= all knowns)
+    assert all(svs[i - 1].get("initial") == "calculated" for i in outputs)
+    assert all(u.get("dependencies") is None for u in ms.find("InitialUnknowns"))
     assert [svs[i - 1].get("name") for i in outputs][:len(OUTPUT_NAMES)] == list(OUTPUT_NAMES)
 
 
@@ -195,7 +208,6 @@ def test_libcosim_agrees_with_fmpy(fmu, cosim):
     for _ in range(n):
         assert execution.step(1)
         out.append(observer.last_real_values(idx, vrs))
-    del execution, observer          # the fixture holds the last references
     ref = simulate(fmu, stop=T_END, step=H, start_values={"n_in": 700.0}, progress=False)
     assert rel_err(np.array(out), ref.data[1:], ref.data) < 1e-9
 

@@ -165,7 +165,16 @@ def cosim():
     import gc
     alive = []
     yield lambda obj: alive.append(obj) or obj
-    alive.clear()              # the only references: the executions (and their FMU instances) go here
+    # destroyed here even when a failed test's traceback still holds the objects (pytest keeps it for the
+    # report): the C object is released now and the pointer cleared, so the later __del__ is a no-op.
+    # Executions (with their FMU instances) first, then observers.
+    alive.sort(key=lambda o: type(o).__name__ != "CosimExecution")
+    for obj in alive:
+        attr = f"_{type(obj).__name__}__ptr"            # libcosimpy's private pointer (name-mangled)
+        if getattr(obj, attr, None) is not None:
+            obj.__del__()
+            setattr(obj, attr, None)
+    alive.clear()
     gc.collect()
 
 
