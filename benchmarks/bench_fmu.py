@@ -12,7 +12,8 @@
    default per-variable getter (a variant FMU built from the same script with the override removed).
    Target < 10 us.
 3. A fresh process: extract + instantiate + first doStep with a warm JIT cache (target <= 2 s), and
-   that a new extraction folder reuses the cache.
+   that a new extraction folder reuses the cache; and the same for the gear stage loaded after the three
+   drivetrain FMUs (whose scripts import hgrbs at module import: the shared loader, hgrbs_fmi.physics).
 4. Memory: RSS (/proc/self/status) over 10^6 doSteps with all outputs read.
 """
 from __future__ import annotations
@@ -223,6 +224,50 @@ def bench_fresh_process(fmu: Path) -> dict:
             "new_extraction_folders": len({r["unzip"] for r in runs}) == len(runs)}
 
 
+AFTER_DRIVETRAIN = r"""
+import sys, time, json
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+live, out = [], {}
+for fmu in sys.argv[1:]:
+    t0 = time.perf_counter()
+    d = extract(fmu)
+    md = read_model_description(fmu)
+    s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName=md.modelName)
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    s.doStep(0.0, 1e-4)
+    out[md.modelName] = {"first_step_s": time.perf_counter() - t0, "hgrbs": sys.modules["hgrbs"].__file__,
+                         "unzip": str(d)}
+    live.append(s)
+for s in live:
+    s.terminate(); s.freeInstance()
+print(json.dumps(out))
+"""
+
+
+def bench_after_drivetrain(fmus: list[Path]) -> dict:
+    """The drivetrain FMUs, then the gear stage (last of ``fmus``), in one fresh process; run twice (the
+    first may compile the drivetrain's functions).  Reports the second."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = ""
+    runs = []
+    for _ in range(2):
+        r = subprocess.run([sys.executable, "-c", AFTER_DRIVETRAIN] + [str(f) for f in fmus], capture_output=True,
+                           text=True, env=env, cwd=tempfile.gettempdir(), timeout=900)
+        if r.returncode != 0:
+            raise RuntimeError(r.stderr[-2000:])
+        runs.append(json.loads(r.stdout.strip().splitlines()[-1]))
+    last = runs[-1]
+    gs = last["HelicalGearStage"]
+    return {"runs": runs, "gear_stage_first_step_s": gs["first_step_s"],
+            "one_hgrbs_outside_extraction_folders": len({v["hgrbs"] for v in last.values()}) == 1
+            and not any(v["hgrbs"].startswith(v["unzip"]) for v in last.values())}
+
+
 def bench_memory(fmu: Path, n: int) -> dict:
     from hgrbs.fmu_host import GearStageInstance
     h = 2e-5
@@ -267,6 +312,13 @@ def main(argv=None) -> int:
               f"init+first doStep {w['init_first_step_s']:.2f} s; process incl. interpreter start "
               f"{w['process_wall_s']:.2f} s); target <= 2 s -> {'OK' if w['total_s'] <= 2 else 'MISSED'}; "
               f"same cache folder across {len(fr['warm']) + 1} extractions: {fr['same_cache_folder']}")
+        from hgrbs_fmi.systems import build_drivetrain_fmus
+        dt = build_drivetrain_fmus(Path(tmp) / "drivetrain")
+        out["after_drivetrain"] = ad = bench_after_drivetrain([dt["Wind"], dt["Rotor"], dt["Generator"], fmu])
+        print(f"[fresh process, drivetrain FMUs loaded first] gear stage extract+instantiate+first doStep "
+              f"{ad['gear_stage_first_step_s']:.2f} s (warm cache; target <= 2 s -> "
+              f"{'OK' if ad['gear_stage_first_step_s'] <= 2 else 'MISSED'}); one hgrbs for all four, from the "
+              f"stable cache: {ad['one_hgrbs_outside_extraction_folders']}")
         out["simulate_fmu"] = []
         for step in (1e-3, 1e-4):
             r = bench_simulate_fmu(fmu, t_end, step)
