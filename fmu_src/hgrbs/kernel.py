@@ -9,7 +9,8 @@ Speed choices (the model is unchanged by them):
 - the cage angle's cos/sin is computed once per bearing and the balls are placed by rotating it by the
   precomputed offsets; the ball loop has the fixed length NB_MAX (padding balls are masked to zero), so
   the compiler vectorises it;
-- ``fastmath`` without the no-NaN/no-Inf assumptions, so a state that stops being finite is still seen.
+- ``fastmath`` without the no-NaN/no-Inf assumptions, so a state that stops being finite is still seen;
+- the helpers are inlined into the right-hand side (``JIT_INLINE``).
 """
 from __future__ import annotations
 
@@ -29,6 +30,9 @@ from .params import NB_MAX
 
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}   # fastmath minus nnan/ninf
 JIT = dict(cache=True, fastmath=FASTMATH, error_model="numpy", nogil=True)
+# the helpers of the right-hand side are inlined at numba's IR level: left as calls, each bearing's ball
+# loop is a latency-bound chain the CPU cannot overlap with the next (one evaluation 360 -> 250 ns)
+JIT_INLINE = dict(JIT, inline="always")
 RPM = math.pi / 30.0
 
 
@@ -39,7 +43,7 @@ def bearing_load(P, j, cage_phase, x, y, z):
     return _bearing_load(P, j, math.cos(cage_phase), math.sin(cage_phase), x, y, z)
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def _bearing_load(P, j, c0, s0, x, y, z):
     """bearing_load with the cage angle given by its cosine c0 and sine s0."""
     o = P_B0 + j * NBP
@@ -66,7 +70,7 @@ def _bearing_load(P, j, c0, s0, x, y, z):
     return kc * fx, kc * fy, kc * P[o + B_SENSE] * u * fz
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def _forces(t, y, P, U, f, fb):
     """Generalised forces f (everything but the inertia terms) and bearing loads fb (4x3 flat).
     Returns (F, delta, T1, c1, s1, c2, s2): mesh force, mesh deflection, input torque and cos/sin of the
@@ -164,7 +168,7 @@ def _forces(t, y, P, U, f, fb):
     return F, delta, T1, c1, s1, c2, s2
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def _accelerations(P, U, f, a, c1, s1, c2, s2):
     """Solve M(q) a = f: diagonal except each gear's (x, y, theta) block, solved in closed form."""
     for j in range(4):
@@ -182,7 +186,7 @@ def _accelerations(P, U, f, a, c1, s1, c2, s2):
     _gear_block(f, a, X2, TH2, P[P_IM2], P[P_IJ2], U[U_RHO2] * s2, -U[U_RHO2] * c2)
 
 
-@njit(**JIT)
+@njit(**JIT_INLINE)
 def _gear_block(f, a, ix, ith, im, ij, ea, eb):
     """Closed-form solve of one gear's (x, y, theta) eccentric mass block (z decoupled).  The Schur
     complement of the theta entry is J + m rho^2 - m rho^2 = J, so theta'' comes first."""
