@@ -86,6 +86,14 @@ def _all_finite(y):
 
 
 @njit(**JIT)
+def _scratch(y0, nstages):
+    """Working arrays of a stepping loop: the state (a copy of y0), the next state, the stage
+    derivatives, the stage state and the kernel's scratch (generalised forces, bearing loads)."""
+    n = y0.shape[0]
+    return y0.copy(), np.empty(n), np.empty((nstages, n)), np.empty(n), np.empty(N_DOF), np.empty(12)
+
+
+@njit(**JIT)
 def _step_count(t0, t_end, h):
     """Steps of h to cover [t0, t_end], the last one shortened; a remainder below TIME_EPS of a step is
     merged into the previous step rather than taken as a step of its own."""
@@ -98,14 +106,8 @@ def erk_fixed_advance(y0, t0, t_end, h, A, B, C, P, U):
     """Fixed-step explicit RK with tableau (A, B, C) from t0 to exactly t_end (the last step shortened).
     Returns (y, n_steps, ok); ok is False when the state stopped being finite (y is then the last finite
     state)."""
-    n = y0.shape[0]
     ns = B.shape[0]
-    y = y0.copy()
-    ynew = np.empty(n)
-    K = np.empty((ns, n))
-    ytmp = np.empty(n)
-    f = np.empty(N_DOF)
-    fb = np.empty(12)
+    y, ynew, K, ytmp, f, fb = _scratch(y0, ns)
     nsteps = _step_count(t0, t_end, h)
     for k in range(nsteps):
         t = t0 + k * h
@@ -130,12 +132,7 @@ def rk4_advance(y0, t0, t_end, h, P, U):
     """Classic RK4 with fixed step h from t0 to exactly t_end: (y, n_steps, ok).  The same steps as
     ``erk_fixed_advance`` with the RK4 tableau, with the stage sums fused."""
     n = y0.shape[0]
-    y = y0.copy()
-    K = np.empty((4, n))
-    ytmp = np.empty(n)
-    ynew = np.empty(n)
-    f = np.empty(N_DOF)
-    fb = np.empty(12)
+    y, ynew, K, ytmp, f, fb = _scratch(y0, 4)
     nsteps = _step_count(t0, t_end, h)
     for k in range(nsteps):
         t = t0 + k * h
