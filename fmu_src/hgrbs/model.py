@@ -18,10 +18,10 @@ from . import kernel
 from .dofs import (DOF_NAMES, INPUT_NAMES, N_DOF, N_STATE, OUTPUT_NAMES, PHI, TH_D, U_RHO1, U_RHO2)
 from .integrators import dp5_advance, rk4_advance, rk4_record
 from .layout import pack
-from .params import ParameterError, Parameters, Rule
+from .params import RHO, ParameterError, Parameters, Rule
 
-DEFAULT_H = 2e-5          # RK4 step [s]: mesh force and bearing-load p-p within 1 % of h/4 (benchmarks/)
-RK4_STABLE_H = 9.4e-5     # RK4 stability limit of the reference system (MODEL.md; fastest mode 4.7 kHz)
+DEFAULT_H = 2e-5          # RK4 step [s]: mesh force and bearing-load p-p within 1 % of h/4 (benchmarks/);
+                          # RK4 is stable below ~9.4e-5 s here (fastest mode 4.7 kHz, MODEL.md)
 METHODS = ("RK4", "DP5")
 
 
@@ -92,7 +92,7 @@ class Modes:
 
 def check_inputs(u, n_max: float = 3000.0) -> None:
     """Validate the input vector [T_in, n_in, rho_1, rho_2]; raises ParameterError naming the input."""
-    rules = (Rule(), Rule(0.0, n_max), Rule(0.0, 1e-3), Rule(0.0, 1e-3))
+    rules = (Rule(), Rule(0.0, n_max), RHO, RHO)
     for name, v, r in zip(INPUT_NAMES, u, rules):
         if not r.ok(float(v)):
             raise ParameterError(name, float(v), r.describe())
