@@ -1,13 +1,12 @@
-"""Build the gear stage FMU: ``python build_fmu.py`` -> build/HelicalGearStage.fmu (path printed).
+"""Build the project's FMUs and SSP packages: ``python build_fmu.py`` -> build/*.fmu, build/*.ssp (paths printed).
 
-The FMU carries the physics package ``hgrbs`` and the FMI helpers ``hgrbs_fmi`` in its resources, with
-a requirements.txt (numpy, scipy, numba).  After the gear stage, the SSP systems are built if their
-module (hgrbs_fmi.systems, owned by the SSP work) exists.
+Every model folder of ``fmu_src/models/`` becomes an FMU (``hgrbs_tools.build.MODELS``), each carrying the
+physics package ``hgrbs``, the slave glue ``hgrbs_fmi`` and its own slave script; then the SSP systems of
+``ssp/`` are packed with them (``hgrbs_tools.systems``).
 """
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 from pathlib import Path
 
@@ -16,34 +15,20 @@ SRC = ROOT / "fmu_src"
 if str(SRC) not in sys.path:
     sys.path.insert(0, str(SRC))
 
-GEAR_STAGE_SCRIPT = SRC / "HelicalGearStage.py"
-REQUIREMENTS = ["numpy>=1.26", "scipy>=1.11", "numba>=0.59"]
-EXPERIMENT = {"startTime": 0.0, "stopTime": 2.0, "stepSize": 1e-4}
-
-
-def build_gear_stage(build_dir: Path) -> Path:
-    from hgrbs_fmi.build import build_fmu
-    return build_fmu(GEAR_STAGE_SCRIPT, build_dir / "HelicalGearStage.fmu",
-                     project_files=[SRC / "hgrbs", SRC / "hgrbs_fmi"], requirements=REQUIREMENTS,
-                     experiment=EXPERIMENT)
-
 
 def main(argv=None) -> int:
+    from hgrbs_tools.build import build_all
+    from hgrbs_tools.systems import build_systems
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--build-dir", type=Path, default=ROOT / "build", help="output folder (default: build/)")
     args = ap.parse_args(argv)
     build_dir = args.build_dir.resolve()
-    gear_stage = build_gear_stage(build_dir)
-    print(gear_stage)
-    try:
-        systems = importlib.import_module("hgrbs_fmi.systems")
-    except ModuleNotFoundError as exc:
-        if exc.name != "hgrbs_fmi.systems":
-            raise
-        systems = None
-    if systems is not None:
-        for path in systems.build_systems(build_dir, gear_stage) or []:
-            print(path)
+    fmus = build_all(build_dir)
+    for path in fmus.values():
+        print(path)
+    for path in build_systems(build_dir, fmus):
+        print(path)
     return 0
 
 

@@ -38,23 +38,19 @@ sys.path.insert(0, str(SRC))
 
 def build(tmp: Path) -> tuple[Path, Path]:
     """The FMU as build_fmu.py makes it, and the default-getter variant for comparison."""
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("_bench_build_fmu", ROOT / "build_fmu.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    fmu = mod.build_gear_stage(tmp / "fast")
+    from hgrbs_tools.build import MODELS, REQUIREMENTS, SHIPPED, build_fmu, build_model, model_script
+    fmu = build_model("HelicalGearStage", tmp / "fast")
     # the variant: same slave, class and module renamed (unique module name), get_real override removed
-    text = (SRC / "HelicalGearStage.py").read_text()
+    text = model_script("HelicalGearStage").read_text()
     text = text.replace("class HelicalGearStage(Fmi2Slave):", "class HelicalGearStageDefaultGetter(Fmi2Slave):")
     text, n = re.subn(r"\n    def get_real\(self, vrs\):", "\n    def _vector_get_real(self, vrs):", text)
     assert n == 1
     script = tmp / "variant" / "HelicalGearStageDefaultGetter.py"
     script.parent.mkdir(parents=True)
     script.write_text(text)
-    from hgrbs_fmi.build import build_fmu
     variant = build_fmu(script, tmp / "variant" / "HelicalGearStageDefaultGetter.fmu",
-                        project_files=[SRC / "hgrbs", SRC / "hgrbs_fmi"], requirements=mod.REQUIREMENTS,
-                        experiment=mod.EXPERIMENT)
+                        project_files=list(SHIPPED), requirements=list(REQUIREMENTS),
+                        experiment=MODELS["HelicalGearStage"])
     return fmu, variant
 
 
@@ -113,7 +109,7 @@ def bench_host_overhead(fmu: Path, n: int) -> dict:
     and the physics of that step alone (model.advance + outputs in-process)."""
     import hgrbs
     from hgrbs import kernel
-    from hgrbs.fmu_host import GearStageInstance
+    from hgrbs_tools.fmu_host import GearStageInstance
     h = 2e-5                                        # exactly one internal RK4 step per doStep
     res = {}
     with GearStageInstance(fmu) as g:
@@ -269,7 +265,7 @@ def bench_after_drivetrain(fmus: list[Path]) -> dict:
 
 
 def bench_memory(fmu: Path, n: int) -> dict:
-    from hgrbs.fmu_host import GearStageInstance
+    from hgrbs_tools.fmu_host import GearStageInstance
     h = 2e-5
     samples = []
     with GearStageInstance(fmu) as g:
@@ -312,7 +308,7 @@ def main(argv=None) -> int:
               f"init+first doStep {w['init_first_step_s']:.2f} s; process incl. interpreter start "
               f"{w['process_wall_s']:.2f} s); target <= 2 s -> {'OK' if w['total_s'] <= 2 else 'MISSED'}; "
               f"same cache folder across {len(fr['warm']) + 1} extractions: {fr['same_cache_folder']}")
-        from hgrbs_fmi.systems import build_drivetrain_fmus
+        from hgrbs_tools.systems import build_drivetrain_fmus
         dt = build_drivetrain_fmus(Path(tmp) / "drivetrain")
         out["after_drivetrain"] = ad = bench_after_drivetrain([dt["Wind"], dt["Rotor"], dt["Generator"], fmu])
         print(f"[fresh process, drivetrain FMUs loaded first] gear stage extract+instantiate+first doStep "

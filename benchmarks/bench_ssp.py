@@ -35,7 +35,7 @@ def main(argv=None) -> int:
     ap.add_argument("--step", type=float, default=1e-3, help="communication step [s] (default 1e-3)")
     ap.add_argument("--repeat", type=int, default=3, help="runs; the fastest is reported (shared machine)")
     args = ap.parse_args(argv)
-    from hgrbs.ssp_runner import SSPRunner
+    from hgrbs_tools.ssp_runner import SSPRunner
     with tempfile.TemporaryDirectory() as tmp:
         ssp = _packages(args.ssp, Path(tmp))
         with SSPRunner(ssp) as r:               # warm-up: numba JIT and caches

@@ -1,7 +1,7 @@
 """The main job's command line: a library run writes its figures and summary; bad input is a clear error."""
 import json
 
-from hgrbs.cli import main
+from hgrbs_tools.cli import main
 
 
 def test_run_library_writes_figures_and_summary(tmp_path):

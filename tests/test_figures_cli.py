@@ -7,7 +7,7 @@ import sys
 import pytest
 from PIL import Image
 
-from hgrbs.cli import main
+from hgrbs_tools.cli import main
 
 pytest.importorskip("distributed", reason="dask.distributed is needed for the sweeps behind the figures")
 
@@ -81,7 +81,7 @@ def test_campbell_entry_point(tmp_path):
 def test_sweep_subcommand_on_an_existing_scheduler(tmp_path, capsys):
     """hgrbs sweep --scheduler ADDRESS: a grid of two names on a cluster started elsewhere."""
     import distributed
-    from hgrbs.sweep import open_sweep
+    from hgrbs_tools.sweep import open_sweep
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                                   dashboard_address=":0") as cluster:
         out = tmp_path / "g.nc"

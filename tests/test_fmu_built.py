@@ -24,7 +24,7 @@ from lxml import etree  # noqa: E402
 
 import hgrbs  # noqa: E402
 from hgrbs import GearStage, OUTPUT_NAMES, SPECS  # noqa: E402
-from hgrbs.fmu_host import GearStageInstance, simulate, start_values  # noqa: E402
+from hgrbs_tools.fmu_host import GearStageInstance, simulate, start_values  # noqa: E402
 from hgrbs.units import UNITS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,14 +35,11 @@ FMI2_DISCARD, FMI2_ERROR = 2, 3
 
 @pytest.fixture(scope="module")
 def fmu(tmp_path_factory):
-    import importlib.util
     from pythonfmu.builder import FmuBuilder
+    from hgrbs_tools.build import build_model
     if not FmuBuilder.has_binary():
         pytest.skip("pythonfmu has no FMI binary for this platform")
-    spec = importlib.util.spec_from_file_location("_build_fmu_for_tests", ROOT / "build_fmu.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod.build_gear_stage(tmp_path_factory.mktemp("fmu"))
+    return build_model("HelicalGearStage", tmp_path_factory.mktemp("fmu"))
 
 
 @pytest.fixture(scope="module")
@@ -420,7 +417,7 @@ def test_physics_comes_from_a_stable_cache_folder_in_a_fresh_process(fmu, tmp_pa
 
 # ---- hgrbs simulate -------------------------------------------------------------------------------------
 def test_cli_simulate_writes_results_figures_and_lines(fmu, tmp_path, capsys):
-    from hgrbs.cli import main
+    from hgrbs_tools.cli import main
     out = tmp_path / "run.csv"
     rc = main(["simulate", "--fmu", str(fmu), "--stop", "0.08", "--step", "1e-4", "--set", "n_in=600",
                "--out", str(out), "--no-progress"])
@@ -438,7 +435,7 @@ def test_cli_simulate_writes_results_figures_and_lines(fmu, tmp_path, capsys):
 
 def test_cli_simulate_netcdf_and_ssv(fmu, tmp_path):
     import xarray as xr
-    from hgrbs.cli import main
+    from hgrbs_tools.cli import main
     ssv = hgrbs.Parameters({"gear2.m": 80.0}).to_ssv(tmp_path / "p.ssv", names=["gear2.m"])
     out = tmp_path / "run.nc"
     assert main(["simulate", "--fmu", str(fmu), "--ssv", str(ssv), "--stop", "0.02", "--out", str(out),
@@ -451,7 +448,7 @@ def test_cli_simulate_netcdf_and_ssv(fmu, tmp_path):
 
 
 def test_cli_simulate_reports_bad_values(fmu, tmp_path, capsys):
-    from hgrbs.cli import main
+    from hgrbs_tools.cli import main
     assert main(["simulate", "--fmu", str(fmu), "--set", "no.such=1", "--out", str(tmp_path / "x.csv")]) == 2
     assert "no.such" in capsys.readouterr().err
     assert main(["simulate", "--fmu", str(fmu), "--set", "mesh.F=1", "--out", str(tmp_path / "x.csv")]) == 2
@@ -462,7 +459,7 @@ def test_cli_simulate_reports_bad_values(fmu, tmp_path, capsys):
     assert rc == 1 and "n_in" in err and "4000" in err and "[0, 3000]" in err
 
 
-# ---- the generic builder (hgrbs_fmi.build), as the drivetrain slaves use it --------------------------------
+# ---- the generic builder (hgrbs_tools.build), as the drivetrain slaves use it --------------------------------
 TOY = '''
 from pythonfmu import Fmi2Slave
 from hgrbs_fmi import Var, register_all
@@ -490,7 +487,7 @@ class ToyBuildSlave(Fmi2Slave):
 def test_build_fmu_generic_slave(tmp_path):
     from fmpy import simulate_fmu
     from fmpy.validation import validate_fmu
-    from hgrbs_fmi.build import build_fmu
+    from hgrbs_tools.build import build_fmu
     script = tmp_path / "ToyBuildSlave.py"
     script.write_text(TOY)
     out = build_fmu(script, tmp_path / "out", requirements=["numpy"],
@@ -511,7 +508,7 @@ def test_build_fmu_generic_slave(tmp_path):
 
 
 def test_build_fmu_refuses_a_real_without_unit(tmp_path):
-    from hgrbs_fmi.build import BuildError, build_fmu
+    from hgrbs_tools.build import BuildError, build_fmu
     script = tmp_path / "ToyNoUnitSlave.py"
     script.write_text(TOY.replace('unit="rpm", ', "").replace("ToyBuildSlave", "ToyNoUnitSlave"))
     with pytest.raises(BuildError, match="speed.*unit"):

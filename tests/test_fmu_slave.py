@@ -22,10 +22,11 @@ import hgrbs  # noqa: E402
 from hgrbs import GearStage, OUTPUT_NAMES, SPECS  # noqa: E402
 from hgrbs.model import SolverSettings  # noqa: E402
 
-FMU_SRC = Path(__file__).resolve().parents[1] / "fmu_src"
+FMU_SRC = Path(__file__).resolve().parents[1] / "fmu_src"      # holds hgrbs/ as an FMU's resources do
+MODEL_DIR = FMU_SRC / "models" / "HelicalGearStage"
 
-if str(FMU_SRC) not in sys.path:          # the slave script lives beside the package, not in it
-    sys.path.insert(0, str(FMU_SRC))
+if str(MODEL_DIR) not in sys.path:        # the slave script lives in its model folder, not in a package
+    sys.path.insert(0, str(MODEL_DIR))
 import HelicalGearStage as slave_module  # noqa: E402
 
 Slave = slave_module.HelicalGearStage

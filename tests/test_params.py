@@ -5,7 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from hgrbs.params import NAMES, SPEC, Parameters, ParameterError, SSVError, read_ssv, write_ssv
+from hgrbs.params import NAMES, SPEC, Parameters, ParameterError
+from hgrbs.ssv import SSVError, read_ssv, write_ssv
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "spec" / "parameters.csv"
 

@@ -48,13 +48,14 @@ def test_schema_valid(path):
 
 
 def test_sources_equal_what_the_parameters_produce():
-    from hgrbs_fmi.systems import check_sources
+    from hgrbs_tools.systems import check_sources
     stale = check_sources(SSP)
-    assert stale == [], f"ssp/ is out of date ({stale}): run python -m hgrbs_fmi.systems --write-sources ssp"
+    assert stale == [], f"ssp/ is out of date ({stale}): run python -m hgrbs_tools.systems --write-sources ssp"
 
 
 def test_reference_ssv_is_all_of_parameters_csv():
-    from hgrbs.params import NAMES, Parameters, read_ssv
+    from hgrbs.params import NAMES, Parameters
+    from hgrbs.ssv import read_ssv
     vals = read_ssv(SSP / "GearStage" / "reference.ssv")
     assert set(vals) == set(NAMES)
     assert Parameters.from_ssv(SSP / "GearStage" / "reference.ssv") == Parameters()
@@ -74,7 +75,8 @@ def test_cases_cover_the_paper_grid():
 
 def test_drivetrain_numbers_are_a_consistent_1_5_MW_turbine():
     from hgrbs import drivetrain as dt
-    from hgrbs.params import Parameters, read_ssv
+    from hgrbs.params import Parameters
+    from hgrbs.ssv import read_ssv
     rotor = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "rotor.ssv",
                                              {p.name: p.unit for p in dt.ROTOR_PARAMS}).items()}
     gen = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "generator.ssv",
@@ -94,7 +96,7 @@ def test_drivetrain_numbers_are_a_consistent_1_5_MW_turbine():
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):
     script = ROOT / "build_fmu.py"
-    if not script.exists() or not (ROOT / "fmu_src" / "HelicalGearStage.py").exists():
+    if not script.exists() or not (ROOT / "fmu_src" / "models" / "HelicalGearStage" / "HelicalGearStage.py").exists():
         pytest.skip("build_fmu.py / the gear stage slave is not in this tree (FMU work not landed)")
     spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu_for_ssp_tests", script)
     mod = importlib.util.module_from_spec(spec)
@@ -127,7 +129,7 @@ def test_fmu_units_match_every_ssv(built):
 
 
 def _ssv(path, values):
-    from hgrbs.params import write_ssv
+    from hgrbs.ssv import write_ssv
     return write_ssv(path, values, name="override")
 
 
@@ -136,7 +138,7 @@ def test_gear_stage_ssp_equals_fmu_run_directly(built):
     from fmpy import simulate_fmu
 
     from hgrbs.params import Parameters, SPEC
-    from hgrbs.ssp_runner import run_ssp
+    from hgrbs_tools.ssp_runner import run_ssp
     case = SSP / "cases" / "n700_e100_c30_m1.ssv"
     names = ["GearStage.mesh.F", "GearStage.gear1.y", "GearStage.bearing3.F_x", "GearStage.n_out"]
     t, res = run_ssp(built / "GearStage.ssp", 0.04, 1e-3, ssv=[case], record=names)
@@ -184,7 +186,7 @@ def _libcosim_run(cosim, ssp: Path, steps: int, step: float, names):
                     "Wind.v"], 0.05),
 ])
 def test_libcosim_agrees_with_runner(built, cosim, system, names, stop):
-    from hgrbs.ssp_runner import run_ssp
+    from hgrbs_tools.ssp_runner import run_ssp
     step = 1e-3
     t, res = run_ssp(built / f"{system}.ssp", stop, step, record=names)
     lc = _libcosim_run(cosim, built / f"{system}.ssp", len(t) - 1, step, names)
@@ -202,7 +204,7 @@ def test_initial_values_are_settled_before_exit_and_the_extra_pass_changes_nothi
     exitInitializationMode: the outputs after exit equal those read in initialization mode, and the
     runner's extra set/get pass after exit (kept for FMUs that only compute outputs at exit) changes
     nothing.  The generator filter's n_gen0 agrees with the speed the gear stage reports."""
-    from hgrbs.ssp_runner import SSPRunner
+    from hgrbs_tools.ssp_runner import SSPRunner
     with SSPRunner(built / "Drivetrain.ssp") as r:
         t, res = r.run(0.002, 1e-3, record=["GearStage.n_out", "GearStage.mesh.F", "Generator.n_filt",
                                             "Generator.P_gen", "Generator.T_gen", "Rotor.n_in"])
@@ -283,7 +285,7 @@ DT_REC = ["Wind.v", "Rotor.n_rotor", "Rotor.n_in", "Rotor.T_in", "Rotor.T_shaft"
 @pytest.fixture(scope="module")
 def below_rated(built, tmp_path_factory):
     from hgrbs import drivetrain as dt
-    from hgrbs.ssp_runner import run_ssp
+    from hgrbs_tools.ssp_runner import run_ssp
     lam, _ = dt.optimal_tsr()
     n0 = 0.9 * lam * 8.0 / 35.0 / dt.RPM                     # 10 % below the optimal speed
     ssv = _steady(tmp_path_factory.mktemp("below"), 8.0, n0)
@@ -317,7 +319,7 @@ def test_drivetrain_below_rated_settles_at_the_optimal_tip_speed_ratio(below_rat
 def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_rated, built, tmp_path):
     from hgrbs import GearStage
     from hgrbs.dofs import OUTPUT
-    from hgrbs.ssp_runner import run_ssp
+    from hgrbs_tools.ssp_runner import run_ssp
     (t, r), _ = below_rated
     # T_in is the shaft torque through the upstream stages (one communication step later: Jacobi)
     (t1, r1) = run_ssp(built / "Drivetrain.ssp", 0.05, 1e-3, record=DT_REC)
@@ -346,7 +348,7 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
 
 def test_drivetrain_above_rated_holds_power(built, tmp_path):
     from hgrbs import drivetrain as dt
-    from hgrbs.ssp_runner import run_ssp
+    from hgrbs_tools.ssp_runner import run_ssp
     plain = dt.simulate_plain(90.0, 1e-2, wind={"v_mean": 16.0, "TI": 0.0}, rotor={"n_rotor0": 24.0})
     pitch = float(plain["pitch"][-1])                       # the pitch that holds rated at 16 m/s
     t, r = run_ssp(built / "Drivetrain.ssp", 1.5, 1e-3, ssv=[_steady(tmp_path, 16.0, 25.0, pitch)], record=DT_REC)
@@ -360,7 +362,7 @@ def test_drivetrain_above_rated_holds_power(built, tmp_path):
 
 def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
     from hgrbs import drivetrain as dt
-    from hgrbs.ssp_runner import run_ssp
+    from hgrbs_tools.ssp_runner import run_ssp
     ssv = _steady(tmp_path, 10.0, 8.1 * 10.0 / 35.0 * 30 / math.pi, TI=0.15, gust=4.0)
     t, r = run_ssp(built / "Drivetrain.ssp", 2.0, 1e-3, ssv=[ssv], record=DT_REC)
     assert np.ptp(r["Wind.v"]) > 3.0
@@ -419,7 +421,7 @@ BAD = {
 
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_package_clear_error_nothing_written(built, tmp_path, monkeypatch, case):
-    from hgrbs.ssp_runner import SSPError, run_ssp
+    from hgrbs_tools.ssp_runner import SSPError, run_ssp
     kw, pattern = BAD[case]
     bad = _rewrite(built / "GearStage.ssp", tmp_path / f"{case}.ssp", **kw)
     tmp, cwd = tmp_path / "tmp", tmp_path / "cwd"
@@ -436,7 +438,7 @@ def test_bad_package_clear_error_nothing_written(built, tmp_path, monkeypatch, c
 
 
 def test_bad_extra_ssv(built, tmp_path):
-    from hgrbs.ssp_runner import SSPError, run_ssp
+    from hgrbs_tools.ssp_runner import SSPError, run_ssp
     with pytest.raises(SSPError, match=r"'R' is not a variable of any component"):
         run_ssp(built / "GearStage.ssp", 0.01, 1e-3, ssv=[SSP / "Drivetrain" / "rotor.ssv"])
     amb = _ssv(tmp_path / "amb.ssv", {"v": (8.0, "m/s", "Real")})          # Wind has no input v, Rotor has
@@ -449,7 +451,7 @@ def test_bad_extra_ssv(built, tmp_path):
 
 def test_ssv_units_are_converted(built, tmp_path):
     """A value in another unit of the same dimension is converted to the FMU's unit (rad/s -> rpm)."""
-    from hgrbs.ssp_runner import run_ssp
+    from hgrbs_tools.ssp_runner import run_ssp
     ssv = _ssv(tmp_path / "rads.ssv", {"n_in": (700 * math.pi / 30, "rad/s", "Real")})
     t, r = run_ssp(built / "GearStage.ssp", 0.002, 1e-3, ssv=[ssv], record=["GearStage.n_out"])
     assert r["GearStage.n_out"][0] == pytest.approx(2800.0, rel=1e-12)
@@ -458,7 +460,7 @@ def test_ssv_units_are_converted(built, tmp_path):
 def test_refused_step_is_a_run_error_naming_the_input(built, tmp_path):
     """The rotor speeds up past the gear stage's n_max: the gear stage refuses the step (fmi2Discard)
     and the runner reports its logged reason; no result file is written."""
-    from hgrbs.ssp_runner import SSPRunError, run_ssp
+    from hgrbs_tools.ssp_runner import SSPRunError, run_ssp
     ssv = _ssv(tmp_path / "nmax.ssv", {"GearStage.n_max": (486.5, "rpm", "Real")})
     out = tmp_path / "r.csv"
     with pytest.raises(SSPRunError, match=r"GearStage.*doStep at t = .* input 'n_in' = 486\.50\d* rpm is out of "
@@ -468,7 +470,7 @@ def test_refused_step_is_a_run_error_naming_the_input(built, tmp_path):
 
 
 def test_refused_parameter_is_a_run_error(built, tmp_path):
-    from hgrbs.ssp_runner import SSPRunError, run_ssp
+    from hgrbs_tools.ssp_runner import SSPRunError, run_ssp
     ssv = _ssv(tmp_path / "neg.ssv", {"Rotor.J_rotor": (-1.0, "kg.m2", "Real")})
     with pytest.raises(SSPRunError, match=r"J_rotor"):
         run_ssp(built / "Drivetrain.ssp", 0.01, 1e-3, ssv=[ssv])
@@ -478,7 +480,7 @@ def test_refused_parameter_is_a_run_error(built, tmp_path):
 def test_cli_run_csv_and_netcdf(built, tmp_path, capsys):
     import xarray as xr
 
-    from hgrbs.cli import main
+    from hgrbs_tools.cli import main
     csv = tmp_path / "r.csv"
     assert main(["ssp", "run", str(built / "Drivetrain.ssp"), "--stop", "0.02", "--step", "1e-3",
                  "--record", "Rotor.n_rotor", "--record", "GearStage.mesh.F", "--out", str(csv)]) == 0

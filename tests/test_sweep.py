@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from hgrbs import ParameterError, Parameters
-from hgrbs.sweep import SweepSpec, open_sweep, parse_values, run_sweep
+from hgrbs_tools.sweep import SweepSpec, open_sweep, parse_values, run_sweep
 
 distributed = pytest.importorskip("distributed", reason="dask.distributed is needed for the sweeps")
 

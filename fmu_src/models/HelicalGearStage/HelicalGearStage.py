@@ -2,7 +2,7 @@
 ``hgrbs.GearStage`` (the physics package, which never imports this layer).
 
 - One table of variables (``VARIABLES``, hgrbs_fmi.Var rows) is both registered, in one loop, by
-  ``__init__`` and read by ``hgrbs_fmi.build`` to write units/ranges/descriptions into modelDescription.xml.
+  ``__init__`` and read by ``hgrbs_tools.build`` to write units/ranges/descriptions into modelDescription.xml.
   It is built from ``hgrbs.SPECS`` (parameters.csv), so it is computed on first access (PEP 562 module
   ``__getattr__``): the slave must first decide where the physics package comes from
   (``hgrbs_fmi.physics.load_hgrbs``: a stable per-user copy, so numba's cache survives extraction folders).

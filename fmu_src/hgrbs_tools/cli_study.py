@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .params import ParameterError
+from hgrbs.params import ParameterError
 
 
 def _values(text):
@@ -58,7 +58,7 @@ def cmd_waterfall(args) -> int:
 
 def cmd_campbell(args) -> int:
     from .campbell import BEARING_LINES, campbell
-    from .params import Parameters
+    from hgrbs.params import Parameters
     p = Parameters.from_ssv(args.ssv) if args.ssv else Parameters()
     c = campbell(_values(args.speeds), p, fmax=args.fmax, progress=not args.no_progress)
     c.plot(args.output, fmax=args.fmax)

@@ -6,26 +6,21 @@ import argparse
 import importlib
 import sys
 
-# modules that contribute subcommands (a module not present yet is skipped)
-SUBCOMMAND_MODULES = ("hgrbs.cli_run", "hgrbs.cli_simulate", "hgrbs.cli_ssp", "hgrbs.cli_study")
+# modules that contribute subcommands
+SUBCOMMAND_MODULES = ("hgrbs_tools.cli_run", "hgrbs_tools.cli_simulate", "hgrbs_tools.cli_ssp", "hgrbs_tools.cli_study")
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="hgrbs", description="Helical gear stage model, FMU and studies")
     sub = ap.add_subparsers(dest="command", required=True)
     for name in SUBCOMMAND_MODULES:
-        try:
-            mod = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue
-            raise
-        mod.register(sub)
+        importlib.import_module(name).register(sub)
     return ap
 
 
 def main(argv=None) -> int:
-    from .params import ParameterError, SSVError
+    from hgrbs.params import ParameterError
+    from hgrbs.ssv import SSVError
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)

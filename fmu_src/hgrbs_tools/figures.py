@@ -17,47 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import identify_lines, skip_transient, spectrum_of
+from hgrbs.analysis import identify_lines, skip_transient, spectrum_of
+from hgrbs_tools.plotting import _plt, coord_display, display, save_png  # noqa: F401
 
 LATERAL_DRIVING = ("gear1.x", "gear1.y", "gear1.z", "bearing1.x", "bearing1.y", "bearing1.z")
 LATERAL_DRIVEN = ("gear2.x", "gear2.y", "gear2.z", "bearing3.x", "bearing3.y", "bearing3.z")
 TORSION = ("gear1.theta", "gear2.theta")
 WATERFALL_LATERAL = ("gear1.x", "gear1.y", "gear1.z", "gear2.x", "gear2.y", "gear2.z",
                      "bearing1.x", "bearing1.y", "bearing1.z", "bearing3.x", "bearing3.y", "bearing3.z")
-
-
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    plt.rcParams["axes.unicode_minus"] = False     # an ASCII minus survives the small fonts and the palette
-    return plt
-
-
-def save_png(fig, path, dpi: int = 80) -> Path:
-    """Save and shrink: the PNG is re-encoded with an adaptive 128-colour palette (Pillow, which
-    matplotlib already depends on), a 3-4x smaller file for line plots at no visible loss, so the committed
-    figures stay under 300 kB."""
-    from PIL import Image
-    path = Path(path)
-    fig.savefig(path, dpi=dpi)
-    with Image.open(path) as im:
-        q = im.convert("RGB").quantize(colors=128, method=Image.Quantize.MEDIANCUT)
-    q.save(path, optimize=True)
-    return path
-
-
-def display(unit: str):
-    """Display scale and unit for SI signals (um, mrad, kN)."""
-    return {"m": (1e6, "µm"), "rad": (1e3, "mrad"), "N": (1e-3, "kN")}.get(unit, (1.0, unit))
-
-
-def coord_display(name: str, unit: str):
-    if unit == "m":
-        return 1e6, "µm"
-    if unit == "rpm":
-        return 1.0, "r/min"
-    return 1.0, unit
 
 
 # ---- waveforms and spectra of single runs (Figs. 5-10, 13-15) --------------------------------------
@@ -221,7 +188,7 @@ def line_summary(res, names, t_skip: float, fmax: float = 1000.0, threshold: flo
 
 def line_amplitude_over(ds, signal: str, f_of_case, dim: str, sel: dict | None = None) -> np.ndarray:
     """Amplitude of one line along a swept dimension; ``f_of_case(value)`` gives its frequency [Hz]."""
-    from .analysis import hann_line
+    from hgrbs.analysis import hann_line
     sel = sel or {}
     f = ds["frequency"].values
     out = []
@@ -240,8 +207,8 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
     computes only missing cases).  Returns the PNG paths; also writes ``numbers.json`` (the values the
     reproduction report quotes)."""
     from .campbell import campbell
-    from .model import GearStage
-    from .params import Parameters
+    from hgrbs.model import GearStage
+    from hgrbs.params import Parameters
     from .sweep import SweepSpec, run_sweep
 
     out = Path(out_dir)

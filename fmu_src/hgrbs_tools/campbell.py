@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .params import ParameterError, Parameters
+from hgrbs.params import ParameterError, Parameters
+from hgrbs_tools.plotting import _plt, save_png
 
 # excitation lines: label -> (base, harmonic); frequencies proportional to speed except f_t
 EXCITATIONS: tuple[tuple[str, str, int], ...] = (
@@ -98,9 +99,7 @@ class Campbell:
         return "\n".join(rows)
 
     def plot(self, path, fmax: float = 1000.0, labels=None, title: str = ""):
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = _plt()
         labels = [e[0] for e in EXCITATIONS] if labels is None else list(labels)
         fig, ax = plt.subplots(figsize=(9, 6.5))
         for j in range(self.natural.shape[1]):
@@ -136,7 +135,6 @@ class Campbell:
         ax.grid(alpha=0.3)
         ax.legend(loc="upper left", fontsize=8)
         fig.tight_layout()
-        from .figures import save_png
         save_png(fig, path, dpi=100)
         plt.close(fig)
         return path
@@ -144,7 +142,7 @@ class Campbell:
 
 def natural_frequencies(params: Parameters, n_in: float, fmax: float = math.inf):
     """(frequencies [Hz] of the flexible modes, their indices, dominant DOFs) at one speed."""
-    from .model import GearStage
+    from hgrbs.model import GearStage
     m = GearStage(params)
     modes = m.linearize(m.static_equilibrium(m.inputs(n_in=float(n_in))))
     idx = np.nonzero((modes.frequencies > 1.0) & (modes.frequencies <= fmax))[0]

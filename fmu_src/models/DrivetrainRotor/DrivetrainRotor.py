@@ -11,7 +11,7 @@ load_hgrbs(Path(__file__).resolve().parent)
 
 from hgrbs.drivetrain import ROTOR_PARAMS, Rotor  # noqa: E402
 
-from hgrbs_drivetrain_fmi import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.drivetrain_slave import DrivetrainSlave, variables  # noqa: E402
 
 _DESC = {
     "n_in": "Gear stage input speed: gearbox-side low-speed shaft speed times ratio_up",

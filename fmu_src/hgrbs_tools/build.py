@@ -1,4 +1,5 @@
-"""Build a pythonfmu FMU and finish its modelDescription.xml from the slave's ``VARIABLES`` table.
+"""Build the project's FMUs: pythonfmu's builder, then the modelDescription.xml finished from the slave's
+``VARIABLES`` table.  This is build tooling: it never ships inside an FMU.
 
 pythonfmu 0.7 writes no units, ranges or InitialUnknowns, and leaves canGetAndSetFMUstate false.  Here
 its builder makes the archive, then the model description is rewritten with lxml (UnitDefinitions from
@@ -6,9 +7,13 @@ its builder makes the archive, then the model description is rewritten with lxml
 DefaultExperiment, ModelStructure/InitialUnknowns, the state capability flags) and the archive is
 re-zipped (a zip member cannot be replaced in place), so that ``fmpy validate`` is clean.
 
-    >>> from hgrbs_fmi.build import build_fmu
-    >>> build_fmu(Path("fmu_src/HelicalGearStage.py"), Path("build"), [Path("fmu_src/hgrbs")],
-    ...           ["numpy", "scipy", "numba"], {"startTime": 0.0, "stopTime": 2.0, "stepSize": 1e-4})
+One folder a model, as Reference-FMUs keeps them: ``fmu_src/models/<id>/`` holds the slave script
+``<id>.py``, a ``README.md`` and the committed reference result.  Every FMU carries the same two packages
+(``SHIPPED``: the physics ``hgrbs`` and the slave glue ``hgrbs_fmi``), its own script, a requirements.txt and a
+``documentation/`` folder (the model's README and ``docs/model.md``).
+
+    >>> from hgrbs_tools.build import build_model
+    >>> build_model("HelicalGearStage", Path("build"))      # -> build/HelicalGearStage.fmu
 """
 from __future__ import annotations
 
@@ -18,7 +23,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from .variables import Var
+from hgrbs_fmi.variables import Var
 
 FMI_ORDER = ("ModelExchange", "CoSimulation", "UnitDefinitions", "TypeDefinitions", "LogCategories",
              "DefaultExperiment", "VendorAnnotations", "ModelVariables", "ModelStructure")
@@ -28,8 +33,49 @@ _EXPERIMENT_KEYS = {"startTime": "startTime", "start_time": "startTime", "start"
                     "tolerance": "tolerance"}
 
 
+SRC = Path(__file__).resolve().parent.parent          # fmu_src/
+ROOT = SRC.parent
+MODELS_DIR = SRC / "models"
+SHIPPED = (SRC / "hgrbs", SRC / "hgrbs_fmi")         # what every FMU carries besides its own slave script
+REQUIREMENTS = ("numpy>=1.26", "scipy>=1.11", "numba>=0.59")
+DOCS = (ROOT / "docs" / "model.md", ROOT / "docs" / "hosts.md")    # copied into each FMU's documentation/
+# model identifier -> DefaultExperiment
+MODELS = {
+    "HelicalGearStage": {"startTime": 0.0, "stopTime": 2.0, "stepSize": 1e-4},
+    "DrivetrainWind": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
+    "DrivetrainRotor": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
+    "DrivetrainGenerator": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
+}
+
+
 class BuildError(RuntimeError):
     pass
+
+
+def model_dir(model_id: str) -> Path:
+    return MODELS_DIR / model_id
+
+
+def model_script(model_id: str) -> Path:
+    return model_dir(model_id) / f"{model_id}.py"
+
+
+def build_model(model_id: str, build_dir: Path) -> Path:
+    """Build ``build_dir/<model_id>.fmu`` from ``fmu_src/models/<model_id>/``."""
+    if model_id not in MODELS:
+        raise BuildError(f"unknown model {model_id!r}; one of {', '.join(MODELS)}")
+    with tempfile.TemporaryDirectory(prefix="hgrbs_doc_") as doc:
+        doc = Path(doc)
+        for f in (model_dir(model_id) / "README.md", *DOCS):
+            if f.exists():
+                (doc / ("README.md" if f.parent == model_dir(model_id) else f.name)).write_bytes(f.read_bytes())
+        return build_fmu(model_script(model_id), Path(build_dir) / f"{model_id}.fmu", project_files=list(SHIPPED),
+                         requirements=list(REQUIREMENTS), experiment=MODELS[model_id], documentation=doc)
+
+
+def build_all(build_dir: Path) -> dict[str, Path]:
+    """Every model of ``MODELS``; returns model identifier -> FMU path."""
+    return {m: build_model(m, build_dir) for m in MODELS}
 
 
 def load_variables(script: Path) -> list[Var]:
@@ -59,7 +105,7 @@ def load_variables(script: Path) -> list[Var]:
 
 
 def build_fmu(script: Path, dest: Path, project_files: list[Path] = [], requirements: list[str] = [],
-              experiment: dict | None = None) -> Path:
+              experiment: dict | None = None, documentation: Path | None = None) -> Path:
     """Build the FMU of slave ``script`` into ``dest`` (a folder, or a path ending in .fmu); returns
     the path of the .fmu.  ``project_files`` (files or folders) and a ``requirements.txt`` listing
     ``requirements`` go into the FMU's resources."""
@@ -82,6 +128,7 @@ def build_fmu(script: Path, dest: Path, project_files: list[Path] = [], requirem
         path_before = list(sys.path)
         try:
             raw = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=files,
+                                       documentation_folder=documentation,
                                        canGetAndSetFMUstate=True, canSerializeFMUstate=True)
         finally:
             sys.path[:] = path_before

@@ -1,7 +1,7 @@
 """Run the built gear stage FMU through fmpy (a host, not the physics: nothing here is imported by the
 model or the FMU).
 
-    >>> from hgrbs.fmu_host import simulate, start_values
+    >>> from hgrbs_tools.fmu_host import simulate, start_values
     >>> res = simulate(stop=0.1, step=1e-4, start_values=start_values(sets={"n_in": 700}))
     >>> res["mesh.F"]                     # a hgrbs.results.Result, as GearStage.simulate returns
 
@@ -11,15 +11,14 @@ tests and benchmarks.
 from __future__ import annotations
 
 import ctypes
-import importlib.util
 import shutil
 from pathlib import Path
 from typing import Callable, Mapping
 
 import numpy as np
 
-from .dofs import INPUT_NAMES, OUTPUT_NAMES
-from .params import ParameterError, Parameters
+from hgrbs.dofs import INPUT_NAMES, OUTPUT_NAMES
+from hgrbs.params import ParameterError, Parameters
 
 ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_FMU = ROOT / "build" / "HelicalGearStage.fmu"
@@ -36,21 +35,16 @@ class FMUHostError(RuntimeError):
 
 # ---- the FMU file ----------------------------------------------------------------------------------
 def build(build_dir: Path | None = None) -> Path:
-    """Build build/HelicalGearStage.fmu with the project's build_fmu.py (the one recipe)."""
-    if not (ROOT / "build_fmu.py").exists():
-        raise FileNotFoundError(f"cannot build the FMU: {ROOT / 'build_fmu.py'} is missing (not a source checkout); "
-                                "pass --fmu PATH")
-    spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu", ROOT / "build_fmu.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return Path(mod.build_gear_stage(Path(build_dir) if build_dir else ROOT / "build"))
+    """Build build/HelicalGearStage.fmu with the project's recipe (hgrbs_tools.build)."""
+    from hgrbs_tools.build import build_model
+    return build_model("HelicalGearStage", Path(build_dir) if build_dir else ROOT / "build")
 
 
 def _sources_mtime() -> float:
-    src = ROOT / "fmu_src"
-    files = [src / "HelicalGearStage.py", ROOT / "build_fmu.py"]
-    for pkg in ("hgrbs", "hgrbs_fmi"):
-        files += [f for f in (src / pkg).rglob("*") if f.suffix in (".py", ".csv")]
+    from hgrbs_tools.build import SHIPPED, model_dir
+    files = [*model_dir("HelicalGearStage").rglob("*.py"), Path(__file__).with_name("build.py")]
+    for pkg in SHIPPED:
+        files += [f for f in pkg.rglob("*") if f.suffix in (".py", ".csv")]
     return max((f.stat().st_mtime for f in files if f.exists()), default=0.0)
 
 
@@ -112,7 +106,8 @@ def start_values(params: Parameters | None = None, ssv: Path | str | None = None
     """Start values for the FMU: the parameters that differ from the defaults, then an SSV file's
     values (converted to the FMU's units), then ``sets``.  Names are checked against the FMU's
     variables when ``fmu`` is given."""
-    from .params import SPEC, read_ssv
+    from hgrbs.params import SPEC
+    from hgrbs.ssv import read_ssv
     out: dict = {}
     if params is not None:
         out.update({k: v for k, v in params.items() if v != SPEC[k].default})
@@ -141,7 +136,7 @@ def start_values(params: Parameters | None = None, ssv: Path | str | None = None
 
 def parameters_of(values: Mapping) -> tuple[Parameters, np.ndarray]:
     """Parameters and input vector the start values describe (for the Result and the spectral lines)."""
-    from .params import SPEC
+    from hgrbs.params import SPEC
     p = Parameters({k: v for k, v in values.items() if k in SPEC and SPEC[k].causality == "parameter"})
     u = np.array([float(values.get(n, p[n])) for n in INPUT_NAMES])
     return p, u
@@ -157,7 +152,7 @@ def simulate(fmu: Path | str | None = None, stop: float = 2.0, step: float = 1e-
     from fmpy import simulate_fmu
     from fmpy.fmi1 import FMICallException
 
-    from .results import Result
+    from hgrbs.results import Result
 
     fmu = ensure_fmu(fmu)
     sv = dict(start_values or {})

@@ -1,4 +1,4 @@
-"""``hgrbs ssp run``: run an SSP package (.ssp) with the hgrbs fixed-step Jacobi master (hgrbs.ssp_runner).
+"""``hgrbs ssp run``: run an SSP package (.ssp) with the hgrbs fixed-step Jacobi master (hgrbs_tools.ssp_runner).
 
     hgrbs ssp run build/Drivetrain.ssp --stop 20 --step 1e-3 --out /tmp/dt.nc
     hgrbs ssp run build/GearStage.ssp --stop 0.5 --ssv ssp/cases/n700_e100_c30_m0.ssv --record GearStage.mesh.F

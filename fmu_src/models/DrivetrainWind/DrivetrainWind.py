@@ -10,7 +10,7 @@ load_hgrbs(Path(__file__).resolve().parent)
 
 from hgrbs.drivetrain import WIND_PARAMS, Wind  # noqa: E402
 
-from hgrbs_drivetrain_fmi import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.drivetrain_slave import DrivetrainSlave, variables  # noqa: E402
 
 VARIABLES = variables(
     inputs=[],

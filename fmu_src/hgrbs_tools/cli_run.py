@@ -39,7 +39,7 @@ def register(sub) -> None:
 
 
 def _overrides(items):
-    from .params import SPEC, Parameters
+    from hgrbs.params import SPEC, Parameters
     out = {}
     for it in items:
         name, _, value = it.partition("=")
@@ -51,8 +51,9 @@ def _overrides(items):
 
 
 def run(args) -> int:
-    from . import GearStage, Parameters
-    from .analysis import identify_lines, lines_table
+    from hgrbs import GearStage, Parameters
+    from hgrbs.analysis import identify_lines, lines_table
+    from hgrbs_tools.plotting import plot_spectra, plot_waveforms
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -81,9 +82,9 @@ def run(args) -> int:
     lines = {name: freqs[name] for name in ("f1", "f2", "f3", "f4", "f_t", "f_m")}
     figs = []
     for group, names in FIG_GROUPS.items():
-        figs.append(res.plot_waveforms(names, out / f"{group}_waveform.png", t_skip=args.skip,
+        figs.append(plot_waveforms(res, names, out / f"{group}_waveform.png", t_skip=args.skip,
                                        title=f"{group}: waveforms at {params['n_in']:g} r/min"))
-        figs.append(res.plot_spectra(names, out / f"{group}_spectrum.png", t_skip=args.skip, fmax=1000.0,
+        figs.append(plot_spectra(res, names, out / f"{group}_spectrum.png", t_skip=args.skip, fmax=1000.0,
                                      lines=lines, title=f"{group}: amplitude spectra (Hann, after {args.skip:g} s)"))
     csv_path = res.to_csv(out / "reference.csv")
 
@@ -124,5 +125,5 @@ def run(args) -> int:
 
 
 def _names():
-    from .dofs import OUTPUT_NAMES
+    from hgrbs.dofs import OUTPUT_NAMES
     return OUTPUT_NAMES

@@ -10,7 +10,7 @@ Every component has exactly one ParameterBinding (an .ssv next to the .ssd, name
 names, no prefix): that is the form both libcosim (which applies only a component's first set by default)
 and the hgrbs runner apply.  No LinearTransformation: connected connectors carry the same unit.
 
-    python -m hgrbs_fmi.systems --write-sources ssp     # regenerate the committed sources
+    python -m hgrbs_tools.systems --write-sources ssp     # regenerate the committed sources
     python build_fmu.py                                 # builds the FMUs, then calls build_systems()
 """
 from __future__ import annotations
@@ -21,9 +21,8 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
-SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
-SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+from hgrbs.ssv import SSC_NS, SSD_NS, SSV_NS  # noqa: F401  (the one place of the SSP namespaces)
+from hgrbs_tools.build import MODELS
 
 SRC = Path(__file__).resolve().parent.parent          # fmu_src/
 ROOT = SRC.parent
@@ -31,12 +30,12 @@ SSP_SOURCES = ROOT / "ssp"
 
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 GEAR_STAGE_FMU = "HelicalGearStage.fmu"
-DRIVETRAIN_SLAVES = {             # component name -> slave script (module names are unique)
-    "Wind": "DrivetrainWind.py",
-    "Rotor": "DrivetrainRotor.py",
-    "Generator": "DrivetrainGenerator.py",
+DRIVETRAIN_MODELS = {             # component name -> model identifier (fmu_src/models/<id>/)
+    "Wind": "DrivetrainWind",
+    "Rotor": "DrivetrainRotor",
+    "Generator": "DrivetrainGenerator",
 }
-DRIVETRAIN_EXPERIMENT = {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3}
+DRIVETRAIN_EXPERIMENT = MODELS["DrivetrainRotor"]
 
 # Drivetrain gear stage: RK4 at 5e-5 s (stable below 9.4e-5 s, MODEL.md) for speed in the system runs
 DRIVETRAIN_GEARSTAGE = {"solver.h": (5e-5, "s", "Real",
@@ -102,7 +101,7 @@ def _ssd_root(name: str, description: str):
     return etree.Element(f"{{{SSD_NS}}}SystemStructureDescription",
                          nsmap={"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS},
                          version="1.0", name=name, description=description,
-                         generationTool="hgrbs_fmi.systems")
+                         generationTool="hgrbs_tools.systems")
 
 
 def _component(elements, name: str, source: str, connectors, binding: str, description: str):
@@ -151,7 +150,8 @@ def _units_of(connectors):
 def write_gear_stage_sources(dest: Path) -> list[Path]:
     from lxml import etree
 
-    from hgrbs.params import Parameters, SPEC, NAMES, write_ssv
+    from hgrbs.params import Parameters, SPEC, NAMES
+    from hgrbs.ssv import write_ssv
     dest = Path(dest)
     root = _ssd_root("GearStage", "The 22-DOF helical gear stage alone, bound to the reference parameters")
     system = etree.SubElement(root, f"{{{SSD_NS}}}System", name="GearStage")
@@ -169,7 +169,7 @@ def write_gear_stage_sources(dest: Path) -> list[Path]:
 def write_drivetrain_sources(dest: Path) -> list[Path]:
     from lxml import etree
 
-    from hgrbs.params import write_ssv
+    from hgrbs.ssv import write_ssv
     dest = Path(dest)
     tables = drivetrain_tables()
     values = drivetrain_values()
@@ -183,7 +183,7 @@ def write_drivetrain_sources(dest: Path) -> list[Path]:
                     "Generator": "Generator torque controller (DrivetrainGenerator FMU)"}
     for comp in ("Wind", "Rotor"):
         cons, table = tables[comp]
-        _component(elements, comp, f"resources/{Path(DRIVETRAIN_SLAVES[comp]).stem}.fmu", cons,
+        _component(elements, comp, f"resources/{DRIVETRAIN_MODELS[comp]}.fmu", cons,
                    f"{comp.lower()}.ssv", descriptions[comp])
         units += cons
     gcons = gear_stage_connectors()
@@ -191,7 +191,7 @@ def write_drivetrain_sources(dest: Path) -> list[Path]:
                "HelicalGearStage FMU (hgrbs), reference parameters")
     units += gcons
     cons, table = tables["Generator"]
-    _component(elements, "Generator", f"resources/{Path(DRIVETRAIN_SLAVES['Generator']).stem}.fmu", cons,
+    _component(elements, "Generator", f"resources/{DRIVETRAIN_MODELS['Generator']}.fmu", cons,
                "generator.ssv", descriptions["Generator"])
     units += cons
     conns = etree.SubElement(system, f"{{{SSD_NS}}}Connections")
@@ -219,7 +219,8 @@ def case_name(n: int, e_um: int, c_um: int, model: int) -> str:
 
 
 def write_cases(dest: Path) -> list[Path]:
-    from hgrbs.params import SPEC, write_ssv
+    from hgrbs.params import SPEC
+    from hgrbs.ssv import write_ssv
     dest = Path(dest)
     out = []
     for n in CASE_SPEEDS:
@@ -247,19 +248,7 @@ def write_sources(root: Path = SSP_SOURCES) -> list[Path]:
             + write_cases(root / "cases"))
 
 
-# ---- FMUs and archives ---------------------------------------------------------------------------------
-def build_drivetrain_fmus(build_dir: Path) -> dict[str, Path]:
-    """Build the three drivetrain component FMUs into ``build_dir``; returns component -> path."""
-    from .build import build_fmu
-    out = {}
-    for comp, script in DRIVETRAIN_SLAVES.items():
-        out[comp] = build_fmu(SRC / script, Path(build_dir) / f"{Path(script).stem}.fmu",
-                              project_files=[SRC / "hgrbs", SRC / "hgrbs_fmi", SRC / "hgrbs_drivetrain_fmi.py"],
-                              requirements=["numpy>=1.26", "scipy>=1.11", "numba>=0.59"],
-                              experiment=DRIVETRAIN_EXPERIMENT)
-    return out
-
-
+# ---- archives -----------------------------------------------------------------------------------------
 def pack(system_dir: Path, fmus: list[Path], dest: Path) -> Path:
     """Zip the system folder's .ssd/.ssv files and ``fmus`` (as resources/<name>) into ``dest``."""
     system_dir, dest = Path(system_dir), Path(dest)
@@ -275,21 +264,18 @@ def pack(system_dir: Path, fmus: list[Path], dest: Path) -> Path:
     return dest
 
 
-def build_systems(build_dir: Path, gear_stage_fmu: Path, sources: Path = SSP_SOURCES) -> list[Path]:
-    """Build the drivetrain FMUs and pack ``build/GearStage.ssp`` and ``build/Drivetrain.ssp`` from the
-    committed ``ssp/`` sources (checked against what the parameters produce first)."""
+def build_systems(build_dir: Path, fmus: dict[str, Path], sources: Path = SSP_SOURCES) -> list[Path]:
+    """Pack ``build/GearStage.ssp`` and ``build/Drivetrain.ssp`` from the committed ``ssp/`` sources (checked
+    against what the parameters produce first) and the built FMUs (model identifier -> path)."""
     build_dir = Path(build_dir)
     stale = check_sources(sources)
     if stale:
         raise RuntimeError(f"ssp/ sources are out of date with the parameters ({', '.join(stale)}): run "
-                           "python -m hgrbs_fmi.systems --write-sources ssp")
-    gs = Path(gear_stage_fmu)
-    if gs.name != GEAR_STAGE_FMU:   # the .ssd refers to resources/HelicalGearStage.fmu
-        raise RuntimeError(f"gear stage FMU must be named {GEAR_STAGE_FMU}, got {gs.name}")
-    fmus = build_drivetrain_fmus(build_dir)
+                           "python -m hgrbs_tools.systems --write-sources ssp")
+    gs = Path(fmus["HelicalGearStage"])
+    dt = [Path(fmus[DRIVETRAIN_MODELS[c]]) for c in ("Wind", "Rotor")] + [gs, Path(fmus[DRIVETRAIN_MODELS["Generator"]])]
     return [pack(Path(sources) / "GearStage", [gs], build_dir / "GearStage.ssp"),
-            pack(Path(sources) / "Drivetrain", [fmus["Wind"], fmus["Rotor"], gs, fmus["Generator"]],
-                 build_dir / "Drivetrain.ssp")]
+            pack(Path(sources) / "Drivetrain", dt, build_dir / "Drivetrain.ssp")]
 
 
 def check_sources(sources: Path = SSP_SOURCES) -> list[str]:

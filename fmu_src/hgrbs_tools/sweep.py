@@ -26,8 +26,8 @@ from typing import Mapping
 
 import numpy as np
 
-from .dofs import INPUT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS
-from .params import NAMES, SPEC, ParameterError, Parameters, check_value
+from hgrbs.dofs import INPUT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS
+from hgrbs.params import NAMES, SPEC, ParameterError, Parameters, check_value
 
 # Names that set several parameters at once (both gears' eccentricity; all four bearings' clearance)
 ALIASES: dict[str, tuple[str, ...]] = {
@@ -104,7 +104,7 @@ class SweepSpec:
             raise ParameterError("t_end", self.t_end, f"> t_skip + 64 dt_out = {self.t_skip + 64 * self.dt_out:g} s",
                                  reason="too short for a spectrum")
         if self.h is not None:
-            from .model import SolverSettings
+            from hgrbs.model import SolverSettings
             SolverSettings(h=self.h)                  # raises ParameterError naming solver.h
         self.base = dict(expand_case(self.base)) if self.base else {}
         Parameters(self.base_params_dict())            # validates the base set (raises ParameterError)
@@ -135,8 +135,8 @@ def run_case(case: dict[str, float], spec_dict: dict) -> dict:
     """One sweep case (runs in a worker): simulate from the static equilibrium, return the summary.
 
     Kept a plain function of plain data so it pickles to any dask worker."""
-    from .analysis import amplitude_spectrum
-    from .model import GearStage, SolverSettings
+    from hgrbs.analysis import amplitude_spectrum
+    from hgrbs.model import GearStage, SolverSettings
     t0 = time.perf_counter()
     values = {**spec_dict["base"], **expand_case(case)}
     inputs = {k: v for k, v in values.items() if k in INPUT_NAMES}

@@ -6,7 +6,7 @@ connector at 0.0).  This runner does both:
 
 1. the package is checked before anything runs: zip members (no ``..``, no absolute path), well-formed
    and schema-valid .ssd/.ssv, every referenced FMU and .ssv present, every bound parameter a settable
-   variable of its component, every unit convertible to the FMU's unit (``hgrbs.params.read_ssv``), every
+   variable of its component, every unit convertible to the FMU's unit (``hgrbs.ssv.read_ssv``), every
    connection between connectors of the same unit (no LinearTransformation is applied);
 2. each FMU is instantiated, the component-level ParameterBindings (then the extra ``ssv`` files) are applied
    before initialisation, in the FMU's own units;
@@ -37,9 +37,7 @@ from pathlib import Path, PurePosixPath
 
 import numpy as np
 
-SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
-SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
-SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+from hgrbs.ssv import SSC_NS, SSD_NS, SSV_NS  # noqa: F401  (the one place of the SSP namespaces)
 
 
 class SSPError(ValueError):
@@ -261,7 +259,8 @@ class SSPRunner:
     def _bind(self, c: Component, ssv: Path, prefix: str, label: str, only: set | None = None):
         from lxml import etree
 
-        from .params import ParameterError, read_ssv
+        from hgrbs.params import ParameterError
+        from hgrbs.ssv import read_ssv
         params = [p.get("name") for p in etree.parse(str(ssv)).getroot().iter(f"{{{SSV_NS}}}Parameter")]
         expected = {}
         for n in params:

@@ -36,7 +36,7 @@ def register(subparsers) -> None:
 
 
 def _check_grid(stop: float, step: float) -> None:
-    from .params import ParameterError
+    from hgrbs.params import ParameterError
     if not (step > 0 and step == step and step != float("inf")):
         raise ParameterError("--step", step, "finite, > 0 s")
     if not (stop > 0 and stop != float("inf")):
@@ -58,19 +58,19 @@ def write_results(res, out: Path) -> Path:
         if res.params is not None:
             ds.attrs.update({f"param.{k}": v for k, v in res.params.items()})
         if res.u is not None:
-            from .dofs import INPUT_NAMES
+            from hgrbs.dofs import INPUT_NAMES
             ds.attrs.update({f"input.{n}": float(v) for n, v in zip(INPUT_NAMES, res.u)})
         ds.to_netcdf(out, engine="h5netcdf")
         return out
-    from .params import ParameterError
+    from hgrbs.params import ParameterError
     raise ParameterError("--out", str(out), "a file name ending in .csv or .nc", reason="not a supported format")
 
 
 def cmd_simulate(args) -> int:
-    from .analysis import identify_lines, lines_table
+    from hgrbs.analysis import identify_lines, lines_table
     from .fmu_host import FMUHostError, ensure_fmu, parse_set, simulate, start_values, variables
-    from .params import ParameterError
-    from .results import _display_scale
+    from hgrbs.params import ParameterError
+    from hgrbs_tools.plotting import display, plot_spectra, plot_waveforms
 
     try:
         _check_grid(args.stop, args.step)
@@ -109,9 +109,9 @@ def cmd_simulate(args) -> int:
     if not args.no_plots:
         stem = out.with_suffix("")
         lines = {k: fr[k] for k in ("f1", "f2", "f3", "f4", "f_t", "f_m")}
-        w = res.plot_waveforms(signals, f"{stem}_waveforms.png", t_skip=t_skip,
+        w = plot_waveforms(res, signals, f"{stem}_waveforms.png", t_skip=t_skip,
                                title=f"gear stage FMU, n_in = {n_in:g} rpm")
-        s = res.plot_spectra(signals, f"{stem}_spectra.png", t_skip=t_skip, fmax=args.fmax, lines=lines,
+        s = plot_spectra(res, signals, f"{stem}_spectra.png", t_skip=t_skip, fmax=args.fmax, lines=lines,
                              title=f"gear stage FMU, n_in = {n_in:g} rpm")
         print(f"figures {w} {s}")
     print("excitation frequencies [Hz]: " + ", ".join(f"{k} = {fr[k]:.2f}"
@@ -119,7 +119,7 @@ def cmd_simulate(args) -> int:
     for sig in signals:
         found = identify_lines(res.t, res[sig], res.params, n_in=n_in, t_skip=t_skip, fmax=args.fmax,
                                only_present=True)
-        scale, unit = _display_scale(res.unit(sig))
+        scale, unit = display(res.unit(sig))
         print(f"\nspectral lines of {sig} (t > {t_skip:g} s, up to {args.fmax:g} Hz):")
         print(lines_table(found, scale=scale, unit=unit) if found else "  none above the threshold")
     return 0

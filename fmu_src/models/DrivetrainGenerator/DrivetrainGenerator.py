@@ -11,7 +11,7 @@ load_hgrbs(Path(__file__).resolve().parent)
 
 from hgrbs.drivetrain import GENERATOR_PARAMS, Generator  # noqa: E402
 
-from hgrbs_drivetrain_fmi import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.drivetrain_slave import DrivetrainSlave, variables  # noqa: E402
 
 VARIABLES = variables(
     inputs=[("n_gen", "rpm", 1600.0, "Generator shaft speed (the gear stage's output speed n_out)")],
