@@ -1,3 +1,17 @@
+"""Shared fixtures and the test tiers.
+
+Every test module belongs to one tier, given as a pytest marker (``pytest -m physics`` runs one tier):
+
+- ``physics``: the model against analytic or independent numbers (no FMI);
+- ``slave``: the pythonfmu slave classes in-process, without building an FMU;
+- ``fmu``: built FMUs and SSP packages through real hosts (fmpy, libcosimpy, the project's C host);
+- ``studies``: sweeps, figures, the Campbell diagram, the command line.
+
+A module missing from ``TIERS`` is an error at collection: a new test file says which tier it is.
+A tier whose host is missing skips with the reason (``pytest.importorskip``/``pytest.skip``), never silently.
+"""
+from pathlib import Path
+
 import pytest
 
 from hgrbs import GearStage, Parameters
@@ -33,3 +47,22 @@ def cosim():
             setattr(obj, attr, None)
     alive.clear()
     gc.collect()
+
+
+TIERS = {
+    "physics": ("test_params", "test_kernel", "test_integrators", "test_static", "test_energy", "test_modes",
+                "test_response", "test_drivetrain", "test_jitcache", "test_layout"),
+    "slave": ("test_fmu_slave",),
+    "fmu": ("test_fmu_built", "test_ssp", "test_native_host", "test_models"),
+    "studies": ("test_analysis", "test_sweep", "test_campbell", "test_figures_cli", "test_cli_run"),
+}
+_TIER_OF = {mod: tier for tier, mods in TIERS.items() for mod in mods}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        mod = Path(str(item.fspath)).stem
+        tier = _TIER_OF.get(mod)
+        if tier is None:
+            raise pytest.UsageError(f"{mod}.py is in no test tier: add it to TIERS in tests/conftest.py")
+        item.add_marker(getattr(pytest.mark, tier))

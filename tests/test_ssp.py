@@ -219,8 +219,8 @@ def test_initial_values_are_settled_before_exit_and_the_extra_pass_changes_nothi
 def test_gear_stage_loads_its_physics_from_the_stable_cache_after_the_drivetrain_fmus(built, tmp_path):
     """A process that loads the drivetrain FMUs first (their scripts import hgrbs.drivetrain at module
     import) and then the gear stage: every FMU uses the stable per-user copy of hgrbs (never an extraction
-    folder), so with a warm cache the gear stage's kernel is not compiled again (measured ~0.05 s to its
-    first step; a cold compile in an extraction folder takes ~4 s on every run)."""
+    folder), so with a warm cache the gear stage's kernel is not compiled again: the second process writes
+    no numba cache file (the time to the first step is measured in benchmarks/bench_fmu.py, not here)."""
     env = dict(os.environ, HGRBS_FMU_CACHE=str(tmp_path / "cache"), PYTHONNOUSERSITE="1")
     script = textwrap.dedent(f"""
         import json, shutil, sys, time
@@ -250,19 +250,20 @@ def test_gear_stage_loads_its_physics_from_the_stable_cache_after_the_drivetrain
             shutil.rmtree(d, ignore_errors=True)
         print(json.dumps(out))
     """)
-    runs = []
+    runs, jit_files = [], []
     for _ in range(2):              # the first run fills the (empty) cache and compiles; the second is warm
         r = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600,
                            cwd=str(tmp_path))
         assert r.returncode == 0, r.stderr[-3000:]
         runs.append(json.loads(r.stdout.strip().splitlines()[-1]))
+        jit_files.append({str(f): f.stat().st_mtime_ns for f in (tmp_path / "cache").rglob("*.nb[ic]")})
     cache = str(tmp_path / "cache")
     for run in runs:
         files = {v["hgrbs"] for v in run.values()}
         assert len(files) == 1 and files.pop().startswith(cache), run
         assert not any(v["hgrbs"].startswith(v["unzip"]) for v in run.values())
     assert runs[0]["HelicalGearStage"]["hgrbs"] == runs[1]["HelicalGearStage"]["hgrbs"]
-    assert runs[1]["HelicalGearStage"]["first_step_s"] < 2.0, runs[1]
+    assert jit_files[0] and jit_files[1] == jit_files[0], "the warm process compiled (wrote cache files) again"
 
 
 # ---- the drivetrain in co-simulation ------------------------------------------------------------------

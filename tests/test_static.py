@@ -8,7 +8,10 @@ import pytest
 from hgrbs import GearStage, Parameters
 from hgrbs.dofs import DOF, OUTPUT, OUTPUT_NAMES
 
-REF = Path(__file__).resolve().parents[1].parent / "shared" / "spec" / "reference_static.csv"
+# the independent implementation's numbers (a copy of ../shared/spec/reference_static.csv, committed so that a
+# clone without ../shared runs the comparison; test_reference_copy_is_the_shared_one checks the copy)
+REF = Path(__file__).resolve().parent / "data" / "reference_static.csv"
+SHARED_REF = Path(__file__).resolve().parents[1].parent / "shared" / "spec" / "reference_static.csv"
 
 
 def test_residual_below_1e6_newton(ref_static):
@@ -44,7 +47,18 @@ def test_bearing_loads_balance_weights_mesh_force_and_thrust(ref_model, ref_stat
         assert min(abs(out[OUTPUT[f"bearing{j}.F_z"]]) for j in bearings) > 0.0
 
 
-@pytest.mark.skipif(not REF.exists(), reason=f"independent reference not found at {REF}")
+REF_SHA256 = "6f442287060f4946b4d284d801ca70672dbb4f1e8fc7b0f88b0bddcb819fa736"
+
+
+def test_reference_copy_is_the_shared_one():
+    """The committed copy is the file the spec ships (its hash recorded here); where ../shared is beside
+    the clone, the spec's file must still be that one (a changed spec means re-copying it)."""
+    import hashlib
+    assert hashlib.sha256(REF.read_bytes()).hexdigest() == REF_SHA256
+    if SHARED_REF.exists():
+        assert hashlib.sha256(SHARED_REF.read_bytes()).hexdigest() == REF_SHA256, "shared spec changed: re-copy it"
+
+
 def test_agrees_with_independent_implementation(ref_model, ref_static):
     """reference_static.csv comes from an independent implementation of MODEL.md: within 1 %."""
     ref = {r["quantity"]: float(r["value"]) for r in csv.DictReader(REF.open())}

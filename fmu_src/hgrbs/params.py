@@ -10,18 +10,12 @@ from importlib import resources
 from pathlib import Path
 from typing import Iterable, Mapping
 
+from .errors import ParameterError
+
 
 NB_MAX = 16  # balls per bearing the compiled kernel's padded ball loop holds (see kernel.py)
 
 INF = math.inf
-
-
-class ParameterError(ValueError):
-    """A parameter or input value outside its valid range; names the variable, its value and the range."""
-
-    def __init__(self, name: str, value, allowed: str, reason: str = "out of range"):
-        self.name, self.value, self.allowed = name, value, allowed
-        super().__init__(f"parameter '{name}' = {value!r} is {reason}; allowed: {allowed}")
 
 
 @dataclass(frozen=True)
@@ -236,7 +230,7 @@ class Parameters(Mapping):
         (by its BaseUnit definition in the file, else by name) and converted to the model's unit.  With
         ``strict``, a name that is not a parameter is an error."""
         from .ssv import read_ssv
-        values = read_ssv(path)
+        values = read_ssv(path, {s.name: s.unit for s in SPECS})
         out = {}
         for name, (value, unit) in values.items():
             if name not in SPEC:

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Mapping
 
 from . import units as _units
-from .params import SPECS, ParameterError
+from .errors import ParameterError
 
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -23,8 +23,9 @@ def read_ssv(path: str | Path, expected_units: Mapping[str, str] | None = None) 
     """Parse an SSV file into ``{name: (value_in_expected_unit, expected_unit)}`` (ssv:String values come
     back as str with unit "").
 
-    Values are converted to the expected unit (``expected_units`` or the gear stage's parameters.csv);
-    a unit of another dimension, or an unknown unit name without a BaseUnit definition, is an error."""
+    Values are converted to the expected unit of their name in ``expected_units`` (a name not in it, or no
+    mapping at all: the value stays in the file's unit); a unit of another dimension, or an unknown unit
+    name without a BaseUnit definition, is an error."""
     from lxml import etree
 
     path = Path(path)
@@ -40,7 +41,7 @@ def read_ssv(path: str | Path, expected_units: Mapping[str, str] | None = None) 
         if bu is not None:
             exps = {k: int(bu.get(k, 0)) for k in _units.BASE}
             defined[u.get("name")] = (exps, float(bu.get("factor", 1.0)), float(bu.get("offset", 0.0)))
-    exp_units = dict(expected_units) if expected_units is not None else {s.name: s.unit for s in SPECS}
+    exp_units = dict(expected_units) if expected_units is not None else {}
     out: dict[str, tuple[float, str]] = {}
     for par in root.iter(f"{{{SSV_NS}}}Parameter"):
         name = par.get("name")

@@ -1,0 +1,163 @@
+"""The house: what each package holds and imports, what an FMU carries, what its JIT cache key hashes.
+
+- ``hgrbs`` (physics) imports none of the FMI, host, plotting or study libraries, not even inside a
+  function, and ``import hgrbs`` in a fresh interpreter loads none of them;
+- ``hgrbs_fmi`` (the glue inside FMUs) imports no host, plotting or study library and never ``hgrbs_tools``;
+- no import cycle anywhere in ``fmu_src`` (module level and function level alike);
+- a built FMU carries the physics package, the glue and its own slave script, nothing of the tools;
+- the FMU's cache key hashes the physics package only, so an edit of a study or CLI file keeps it.
+"""
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "fmu_src"
+HOST_LIBS = ("pythonfmu", "fmpy", "matplotlib", "dask", "distributed", "xarray", "libcosimpy", "tqdm", "PIL")
+PACKAGES = ("hgrbs", "hgrbs_fmi", "hgrbs_tools")
+
+
+def _modules():
+    """{dotted module name: path} of the three packages and the model scripts."""
+    out = {}
+    for pkg in PACKAGES:
+        for f in sorted((SRC / pkg).rglob("*.py")):
+            parts = f.relative_to(SRC).with_suffix("").parts
+            name = ".".join(parts[:-1]) if parts[-1] == "__init__" else ".".join(parts)
+            out[name] = f
+    for f in sorted((SRC / "models").glob("*/*.py")):
+        out[f.stem] = f
+    return out
+
+
+MODULES = _modules()
+
+
+def _imports(name: str, path: Path) -> set[str]:
+    """Every module ``name`` imports, at any depth (function bodies included), as absolute dotted names."""
+    is_pkg = path.name == "__init__.py"
+    package = name if is_pkg else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - (node.level - 1)]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module
+            subs = [f"{mod}.{a.name}" for a in node.names if f"{mod}.{a.name}" in MODULES]
+            found.update(subs)                    # "from pkg import submodule" imports the submodule;
+            if len(subs) < len(node.names):       # the package's own names need its __init__
+                found.add(mod)
+    return found
+
+
+def _top(mod: str) -> str:
+    return mod.split(".")[0]
+
+
+@pytest.mark.parametrize("name", [m for m in MODULES if _top(m) == "hgrbs"])
+def test_physics_imports_no_host_or_study_library(name):
+    bad = sorted(m for m in _imports(name, MODULES[name]) if _top(m) in HOST_LIBS + ("hgrbs_fmi", "hgrbs_tools"))
+    assert not bad, f"{name} imports {bad}: the physics package holds physics only"
+
+
+@pytest.mark.parametrize("name", [m for m in MODULES if _top(m) == "hgrbs_fmi" or "." not in m and m not in PACKAGES])
+def test_slave_glue_imports_no_tool(name):
+    allowed_fmi = ("pythonfmu",)
+    bad = sorted(m for m in _imports(name, MODULES[name])
+                 if _top(m) in tuple(h for h in HOST_LIBS if h not in allowed_fmi) + ("hgrbs_tools",))
+    assert not bad, f"{name} imports {bad}: the glue inside an FMU must not need the tools"
+
+
+def test_no_import_cycle_in_fmu_src():
+    graph = {n: {m for m in _imports(n, p) if m in MODULES and m != n} for n, p in MODULES.items()}
+    index, low, on, stack, cycles, counter = {}, {}, set(), [], [], [0]
+
+    def strong(v):                       # Tarjan's strongly connected components
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                strong(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                cycles.append(sorted(comp))
+
+    for v in graph:
+        if v not in index:
+            strong(v)
+    assert not cycles, f"import cycles: {cycles}"
+
+
+def test_import_hgrbs_in_a_fresh_interpreter_loads_no_host_library():
+    mods = [m for m in MODULES if _top(m) == "hgrbs"]
+    code = ("import importlib, sys\n"
+            f"for m in {mods!r}: importlib.import_module(m)\n"
+            f"print(sorted(k for k in sys.modules if k.split('.')[0] in {HOST_LIBS!r}))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=SRC,
+                       env={"PYTHONPATH": str(SRC), "PATH": "/usr/bin:/bin", "HOME": str(Path.home())})
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "[]", f"importing the physics package loaded {r.stdout.strip()}"
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    from pythonfmu.builder import FmuBuilder
+    from hgrbs_tools.build import build_all
+    if not FmuBuilder.has_binary():
+        pytest.skip("pythonfmu has no FMI binary for this platform")
+    return build_all(tmp_path_factory.mktemp("layout"))
+
+
+def test_fmus_carry_only_physics_glue_and_their_own_script(built):
+    from hgrbs_tools.build import SHIPPED
+    shipped = {p.name for p in SHIPPED}
+    for model_id, fmu in built.items():
+        with zipfile.ZipFile(fmu) as z:
+            names = z.namelist()
+        res = [n[len("resources/"):] for n in names if n.startswith("resources/") and not n.endswith("/")]
+        top = {r.split("/")[0] for r in res}
+        # pythonfmu embeds its own runtime package; requirements.txt and slavemodule.txt are its too
+        assert top == shipped | {f"{model_id}.py", "pythonfmu", "requirements.txt", "slavemodule.txt"}, (model_id, top)
+        for pkg in shipped:
+            have = {r for r in res if r.startswith(pkg + "/")}
+            want = {f"{pkg}/{f.relative_to(SRC / pkg).as_posix()}" for f in (SRC / pkg).rglob("*")
+                    if f.is_file() and "__pycache__" not in f.parts}
+            assert have == want, (model_id, pkg, sorted(have ^ want))
+
+
+def test_cache_key_hashes_the_physics_only(tmp_path):
+    """The stable cache folder of an FMU is keyed by the content of its packaged hgrbs: a copy of fmu_src
+    with a figure, CLI, sweep or builder module edited keeps the key; an edit of the kernel changes it."""
+    import shutil
+    from hgrbs_fmi.physics import content_key
+    copy = tmp_path / "fmu_src"
+    shutil.copytree(SRC, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    key = content_key(copy / "hgrbs")
+    assert key == content_key(SRC / "hgrbs")
+    for f in ("hgrbs_tools/figures.py", "hgrbs_tools/cli.py", "hgrbs_tools/sweep.py", "hgrbs_tools/build.py"):
+        (copy / f).write_text((copy / f).read_text() + "\n# edited\n")
+        assert content_key(copy / "hgrbs") == key, f
+    (copy / "hgrbs/kernel.py").write_text((copy / "hgrbs/kernel.py").read_text() + "\n# edited\n")
+    assert content_key(copy / "hgrbs") != key
