@@ -559,3 +559,17 @@ def test_drivetrain_fmus_validate(built, fmu):
     md = read_model_description(str(built / fmu))
     assert all(v.unit for v in md.modelVariables if v.type == "Real")     # units declared
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+
+
+@pytest.mark.parametrize("system,step", [("GearStage", 1e-4), ("Drivetrain", 1e-3)])
+def test_systems_carry_omsimulators_annotation(system, step):
+    """OMSimulator types a system only by its vendor annotation: each top-level system carries an
+    org.openmodelica annotation with a fixed-step master at the system's communication step (fmpy and
+    libcosim read the plain SSP 1.0 beside it, checked by the schema and run tests above)."""
+    from lxml import etree
+    root = etree.parse(str(SSP / system / "SystemStructure.ssd")).getroot()
+    sysel = root.find("{*}System")
+    ann = [a for a in sysel.findall("{*}Annotations/{*}Annotation") if a.get("type") == "org.openmodelica"]
+    assert len(ann) == 1
+    fsm = ann[0].find("{*}Annotations/{*}SimulationInformation/{*}FixedStepMaster")
+    assert fsm is not None and float(fsm.get("stepSize")) == step

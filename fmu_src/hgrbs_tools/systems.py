@@ -132,6 +132,21 @@ def _finish_ssd(root, units, experiment):
                      stopTime=repr(experiment["stopTime"]))
 
 
+OMS_NS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
+
+
+def _oms_annotation(system, step: float):
+    """OMSimulator types a system only by its own vendor annotation (a plain SSP 1.0 system is refused):
+    a fixed-step co-simulation master at the system's communication step.  fmpy and libcosim skip it."""
+    from lxml import etree
+    ann = etree.SubElement(system, f"{{{SSD_NS}}}Annotations")
+    a = etree.SubElement(ann, f"{{{SSC_NS}}}Annotation", type="org.openmodelica")
+    oms = etree.SubElement(a, f"{{{OMS_NS}}}Annotations", nsmap={"oms": OMS_NS})
+    info = etree.SubElement(oms, f"{{{OMS_NS}}}SimulationInformation")
+    etree.SubElement(info, f"{{{OMS_NS}}}FixedStepMaster", description="oms-ma", stepSize=repr(float(step)),
+                     absoluteTolerance="0.0001", relativeTolerance="0.0001")
+
+
 def _write_xml(root, path: Path):
     from lxml import etree
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -159,7 +174,9 @@ def write_gear_stage_sources(dest: Path) -> list[Path]:
     cons = gear_stage_connectors()
     _component(elements, "GearStage", f"resources/{GEAR_STAGE_FMU}", cons, "reference.ssv",
                "HelicalGearStage FMU (hgrbs)")
-    _finish_ssd(root, _units_of(cons), {"startTime": 0.0, "stopTime": 2.0})
+    experiment = MODELS["HelicalGearStage"]
+    _oms_annotation(system, experiment["stepSize"])
+    _finish_ssd(root, _units_of(cons), experiment)
     p = Parameters()
     ssv = write_ssv(dest / "reference.ssv", {n: (p[n], SPEC[n].unit, SPEC[n].kind) for n in NAMES},
                     name="reference", descriptions={n: SPEC[n].description for n in NAMES})
@@ -198,6 +215,7 @@ def write_drivetrain_sources(dest: Path) -> list[Path]:
     for a, ac, b, bc in CONNECTIONS:
         etree.SubElement(conns, f"{{{SSD_NS}}}Connection", startElement=a, startConnector=ac,
                          endElement=b, endConnector=bc)
+    _oms_annotation(system, DRIVETRAIN_EXPERIMENT["stepSize"])
     _finish_ssd(root, _units_of(units), DRIVETRAIN_EXPERIMENT)
     out.append(_write_xml(root, dest / "SystemStructure.ssd"))
     for comp in ("Wind", "Rotor", "Generator"):
