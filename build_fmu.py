@@ -23,9 +23,12 @@ EXPERIMENT = {"startTime": 0.0, "stopTime": 2.0, "stepSize": 1e-4}
 
 def build_gear_stage(build_dir: Path) -> Path:
     from hgrbs_fmi.build import build_fmu
-    return build_fmu(GEAR_STAGE_SCRIPT, build_dir / "HelicalGearStage.fmu",
-                     project_files=[SRC / "hgrbs", SRC / "hgrbs_fmi"], requirements=REQUIREMENTS,
-                     experiment=EXPERIMENT)
+    from hgrbs_tools.native import install_loader
+    fmu = build_fmu(GEAR_STAGE_SCRIPT, build_dir / "HelicalGearStage.fmu",
+                    project_files=[SRC / "hgrbs", SRC / "hgrbs_fmi"], requirements=REQUIREMENTS,
+                    experiment=EXPERIMENT)
+    install_loader(fmu)   # C loader in front of pythonfmu's binary, so C hosts without Python load it
+    return fmu
 
 
 def main(argv=None) -> int:

@@ -257,6 +257,8 @@ def build_drivetrain_fmus(build_dir: Path) -> dict[str, Path]:
                               project_files=[SRC / "hgrbs", SRC / "hgrbs_fmi", SRC / "hgrbs_drivetrain_fmi.py"],
                               requirements=["numpy>=1.26", "scipy>=1.11", "numba>=0.59"],
                               experiment=DRIVETRAIN_EXPERIMENT)
+        from hgrbs_tools.native import install_loader
+        install_loader(out[comp])   # C loader in front of pythonfmu's binary (before the .ssp packs it)
     return out
 
 
