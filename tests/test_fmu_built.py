@@ -337,10 +337,10 @@ BAD = [
 @pytest.mark.parametrize("sets,words", BAD, ids=[",".join(f"{k}={v}" for k, v in b[0].items()) for b in BAD])
 def test_bad_input_returns_a_status_and_names_the_variable(fmu, sets, words):
     with GearStageInstance(fmu) as g:
-        g.initialize(sets)                        # setters and exitInitializationMode never fail fatally
         with pytest.raises(FMICallException) as info:
+            g.initialize(sets)                    # the loader: the refusing setter returns fmi2Error
             g.step(H)
-        assert info.value.status in (FMI2_DISCARD, FMI2_ERROR)
+        assert info.value.status == FMI2_ERROR
         errs = g.errors()
         assert errs and all(w in errs[0] for w in words), errs
         assert np.all(np.isfinite(g.outputs()))
@@ -354,10 +354,10 @@ def test_bad_input_during_the_run(fmu):
         g.initialize()
         g.run(10 * H, H)
         last = g.outputs()
-        g.set({"rho_2": 5e-3})
         with pytest.raises(FMICallException) as info:
+            g.set({"rho_2": 5e-3})                # the loader: the refusing setter returns fmi2Error
             g.step(H)
-        assert info.value.status in (FMI2_DISCARD, FMI2_ERROR)
+        assert info.value.status == FMI2_ERROR
         assert "rho_2" in g.errors()[0] and "0.005" in g.errors()[0]
         np.testing.assert_array_equal(g.outputs(), last)
 
@@ -375,8 +375,8 @@ def test_state_that_stops_being_finite_returns_an_error(fmu):
 
 def test_percent_in_a_message_reaches_the_host_intact(fmu):
     with GearStageInstance(fmu) as g:
-        g.initialize({"solver.method": "RK4%s%n"})     # unescaped, printf would read these as conversions
         with pytest.raises(FMICallException):
+            g.initialize({"solver.method": "RK4%s%n"})  # unescaped, printf would read these as conversions
             g.step(H)
         assert "'RK4%s%n'" in g.errors()[0]
 
@@ -559,8 +559,10 @@ def test_libcosim_survives_a_bad_input(fmu):
     """libcosim sees the refused step as an error of the execution, logs the FMU's message, and the
     process goes on (run in a subprocess: a host that aborted on fmi2Fatal would take pytest with it)."""
     pytest.importorskip("libcosimpy", reason="libcosimpy (OSP libcosim) is not installed: second host missing")
+    # libcosim 0.x aborts (std::terminate) on fmi2Error during initialization: with the loader's default
+    # (a refused value is fmi2Error at once) it needs HGRBS_FMU_LOGGED_ERRORS=step (docs/hosts.md)
     r = subprocess.run([sys.executable, "-c", LIBCOSIM_BAD, str(fmu)], capture_output=True, text=True,
-                       timeout=300, cwd=str(fmu.parent))
+                       timeout=300, cwd=str(fmu.parent), env={**os.environ, "HGRBS_FMU_LOGGED_ERRORS": "step"})
     assert r.returncode == 0, r.stderr[-2000:]
     assert "BAD_STEP False" in r.stdout
     assert "GOOD_STEP True" in r.stdout and "FREED" in r.stdout

@@ -456,12 +456,12 @@ def test_ssv_units_are_converted(built, tmp_path):
 
 
 def test_refused_step_is_a_run_error_naming_the_input(built, tmp_path):
-    """The rotor speeds up past the gear stage's n_max: the gear stage refuses the step (fmi2Discard)
+    """The rotor speeds up past the gear stage's n_max: the gear stage refuses the input (fmi2Error)
     and the runner reports its logged reason; no result file is written."""
     from hgrbs.ssp_runner import SSPRunError, run_ssp
     ssv = _ssv(tmp_path / "nmax.ssv", {"GearStage.n_max": (486.5, "rpm", "Real")})
     out = tmp_path / "r.csv"
-    with pytest.raises(SSPRunError, match=r"GearStage.*doStep at t = .* input 'n_in' = 486\.50\d* rpm is out of "
+    with pytest.raises(SSPRunError, match=r"GearStage.*(setReal|doStep) at t = .* input 'n_in' = 486\.50\d* rpm is out of "
                                           r"range; allowed: finite, in \[0, 486\.5\]"):
         run_ssp(built / "Drivetrain.ssp", 2.0, 1e-3, ssv=[ssv], out=out)
     assert not out.exists()

@@ -513,10 +513,29 @@ EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, si
     return fmi2OK;   /* pythonfmu's own flag stays on: this file filters */
 }
 
-/* the status a call returns: fmi2Error when the slave logged an error during it */
-static fmi2Status outcome(Inst* in, fmi2Status s)
+/* HGRBS_FMU_LOGGED_ERRORS: which calls return fmi2Error when the slave logged an error during them.
+ *   unset / "all": every call (the default)
+ *   "step":        fmi2DoStep only (setters and initialization return pythonfmu's status, fmi2OK;
+ *                  the slave's sticky error then fails the next doStep with fmi2Error)
+ *   "log":         none (pythonfmu's behaviour: the failed step is fmi2Discard)
+ * For hosts that cannot take fmi2Error before the first step: libcosim 0.x throws from a worker thread
+ * during initialization (std::terminate). */
+static int escalation_mode(void)
 {
-    if (in->logged_error && s < fmi2Error) s = fmi2Error;
+    static int v = -1;
+    if (v < 0) {
+        const char* e = getenv("HGRBS_FMU_LOGGED_ERRORS");
+        v = !e || !e[0] || strcmp(e, "all") == 0 ? 2 : strcmp(e, "step") == 0 ? 1 : strcmp(e, "log") == 0 ? 0 : 2;
+    }
+    return v;
+}
+
+/* the status a call returns: fmi2Error when the slave logged an error during it */
+static fmi2Status outcome(Inst* in, fmi2Status s, const char* fname)
+{
+    int mode = escalation_mode();
+    if (in->logged_error && s < fmi2Error && (mode == 2 || (mode == 1 && strcmp(fname, "fmi2DoStep") == 0)))
+        s = fmi2Error;
     return s;
 }
 
@@ -534,7 +553,7 @@ static fmi2Status outcome(Inst* in, fmi2Status s)
         f = (fmi2Status (*) params)inner_sym(#fname);                                  \
         if (!f) MISSING(in, #fname);                                                   \
         in->logged_error = 0;                                                          \
-        rc_ = outcome(in, f args);                                                     \
+        rc_ = outcome(in, f args, #fname);                                             \
         in->logged_error = 0;                                                          \
         return rc_;                                                                    \
     }
