@@ -272,7 +272,8 @@ static int ensure_python(void)
         }
     }
     if (!bind_python(h, 1)) {
-        snprintf(g_py_error, sizeof g_py_error, "the libpython found lacks the PyConfig API (Python >= 3.8 needed)");
+        snprintf(g_py_error, sizeof g_py_error, "%s is not a usable libpython (no PyConfig C API: Python >= 3.8 "
+                 "needed; set HGRBS_FMU_LIBPYTHON)", h == RTLD_DEFAULT ? "the process's Python" : libpython);
         g_py = PY_FAILED; return 0;
     }
     snprintf(buf, sizeof buf, "%d.%d", PY_MAJOR_VERSION, PY_MINOR_VERSION);
