@@ -116,6 +116,19 @@ def run_host(host, unzipped, md, vr, env, set_value=f"n_in={N_IN}", steps=N_STEP
     return r, time.perf_counter() - t0
 
 
+class Log(list):
+    """A logger for simulate_fmu (status, message).  Always pass one: fmpy's C logging proxy keeps ONE
+    static pointer to the last logger registered, so simulate_fmu with its default logger after a run
+    with a custom logger (now freed) calls freed memory as soon as the FMU logs anything; with the
+    loader an FMU logs its errors even with debug logging off (docs/hosts.md)."""
+
+    def __call__(self, env, name, status, category, message):
+        self.append((status, message.decode("utf-8", "replace")))
+
+    def text(self) -> str:
+        return "\n".join(m for _, m in self)
+
+
 def logged(stderr: str) -> list[str]:
     return [line for line in stderr.splitlines() if line.startswith("LOG ")]
 
@@ -128,7 +141,7 @@ def test_c_host_runs_the_fmu_and_matches_fmpy(host, unzipped, md, vr, loader_fmu
     rows = np.array([[float(x) for x in line.split()] for line in r.stdout.splitlines()])
     assert rows.shape == (N_STEPS, 1 + len(OUTPUTS))
     ref = simulate_fmu(str(loader_fmu), start_values={"n_in": N_IN}, stop_time=N_STEPS * H, step_size=H,
-                       output_interval=H, output=OUTPUTS)
+                       output_interval=H, output=OUTPUTS, logger=Log())
     assert len(ref) == N_STEPS + 1
     np.testing.assert_allclose(rows[:, 0], ref["time"][1:], rtol=0, atol=1e-15)
     for j, name in enumerate(OUTPUTS, start=1):
@@ -180,19 +193,22 @@ def test_c_host_refused_value_is_an_error_with_debug_logging_off(host, unzipped,
 # ---- fmpy: a process with Python ----------------------------------------------------------------------
 @pytest.mark.parametrize("start,words", [({"n_in": 5000.0}, ["n_in", "5000", "[0, 3000]"]),
                                          ({"solver.method": "XYZ"}, ["solver.method", "XYZ", "RK4, DP5"])])
-def test_fmpy_refused_value_raises_and_names_it(loader_fmu, capsys, start, words):
+def test_fmpy_refused_value_raises_and_names_it(loader_fmu, start, words):
+    log = Log()
     with pytest.raises(FMICallException) as info:
-        simulate_fmu(str(loader_fmu), start_values=start, stop_time=10 * H, step_size=H, debug_logging=False)
+        simulate_fmu(str(loader_fmu), start_values=start, stop_time=10 * H, step_size=H, debug_logging=False,
+                     logger=log)
     assert info.value.status == FMI2_ERROR
-    out = capsys.readouterr().out
-    assert all(w in out for w in words), out
+    assert all(w in log.text() for w in words), log
+    assert log[0][0] == FMI2_ERROR
 
 
 def test_fmpy_validate_is_clean_and_results_equal_pythonfmus(fmus):
     from fmpy.validation import validate_fmu
     raw, with_loader = fmus
     assert validate_fmu(str(with_loader)) == []
-    kw = dict(start_values={"n_in": N_IN}, stop_time=N_STEPS * H, step_size=H, output_interval=H, output=OUTPUTS)
+    kw = dict(start_values={"n_in": N_IN}, stop_time=N_STEPS * H, step_size=H, output_interval=H, output=OUTPUTS,
+              logger=Log())
     a = simulate_fmu(str(raw), **kw)
     b = simulate_fmu(str(with_loader), **kw)
     for name in ("time", *OUTPUTS):
