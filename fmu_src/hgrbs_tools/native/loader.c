@@ -548,10 +548,10 @@ static fmi2Status outcome(Inst* in, fmi2Status s, const char* fname)
     EXPORT fmi2Status fname params                                                     \
     {                                                                                  \
         Inst* in = (Inst*)c;                                                           \
-        fmi2Status (*f) params;                                                        \
+        static fmi2Status (*f) params; /* the one inner binary of this loader: cached */ \
         fmi2Status rc_;                                                                \
         if (!in) return fmi2Error;                                                     \
-        f = (fmi2Status (*) params)inner_sym(#fname);                                  \
+        if (!f) f = (fmi2Status (*) params)inner_sym(#fname);                          \
         if (!f) MISSING(in, #fname);                                                   \
         in->logged_error = 0;                                                          \
         rc_ = outcome(in, f args, #fname);                                             \
