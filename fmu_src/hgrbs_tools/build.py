@@ -60,8 +60,10 @@ def model_script(model_id: str) -> Path:
     return model_dir(model_id) / f"{model_id}.py"
 
 
-def build_model(model_id: str, build_dir: Path) -> Path:
-    """Build ``build_dir/<model_id>.fmu`` from ``fmu_src/models/<model_id>/``."""
+def build_model(model_id: str, build_dir: Path, loader: bool = True) -> Path:
+    """Build ``build_dir/<model_id>.fmu`` from ``fmu_src/models/<model_id>/``; with ``loader``, the C loader
+    goes in front of pythonfmu's binary (``hgrbs_tools.native``: C hosts without Python load the FMU; without
+    a C compiler the FMU stays as pythonfmu built it, said in one line)."""
     if model_id not in MODELS:
         raise BuildError(f"unknown model {model_id!r}; one of {', '.join(MODELS)}")
     with tempfile.TemporaryDirectory(prefix="hgrbs_doc_") as doc:
@@ -69,13 +71,24 @@ def build_model(model_id: str, build_dir: Path) -> Path:
         for f in (model_dir(model_id) / "README.md", *DOCS):
             if f.exists():
                 (doc / ("README.md" if f.parent == model_dir(model_id) else f.name)).write_bytes(f.read_bytes())
-        return build_fmu(model_script(model_id), Path(build_dir) / f"{model_id}.fmu", project_files=list(SHIPPED),
-                         requirements=list(REQUIREMENTS), experiment=MODELS[model_id], documentation=doc)
+        fmu = build_fmu(model_script(model_id), Path(build_dir) / f"{model_id}.fmu", project_files=list(SHIPPED),
+                        requirements=list(REQUIREMENTS), experiment=MODELS[model_id], documentation=doc)
+    if loader:
+        from hgrbs_tools.native import find_compiler, install_loader
+        if find_compiler() is not None:
+            install_loader(fmu)
+        elif not _SAID_NO_COMPILER:
+            _SAID_NO_COMPILER.append(True)
+            print("no C compiler (cc/gcc): the FMUs keep pythonfmu's binary (hosts without Python cannot load them)")
+    return fmu
 
 
-def build_all(build_dir: Path) -> dict[str, Path]:
+_SAID_NO_COMPILER: list = []        # the one line is said once per process
+
+
+def build_all(build_dir: Path, loader: bool = True) -> dict[str, Path]:
     """Every model of ``MODELS``; returns model identifier -> FMU path."""
-    return {m: build_model(m, build_dir) for m in MODELS}
+    return {m: build_model(m, build_dir, loader) for m in MODELS}
 
 
 def load_variables(script: Path) -> list[Var]:
