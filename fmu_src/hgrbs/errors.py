@@ -3,8 +3,13 @@ from __future__ import annotations
 
 
 class ParameterError(ValueError):
-    """A parameter or input value outside its valid range; names the variable, its value and the range."""
+    """A parameter, input or setting value outside its valid range; the message names the variable, its
+    value with its unit and the allowed range (``allowed``; ``note`` gives the values a bound refers to)."""
 
-    def __init__(self, name: str, value, allowed: str, reason: str = "out of range"):
+    def __init__(self, name: str, value, allowed: str, reason: str = "out of range", *, unit: str = "",
+                 causality: str = "parameter", note: str = ""):
         self.name, self.value, self.allowed = name, value, allowed
-        super().__init__(f"parameter '{name}' = {value!r} is {reason}; allowed: {allowed}")
+        self.unit, self.causality, self.reason, self.note = unit, causality, reason, note
+        shown = repr(value) + (f" {unit}" if unit and unit != "1" else "")
+        super().__init__(f"{causality} '{name}' = {shown} is {reason}; allowed: {allowed}"
+                         + (f" {note}" if note else ""))

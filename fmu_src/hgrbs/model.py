@@ -18,11 +18,11 @@ from . import kernel
 from .dofs import (DOF_NAMES, INPUT_NAMES, N_DOF, N_STATE, OUTPUT_NAMES, PHI, TH_D, U_RHO1, U_RHO2)
 from .integrators import dp5_advance, rk4_advance, rk4_record
 from .layout import pack
-from .params import RHO, ParameterError, Parameters, Rule
+from .params import DEFAULT_H, N_MAX, SETTING, SOLVER_METHODS, ParameterError, Parameters, check_value
 
-DEFAULT_H = 2e-5          # RK4 step [s]: mesh force and bearing-load p-p within 1 % of h/4 (benchmarks/);
-                          # RK4 is stable below ~9.4e-5 s here (fastest mode 4.7 kHz, MODEL.md)
-METHODS = ("RK4", "DP5")
+# DEFAULT_H (2e-5 s, rules.csv solver.h): mesh force and bearing-load p-p within 1 % of h/4 (benchmarks/);
+# RK4 is stable below ~9.4e-5 s here (fastest mode 4.7 kHz, MODEL.md)
+METHODS = SOLVER_METHODS          # ("RK4", "DP5"), rules.csv solver.method
 
 
 class IntegrationError(RuntimeError):
@@ -31,22 +31,19 @@ class IntegrationError(RuntimeError):
 
 @dataclass
 class SolverSettings:
-    method: str = "RK4"
-    h: float = DEFAULT_H          # RK4 step; DP5 first step guess
-    rtol: float = 1e-6
-    atol: float = 1e-9
-    hmax: float = 1e-3            # DP5 largest step
+    """The solver settings; defaults and valid ranges are the ``solver.*`` rows of rules.csv."""
+    method: str = SETTING["solver.method"].default
+    h: float = DEFAULT_H                             # RK4 step; DP5 first step guess
+    rtol: float = SETTING["solver.rtol"].default
+    atol: float = SETTING["solver.atol"].default
+    hmax: float = SETTING["solver.hmax"].default     # DP5 largest step
 
-    RULES = {"h": Rule(0.0, 1e-3, lo_open=True), "rtol": Rule(1e-14, 1.0), "atol": Rule(0.0, 1.0, lo_open=True),
-             "hmax": Rule(0.0, 1.0, lo_open=True)}
+    # derived view of the numeric rules (read by the FMU slave's variable table)
+    RULES = {k: SETTING[f"solver.{k}"].rule for k in ("h", "rtol", "atol", "hmax")}
 
     def __post_init__(self):
-        if self.method not in METHODS:
-            raise ParameterError("solver.method", self.method, "one of " + ", ".join(METHODS))
-        for k, rule in self.RULES.items():
-            v = getattr(self, k)
-            if not rule.ok(v):
-                raise ParameterError(f"solver.{k}", v, rule.describe())
+        for k in ("method", "h", "rtol", "atol", "hmax"):
+            setattr(self, k, check_value(f"solver.{k}", getattr(self, k)))
 
 
 @dataclass
@@ -90,12 +87,12 @@ class Modes:
         return [DOF_NAMES[i] for i in np.argsort(s)[::-1][:n]]
 
 
-def check_inputs(u, n_max: float = 3000.0) -> None:
-    """Validate the input vector [T_in, n_in, rho_1, rho_2]; raises ParameterError naming the input."""
-    rules = (Rule(), Rule(0.0, n_max), RHO, RHO)
-    for name, v, r in zip(INPUT_NAMES, u, rules):
-        if not r.ok(float(v)):
-            raise ParameterError(name, float(v), r.describe())
+def check_inputs(u, n_max: float = N_MAX) -> None:
+    """Validate the input vector [T_in, n_in, rho_1, rho_2] (n_in against ``n_max``); raises ParameterError
+    naming the input, its value with its unit and the allowed range."""
+    context = {"n_max": float(n_max)}
+    for name, v in zip(INPUT_NAMES, u):
+        check_value(name, float(v), context)
 
 
 class GearStage:
