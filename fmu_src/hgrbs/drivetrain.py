@@ -10,6 +10,10 @@ Signal flow of the closed loop (the Drivetrain system, ``ssp/Drivetrain``)::
     GearStage.n_out -> Generator.n_gen
     Generator.T_gen -> Rotor.T_gen     (back through ratio_gs * ratio_up to the rotor shaft)
 
+``ratio_gs`` is the gear stage's own z1/z2 (``hgrbs.Parameters().ratio``): the stage's parameters own it, and
+the rotor and :func:`k_optimal` take it from a ``stage`` argument (a ``Parameters``; default: the reference
+gear stage), never from a parameter of their own.
+
 The gear stage (the 22-DOF model) is a vibration model about the nominal rotation ``n_in``: it carries no
 rigid-body dynamics of the train (its T_out = T_in / i balances the load terminal, the paper's Eq. 8).  The
 rigid-body dynamics of the whole train therefore live in the rotor component, as the standard two-mass model:
@@ -34,11 +38,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import functools
+
 import numpy as np
-import scipy.optimize
 from numba import njit
 
-from .params import ParameterError, Rule
+from .params import ParameterError, ParamSpec, Parameters, check_spec, load_table
 
 RPM = math.pi / 30.0   # rad/s per rpm
 
@@ -105,111 +110,78 @@ def _rotor_advance(x, v, T_gen, dt, hmax, P):
     return y, ok
 
 
+@functools.lru_cache(maxsize=None)
 def optimal_tsr() -> tuple[float, float]:
-    """(lambda_opt, Cp_max) of the Cp curve at zero pitch."""
+    """(lambda_opt, Cp_max) of the Cp curve at zero pitch (computed on first call, then cached: the curve
+    is fixed, and importing this module runs no optimisation)."""
+    import scipy.optimize
     r = scipy.optimize.minimize_scalar(lambda lam: -cp(lam, 0.0), bounds=(2.0, 15.0), method="bounded",
                                        options={"xatol": 1e-9})
     return float(r.x), float(-r.fun)
 
 
-# ---- parameter tables (name, default, unit, description, rule) ------------------------------------------
-@dataclass(frozen=True)
-class DTParam:
-    name: str
-    default: float
-    unit: str
-    description: str
-    rule: Rule = Rule()
-    kind: str = "Real"
+# ---- parameter tables: drivetrain_parameters.csv (component, name, type, range, default, unit, description),
+# read and checked by the same spec/rule code as the gear stage's parameters (hgrbs.params) ---------------
+DTParam = ParamSpec       # a row: .name .default .unit .description .rule .kind, .group = the component
+
+DRIVETRAIN_CSV = "drivetrain_parameters.csv"
+COMPONENTS = ("Wind", "Rotor", "Generator")
 
 
-POS = Rule(0.0, math.inf, lo_open=True)
-NONNEG = Rule(0.0)
-FRACTION = Rule(0.0, 1.0, lo_open=True)
+def _tables(source=DRIVETRAIN_CSV) -> dict[str, tuple[ParamSpec, ...]]:
+    specs = load_table(source, group_column="component")
+    unknown = sorted({s.group for s in specs} - set(COMPONENTS))
+    if unknown:
+        raise ValueError(f"{source}: unknown component(s) {', '.join(unknown)}")
+    return {c: tuple(s for s in specs if s.group == c) for c in COMPONENTS}
 
-WIND_PARAMS = (
-    DTParam("v_mean", 11.0, "m/s", "Mean wind speed at hub height", Rule(0.0, 50.0)),
-    DTParam("TI", 0.10, "1", "Turbulence intensity sigma_u / v_mean (0: no turbulence)", Rule(0.0, 0.5)),
-    DTParam("L_u", 340.2, "m", "Longitudinal turbulence integral length scale (IEC 61400-1 Kaimal, 8.1 * 42 m); "
-            "the turbulence is a first-order (Ornstein-Uhlenbeck) process with time constant L_u / v_mean", POS),
-    DTParam("dt_turb", 0.05, "s", "Sample interval of the turbulence process (linearly interpolated between "
-            "samples, so the wind does not depend on the communication step)", Rule(1e-4, 10.0)),
-    DTParam("seed", 1, "1", "Seed of the turbulence generator (numpy PCG64)", Rule(0, 2 ** 31 - 1), "Integer"),
-    DTParam("gust_V", 0.0, "m/s", "Amplitude of the IEC 61400-1 extreme operating gust (Mexican hat; 0: none)",
-            Rule(0.0, 30.0)),
-    DTParam("gust_t0", 5.0, "s", "Start time of the gust", NONNEG),
-    DTParam("gust_T", 10.5, "s", "Duration of the gust (IEC: 10.5 s)", POS),
-)
 
-ROTOR_PARAMS = (
-    DTParam("R", 35.0, "m", "Rotor radius (70 m rotor, 1.5 MW class)", POS),
-    DTParam("rho_air", 1.225, "kg/m3", "Air density", POS),
-    DTParam("J_rotor", 3.0e6, "kg.m2", "Rotor inertia (hub and blades)", POS),
-    DTParam("J_hs", 2.4e5, "kg.m2", "Gearbox and generator inertia referred to the low-speed shaft "
-            "(generator 30 kg.m2 at ratio 80 plus the gear stages)", POS),
-    DTParam("k_shaft", 5.6e7, "N.m/rad", "Torsional stiffness of the low-speed shaft (drivetrain mode ~2.5 Hz)",
-            POS),
-    DTParam("c_shaft", 3.5e5, "N.m.s/rad", "Torsional damping of the low-speed shaft (damping ratio ~0.05)",
-            NONNEG),
-    DTParam("ratio_up", 20.0, "1", "Speed ratio of the upstream (planetary) stages, rotor to gear stage input",
-            POS),
-    DTParam("ratio_gs", 4.0, "1", "Speed ratio of the gear stage z1/z2 (must equal the gear stage's)", POS),
-    DTParam("eta_up", 0.97, "1", "Efficiency of the upstream stages (loss proportional to the shaft torque)",
-            FRACTION),
-    DTParam("n_rotor0", 20.0, "rpm", "Rotor speed at t = 0 (the shaft starts twisted to the aerodynamic "
-            "torque at the initial wind)", Rule(0.0, 60.0)),
-    DTParam("pitch0", 0.0, "rad", "Pitch angle at t = 0 (the controller's integrator starts holding it)",
-            Rule(0.0, 1.6)),
-    DTParam("n_rated", 25.0, "rpm", "Rated rotor speed: the pitch controller's set point", POS),
-    DTParam("Kp", 1.2, "s", "Proportional gain of the pitch controller [rad per rad/s]", NONNEG),
-    DTParam("Ki", 0.5, "1", "Integral gain of the pitch controller [rad per rad]", NONNEG),
-    DTParam("pitch_max", 0.5236, "rad", "Largest pitch angle (30 deg)", Rule(0.0, 1.6)),
-    DTParam("pitch_rate", 0.1396, "rad/s", "Largest pitch rate (8 deg/s)", POS),
-    DTParam("pitch_tau", 0.2, "s", "Time constant of the pitch actuator", POS),
-    DTParam("h", 5e-3, "s", "Internal RK4 step (sub-steps of each communication step)", Rule(1e-5, 0.1)),
-)
+_TABLES = _tables()
+WIND_PARAMS: tuple[ParamSpec, ...] = _TABLES["Wind"]
+ROTOR_PARAMS: tuple[ParamSpec, ...] = _TABLES["Rotor"]
+GENERATOR_PARAMS: tuple[ParamSpec, ...] = _TABLES["Generator"]
 
+# names that left a table, with where their value lives now (a clear error rather than a silent ignore)
+_MOVED = {("Rotor", "ratio_gs"): "the gear stage's z1/z2 (gear1.teeth / gear2.teeth of hgrbs.Parameters), "
+                                 "passed as stage=Parameters(...)"}
 
 
 def check_params(table, values: dict | None, component: str) -> dict:
-    """Defaults overridden by ``values``, each validated (ParameterError names the component variable)."""
-    out = {p.name: p.default for p in table}
+    """Defaults overridden by ``values``, each validated by the one rule check of hgrbs.params
+    (ParameterError names ``Component.variable``, its value with its unit and the allowed range)."""
     known = {p.name: p for p in table}
+    out = {p.name: p.default for p in table}
     for k, v in (values or {}).items():
         if k not in known:
-            raise ParameterError(f"{component}.{k}", v, "one of " + ", ".join(known), reason="not a parameter")
+            moved = _MOVED.get((component, k))
+            raise ParameterError(f"{component}.{k}", v, moved or "one of " + ", ".join(known),
+                                 reason="not a parameter" + (" any more" if moved else ""))
         out[k] = v
     for k, p in known.items():
-        try:
-            v = float(out[k])
-        except (TypeError, ValueError):
-            raise ParameterError(f"{component}.{k}", out[k], p.rule.describe(), reason="not a number") from None
-        if p.kind == "Integer":
-            if not math.isfinite(v) or v != int(v):
-                raise ParameterError(f"{component}.{k}", out[k], "an integer", reason="not an integer")
-            v = int(v)
-        if not p.rule.ok(v):
-            raise ParameterError(f"{component}.{k}", v, p.rule.describe())
-        out[k] = v
+        out[k] = check_spec(p, out[k], out, label=f"{component}.{k}", table=known)
     return out
 
 
-def k_optimal(rotor: dict | None = None) -> float:
-    """Generator torque constant [N.m.s2/rad2] that holds the rotor at lambda_opt below rated."""
+@functools.lru_cache(maxsize=None)
+def _reference_ratio() -> float:
+    return Parameters().ratio
+
+
+def stage_ratio(stage: Parameters | dict | None = None) -> float:
+    """The gear stage's speed ratio z1/z2: of ``stage`` (a Parameters, or a dict of overrides of the
+    reference parameters), default the reference gear stage's."""
+    if stage is None:
+        return _reference_ratio()
+    return (stage if isinstance(stage, Parameters) else Parameters(stage)).ratio
+
+
+def k_optimal(rotor: dict | None = None, stage: Parameters | dict | None = None) -> float:
+    """Generator torque constant [N.m.s2/rad2] that holds the rotor at lambda_opt below rated, for the
+    rotor parameters ``rotor`` and the gear stage ``stage`` (its ratio z1/z2; default the reference)."""
     r = check_params(ROTOR_PARAMS, rotor, "Rotor")
     lam, cpm = optimal_tsr()
-    G = r["ratio_up"] * r["ratio_gs"]
+    G = r["ratio_up"] * stage_ratio(stage)
     return r["eta_up"] * 0.5 * r["rho_air"] * math.pi * r["R"] ** 5 * cpm / (lam ** 3 * G ** 3)
-
-
-GENERATOR_PARAMS = (
-    DTParam("k_opt", round(k_optimal(), 6), "N.m.s2/rad2", "Torque constant of the k*omega^2 law below rated "
-            "speed (default: k_optimal() of the default rotor, optimal tip-speed ratio tracking)", POS),
-    DTParam("P_rated", 1.5e6, "W", "Rated power: constant-power torque P_rated/omega above rated speed", POS),
-    DTParam("tau_filt", 0.05, "s", "Time constant of the generator speed low-pass filter", POS),
-    DTParam("n_gen0", 1600.0, "rpm", "Initial state of the speed filter (set it to the generator speed the "
-            "run starts at: ratio_up * ratio_gs * n_rotor0)", NONNEG),
-)
 
 
 # ---- wind ---------------------------------------------------------------------------------------------
@@ -258,11 +230,12 @@ class Rotor:
     """Two-mass rotor / low-speed shaft / upstream stages with the pitch controller.
 
     State ``x = [omega_r, omega_h, theta, pitch, integral of the speed error]``.  Inputs held over a
-    communication step: wind speed ``v`` [m/s], generator torque ``T_gen`` [N.m]."""
+    communication step: wind speed ``v`` [m/s], generator torque ``T_gen`` [N.m].  ``stage``: the gear
+    stage whose ratio z1/z2 the generator torque comes through (a Parameters; default the reference)."""
 
-    def __init__(self, params: dict | None = None):
+    def __init__(self, params: dict | None = None, stage: Parameters | dict | None = None):
         self.p = p = check_params(ROTOR_PARAMS, params, "Rotor")
-        self.G = p["ratio_up"] * p["ratio_gs"]
+        self.G = p["ratio_up"] * stage_ratio(stage)
         self.w_rated = p["n_rated"] * RPM
         self.area_r3 = 0.5 * p["rho_air"] * math.pi * p["R"] ** 3
         self.P = np.array([p["R"], self.area_r3, p["k_shaft"], p["c_shaft"], p["J_rotor"], p["J_hs"],
@@ -354,12 +327,13 @@ class Generator:
 
 
 def simulate_plain(t_end: float, dt: float = 1e-3, wind: dict | None = None, rotor: dict | None = None,
-                   generator: dict | None = None, ratio_gs: float | None = None) -> dict[str, np.ndarray]:
-    """Run wind + rotor + generator without the gear stage (rigid gear stage: n_out = ratio_gs * n_in),
-    with the same Jacobi exchange as the co-simulation.  Returns arrays keyed by output name."""
-    W, Rt = Wind(wind), Rotor(rotor)
-    Gn = Generator({"k_opt": k_optimal(rotor), "n_gen0": Rt.p["n_rotor0"] * Rt.G, **(generator or {})})
-    i_gs = Rt.p["ratio_gs"] if ratio_gs is None else ratio_gs
+                   generator: dict | None = None, stage: Parameters | dict | None = None) -> dict[str, np.ndarray]:
+    """Run wind + rotor + generator without the gear stage (rigid gear stage of ``stage``'s ratio:
+    n_out = z1/z2 * n_in), with the same Jacobi exchange as the co-simulation.  Returns arrays keyed by
+    output name."""
+    W, Rt = Wind(wind), Rotor(rotor, stage)
+    Gn = Generator({"k_opt": k_optimal(rotor, stage), "n_gen0": Rt.p["n_rotor0"] * Rt.G, **(generator or {})})
+    i_gs = stage_ratio(stage)
     v = W.speed(0.0)
     Rt.initialize(v)
     ro = Rt.outputs(v)
