@@ -98,3 +98,71 @@ def test_generator_torque_law_continuous_at_rated():
 def test_bad_parameters_named(cls, name, value):
     with pytest.raises(ParameterError, match=name):
         cls({name: value})
+
+
+# ---- the component tables (drivetrain_parameters.csv) ------------------------------------------------------
+import csv  # noqa: E402
+import os  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from hgrbs import Parameters  # noqa: E402
+
+DT_CSV = Path(__file__).resolve().parents[1] / "fmu_src" / "hgrbs" / "drivetrain_parameters.csv"
+
+
+def test_tables_are_the_data_file():
+    rows = list(csv.DictReader(DT_CSV.open(encoding="utf-8")))
+    tables = {"Wind": dt.WIND_PARAMS, "Rotor": dt.ROTOR_PARAMS, "Generator": dt.GENERATOR_PARAMS}
+    assert [(r["component"], r["name"]) for r in rows] == [(c, p.name) for c, t in tables.items() for p in t]
+    for r in rows:
+        p = {q.name: q for q in tables[r["component"]]}[r["name"]]
+        assert (p.kind, p.rule.text, p.unit, p.description) == (r["type"], r["range"], r["unit"], r["description"])
+        assert p.default == float(r["default"]) and p.group == r["component"]
+    assert isinstance({p.name: p for p in dt.WIND_PARAMS}["seed"].default, int)
+    assert {p.name: p for p in dt.ROTOR_PARAMS}["eta_up"].rule.text == "(0, 1]"
+
+
+def test_messages_name_component_variable_value_unit_and_range():
+    with pytest.raises(ParameterError) as ei:
+        dt.Rotor({"R": 0.0})
+    assert str(ei.value) == "parameter 'Rotor.R' = 0.0 m is out of range; allowed: finite, in (0, inf)"
+    with pytest.raises(ParameterError, match=r"^parameter 'Wind\.v_mean' = 60\.0 m/s is out of range; allowed: "
+                                             r"finite, in \[0, 50\]$"):
+        dt.Wind({"v_mean": 60.0})
+    with pytest.raises(ParameterError, match=r"'Wind\.seed' = 1\.5 is not an integer"):
+        dt.Wind({"seed": 1.5})
+
+
+def test_import_runs_no_optimisation():
+    code = ("import scipy.optimize\n"
+            "def trap(*a, **k):\n"
+            "    raise SystemExit('scipy.optimize.minimize_scalar called at import')\n"
+            "scipy.optimize.minimize_scalar = trap\n"
+            "import hgrbs.drivetrain as dt\n"
+            "assert dt.GENERATOR_PARAMS[0].name == 'k_opt' and dt.GENERATOR_PARAMS[0].default > 0\n"
+            "print('ok')\n")
+    env = {**os.environ, "PYTHONPATH": str(Path(dt.__file__).resolve().parents[1])}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
+
+
+def test_k_opt_default_is_k_optimal():
+    k = {p.name: p for p in dt.GENERATOR_PARAMS}["k_opt"].default
+    assert k == pytest.approx(dt.k_optimal(), rel=1e-6)
+    assert dt.Generator().k == k
+
+
+def test_the_gear_ratio_belongs_to_the_gear_stage():
+    assert "ratio_gs" not in {p.name for p in dt.ROTOR_PARAMS}
+    with pytest.raises(ParameterError, match=r"Rotor\.ratio_gs.*gear stage"):
+        dt.Rotor({"ratio_gs": 4.0})
+    assert dt.stage_ratio() == Parameters().ratio == 4.0
+    assert dt.Rotor().G == 20.0 * Parameters().ratio
+    stage = Parameters({"gear2.teeth": 20})                       # z1/z2 = 5
+    assert dt.Rotor(stage=stage).G == pytest.approx(100.0)
+    assert dt.k_optimal(stage=stage) == pytest.approx(dt.k_optimal() * (4.0 / 5.0) ** 3, rel=1e-12)
+    assert dt.k_optimal(stage={"gear2.teeth": 20}) == dt.k_optimal(stage=stage)
+    r = dt.simulate_plain(2.0, 1e-2, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": 14.0}, stage=stage)
+    assert r["n_filt"][0] == pytest.approx(14.0 * 20.0 * 5.0)

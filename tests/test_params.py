@@ -113,3 +113,156 @@ def test_ssv_string_values_pass_through(tmp_path):
     with pytest.raises(ParameterError, match="solver.method"):     # not a model parameter
         Parameters.from_ssv(path)
     assert Parameters.from_ssv(path, strict=False)["n_in"] == 600.0
+
+
+# ---- the rules table (rules.csv) ---------------------------------------------------------------------------
+from hgrbs import params as P  # noqa: E402
+from hgrbs.model import METHODS, SolverSettings, check_inputs  # noqa: E402
+
+PKG = Path(__file__).resolve().parents[1] / "fmu_src" / "hgrbs"
+
+
+def _rows(name):
+    return list(csv.DictReader((PKG / name).open(encoding="utf-8")))
+
+
+def test_every_parameter_has_exactly_one_rule_row_and_vice_versa():
+    params = [r["name"] for r in _rows("parameters.csv")]
+    model_rules = [r["name"] for r in _rows("rules.csv") if r["group"] == "model"]
+    assert sorted(params) == sorted(model_rules)
+    assert len(set(model_rules)) == len(model_rules)
+    for r in _rows("rules.csv"):
+        assert r["type"] in ("Real", "Integer", "String") and r["range"].strip(), r["name"]
+        if r["group"] == "model":          # parameters.csv owns default, unit and description
+            assert not (r["default"] or r["unit"] or r["description"]), r["name"]
+        else:
+            assert r["group"] == "setting" and r["description"], r["name"]
+
+
+def test_settings_rows_and_derived_constants():
+    assert [s.name for s in P.SETTINGS] == ["n_max", "solver.method", "solver.h", "solver.rtol", "solver.atol",
+                                            "solver.hmax"]
+    assert P.N_MAX == 3000.0 and P.SETTING["n_max"].unit == "rpm" and P.SETTING["n_max"].rule.text == "(0, inf)"
+    assert P.SOLVER_METHODS == METHODS == ("RK4", "DP5") and P.SETTING["solver.method"].default == "RK4"
+    assert P.DEFAULT_H == 2e-5 and P.SETTING["solver.h"].unit == "s"
+    assert P.SETTING["solver.h"].rule.text == "(0, 0.001]"
+    s = SolverSettings()
+    assert (s.method, s.h, s.rtol, s.atol, s.hmax) == tuple(P.SETTING[f"solver.{k}"].default
+                                                          for k in ("method", "h", "rtol", "atol", "hmax"))
+    assert SolverSettings.RULES["h"] is P.SETTING["solver.h"].rule
+    # the settings are not model parameters
+    assert not set(P.SETTING) & set(NAMES)
+    with pytest.raises(ParameterError, match="n_max.*setting"):
+        Parameters({"n_max": 4000.0})
+
+
+@pytest.mark.parametrize("name,kind,text", [
+    ("mesh.k", "Real", "(0, inf)"), ("mesh.c", "Real", "[0, inf)"), ("T_in", "Real", "(-inf, inf)"),
+    ("n_in", "Real", "[0, n_max]"), ("rho_1", "Real", "[0, 0.001]"), ("gear1.teeth", "Integer", "[3, 10000]"),
+    ("bearing2.N_b", "Integer", "[3, 16]"), ("bearing1.axial_sense", "Integer", "{-1, 1}"),
+    ("clearance_model", "Integer", "{0, 1}"), ("mesh.alpha_n", "Real", "(0, pi/2)"),
+    ("mesh.beta", "Real", "[0, pi/3]"), ("bearing3.f_i", "Real", "(0.5, 1]"),
+    ("bearing4.d_m", "Real", "(bearing4.d_b, inf)")])
+def test_known_ranges_come_from_the_table(name, kind, text):
+    s = SPEC[name]
+    assert s.kind == kind and s.rule.text == text
+
+
+def test_rule_is_read_from_the_table_not_the_name(tmp_path):
+    rules = (PKG / "rules.csv").read_text(encoding="utf-8")
+    edited = rules.replace('mesh.k,model,Real,"(0, inf)"', 'mesh.k,model,Real,"[1e9, 1e10]"')
+    edited = edited.replace('gear1.m,model,Real,"(0, inf)"', 'gear1.m,model,Integer,"{450, 500}"')
+    assert edited != rules
+    path = tmp_path / "rules.csv"
+    path.write_text(edited, encoding="utf-8")
+    specs, settings = P.load_specs(PKG / "parameters.csv", path)
+    by = {s.name: s for s in specs}
+    assert (by["mesh.k"].rule.lo, by["mesh.k"].rule.hi, by["mesh.k"].rule.lo_open) == (1e9, 1e10, False)
+    assert by["gear1.m"].kind == "Integer" and by["gear1.m"].rule.allowed == (450, 500)
+    assert by["gear1.m"].default == 450 and isinstance(by["gear1.m"].default, int)
+    with pytest.raises(ParameterError, match=r"mesh\.k' = 100000000\.0 N/m .*\[1000000000, 10000000000\]"):
+        P.check_spec(by["mesh.k"], 1e8)
+    assert [s.name for s in settings] == [s.name for s in P.SETTINGS]
+
+
+def test_a_missing_or_extra_rule_row_is_an_error(tmp_path):
+    lines = (PKG / "rules.csv").read_text(encoding="utf-8").splitlines(keepends=True)
+    missing = tmp_path / "missing.csv"
+    missing.write_text("".join(l for l in lines if not l.startswith("mesh.c,")), encoding="utf-8")
+    with pytest.raises(ValueError, match="mesh.c"):
+        P.load_specs(PKG / "parameters.csv", missing)
+    extra = tmp_path / "extra.csv"
+    extra.write_text("".join(lines) + 'gear3.m,model,Real,"(0, inf)",,,\n', encoding="utf-8")
+    with pytest.raises(ValueError, match="gear3.m"):
+        P.load_specs(PKG / "parameters.csv", extra)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("".join(lines).replace('"(0, inf)"', '"0 .. inf"', 1), encoding="utf-8")
+    with pytest.raises(ValueError, match="interval"):
+        P.load_specs(PKG / "parameters.csv", bad)
+    dangling = tmp_path / "dangling.csv"
+    dangling.write_text("".join(lines).replace("[0, n_max]", "[0, n_top]"), encoding="utf-8")
+    with pytest.raises(ValueError, match="n_top"):
+        P.load_specs(PKG / "parameters.csv", dangling)
+
+
+@pytest.mark.parametrize("text,kind,value,ok", [
+    ("(0, pi/2)", "Real", 1.5, True), ("(0, pi/2)", "Real", math.pi / 2, False), ("[0, 1e-3]", "Real", 1e-3, True),
+    ("(0, 1]", "Real", 0.0, False), ("(-inf, inf)", "Real", math.inf, False), ("{-1, 1}", "Integer", 0, False),
+    ("{RK4, DP5}", "String", "DP5", True), ("{RK4, DP5}", "String", "rk4", False)])
+def test_range_notation(text, kind, value, ok):
+    assert P.parse_range(text, kind).ok(value) is ok
+
+
+def test_messages_name_variable_value_unit_and_range():
+    with pytest.raises(ParameterError) as ei:
+        P.check_value("mesh.k", -1.0)
+    assert str(ei.value) == "parameter 'mesh.k' = -1.0 N/m is out of range; allowed: finite, in (0, inf)"
+    with pytest.raises(ParameterError) as ei:
+        P.check_value("n_in", 3500.0)
+    assert str(ei.value) == ("input 'n_in' = 3500.0 rpm is out of range; allowed: finite, in [0, 3000] "
+                             "(n_max = 3000 rpm)")
+    assert (ei.value.name, ei.value.value, ei.value.unit, ei.value.causality) == ("n_in", 3500.0, "rpm", "input")
+    with pytest.raises(ParameterError, match=r"^parameter 'solver\.h' = 0\.002 s is out of range; allowed: "
+                                             r"finite, in \(0, 0\.001\]$"):
+        P.check_value("solver.h", 2e-3)
+    with pytest.raises(ParameterError, match=r"^parameter 'solver\.method' = 'Euler' is not allowed; allowed: "
+                                             r"one of \{RK4, DP5\}$"):
+        SolverSettings(method="Euler")
+    with pytest.raises(ParameterError, match=r"^input 'rho_2' = 0\.002 m is out of range"):
+        P.check_value("rho_2", 2e-3)
+    with pytest.raises(ParameterError, match=r"'bearing1\.d_m' = 0\.03 m .*\(bearing1\.d_b = 0\.033338 m\)"):
+        Parameters({"bearing1.d_m": 0.03})
+    with pytest.raises(ParameterError, match="not finite"):
+        P.check_value("T_in", math.nan)
+
+
+def test_n_in_against_a_custom_n_max():
+    assert P.check_value("n_in", 3500.0, {"n_max": 4000.0}) == 3500.0
+    with pytest.raises(ParameterError, match=r"\[0, 2000\] \(n_max = 2000 rpm\)"):
+        P.check_value("n_in", 2500.0, {"n_max": 2000.0})
+    import numpy as np
+    check_inputs(np.array([1e4, 3500.0, 0.0, 0.0]), n_max=4000.0)
+    with pytest.raises(ParameterError) as ei:
+        check_inputs(np.array([1e4, 2500.0, 0.0, 0.0]), n_max=2000.0)
+    assert str(ei.value) == ("input 'n_in' = 2500.0 rpm is out of range; allowed: finite, in [0, 2000] "
+                             "(n_max = 2000 rpm)")
+    with pytest.raises(ParameterError, match="n_in"):
+        check_inputs([0.0, 3000.5, 0.0, 0.0])         # default n_max
+
+
+def test_a_bound_naming_another_parameter_follows_it():
+    p = Parameters({"bearing1.d_b": 0.01, "bearing1.d_m": 0.02})      # smaller ball, smaller pitch circle
+    assert p["bearing1.d_m"] == 0.02
+    with pytest.raises(ParameterError, match="bearing1.d_m"):
+        Parameters({"bearing1.d_b": 0.05, "bearing1.d_m": 0.05})
+
+
+def test_ssv_may_set_a_setting_with_a_unit(tmp_path):
+    path = write_ssv(tmp_path / "s.ssv", {"n_in": (600.0, "rpm", "Real")})
+    path.write_text(path.read_text().replace(
+        '<ssv:Parameters>', '<ssv:Parameters><ssv:Parameter name="solver.h"><ssv:Real value="0.01" unit="ms"/>'
+        '</ssv:Parameter>').replace('</ssv:Units>', '<ssc:Unit name="ms"><ssc:BaseUnit s="1" factor="0.001"/>'
+                                   '</ssc:Unit></ssv:Units>'))
+    vals = read_ssv(path, P.EXPECTED_UNITS)
+    assert vals["solver.h"][1] == "s" and vals["solver.h"][0] == pytest.approx(1e-5, rel=1e-12)
+    assert P.check_value("solver.h", vals["solver.h"][0]) == pytest.approx(1e-5)
