@@ -161,8 +161,7 @@ def test_settings_rows_and_derived_constants():
     ("n_in", "Real", "[0, n_max]"), ("rho_1", "Real", "[0, 0.001]"), ("gear1.teeth", "Integer", "[3, 10000]"),
     ("bearing2.N_b", "Integer", "[3, 16]"), ("bearing1.axial_sense", "Integer", "{-1, 1}"),
     ("clearance_model", "Integer", "{0, 1}"), ("mesh.alpha_n", "Real", "(0, pi/2)"),
-    ("mesh.beta", "Real", "[0, pi/3]"), ("bearing3.f_i", "Real", "(0.5, 1]"),
-    ("bearing4.d_m", "Real", "(bearing4.d_b, inf)")])
+    ("mesh.beta", "Real", "[0, pi/3]"), ("bearing3.f_i", "Real", "(0.5, 1]"), ("bearing4.d_m", "Real", "(0, inf)")])
 def test_known_ranges_come_from_the_table(name, kind, text):
     s = SPEC[name]
     assert s.kind == kind and s.rule.text == text
@@ -230,8 +229,10 @@ def test_messages_name_variable_value_unit_and_range():
         SolverSettings(method="Euler")
     with pytest.raises(ParameterError, match=r"^input 'rho_2' = 0\.002 m is out of range"):
         P.check_value("rho_2", 2e-3)
-    with pytest.raises(ParameterError, match=r"'bearing1\.d_m' = 0\.03 m .*\(bearing1\.d_b = 0\.033338 m\)"):
+    with pytest.raises(ParameterError, match=r"'bearing1\.d_m' = 0\.03 m is not larger than the ball diameter; "
+                                             r"allowed: greater than bearing1\.d_b = 0\.033338 m"):
         Parameters({"bearing1.d_m": 0.03})
+    assert P.check_value("bearing1.d_m", 0.03) == 0.03      # a combination rule: checked by Parameters
     with pytest.raises(ParameterError, match="not finite"):
         P.check_value("T_in", math.nan)
 
@@ -250,7 +251,7 @@ def test_n_in_against_a_custom_n_max():
         check_inputs([0.0, 3000.5, 0.0, 0.0])         # default n_max
 
 
-def test_a_bound_naming_another_parameter_follows_it():
+def test_the_ball_and_pitch_diameters_are_checked_together():
     p = Parameters({"bearing1.d_b": 0.01, "bearing1.d_m": 0.02})      # smaller ball, smaller pitch circle
     assert p["bearing1.d_m"] == 0.02
     with pytest.raises(ParameterError, match="bearing1.d_m"):

@@ -370,9 +370,16 @@ class Parameters(Mapping):
                                      if name in SETTING else "not a parameter")
             v[name] = value
         # defaults are validated too (parameters.csv is data, not trusted code); the ranges that name
-        # another variable (bearing j: d_m > d_b) are checked after the values they name
+        # another variable are checked after the values they name
         for s in _CHECK_ORDER:
             v[s.name] = check_spec(s, v[s.name], v if s.rule.refs else None)
+        # a rule of a combination, checked once all values are known (not per value: an FMU host sets
+        # parameters one at a time, in any order)
+        for j in range(1, 5):
+            d_b, d_m = v[f"bearing{j}.d_b"], v[f"bearing{j}.d_m"]
+            if d_m <= d_b:
+                raise ParameterError(f"bearing{j}.d_m", d_m, f"greater than bearing{j}.d_b = {d_b:g} m",
+                                     reason="not larger than the ball diameter", unit="m")
         self._v = v
 
     def __getitem__(self, name: str):
