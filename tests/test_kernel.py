@@ -83,3 +83,43 @@ def test_dp5_tableau():
     np.testing.assert_allclose(DP5_A[-1], DP5_B, atol=0)   # FSAL: the last stage is f(t + h, y_new)
     np.testing.assert_allclose(DP5_E, DP5_B - DP5_BHAT)
     assert abs(DP5_E.sum()) < 1e-15
+
+
+def test_balls_of_the_driven_shaft_orbit_backwards():
+    """Eq. 12 with sigma: bearing 1's ball angle grows with the phase, bearing 3's falls (the driven shaft turns
+    clockwise in the x-y frame); the ball-pass rate |d phi / d Phi| is r/(R + r) (times the ratio) either way."""
+    from hgrbs.dofs import BEARING_ORBIT
+    from hgrbs.reference import ball_angles
+    p = Parameters()
+    assert BEARING_ORBIT == (1.0, 1.0, -1.0, -1.0)
+    y0 = np.zeros(N_STATE)
+    y1 = y0.copy()
+    y1[PHI] = 0.1
+    for j, sense, rate in ((1, 1, p.cage_ratio(1)), (2, 1, p.cage_ratio(2)),
+                           (3, -1, p.ratio * p.cage_ratio(3)), (4, -1, p.ratio * p.cage_ratio(4))):
+        d = ball_angles(p, j, y1) - ball_angles(p, j, y0)
+        np.testing.assert_allclose(d, sense * rate * 0.1, rtol=1e-12)
+
+
+@pytest.mark.parametrize("j", [1, 3])
+def test_kernel_ball_sense_matches_reference(ref_static, j):
+    """The kernel's bearing load at a nonzero phase equals the reference's with sigma, and differs from the
+    load with the balls orbiting the other way (so the comparison above could fail on sigma)."""
+    from hgrbs.dofs import BEARING_LOAD_NAMES, BEARING_X
+    from hgrbs.reference import bearing_load_ref, ball_angles
+    p = Parameters({"bearing1.N_b": 5, "bearing3.N_b": 5})   # few balls: the load ripples strongly with phi
+    m = GearStage(p)
+    u = m.inputs()
+    rng = np.random.default_rng(j)
+    for _ in range(5):
+        y = ref_static.y.copy()
+        y[PHI] = rng.uniform(0.3, 50.0)
+        out = m.outputs(0.0, y, u)
+        got = out[22 + 3 * (j - 1):22 + 3 * j]
+        xyz = y[BEARING_X[j - 1]:BEARING_X[j - 1] + 3]
+        phi = ball_angles(p, j, y)
+        np.testing.assert_allclose(got, bearing_load_ref(p, j, phi, xyz), rtol=1e-10, atol=1e-6)
+        nb = p[f"bearing{j}.N_b"]
+        flipped = 2 * (2 * np.pi * np.arange(nb) / nb) - phi        # the orbit angle with the other sign
+        other = bearing_load_ref(p, j, flipped, xyz)
+        assert np.max(np.abs(got - other)) > 1e-3 * np.max(np.abs(got))

@@ -12,8 +12,11 @@ import hashlib
 import os
 from pathlib import Path
 
-# the modules whose source the compiled functions are built from (code and compile-time constants)
-SOURCES = ("kernel.py", "integrators.py", "layout.py", "dofs.py", "params.py")
+# the modules whose source the compiled functions are built from (code and compile-time constants): every
+# module with an @njit function, and every module whose constants those read (tests/test_jitcache.py checks
+# that each module of the package that mentions njit is listed)
+SOURCES = ("kernel.py", "numerics.py", "mesh.py", "bearing.py", "gear.py", "integrators.py", "layout.py",
+           "dofs.py", "params.py", "drivetrain.py")
 STAMP = "hgrbs-jit-sources.sha256"
 
 

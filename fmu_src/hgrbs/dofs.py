@@ -42,9 +42,11 @@ TH_L = DOF["load.theta"]
 # Bearing j (0-based) -> index of its x DOF (y, z follow) and of the x DOF of the gear it carries.
 BEARING_X = (XB1, XB2, XB3, XB4)
 BEARING_GEAR_X = (X1, X1, X2, X2)
-GEAR_X = (X1, X2)
-GEAR_TH = (TH1, TH2)
-ANGLE_DOFS = (TH_D, TH1, TH2, TH_L)
+# Orbit sense sigma of each bearing's balls (Eq. 12, MODEL.md): phi_k = sigma * cage angle + 2 pi (k-1)/N_b.
+# The balls orbit in their own shaft's sense; the driven shaft turns clockwise in the x-y frame (its centroid
+# is y_g2 = y2 - rho2 sin phi2), so sigma = -1 for bearings 3-4.  layout.pack folds it into the cage ratio
+# slot; the numpy reference reads it from here too.
+BEARING_ORBIT = (1.0, 1.0, -1.0, -1.0)
 
 PHI = 2 * N_DOF          # index of the integrated input-shaft phase in the state
 N_STATE = 2 * N_DOF + 1
@@ -52,21 +54,31 @@ N_STATE = 2 * N_DOF + 1
 # Inputs that may change during a run, in the order of the input vector u.
 INPUT_NAMES: tuple[str, ...] = ("T_in", "n_in", "rho_1", "rho_2")
 U_T_IN, U_N_IN, U_RHO1, U_RHO2 = range(4)
-N_INPUT = len(INPUT_NAMES)
+assert len(INPUT_NAMES) == 4
 
-# Derived outputs, in the order of the output vector returned by the kernel's ``outputs``.
-BEARING_LOAD_NAMES: tuple[str, ...] = tuple(
-    f"bearing{j}.F_{c}" for j in range(1, 5) for c in ("x", "y", "z")
+# The outputs, in the order of the kernel's output vector: ONE table of (name, unit, description) rows.
+# Adding an output is one row here plus the line in kernel.outputs_into that computes it.
+OUTPUTS: tuple[tuple[str, str, str], ...] = (
+    *((n, "rad" if n.endswith("theta") else "m", f"Displacement {n} (Eq. 21 DOF, from the nominal motion)")
+      for n in DOF_NAMES),
+    *((f"bearing{j}.F_{c}", "N", f"Load bearing {j} carries to the housing (Eq. 20), {c} component")
+      for j in range(1, 5) for c in ("x", "y", "z")),
+    ("mesh.F", "N", "Dynamic mesh force along the line of action (Eq. 4)"),
+    ("mesh.delta", "m", "Relative displacement along the line of action (mesh deflection, Eq. 3)"),
+    ("T_out", "N.m", "Load torque on the output terminal, the kinematic T1/i of Eq. 8 (torque fluctuation "
+                     "included)"),
+    ("n_out", "rpm", "Speed of the output terminal (nominal driven speed plus torsional vibration)"),
 )
-OUTPUT_NAMES: tuple[str, ...] = DOF_NAMES + BEARING_LOAD_NAMES + ("mesh.F", "mesh.delta", "T_out", "n_out")
-N_OUTPUT = len(OUTPUT_NAMES)
-OUT_FB = N_DOF                      # first bearing load
-OUT_MESH_F = N_DOF + 12
-OUT_MESH_DELTA = OUT_MESH_F + 1
-OUT_T_OUT = OUT_MESH_F + 2
-OUT_N_OUT = OUT_MESH_F + 3
+OUTPUT_NAMES: tuple[str, ...] = tuple(r[0] for r in OUTPUTS)
+OUTPUT_UNITS: dict[str, str] = {r[0]: r[1] for r in OUTPUTS}
+OUTPUT_DESCRIPTIONS: dict[str, str] = {r[0]: r[2] for r in OUTPUTS}
+N_OUTPUT = len(OUTPUTS)
 OUTPUT = {name: i for i, name in enumerate(OUTPUT_NAMES)}
-
-OUTPUT_UNITS = {**{n: ("rad" if n.endswith("theta") else "m") for n in DOF_NAMES},
-                **{n: "N" for n in BEARING_LOAD_NAMES},
-                "mesh.F": "N", "mesh.delta": "m", "T_out": "N.m", "n_out": "rpm"}
+BEARING_LOAD_NAMES: tuple[str, ...] = tuple(n for n in OUTPUT_NAMES if n.startswith("bearing") and ".F_" in n)
+# index constants (module-level ints: compile-time constants for the kernel)
+OUT_FB = OUTPUT["bearing1.F_x"]     # first of the 12 bearing loads (bearing-major, x y z)
+OUT_MESH_F = OUTPUT["mesh.F"]
+OUT_MESH_DELTA = OUTPUT["mesh.delta"]
+OUT_T_OUT = OUTPUT["T_out"]
+OUT_N_OUT = OUTPUT["n_out"]
+assert OUTPUT_NAMES[:N_DOF] == DOF_NAMES and OUT_FB == N_DOF and len(BEARING_LOAD_NAMES) == 12

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from .dofs import BEARING_ORBIT
 from .params import NB_MAX, Parameters
 
 # ---- scalar slots -------------------------------------------------------------------------------
@@ -18,8 +19,9 @@ from .params import NB_MAX, Parameters
 P_B0 = 32   # first bearing block
 
 # ---- per-bearing block (bearing j starts at P_B0 + j * NBP) ------------------------------------------
+# B_CAGE: sigma_j r/(R + r), the ball orbit angle per radian of the shaft (sigma = dofs.BEARING_ORBIT)
 (B_M, B_C, B_KSX, B_KSY, B_KSZ, B_CSX, B_CSY, B_CSZ, B_KC, B_ASA, B_ACA, B_OFF, B_SENSE, B_CAGE,
- B_NB, B_IM) = range(16)
+ B_IM) = range(15)
 B_COS = 16                      # NB_MAX cosines of the ball offsets 2 pi k / N_b
 B_SIN = B_COS + NB_MAX          # NB_MAX sines
 B_MASK = B_SIN + NB_MAX         # NB_MAX: 1 for a real ball, 0 for padding
@@ -60,12 +62,32 @@ def pack(p: Parameters) -> np.ndarray:
             A, off = A0 + g0, A0 + g0
         P[o + B_ASA], P[o + B_ACA], P[o + B_OFF] = A * math.sin(a0), A * math.cos(a0), off
         P[o + B_SENSE] = p[b + "axial_sense"]
-        P[o + B_CAGE] = p.cage_ratio(j + 1)
+        P[o + B_CAGE] = BEARING_ORBIT[j] * p.cage_ratio(j + 1)
         nb = p[b + "N_b"]
-        P[o + B_NB] = nb
         k = np.arange(NB_MAX)
         ang = 2.0 * np.pi * k / nb
         P[o + B_COS:o + B_COS + NB_MAX] = np.where(k < nb, np.cos(ang), 1.0)
         P[o + B_SIN:o + B_SIN + NB_MAX] = np.where(k < nb, np.sin(ang), 0.0)
         P[o + B_MASK:o + B_MASK + NB_MAX] = (k < nb).astype(float)
     return P
+
+
+# ---- the drivetrain rotor (drivetrain.Rotor, compiled in rotor.py): its own packed vector -----------------
+(R_RADIUS, R_AR3, R_KSHAFT, R_CSHAFT, R_IJROT, R_IJHS, R_ETA, R_G, R_WRATED, R_KP, R_KI, R_PITCHMAX,
+ R_PITCHRATE, R_IPITCHTAU) = range(14)
+N_R = 14
+
+
+def pack_rotor(r: dict) -> np.ndarray:
+    """Packed parameters of the rotor model from its validated parameter dict (drivetrain.ROTOR_PARAMS names);
+    reciprocals of the inertias and the pitch time constant, so the compiled right-hand side multiplies."""
+    R = np.zeros(N_R)
+    R[R_RADIUS] = r["R"]
+    R[R_AR3] = 0.5 * r["rho_air"] * math.pi * r["R"] ** 3
+    R[R_KSHAFT], R[R_CSHAFT] = r["k_shaft"], r["c_shaft"]
+    R[R_IJROT], R[R_IJHS] = 1.0 / r["J_rotor"], 1.0 / r["J_hs"]
+    R[R_ETA], R[R_G] = r["eta_up"], r["ratio_up"] * r["ratio_gs"]
+    R[R_WRATED] = r["n_rated"] * math.pi / 30.0
+    R[R_KP], R[R_KI] = r["Kp"], r["Ki"]
+    R[R_PITCHMAX], R[R_PITCHRATE], R[R_IPITCHTAU] = r["pitch_max"], r["pitch_rate"], 1.0 / r["pitch_tau"]
+    return R

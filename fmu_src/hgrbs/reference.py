@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .dofs import (DOF, N_DOF, PHI, INPUT_NAMES)
+from .dofs import (BEARING_ORBIT, DOF, N_DOF, PHI, INPUT_NAMES)
 from .params import Parameters
 
 _SPANS = [  # (bearing, gear) pairs joined by a shaft span
@@ -24,14 +24,22 @@ def _geometry(p: Parameters):
     return p.base_radius(1), p.base_radius(2), math.cos(psi), math.sin(psi), tb
 
 
-def bearing_load_ref(p: Parameters, j: int, cage_phase: float, xyz) -> np.ndarray:
-    """Eq. 20 for bearing j (1..4), all balls at once."""
+def ball_angles(p: Parameters, j: int, y) -> np.ndarray:
+    """Eq. 12: angles phi_k of the balls of bearing j (1..4) at state y, sigma_j r/(R + r) times the angle of
+    the bearing's shaft plus the ball offsets; sigma_j = dofs.BEARING_ORBIT[j - 1] (the balls orbit in their
+    own shaft's sense: -1 on the driven shaft, which turns clockwise)."""
+    shaft_phase = y[PHI] if j <= 2 else y[PHI] * p.ratio
+    nb = p[f"bearing{j}.N_b"]
+    return BEARING_ORBIT[j - 1] * p.cage_ratio(j) * shaft_phase + 2.0 * np.pi * np.arange(nb) / nb
+
+
+def bearing_load_ref(p: Parameters, j: int, phi, xyz) -> np.ndarray:
+    """Eq. 20 for bearing j (1..4), all balls (at the angles phi, ball_angles) at once."""
     b = f"bearing{j}."
     nb, d_b, a0, g0 = p[b + "N_b"], p[b + "d_b"], p[b + "alpha_0"], p[b + "gamma_0"]
     A0 = p[b + "f_i"] * d_b + p[b + "f_o"] * d_b - d_b
     A = A0 if p["clearance_model"] == 0 else A0 + g0
     s = p[b + "axial_sense"]
-    phi = cage_phase + 2.0 * np.pi * np.arange(nb) / nb
     x, y, z = xyz
     u = A * math.sin(a0) + s * z
     v = A * math.cos(a0) + x * np.cos(phi) + y * np.sin(phi)
@@ -126,10 +134,9 @@ def forces_ref(p: Parameters, t: float, y, u):
         f[DOF[f"gear{gi}.y"]] += sgn * m * rho * W * W * math.sin(ph)
     Fb = np.zeros((4, 3))
     for j, gi in _SPANS:
-        shaft_phase = y[PHI] if gi == 1 else y[PHI] * p.ratio
         ib = [DOF[f"bearing{j}.{c}"] for c in "xyz"]
         ig = [DOF[f"gear{gi}.{c}"] for c in "xyz"]
-        Fb[j - 1] = bearing_load_ref(p, j, shaft_phase * p.cage_ratio(j), q[ib])
+        Fb[j - 1] = bearing_load_ref(p, j, ball_angles(p, j, y), q[ib])
         for n, c in enumerate("xyz"):
             s = (p[f"bearing{j}.k_s{c}"] * (q[ib[n]] - q[ig[n]])
                  + p[f"bearing{j}.c_s{c}"] * (v[ib[n]] - v[ig[n]]))
@@ -169,8 +176,7 @@ def energy_ref(p: Parameters, t: float, y, u) -> float:
         nb, d_b, a0, g0 = p[b + "N_b"], p[b + "d_b"], p[b + "alpha_0"], p[b + "gamma_0"]
         A0 = (p[b + "f_i"] + p[b + "f_o"] - 1.0) * d_b
         A = A0 if p["clearance_model"] == 0 else A0 + g0
-        shaft_phase = y[PHI] if gi == 1 else y[PHI] * p.ratio
-        phi = shaft_phase * p.cage_ratio(j) + 2 * np.pi * np.arange(nb) / nb
+        phi = ball_angles(p, j, y)
         x, yy, z = (q[DOF[f"bearing{j}.{c}"]] for c in "xyz")
         S = np.hypot(A * math.sin(a0) + p[b + "axial_sense"] * z, A * math.cos(a0) + x * np.cos(phi) + yy * np.sin(phi))
         d = np.maximum(S - A0 - g0, 0.0)
