@@ -4,8 +4,8 @@ import pytest
 
 from hgrbs import GearStage, SolverSettings, ParameterError
 from hgrbs.dofs import N_DOF
-from hgrbs.integrators import (DP5_A, DP5_B, DP5_C, RK4_A, RK4_B, RK4_C, dp5_advance, erk_fixed_advance,
-                               rk4_advance)
+from hgrbs.integrators import (DP5_A, DP5_B, DP5_C, GEAR_STAGE, RK4_A, RK4_B, RK4_C, dp5_advance,
+                               erk_fixed_advance, rk4_advance)
 
 T = 1e-2   # 10 ms from the static state: mesh, bearing and torsion modes all move
 
@@ -14,7 +14,7 @@ T = 1e-2   # 10 ms from the static state: mesh, bearing and torsion modes all mo
 def setup(ref_model, ref_static):
     u = ref_model.inputs()
     y0 = ref_static.y.copy()
-    ref, _, ok = erk_fixed_advance(y0, 0.0, T, 1e-6, DP5_A, DP5_B, DP5_C, ref_model.P, u)
+    ref, _, ok = erk_fixed_advance(GEAR_STAGE, y0, 0.0, T, 1e-6, DP5_A, DP5_B, DP5_C, ref_model.P, u)
     assert ok
     return ref_model.P, u, y0, ref
 
@@ -22,7 +22,7 @@ def setup(ref_model, ref_static):
 def _orders(P, u, y0, ref, tab, hs):
     errs = []
     for h in hs:
-        y, _, ok = erk_fixed_advance(y0, 0.0, T, h, *tab, P, u)
+        y, _, ok = erk_fixed_advance(GEAR_STAGE, y0, 0.0, T, h, *tab, P, u)
         assert ok
         errs.append(np.max(np.abs(y[:N_DOF] - ref[:N_DOF])))
     errs = np.array(errs)
@@ -36,21 +36,74 @@ def test_rk4_converges_with_order_4(setup):
 
 
 def test_dp5_converges_with_order_5(setup):
-    # two halvings above the round-off floor (~1e-12 m here: the 5th-order error falls below it by 1.5e-5)
-    for hs in ((6e-5, 3e-5), (4e-5, 2e-5)):
-        orders, errs = _orders(*setup, (DP5_A, DP5_B, DP5_C), hs)
-        print("DP5 errors", errs, "order", orders)
-        assert abs(orders[0] - 5.0) < 0.4
+    """Least-squares slope of log(RMS error) over four steps (a single halving of the max error is erratic
+    here: error components of different modes peak at different steps); the floor is ~1e-13 m."""
+    P, u, y0, ref = setup
+    hs = np.array([6e-5, 4e-5, 3e-5, 2e-5])
+    errs = []
+    for h in hs:
+        y, _, ok = erk_fixed_advance(GEAR_STAGE, y0, 0.0, T, h, DP5_A, DP5_B, DP5_C, P, u)
+        assert ok
+        errs.append(np.sqrt(np.mean((y[:N_DOF] - ref[:N_DOF]) ** 2)))
+    slope = np.polyfit(np.log(hs), np.log(errs), 1)[0]
+    print("DP5 RMS errors", errs, "fitted order", slope)
+    assert abs(slope - 5.0) < 0.4
 
 
 def test_rk4_advance_is_the_fixed_step_rk4(setup):
+    """rk4_advance is the tableau-driven fixed-step RK with the RK4 tableau: bit for bit, not a second copy."""
     P, u, y0, _ = setup
-    a, n, ok = rk4_advance(y0, 0.0, 1e-3, 2e-5, P, u)
-    b, _, _ = erk_fixed_advance(y0, 0.0, 1e-3, 2e-5, RK4_A, RK4_B, RK4_C, P, u)
+    a, n, ok = rk4_advance(GEAR_STAGE, y0, 0.0, 1e-3, 2e-5, P, u)
+    b, _, _ = erk_fixed_advance(GEAR_STAGE, y0, 0.0, 1e-3, 2e-5, RK4_A, RK4_B, RK4_C, P, u)
     assert ok and n == 50
-    # the fused stage sums round differently from the general loop, nothing more
-    for part in (slice(0, N_DOF), slice(N_DOF, 2 * N_DOF), slice(2 * N_DOF, None)):
-        assert np.max(np.abs(a[part] - b[part])) <= 1e-12 * np.max(np.abs(b[part]))
+    np.testing.assert_array_equal(a, b)
+
+
+def test_rotor_runs_through_the_same_rk4():
+    """The drivetrain rotor (model ROTOR) steps with the package's RK4: one step of it equals the classic RK4
+    formula applied to the rotor's right-hand side by hand (in numpy), pitch end stops included."""
+    from hgrbs import drivetrain as dt
+    from hgrbs.integrators import ROTOR
+    r = dt.Rotor()
+    x0 = r.initialize(12.0).copy()
+    U = np.array([12.0, 8000.0])
+    h = 1e-3
+
+    def f(x):
+        return r.rhs(x, *U)
+
+    k1 = f(x0)
+    k2 = f(x0 + 0.5 * h * k1)
+    k3 = f(x0 + 0.5 * h * k2)
+    k4 = f(x0 + h * k3)
+    want = x0 + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    want[3] = min(max(want[3], 0.0), r.p["pitch_max"])
+    got, n, ok = rk4_advance(ROTOR, x0, 0.0, h, h, r.P, U)
+    assert ok and n == 1
+    np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-15)
+    x1 = r.advance(0.0, 2.5e-3, *U)          # Rotor.advance: equal sub-steps no longer than h
+    assert np.all(np.isfinite(x1)) and x1[0] != x0[0]
+
+
+def test_steps_never_pass_the_output_point_for_any_model():
+    """The rotor's RK4 also lands exactly on t_end (its theta integrates omega_r - omega_h exactly when they
+    are held: a pure check of where the integrator stopped)."""
+    from hgrbs import drivetrain as dt
+    from hgrbs.integrators import ROTOR
+    r = dt.Rotor()
+    x0 = np.array([2.0, 1.5, 0.0, 0.0, 0.0])
+    P = r.P.copy()
+    from hgrbs.layout import R_AR3, R_KSHAFT, R_CSHAFT, R_KP, R_KI
+    P[[R_AR3, R_KSHAFT, R_CSHAFT, R_KP, R_KI]] = 0.0          # nothing accelerates: omega held
+    y, n, ok = rk4_advance(ROTOR, x0, 0.0, 1.234567e-3, 5e-4, P, np.array([0.0, 0.0]))
+    assert ok and n == 3
+    assert y[2] == pytest.approx(0.5 * 1.234567e-3, rel=1e-13)
+
+
+def test_unknown_model_id_is_refused(setup):
+    P, u, y0, _ = setup
+    with pytest.raises(ValueError, match="model"):
+        rk4_advance(7, y0, 0.0, 1e-4, 2e-5, P, u)
 
 
 def test_dp5_meets_its_tolerance(setup):
@@ -59,7 +112,7 @@ def test_dp5_meets_its_tolerance(setup):
     atol = 1e-12
     errs = []
     for rtol in (1e-5, 1e-7):
-        y, h, nacc, nrej, ok = dp5_advance(y0, 0.0, T, 1e-5, rtol, atol, 1e-3, P, u)
+        y, h, nacc, nrej, ok = dp5_advance(GEAR_STAGE, y0, 0.0, T, 1e-5, rtol, atol, 1e-3, P, u)
         assert ok and nacc > 10
         scaled = np.abs(y - ref)[:N_DOF] / (atol + rtol * np.abs(ref[:N_DOF]))
         print(f"rtol={rtol}: steps {nacc} (+{nrej} rejected), max scaled global error {scaled.max():.3g}")
@@ -72,7 +125,7 @@ def test_steps_never_pass_the_output_point(ref_model, ref_static):
     """A span that is not a multiple of h ends exactly at t_end; DP5 likewise."""
     u = ref_model.inputs()
     y1 = ref_model.advance(ref_static.y, 0.0, 1.234567e-4, u)
-    y2, n, _ = rk4_advance(ref_static.y, 0.0, 1.234567e-4, ref_model.solver.h, ref_model.P, u)
+    y2, n, _ = rk4_advance(GEAR_STAGE, ref_static.y, 0.0, 1.234567e-4, ref_model.solver.h, ref_model.P, u)
     assert n == 7 and np.array_equal(y1, y2)
     # the phase integrates omega_1 exactly (constant input): it tells where the integrator stopped
     assert y1[-1] == pytest.approx(500 * np.pi / 30 * 1.234567e-4, rel=1e-13)

@@ -36,73 +36,22 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
-from numba import njit
 
+from .integrators import ROTOR, rk4_advance
+from .layout import pack_rotor
 from .params import ParameterError, Rule
+from .rotor import CP_C, _cp, rotor_rhs_into  # noqa: F401  (CP_C: public here as before)
 
 RPM = math.pi / 30.0   # rad/s per rpm
-
-# Heier's Cp(lambda, beta) coefficients (beta in degrees in the published formula)
-CP_C = (0.5176, 116.0, 0.4, 5.0, 21.0, 0.0068)
-
-
-@njit(cache=True)
-def _cp(tsr, pitch):
-    c1, c2, c3, c4, c5, c6 = CP_C       # a global tuple: a compile-time constant for numba
-    b = pitch * (180.0 / math.pi)
-    lam = max(tsr, 1e-3)
-    inv = 1.0 / (lam + 0.08 * b) - 0.035 / (b * b * b + 1.0)
-    if inv <= 0.0:
-        return 0.0
-    return max(0.0, c1 * (c2 * inv - c3 * b - c4) * math.exp(-c5 * inv) + c6 * lam)
-
 
 def cp(tsr: float, pitch: float) -> float:
     """Power coefficient at tip-speed ratio ``tsr`` and pitch angle ``pitch`` [rad] (>= 0)."""
     return float(_cp(float(tsr), float(pitch)))
 
 
-# Rotor dynamics compiled with numba: a 5-state system stepped once per 1 ms communication step, where
+# Rotor dynamics compiled with numba (rotor.py: right-hand side on named slots, layout.pack_rotor), stepped
+# by the package's one RK4 (integrators.rk4_advance, model id ROTOR) once per 1 ms communication step, where
 # Python's per-operation overhead (not arithmetic) would otherwise dominate the drivetrain's speed.
-# P = [R, 0.5 rho pi R^3, k_shaft, c_shaft, J_rotor, J_hs, eta_up, G, omega_rated, Kp, Ki, pitch_max,
-#      pitch_rate, pitch_tau]
-@njit(cache=True)
-def _rotor_rhs(x, v, T_gen, P, dx):
-    wr, wh, th, beta, integ = x[0], x[1], x[2], x[3], x[4]
-    T_a = 0.0
-    if v > 0.0:
-        lam = wr * P[0] / v
-        T_a = P[1] * v * v * _cp(lam, beta) / max(lam, 1e-3)
-    T_s = P[2] * th + P[3] * (wr - wh)
-    e = wh - P[8]
-    raw = P[9] * e + P[10] * integ
-    sat = (raw <= 0.0 and e < 0.0) or (raw >= P[11] and e > 0.0)
-    cmd = min(max(raw, 0.0), P[11])
-    dx[0] = (T_a - T_s) / P[4]
-    dx[1] = (P[6] * T_s - P[7] * T_gen) / P[5]
-    dx[2] = wr - wh
-    dx[3] = min(max((cmd - beta) / P[13], -P[12]), P[12])
-    dx[4] = 0.0 if sat else e          # conditional integration (anti-windup)
-
-
-@njit(cache=True)
-def _rotor_advance(x, v, T_gen, dt, hmax, P):
-    n = max(1, int(math.ceil(dt / hmax - 1e-9)))
-    h = dt / n
-    k1, k2, k3, k4 = np.empty(5), np.empty(5), np.empty(5), np.empty(5)
-    y = x.copy()
-    for _ in range(n):
-        _rotor_rhs(y, v, T_gen, P, k1)
-        _rotor_rhs(y + 0.5 * h * k1, v, T_gen, P, k2)
-        _rotor_rhs(y + 0.5 * h * k2, v, T_gen, P, k3)
-        _rotor_rhs(y + h * k3, v, T_gen, P, k4)
-        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        y[3] = min(max(y[3], 0.0), P[11])
-    ok = True
-    for i in range(5):
-        if not math.isfinite(y[i]):
-            ok = False
-    return y, ok
 
 
 def optimal_tsr() -> tuple[float, float]:
@@ -265,9 +214,7 @@ class Rotor:
         self.G = p["ratio_up"] * p["ratio_gs"]
         self.w_rated = p["n_rated"] * RPM
         self.area_r3 = 0.5 * p["rho_air"] * math.pi * p["R"] ** 3
-        self.P = np.array([p["R"], self.area_r3, p["k_shaft"], p["c_shaft"], p["J_rotor"], p["J_hs"],
-                           p["eta_up"], self.G, self.w_rated, p["Kp"], p["Ki"], p["pitch_max"],
-                           p["pitch_rate"], p["pitch_tau"]])
+        self.P = pack_rotor(p)
         self.x = np.zeros(5)
 
     def aero_torque(self, omega_r: float, v: float, pitch: float) -> tuple[float, float, float]:
@@ -291,12 +238,14 @@ class Rotor:
     def rhs(self, x, v: float, T_gen: float) -> np.ndarray:
         """Time derivative of the state ``x`` at wind ``v`` and generator torque ``T_gen``."""
         dx = np.empty(5)
-        _rotor_rhs(np.asarray(x, dtype=float), float(v), float(T_gen), self.P, dx)
+        rotor_rhs_into(0.0, np.asarray(x, dtype=float), self.P, np.array([float(v), float(T_gen)]), dx)
         return dx
 
     def advance(self, t: float, dt: float, v: float, T_gen: float) -> np.ndarray:
         """RK4 over [t, t + dt] in equal sub-steps no longer than ``h``; inputs held."""
-        x, ok = _rotor_advance(self.x, float(v), float(T_gen), float(dt), self.p["h"], self.P)
+        n = max(1, int(math.ceil(dt / self.p["h"] - 1e-9)))       # equal sub-steps, none longer than h
+        x, _, ok = rk4_advance(ROTOR, self.x, 0.0, float(dt), float(dt) / n, self.P,
+                               np.array([float(v), float(T_gen)]))
         if not ok:
             raise FloatingPointError(f"rotor state stopped being finite at t = {t + dt:.6g} s")
         self.x = x

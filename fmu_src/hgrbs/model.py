@@ -16,7 +16,7 @@ import scipy.optimize
 
 from . import kernel
 from .dofs import (DOF_NAMES, INPUT_NAMES, N_DOF, N_STATE, OUTPUT_NAMES, PHI, TH_D, U_RHO1, U_RHO2)
-from .integrators import dp5_advance, rk4_advance, rk4_record
+from .integrators import GEAR_STAGE, dp5_advance, rk4_advance, rk4_record
 from .layout import pack
 from .params import RHO, ParameterError, Parameters, Rule
 
@@ -221,9 +221,9 @@ class GearStage:
         u = self.inputs() if u is None else u
         s = self.solver
         if s.method == "RK4":
-            ynew, n, ok = rk4_advance(y, float(t), float(t_end), s.h, self.P, u)
+            ynew, n, ok = rk4_advance(GEAR_STAGE, y, float(t), float(t_end), s.h, self.P, u)
         else:
-            ynew, h, n, nrej, ok = dp5_advance(y, float(t), float(t_end), self.h_next, s.rtol, s.atol,
+            ynew, h, n, nrej, ok = dp5_advance(GEAR_STAGE, y, float(t), float(t_end), self.h_next, s.rtol, s.atol,
                                                s.hmax, self.P, u)
             if ok:
                 self.h_next = h
@@ -247,7 +247,7 @@ class GearStage:
             chunk = max(1, n // 50) if progress is not None else n
             for k0 in range(0, n, chunk):
                 k1 = min(n, k0 + chunk)
-                y, done, ok = rk4_record(y, times[k0:k1 + 1], self.solver.h, self.P, u, out[k0:k1 + 1])
+                y, done, ok = rk4_record(GEAR_STAGE, y, times[k0:k1 + 1], self.solver.h, self.P, u, out[k0:k1 + 1])
                 if not ok:
                     raise IntegrationError(f"state stopped being finite near t = {times[k0 + done]:.9g} s")
                 if progress is not None:
