@@ -93,14 +93,14 @@ def bench_convergence(T):
 
 
 def bench_realtime():
-    from hgrbs.integrators import rk4_advance
+    from hgrbs.integrators import GEAR_STAGE, rk4_advance
     print("\n== real-time factor, 2 s of the reference case ==")
     for h in (DEFAULT_H, 5e-5):
         m = GearStage(solver=SolverSettings(h=h))
         st = m.static_equilibrium()
         u = m.inputs()
-        rk4_advance(st.y, 0.0, 1e-3, h, m.P, u)
-        t1 = best(lambda: rk4_advance(st.y, 0.0, 2.0, h, m.P, u), 3)
+        rk4_advance(GEAR_STAGE, st.y, 0.0, 1e-3, h, m.P, u)
+        t1 = best(lambda: rk4_advance(GEAR_STAGE, st.y, 0.0, 2.0, h, m.P, u), 3)
         t2 = best(lambda: m.simulate(2.0, 1e-4), 2)
         print(f"RK4 h = {h:g} s: one advance call {2.0 / t1:6.1f} x real time; "
               f"simulate() recording every output each 1e-4 s {2.0 / t2:6.1f} x real time")
