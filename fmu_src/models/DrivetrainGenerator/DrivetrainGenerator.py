@@ -11,19 +11,20 @@ load_hgrbs(Path(__file__).resolve().parent)
 
 from hgrbs.drivetrain import GENERATOR_PARAMS, Generator  # noqa: E402
 
-from hgrbs_fmi.drivetrain_slave import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.slave import DrivetrainSlave, committed_order, variables  # noqa: E402
 
-VARIABLES = variables(
+VARIABLES = committed_order("DrivetrainGenerator", variables(
     inputs=[("n_gen", "rpm", 1600.0, "Generator shaft speed (the gear stage's output speed n_out)")],
     outputs=[("T_gen", "N.m", "Generator torque (air-gap torque set by the controller)"),
              ("P_gen", "W", "Generator power T_gen * omega_gen"),
              ("n_filt", "rpm", "Low-pass filtered generator speed the controller uses")],
-    params=GENERATOR_PARAMS)
+    params=GENERATOR_PARAMS))
 
 
 class DrivetrainGenerator(DrivetrainSlave):
     description = "Generator torque controller: k*omega^2 below rated speed, constant power P_rated above"
     VARIABLES = VARIABLES
+    PARAMS = GENERATOR_PARAMS
     COMPONENT = "Generator"
 
     def make(self, params):
@@ -34,3 +35,10 @@ class DrivetrainGenerator(DrivetrainSlave):
 
     def outputs(self, obj, inputs):
         return obj.outputs(inputs["n_gen"])
+
+    # the FMU state as JSON-able data: the filter state; the rest follows from the parameters
+    def physics_state(self, obj):
+        return {"w_f": float(obj.w_f)}
+
+    def restore_physics(self, obj, data):
+        obj.w_f = float(data["w_f"])

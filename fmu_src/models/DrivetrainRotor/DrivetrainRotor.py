@@ -3,6 +3,8 @@ Inputs wind speed ``v`` and generator torque ``T_gen``; outputs the gear stage's
 ``T_in`` and the rotor's own signals (speed, aerodynamic torque and power, tip-speed ratio, Cp, pitch)."""
 from pathlib import Path
 
+import numpy as np
+
 from hgrbs_fmi.physics import load_hgrbs
 
 # before anything imports hgrbs: this module is the first load of an FMU's script, from its resources
@@ -11,7 +13,7 @@ load_hgrbs(Path(__file__).resolve().parent)
 
 from hgrbs.drivetrain import ROTOR_PARAMS, Rotor  # noqa: E402
 
-from hgrbs_fmi.drivetrain_slave import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.slave import DrivetrainSlave, committed_order, variables  # noqa: E402
 
 _DESC = {
     "n_in": "Gear stage input speed: gearbox-side low-speed shaft speed times ratio_up",
@@ -26,17 +28,18 @@ _DESC = {
     "pitch": "Blade pitch angle",
 }
 
-VARIABLES = variables(
+VARIABLES = committed_order("DrivetrainRotor", variables(
     inputs=[("v", "m/s", 11.0, "Hub-height wind speed"),
             ("T_gen", "N.m", 0.0, "Generator torque (on the generator shaft)")],
     outputs=[(n, Rotor.OUTPUT_UNITS[n], _DESC[n]) for n in Rotor.OUTPUTS],
-    params=ROTOR_PARAMS)
+    params=ROTOR_PARAMS))
 
 
 class DrivetrainRotor(DrivetrainSlave):
     description = ("Rotor (Cp(lambda, pitch) aerodynamics, PI pitch control) with the low-speed shaft and the "
                    "upstream stages: two-mass rigid-body dynamics of the drivetrain")
     VARIABLES = VARIABLES
+    PARAMS = ROTOR_PARAMS
     COMPONENT = "Rotor"
 
     def make(self, params):
@@ -50,3 +53,10 @@ class DrivetrainRotor(DrivetrainSlave):
 
     def outputs(self, obj, inputs):
         return obj.outputs(inputs["v"])
+
+    # the FMU state as JSON-able data: the 5 states; the rest of the object follows from the parameters
+    def physics_state(self, obj):
+        return {"x": obj.x.tolist()}
+
+    def restore_physics(self, obj, data):
+        obj.x = np.array(data["x"], dtype=float)

@@ -10,17 +10,18 @@ load_hgrbs(Path(__file__).resolve().parent)
 
 from hgrbs.drivetrain import WIND_PARAMS, Wind  # noqa: E402
 
-from hgrbs_fmi.drivetrain_slave import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.slave import DrivetrainSlave, committed_order, variables  # noqa: E402
 
-VARIABLES = variables(
+VARIABLES = committed_order("DrivetrainWind", variables(
     inputs=[],
     outputs=[("v", "m/s", "Hub-height wind speed")],
-    params=WIND_PARAMS)
+    params=WIND_PARAMS))
 
 
 class DrivetrainWind(DrivetrainSlave):
     description = "Wind source: mean speed + seeded Ornstein-Uhlenbeck turbulence + IEC extreme operating gust"
     VARIABLES = VARIABLES
+    PARAMS = WIND_PARAMS
     COMPONENT = "Wind"
 
     def make(self, params):
@@ -34,3 +35,13 @@ class DrivetrainWind(DrivetrainSlave):
 
     def outputs(self, obj, inputs):
         return {"v": obj.speed(obj.t)}
+
+    # the FMU state as JSON-able data: the time, the turbulence samples drawn so far and the generator's
+    # PCG64 state (a dict of ints); the rest of the object follows from the parameters
+    def physics_state(self, obj):
+        return {"t": float(obj.t), "samples": list(obj._samples), "rng": obj._rng.bit_generator.state}
+
+    def restore_physics(self, obj, data):
+        obj.t = float(data["t"])
+        obj._samples = [float(x) for x in data["samples"]]
+        obj._rng.bit_generator.state = data["rng"]
