@@ -40,11 +40,15 @@ def build(tmp: Path) -> tuple[Path, Path]:
     """The FMU as build_fmu.py makes it, and the default-getter variant for comparison."""
     from hgrbs_tools.build import MODELS, REQUIREMENTS, SHIPPED, build_fmu, build_model, model_script
     fmu = build_model("HelicalGearStage", tmp / "fast")
-    # the variant: same slave, class and module renamed (unique module name), get_real override removed
+    # the variant: same slave, class and module renamed (unique module name), the base's vectorised get_real
+    # replaced by pythonfmu's default (one getter call per variable); the committed value references are
+    # the gear stage's (MODEL_ID in the script), so the variant's are the same
     text = model_script("HelicalGearStage").read_text()
-    text = text.replace("class HelicalGearStage(Fmi2Slave):", "class HelicalGearStageDefaultGetter(Fmi2Slave):")
-    text, n = re.subn(r"\n    def get_real\(self, vrs\):", "\n    def _vector_get_real(self, vrs):", text)
-    assert n == 1
+    text, n = re.subn(r"\nclass HelicalGearStage\(Slave\):\n",
+                      "\nfrom pythonfmu import Fmi2Slave as _PythonfmuSlave  # noqa: E402\n\n\n"
+                      "class HelicalGearStageDefaultGetter(Slave):\n"
+                      "    get_real = _PythonfmuSlave.get_real\n", text)
+    assert n == 1, "the gear stage's class line changed: update the variant's edit"
     script = tmp / "variant" / "HelicalGearStageDefaultGetter.py"
     script.parent.mkdir(parents=True)
     script.write_text(text)
@@ -162,6 +166,9 @@ def bench_host_overhead(fmu: Path, n: int) -> dict:
 def bench_python_getters(n: int) -> dict:
     """The Python side of getReal in-process (what the C wrapper calls), both getters."""
     from pythonfmu.fmi2slave import Fmi2Slave
+    from hgrbs_tools.build import model_dir
+    if str(model_dir("HelicalGearStage")) not in sys.path:
+        sys.path.insert(0, str(model_dir("HelicalGearStage")))    # the script lives in its model folder
     import HelicalGearStage as hs
     from hgrbs import OUTPUT_NAMES
     s = hs.HelicalGearStage(instance_name="bench", resources=str(SRC))
