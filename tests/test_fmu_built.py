@@ -2,6 +2,10 @@
 (libcosimpy, a C++ co-simulation engine).
 
 The FMU is built once per module into a temporary folder (about a second: pythonfmu zips sources).
+
+These tests compare the FMU with a library run in the same process: they check the FMI layer (hosts,
+state, errors), not the physics, since a kernel regression changes both sides alike.  The gate for the
+response is tests/test_models.py (every built FMU against its committed fmu_src/models/<Id>/reference.csv).
 """
 from __future__ import annotations
 

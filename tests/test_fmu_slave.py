@@ -425,3 +425,64 @@ def test_setting_the_same_values_again_in_initialization_mode_solves_nothing_new
     assert len(count_static) == 1
     s.set_real([n_vr], [641.0])
     assert s.get_real(vrs) != got and len(count_static) == 2
+
+
+# ---- the base (hgrbs_fmi.slave), through the drivetrain slaves -------------------------------------------
+def _drivetrain(model):
+    d = FMU_SRC / "models" / model
+    if str(d) not in sys.path:
+        sys.path.insert(0, str(d))
+    import importlib
+    return getattr(importlib.import_module(model), model)
+
+
+@pytest.mark.parametrize("model,inputs", [("DrivetrainWind", {}), ("DrivetrainRotor", {"v": 13.0, "T_gen": 6e3}),
+                                          ("DrivetrainGenerator", {"n_gen": 2100.0})])
+def test_drivetrain_state_is_tagged_json_and_continues_bit_for_bit(model, inputs):
+    import json
+    from hgrbs_fmi.slave import STATE_FORMAT
+    cls = _drivetrain(model)
+    s = cls(instance_name="d", resources=str(FMU_SRC))
+    s.setup_experiment(0.0)
+    s.enter_initialization_mode()
+    s.exit_initialization_mode()
+    for n, x in inputs.items():
+        s.set_real([s.vr(n)], [x])
+    outs = [i for i, v in enumerate(s._table) if v.causality == "output"]
+
+    def go(k0):
+        r = []
+        for k in range(k0, k0 + 10):
+            assert s.do_step(k * 0.05, 0.05)
+            r.append(s.get_real(outs))
+        return r
+    go(0)
+    state = s._get_fmu_state()
+    blob = cls._fmu_state_to_bytes(state)
+    assert json.loads(blob)["format"] == STATE_FORMAT          # JSON, not pickle
+    a = go(10)
+    s._set_fmu_state(cls._fmu_state_from_bytes(blob))
+    assert go(10) == a
+    assert errors(s) == []
+
+
+def test_drivetrain_parameter_rule_is_the_components_and_value_is_not_taken():
+    cls = _drivetrain("DrivetrainRotor")
+    s = cls(instance_name="r", resources=str(FMU_SRC))
+    vr = s.vr("R")
+    s.set_real([vr], [0.0])                                     # R > 0: the open bound of its DTParam rule
+    assert s.get_real([vr]) == [35.0]
+    assert "'R' = 0.0 m" in errors(s)[0] and "(0, inf)" in errors(s)[0]
+    s.exit_initialization_mode()                                # sticky: refused
+    assert s.do_step(0.0, 1e-3) is False
+
+
+def test_sticky_error_is_cleared_by_restoring_a_state():
+    s = new_slave()
+    good = s._get_fmu_state()
+    s.set_real([vr_of(s, "T_in")], [math.nan])
+    assert s.do_step(0.0, H_COMM) is False and s.do_step(0.0, H_COMM) is False
+    s._set_fmu_state(good)
+    assert s.do_step(0.0, H_COMM) is True
+    s._set_fmu_state({"format": "something else"})             # not raised, logged
+    assert "not a state of this FMU" in errors(s)[-1]
