@@ -1,14 +1,15 @@
 """hgrbs_fmi: the FMI layer shared by this project's pythonfmu slaves.
 
 - ``Var`` (variables.py): the module-level metadata table every slave script declares as ``VARIABLES``;
-- ``register_all(slave, VARIABLES, getter, setter)``: the one registration loop a slave's ``__init__`` runs;
-- ``build.build_fmu(script, dest, project_files, requirements, experiment)``: pythonfmu's builder plus the
-  modelDescription.xml post-processing pythonfmu 0.7 lacks (units, ranges, descriptions, InitialUnknowns).
+- ``slave.Slave``: the one slave base every FMU's script subclasses (``slave.DrivetrainSlave`` for the
+  drivetrain components); ``slave.committed_order``: a table in its committed value-reference order
+  (``value_references/<Id>.csv``, append-only);
+- ``register_all(slave, VARIABLES, getter, setter)``: the one registration loop (the base runs it);
 - ``physics.load_hgrbs(resources_dir)``: where every slave's physics package comes from (a stable per-user
   copy of the packaged ``hgrbs``, so numba's cache survives extraction folders; one ``hgrbs`` per process);
   ``physics.mismatch(hgrbs, resources_dir)``: how an ``hgrbs`` the host imported before differs from it.
 
-Only ``register_all`` needs pythonfmu, and imports it when called.
+``register_all`` imports pythonfmu when called; ``slave`` imports it at import (it ships in the FMU).
 """
 from __future__ import annotations
 
