@@ -81,13 +81,14 @@ def test_drivetrain_numbers_are_a_consistent_1_5_MW_turbine():
                                              {p.name: p.unit for p in dt.ROTOR_PARAMS}).items()}
     gen = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "generator.ssv",
                                            {p.name: p.unit for p in dt.GENERATOR_PARAMS}).items()}
-    assert rotor["ratio_gs"] == pytest.approx(Parameters().ratio)       # matches the gear stage's z1/z2
+    assert "ratio_gs" not in rotor                  # the gear stage's parameters own z1/z2 (one place)
+    i_gs = Parameters().ratio
     assert gen["k_opt"] == pytest.approx(dt.k_optimal(rotor), rel=1e-5)
     g = dt.Generator(gen)
-    n_in_rated = g.w_rated / (rotor["ratio_gs"] * dt.RPM)
+    n_in_rated = g.w_rated / (i_gs * dt.RPM)
     assert n_in_rated == pytest.approx(500.0, rel=0.03)                 # the paper's speed at rated
     lam, cpm = dt.optimal_tsr()
-    v_rated = g.w_rated / rotor["ratio_up"] / rotor["ratio_gs"] * rotor["R"] / lam
+    v_rated = g.w_rated / rotor["ratio_up"] / i_gs * rotor["R"] / lam
     assert 10.5 < v_rated < 12.5
     assert 19.0 < n_in_rated / rotor["ratio_up"] < 26.0                 # rotor rpm
 

@@ -13,6 +13,8 @@ changes, and exactly commensurate, which separately integrated phases would only
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 # Eq. 21, in order.  Names are the FMU output variable names.
 DOF_NAMES: tuple[str, ...] = (
     "input.theta",
@@ -58,16 +60,22 @@ assert len(INPUT_NAMES) == 4
 
 # The outputs, in the order of the kernel's output vector: ONE table of (name, unit, description) rows.
 # Adding an output is one row here plus the line in kernel.outputs_into that computes it.
-OUTPUTS: tuple[tuple[str, str, str], ...] = (
-    *((n, "rad" if n.endswith("theta") else "m", f"Displacement {n} (Eq. 21 DOF, from the nominal motion)")
+class Output(NamedTuple):
+    name: str
+    unit: str
+    description: str
+
+
+OUTPUTS: tuple[Output, ...] = (
+    *(Output(n, "rad" if n.endswith("theta") else "m", f"Displacement {n} (Eq. 21 DOF, from the nominal motion)")
       for n in DOF_NAMES),
-    *((f"bearing{j}.F_{c}", "N", f"Load bearing {j} carries to the housing (Eq. 20), {c} component")
+    *(Output(f"bearing{j}.F_{c}", "N", f"Load bearing {j} carries to the housing (Eq. 20), {c} component")
       for j in range(1, 5) for c in ("x", "y", "z")),
-    ("mesh.F", "N", "Dynamic mesh force along the line of action (Eq. 4)"),
-    ("mesh.delta", "m", "Relative displacement along the line of action (mesh deflection, Eq. 3)"),
-    ("T_out", "N.m", "Load torque on the output terminal, the kinematic T1/i of Eq. 8 (torque fluctuation "
-                     "included)"),
-    ("n_out", "rpm", "Speed of the output terminal (nominal driven speed plus torsional vibration)"),
+    Output("mesh.F", "N", "Dynamic mesh force along the line of action (Eq. 4)"),
+    Output("mesh.delta", "m", "Relative displacement along the line of action (mesh deflection, Eq. 3)"),
+    Output("T_out", "N.m", "Load torque on the output terminal, the kinematic T1/i of Eq. 8 (torque fluctuation "
+                           "included)"),
+    Output("n_out", "rpm", "Speed of the output terminal (nominal driven speed plus torsional vibration)"),
 )
 OUTPUT_NAMES: tuple[str, ...] = tuple(r[0] for r in OUTPUTS)
 OUTPUT_UNITS: dict[str, str] = {r[0]: r[1] for r in OUTPUTS}

@@ -51,10 +51,6 @@ STATE_FORMAT = "hgrbs_fmi.state/1"
 VR_DIR = Path(__file__).resolve().parent / "value_references"
 SETTABLE = ("parameter", "input")
 
-# TEMPORARY: the rules of the gear stage's inputs and solver settings, until hgrbs.params.check_value(name,
-# value, context) covers them (another engineer is moving them into hgrbs.params' table).  Used only by
-# Slave.check_value; the lead points that one place at the new API.
-SOLVER_METHODS = ("RK4", "DP5")
 
 
 class SlaveError(Exception):
@@ -66,17 +62,27 @@ def committed_path(model_id: str) -> Path:
     return VR_DIR / f"{model_id}.csv"
 
 
-def read_committed(model_id: str) -> list[dict]:
-    """Rows (name, valueReference, causality) of the committed list; [] when there is none yet."""
-    p = committed_path(model_id)
-    if not p.is_file():
-        return []
+def _read_committed_file(p: Path) -> list[dict]:
     with p.open(newline="", encoding="utf-8") as f:
         rows = [{"name": r["name"], "valueReference": int(r["valueReference"]), "causality": r["causality"]}
                 for r in csv.DictReader(f)]
     if [r["valueReference"] for r in rows] != list(range(len(rows))):
         raise ValueError(f"{p.name}: value references must be 0, 1, 2, ... in file order")
     return rows
+
+
+# Every list is read once, when this module is imported: Python keeps one hgrbs_fmi per process, imported
+# from the first FMU's resources, and hosts delete an FMU's extraction folder when they are done with it,
+# so a later FMU of the same process must not need a file of the first one's folder.
+_COMMITTED = {p.stem: _read_committed_file(p) for p in sorted(VR_DIR.glob("*.csv"))} if VR_DIR.is_dir() else {}
+
+
+def read_committed(model_id: str) -> list[dict]:
+    """Rows (name, valueReference, causality) of the committed list; [] when there is none yet."""
+    p = committed_path(model_id)
+    if p.is_file():          # the file, when present: a regeneration in this process sees its own edits
+        return _read_committed_file(p)
+    return list(_COMMITTED.get(model_id, []))
 
 
 def committed_order(model_id: str, rows) -> list[Var]:
@@ -94,9 +100,11 @@ def committed_order(model_id: str, rows) -> list[Var]:
     return [by_name[r["name"]] for r in committed] + [v for v in rows if v.name not in names]
 
 
-def write_committed(model_id: str, table, path: Path | None = None) -> Path:
-    """Append the rows of ``table`` not yet committed (the committed ones must lead the table, unchanged)."""
-    committed = read_committed(model_id)
+def write_committed(model_id: str, table, path: Path | None = None, renumber: bool = False) -> Path:
+    """Append the rows of ``table`` not yet committed (the committed ones must lead the table, unchanged).
+    ``renumber``: write the table's order as it is, for a deliberate interface change of a component (its
+    own reviewed commit); never for the gear stage FMUs, whose references hosts and SSP files hold."""
+    committed = [] if renumber else read_committed(model_id)
     for r, v in zip(committed, table):
         if r["name"] != v.name:
             raise ValueError(f"{model_id}: {v.name!r} sits at committed value reference {r['valueReference']} "
@@ -213,80 +221,41 @@ class Slave(Fmi2Slave):
     # ---- THE value check ---------------------------------------------------------------------------------
     def check_value(self, i: int, value):
         """Every value a host sets passes here.  Returns it typed, or raises ValueError with the message
-        (variable, value with unit, allowed range)."""
+        (variable, value with unit, allowed range).  The rule is data: the variable's row of the physics
+        package's tables (``spec_of``), checked by ``hgrbs.params.check_spec``, the same code that checks a
+        library run's parameters and an SSV file's values."""
         hg = self._hg
         v = self._table[i]
-        name = v.name
+        spec = self.spec_of(v.name)
+        if spec is not None:
+            try:
+                return hg.params.check_spec(spec, value, self.check_context(), label=v.name)
+            except hg.ParameterError as exc:
+                raise ValueError(str(exc)) from None
+        if v.causality not in SETTABLE:
+            raise ValueError(f"variable '{v.name}' cannot be set (causality {v.causality})")
+        # a connector input without a row (the drivetrain components' inputs): finite, the table's min/max
         unit = f" {v.unit}" if v.unit and v.unit != "1" else ""
-        if v.type == "String":
-            if not isinstance(value, str):
-                raise ValueError(f"{v.causality} '{name}' = {value!r} is not a string")
-            # TEMPORARY (settings rule, see SOLVER_METHODS): until hgrbs.params.check_value covers settings
-            if name == "solver.method" and value not in SOLVER_METHODS:
-                raise ValueError(f"parameter 'solver.method' = {value!r} is not allowed; "
-                                 f"allowed: one of {', '.join(SOLVER_METHODS)}")
-            return value
         try:
             x = float(value)
         except (TypeError, ValueError):
-            raise ValueError(f"{v.causality} '{name}' = {value!r} is not a number") from None
-        if v.type == "Integer":
-            if not (math.isfinite(x) and x == int(x)):
-                raise ValueError(f"{v.causality} '{name}' = {value!r} is not an integer")
-            x = int(x)
-        # ---- TEMPORARY: the gear stage's inputs and solver settings.  When hgrbs.params.check_value(name,
-        # value, context) covers them (inputs with n_in <= n_max via context, n_max, solver.*), this block
-        # becomes:  return hg.params.check_value(name, x, self.check_context())  for those names. ----
-        interim = (v.causality == "input" and name in hg.params.SPEC) or name == "n_max" \
-            or name.startswith("solver.")
-        if interim and name == "T_in":
-            if not math.isfinite(x):
-                raise ValueError(f"input 'T_in' = {x!r} N.m is not finite; allowed: finite, in (-inf, inf)")
-            return x
-        if interim and name == "n_in":
-            n_max = self._values[self._index["n_max"]]
-            if not (math.isfinite(x) and 0.0 <= x <= n_max):
-                raise ValueError(f"input 'n_in' = {x!r} rpm is out of range; allowed: finite, in "
-                                 f"[0, {n_max:g}] (n_max = {n_max:g} rpm)")
-            return x
-        if interim and name in ("rho_1", "rho_2"):
-            if not (math.isfinite(x) and 0.0 <= x <= 1e-3):
-                raise ValueError(f"input '{name}' = {x!r} m is out of range; allowed: finite, in [0, 0.001] m "
-                                 "(0 .. 1 mm)")
-            return x
-        if interim and name == "n_max":
-            if not (math.isfinite(x) and x > 0.0):
-                raise ValueError(f"parameter 'n_max' = {x!r} rpm is out of range; allowed: finite, in (0, inf)")
-            return x
-        if interim and name.startswith("solver."):
-            rule = hg.model.SolverSettings.RULES[name.split(".", 1)[1]]
-            if not rule.ok(x):
-                raise ValueError(f"parameter '{name}' = {x!r} is out of range; allowed: {rule.describe()}")
-            return x
-        # ---- end of TEMPORARY ----
-        rule = self.component_rule(name)
-        if rule is not None:              # a drivetrain component's parameter: its DTParam rule
-            if not rule.ok(x):
-                raise ValueError(f"parameter '{name}' = {x!r}{unit} is out of range; allowed: {rule.describe()}")
-            return x
-        if v.causality == "parameter" and name in hg.params.SPEC:    # physical parameters: hgrbs.params
-            try:
-                return hg.params.check_value(name, x)
-            except hg.ParameterError as exc:
-                raise ValueError(f"{exc} [{v.unit}]" if unit else str(exc)) from None
-        if v.causality in SETTABLE:       # anything else (the drivetrain's inputs): finite, the table's range
-            if not math.isfinite(x):
-                raise ValueError(f"{v.causality} '{name}' = {x!r}{unit} is not finite; allowed: finite")
-            if (v.min is not None and x < v.min) or (v.max is not None and x > v.max):
-                lo = "-inf" if v.min is None else f"{v.min:g}"
-                hi = "inf" if v.max is None else f"{v.max:g}"
-                raise ValueError(f"{v.causality} '{name}' = {x!r}{unit} is out of range; allowed: [{lo}, {hi}]")
-            return x
-        raise ValueError(f"variable '{name}' cannot be set (causality {v.causality})")
+            raise ValueError(f"{v.causality} '{v.name}' = {value!r} is not a number") from None
+        if not math.isfinite(x):
+            raise ValueError(f"{v.causality} '{v.name}' = {x!r}{unit} is not finite; allowed: finite")
+        if (v.min is not None and x < v.min) or (v.max is not None and x > v.max):
+            lo = "-inf" if v.min is None else f"{v.min:g}"
+            hi = "inf" if v.max is None else f"{v.max:g}"
+            raise ValueError(f"{v.causality} '{v.name}' = {x!r}{unit} is out of range; allowed: [{lo}, {hi}]")
+        return x
 
-    def component_rule(self, name: str):
-        """The ``hgrbs.params.Rule`` of a component parameter (DrivetrainSlave), None otherwise."""
-        return None
+    def spec_of(self, name: str):
+        """The rule row (``hgrbs.params.ParamSpec``) of a settable variable, None for one without a row.
+        Default: the gear stage's tables (parameters.csv with rules.csv: parameters, inputs, settings)."""
+        return self._hg.params.ALL_SPEC.get(name)
+
+    def check_context(self) -> dict:
+        """The current values of the variables that ranges name (n_max for n_in)."""
+        return {n: self._values[self._index[n]] for n in ("n_max",) if n in self._index}
 
     # ---- one value set ----------------------------------------------------------------------------------
     def _set(self, i: int, value) -> None:
@@ -491,21 +460,36 @@ class Slave(Fmi2Slave):
 
 
 # ---- drivetrain components -------------------------------------------------------------------------------
+def spec_var(spec, causality: str | None = None, description: str | None = None) -> Var:
+    """The FMU variable of one rule row (``hgrbs.params.ParamSpec``): type, start, unit and the rule's
+    numeric bounds as min/max (a bound that names another variable, n_in's n_max, is checked by the slave
+    and left out of the model description; a set of allowed values gives its smallest and largest)."""
+    r = spec.rule
+    causality = causality or ("input" if spec.causality == "input" else "parameter")
+    if description is None and r.refs:
+        description = f"{spec.description} (valid: {r.text})"
+    variability = "continuous" if causality == "input" else "fixed"
+    if spec.kind == "String":
+        return Var(spec.name, causality, variability, "String", spec.default, None, None, None,
+                   description or spec.description)
+    if r.allowed is not None:
+        lo, hi = min(r.allowed), max(r.allowed)
+    else:
+        lo = None if r.lo_ref or r.lo == -math.inf else r.lo
+        hi = None if r.hi_ref or r.hi == math.inf else r.hi
+    if spec.kind == "Integer":
+        return Var(spec.name, causality, variability, "Integer", int(spec.default), None,
+                   None if lo is None else int(lo), None if hi is None else int(hi), description or spec.description)
+    return Var(spec.name, causality, variability, "Real", float(spec.default), spec.unit, lo, hi,
+               description or spec.description)
+
+
 def variables(inputs, outputs, params) -> list[Var]:
     """Rows of a drivetrain component: ``inputs`` (name, unit, start, description), ``outputs`` (name, unit,
-    description), ``params`` hgrbs.drivetrain.DTParam rows."""
+    description), ``params`` its rule rows (hgrbs.drivetrain tables)."""
     rows = [Var(n, "input", "continuous", "Real", float(s), u, description=d) for n, u, s, d in inputs]
     rows += [Var(n, "output", "continuous", "Real", None, u, description=d) for n, u, d in outputs]
-    for p in params:
-        lo = None if p.rule.lo == -math.inf else p.rule.lo
-        hi = None if p.rule.hi == math.inf else p.rule.hi
-        if p.kind == "Integer":
-            rows.append(Var(p.name, "parameter", "fixed", "Integer", int(p.default), None,
-                            None if lo is None else int(lo), None if hi is None else int(hi), p.description))
-        else:
-            rows.append(Var(p.name, "parameter", "fixed", "Real", float(p.default), p.unit, lo, hi,
-                            p.description))
-    return rows
+    return rows + [spec_var(p, "parameter") for p in params]
 
 
 _OUT = 1
@@ -527,7 +511,7 @@ class DrivetrainSlave(Slave):
 
     def setup(self):
         t = self._table
-        self._rules = {p.name: p.rule for p in self.PARAMS}
+        self._specs = {p.name: p for p in self.PARAMS}
         self._in = [i for i, v in enumerate(t) if v.causality == "input"]
         self._outs = [i for i, v in enumerate(t) if v.causality == "output"]
         self._params = [i for i, v in enumerate(t) if v.causality == "parameter"]
@@ -535,8 +519,8 @@ class DrivetrainSlave(Slave):
         self._obj = None
         self._stale = _OUT
 
-    def component_rule(self, name):
-        return self._rules.get(name)
+    def spec_of(self, name):
+        return self._specs.get(name)
 
     def _param_dict(self):
         return {self._table[i].name: self.value(self._table[i].name) for i in self._params}

@@ -91,7 +91,7 @@ def drivetrain_values():
     rotor = vals["Rotor"]
     rotor["n_rotor0"] = round(lam * vals["Wind"]["v_mean"] / rotor["R"] / dt.RPM, 3)
     vals["Generator"]["k_opt"] = round(dt.k_optimal(rotor), 6)
-    vals["Generator"]["n_gen0"] = rotor["n_rotor0"] * rotor["ratio_up"] * rotor["ratio_gs"]
+    vals["Generator"]["n_gen0"] = rotor["n_rotor0"] * rotor["ratio_up"] * dt.stage_ratio()
     return vals
 
 
@@ -225,7 +225,7 @@ def write_drivetrain_sources(dest: Path) -> list[Path]:
         if comp == "Generator":
             desc["k_opt"] = ("Torque constant of the k*omega^2 law, computed from the rotor of rotor.ssv "
                              "(hgrbs.drivetrain.k_optimal): eta_up 0.5 rho pi R^5 Cp_max / (lambda_opt^3 G^3)")
-            desc["n_gen0"] = "Initial filtered speed: n_rotor0 * ratio_up * ratio_gs of rotor.ssv"
+            desc["n_gen0"] = "Initial filtered speed: n_rotor0 * ratio_up of rotor.ssv times the gear stage's z1/z2"
         out.append(write_ssv(dest / f"{comp.lower()}.ssv", vals, name=comp.lower(), descriptions=desc))
     out.append(write_ssv(dest / "gearstage.ssv", {k: v[:3] for k, v in DRIVETRAIN_GEARSTAGE.items()},
                          name="gearstage", descriptions={k: v[3] for k, v in DRIVETRAIN_GEARSTAGE.items()}))

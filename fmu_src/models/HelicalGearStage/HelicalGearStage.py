@@ -21,11 +21,10 @@ import numpy as np
 
 from hgrbs_fmi import Var
 from hgrbs_fmi.physics import load_hgrbs
-from hgrbs_fmi.slave import Slave, SlaveError, committed_order, index_of
+from hgrbs_fmi.slave import Slave, SlaveError, committed_order, index_of, spec_var
 
 MODEL_ID = "HelicalGearStage"
 
-N_MAX_DEFAULT = 3000.0
 _OUT, _FBP, _CALC = 1, 2, 4          # what a read needs up to date: kernel outputs, ball-pass, calculated
 _ALL = _OUT | _FBP | _CALC
 
@@ -35,70 +34,27 @@ _TABLE: list[Var] | None = None
 
 
 def _build_table(hg) -> list[Var]:
-    from hgrbs.dofs import INPUT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS
-    from hgrbs.model import DEFAULT_H, SolverSettings
+    """Inputs, the kernel's outputs, the ball-pass frequencies, the parameters, the FMU settings and the
+    calculated parameters: every row from the physics package's tables (dofs.OUTPUTS, parameters.csv with
+    rules.csv); the order of value references is the committed one (``committed_order``)."""
+    from hgrbs.dofs import INPUT_NAMES, OUTPUTS
 
     spec = hg.params.SPEC
-    rows: list[Var] = []
-    for name in INPUT_NAMES:                      # inputs first
-        s = spec[name]
-        lo, hi = s.rule.lo, s.rule.hi
-        if name == "n_in":
-            hi = None                             # the bound is the parameter n_max
-        rows.append(Var(name, "input", "continuous", "Real", float(s.default), s.unit,
-                        None if lo == -math.inf else lo, None if hi in (None, math.inf) else hi,
-                        s.description + (" (valid: 0 .. n_max)" if name == "n_in" else "")))
-    describe = _output_description    # when hgrbs.dofs.OUTPUTS lands: {r[0]: r[2] for r in dofs.OUTPUTS}.get
-    for name in OUTPUT_NAMES:                     # then the kernel's outputs, in its order
-        rows.append(Var(name, "output", "continuous", "Real", None, OUTPUT_UNITS[name],
-                        description=describe(name)))
+    rows: list[Var] = [spec_var(spec[name], "input") for name in INPUT_NAMES]
+    rows += [Var(o.name, "output", "continuous", "Real", None, o.unit, description=o.description) for o in OUTPUTS]
     for j in range(1, 5):
         rows.append(Var(f"bearing{j}.f_ballpass", "output", "continuous", "Real", None, "Hz",
                         description=f"Ball-pass frequency of bearing {j} at the current n_in (outer race, "
                                     "N_b * shaft frequency * cage ratio)"))
-    for s in hg.SPECS:
-        if s.causality != "parameter":
-            continue
-        r = s.rule
-        lo = None if r.allowed is not None or r.lo == -math.inf else r.lo
-        hi = None if r.allowed is not None or r.hi == math.inf else r.hi
-        if r.allowed is not None:
-            lo, hi = min(r.allowed), max(r.allowed)
-        rows.append(Var(s.name, "parameter", "fixed", s.kind, s.default, s.unit if s.kind == "Real" else None,
-                        lo, hi, s.description))
-    R = SolverSettings.RULES
+    rows += [spec_var(s, "parameter") for s in hg.SPECS if s.causality == "parameter"]
+    rows += [spec_var(s, "parameter") for s in hg.params.SETTINGS]
     rows += [
-        Var("n_max", "parameter", "fixed", "Real", N_MAX_DEFAULT, "rpm", 0.0, None,
-            "Largest accepted input speed n_in; a larger n_in is refused with an error"),
-        Var("solver.method", "parameter", "fixed", "String", "RK4", None, None, None,
-            "Integration method: RK4 (fixed step solver.h, the last step shortened to land on the "
-            "communication point) or DP5 (Dormand-Prince 5(4), error control with rtol/atol)"),
-        Var("solver.h", "parameter", "fixed", "Real", DEFAULT_H, "s", R["h"].lo, R["h"].hi,
-            "RK4 internal step; DP5 first step guess"),
-        Var("solver.rtol", "parameter", "fixed", "Real", 1e-6, "1", R["rtol"].lo, R["rtol"].hi,
-            "DP5 relative tolerance"),
-        Var("solver.atol", "parameter", "fixed", "Real", 1e-9, "1", R["atol"].lo, R["atol"].hi,
-            "DP5 absolute tolerance (in the units of each state)"),
-        Var("solver.hmax", "parameter", "fixed", "Real", 1e-3, "s", R["hmax"].lo, R["hmax"].hi,
-            "DP5 largest internal step"),
         Var("gear1.r_b", "calculatedParameter", "fixed", "Real", None, "m",
             description="Base radius of the driving gear, m_n z_1 cos(alpha_t) / (2 cos(beta))"),
         Var("gear2.r_b", "calculatedParameter", "fixed", "Real", None, "m",
             description="Base radius of the driven gear, m_n z_2 cos(alpha_t) / (2 cos(beta))"),
     ]
     return rows
-
-
-def _output_description(name: str) -> str:
-    """The kernel outputs' descriptions: the single place until hgrbs.dofs.OUTPUTS (name, unit, description)."""
-    if name.startswith("bearing") and ".F_" in name:
-        return f"Load bearing {name[7]} carries to the housing (Eq. 20), {name[-1]} component"
-    return {
-        "mesh.F": "Dynamic mesh force along the line of action (Eq. 4)",
-        "mesh.delta": "Relative displacement along the line of action (mesh deflection, Eq. 3)",
-        "T_out": "Torque the driven shaft carries to the output terminal",
-        "n_out": "Speed of the output terminal (nominal driven speed plus torsional vibration)",
-    }.get(name, f"Displacement {name} (Eq. 21 DOF, from the nominal motion)")
 
 
 def _output_table(hg) -> list[Var]:
