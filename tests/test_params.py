@@ -11,11 +11,18 @@ from hgrbs.ssv import SSVError, read_ssv, write_ssv
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "spec" / "parameters.csv"
 
 
+# sha256 of the spec's reconstructed Table 1 (../shared/spec/parameters.csv) as this project adopted it
+SPEC_SHA256 = "fdce435859f37f19be9d48e4fa3abb8b1c4391663ac97ada4352213f9440f574"
+
+
 def test_shipped_table_is_the_shared_spec():
-    shipped = (Path(__file__).resolve().parents[1] / "fmu_src" / "hgrbs" / "parameters.csv").read_text()
-    if not SHARED.exists():
-        pytest.skip(f"shared spec not found at {SHARED}")
-    assert shipped == SHARED.read_text()
+    """The package ships the spec's table unchanged (its hash recorded here, so a clone without ../shared
+    checks it too); where ../shared is beside the clone, the spec's file must still be that table."""
+    import hashlib
+    shipped = (Path(__file__).resolve().parents[1] / "fmu_src" / "hgrbs" / "parameters.csv").read_bytes()
+    assert hashlib.sha256(shipped).hexdigest() == SPEC_SHA256
+    if SHARED.exists():
+        assert hashlib.sha256(SHARED.read_bytes()).hexdigest() == SPEC_SHA256, "the shared spec changed: adopt it"
 
 
 def test_defaults_equal_parameters_csv():
