@@ -140,6 +140,10 @@ def test_fmus_carry_only_physics_glue_and_their_own_script(built):
         top = {r.split("/")[0] for r in res}
         # pythonfmu embeds its own runtime package; requirements.txt and slavemodule.txt are its too
         assert top == shipped | {f"{model_id}.py", "pythonfmu", "requirements.txt", "slavemodule.txt"}, (model_id, top)
+        docs = {n[len("documentation/"):] for n in names if n.startswith("documentation/") and not n.endswith("/")}
+        assert docs == {"README.md", "model.md", "hosts.md"}, (model_id, docs)   # the model's readme, the docs
+        with zipfile.ZipFile(fmu) as z:
+            assert z.read("documentation/README.md") == (SRC / "models" / model_id / "README.md").read_bytes()
         for pkg in shipped:
             have = {r for r in res if r.startswith(pkg + "/")}
             want = {f"{pkg}/{f.relative_to(SRC / pkg).as_posix()}" for f in (SRC / pkg).rglob("*")
