@@ -126,3 +126,78 @@ def test_identify_lines_on_a_model_run(ref_model):
     lines = identify_lines(res.t, res["gear1.theta"], ref_model.params, 500.0, t_skip=0.1, only_present=True)
     labels = {ln.label for ln in lines}
     assert {"f_m", "f_t"} <= labels
+
+
+# ---- relative presence and derived signals ----------------------------------------------------------
+
+def test_relevant_lines_need_floor_and_nearness_to_the_largest():
+    from hgrbs.analysis import relevant_lines
+    p = Parameters()
+    # f_t dominant; f2 at -30 dB counts; f3 at -50 dB stands far above the floor but is too small to count
+    t, x, _ = synthetic(p, 500.0, {"f_t": 1.0, "f2": 10 ** (-30 / 20), "f3": 10 ** (-50 / 20)}, noise=1e-7)
+    lines = identify_lines(t, x, p, 500.0, 0.5, unlabelled=0)
+    assert {ln.label for ln in lines if ln.present} >= {"f_t", "f2", "f3"}
+    assert {ln.label for ln in relevant_lines(lines, 20.0, 40.0)} == {"f_t", "f2"}
+    assert {ln.label for ln in relevant_lines(lines, 20.0, 60.0)} == {"f_t", "f2", "f3"}
+
+
+def test_derived_signals_from_a_result():
+    from hgrbs.analysis import DERIVED, derived_signal, signal_unit
+    from hgrbs.results import Result
+    p = Parameters()
+    t = np.arange(100) * DT
+    names = ("input.theta", "gear1.theta", "gear2.theta", "load.theta")
+    data = np.column_stack([np.full(t.size, v) for v in (0.5, 0.4, 0.3, 0.1)])
+    res = Result(t, data, names, p, None)
+    assert np.allclose(derived_signal(res, "shaft1.twist"), 0.1)
+    assert np.allclose(derived_signal(res, "shaft2.twist"), 0.2)
+    assert np.allclose(derived_signal(res, "mesh.DTE"), p.base_radius(1) * 0.4 - p.base_radius(2) * 0.3)
+    assert signal_unit(res, "mesh.DTE") == "m" and set(DERIVED) == {"shaft1.twist", "shaft2.twist", "mesh.DTE"}
+    with pytest.raises(ValueError, match="gear7"):
+        derived_signal(res, "gear7.x")
+
+
+# ---- order tracking ---------------------------------------------------------------------------------
+
+def _run_up(t_end=12.0, n0=300.0, n1=900.0, dt=1e-4):
+    """A linear speed ramp and a signal of known orders: order 1 (0.8, constant), order 4 (amplitude
+    rising linearly with speed, 0.2 at n0 to 0.6 at n1), order 100 (0.05, the mesh order of z1 = 100)."""
+    t = np.arange(int(round(t_end / dt)) + 1) * dt
+    n = n0 + (n1 - n0) * t / t_end
+    rev = (n0 * t + 0.5 * (n1 - n0) * t ** 2 / t_end) / 60.0        # exact angle of the ramp
+    a4 = 0.2 + 0.4 * (n - n0) / (n1 - n0)
+    x = (0.8 * np.sin(2 * np.pi * rev + 0.3) + a4 * np.sin(2 * np.pi * 4 * rev + 1.1)
+         + 0.05 * np.sin(2 * np.pi * 100 * rev + 0.2))
+    return t, n, x, rev
+
+
+def test_shaft_angle_and_resampling_follow_the_ramp():
+    from hgrbs.analysis import resample_to_angle, shaft_angle
+    t, n, x, rev = _run_up()
+    assert np.max(np.abs(shaft_angle(t, n) - rev)) < 1e-9          # trapezoid exact for a linear ramp
+    revs, xa, ta = resample_to_angle(t, x, n, samples_per_rev=256)
+    want = (0.8 * np.sin(2 * np.pi * revs + 0.3)
+            + (0.2 + 0.4 * (np.interp(ta, t, n) - 300) / 600) * np.sin(2 * np.pi * 4 * revs + 1.1)
+            + 0.05 * np.sin(2 * np.pi * 100 * revs + 0.2))
+    assert np.max(np.abs(xa - want)) < 2e-3
+    with pytest.raises(ValueError, match="speed_rpm"):
+        shaft_angle(t, np.zeros_like(t))
+
+
+def test_order_map_and_cuts_recover_known_orders_through_a_ramp():
+    """Orders 1, 4, 100 through 300 -> 900 r/min: each cut reads its amplitude within 1 % at every speed
+    (order 4's amplitude varies with speed: the cut follows it), an absent order reads < 1 % of order 1."""
+    from hgrbs.analysis import order_cuts, order_map
+    t, n, x, _ = _run_up()
+    om = order_map(t, x, n, samples_per_rev=256, revs_per_window=16, overlap=0.5)
+    assert om.orders[1] - om.orders[0] == pytest.approx(1 / 16)
+    assert om.speed[0] > 300 and om.speed[-1] < 900 and np.all(np.diff(om.speed) > 0)
+    cuts = order_cuts(om, [1, 4, 100, 7])
+    assert np.allclose(cuts[1.0], 0.8, rtol=0.01)
+    assert np.allclose(cuts[4.0], 0.2 + 0.4 * (om.speed - 300) / 600, rtol=0.01)
+    assert np.allclose(cuts[100.0], 0.05, rtol=0.01)
+    assert np.all(cuts[7.0] < 0.008)
+    # the map's strongest order in every window is order 1
+    assert np.all(om.orders[np.argmax(om.amplitude, axis=1)] == pytest.approx(1.0))
+    with pytest.raises(ValueError, match="revs_per_window"):
+        order_map(t, x, n, revs_per_window=1e6)

@@ -287,3 +287,137 @@ def lines_table(lines: list[Line], scale: float = 1.0, unit: str = "") -> str:
 def peak_to_peak(t: np.ndarray, x: np.ndarray, t_skip: float = 0.5) -> float:
     _, xs = skip_transient(t, x, t_skip)
     return float(np.ptp(xs))
+
+
+# ---- derived signals: shaft twist and dynamic transmission error ------------------------------------
+
+# name -> (unit, description).  The absolute angles carry the train's rigid-body rotation (the chain has
+# a free mode: T_out = T1/i balances the input); the twists and the DTE are free of it.
+DERIVED: dict[str, tuple[str, str]] = {
+    "shaft1.twist": ("rad", "input.theta - gear1.theta (twist of the driving shaft, k_t1)"),
+    "shaft2.twist": ("rad", "gear2.theta - load.theta (twist of the driven shaft, k_t2)"),
+    "mesh.DTE": ("m", "r_b1 gear1.theta - r_b2 gear2.theta (dynamic transmission error along the line of action)"),
+}
+
+
+def derived_signal(res, name: str) -> np.ndarray:
+    """A signal of a Result by name: an output, or one of ``DERIVED`` computed from the outputs
+    (``mesh.DTE`` is read from the outputs when the model has it, else r_b1 theta1 - r_b2 theta2 with the
+    base radii of ``res.params``)."""
+    if name in res.names:
+        return res[name]
+    if name == "shaft1.twist":
+        return res["input.theta"] - res["gear1.theta"]
+    if name == "shaft2.twist":
+        return res["gear2.theta"] - res["load.theta"]
+    if name == "mesh.DTE":
+        p = res.params
+        return p.base_radius(1) * res["gear1.theta"] - p.base_radius(2) * res["gear2.theta"]
+    raise ValueError(f"signal = {name!r} is neither an output nor a derived signal; allowed: an output name "
+                     f"or one of {', '.join(DERIVED)}")
+
+
+def signal_unit(res, name: str) -> str:
+    return DERIVED[name][0] if name in DERIVED and name not in res.names else res.unit(name)
+
+
+# ---- relative presence: a line that matters ---------------------------------------------------------
+
+FLOOR_DB = 20.0       # a line stands at least this far above its local floor ...
+WITHIN_DB = 40.0      # ... and at most this far below the largest line of the same signal
+
+
+def db(x, ref):
+    """20 log10(x / ref); -inf for x = 0."""
+    with np.errstate(divide="ignore"):
+        return 20.0 * np.log10(np.asarray(x, dtype=float) / ref)
+
+
+def relevant_lines(lines: list[Line], floor_db: float = FLOOR_DB, within_db: float = WITHIN_DB) -> list[Line]:
+    """The lines that count as present in the report's sense: a local maximum at the expected frequency
+    (``Line.present`` from ``identify_lines``) standing ``floor_db`` above the local floor AND within
+    ``within_db`` of the largest present line of the signal.  A purely floor-relative rule lets a line 1e-4
+    of the main one count (the floor of a noise-free simulation is numerical, 8-10 decades down)."""
+    pres = [ln for ln in lines if ln.present]
+    if not pres:
+        return []
+    top = max(ln.amplitude for ln in pres)
+    return [ln for ln in pres if ln.ratio >= 10 ** (floor_db / 20) and ln.amplitude >= top * 10 ** (-within_db / 20)]
+
+
+# ---- order tracking ---------------------------------------------------------------------------------
+
+def shaft_angle(t: np.ndarray, speed_rpm: np.ndarray) -> np.ndarray:
+    """Shaft angle in revolutions, the trapezoidal integral of a speed signal [r/min] from t[0]."""
+    t = np.asarray(t, dtype=float)
+    n = np.asarray(speed_rpm, dtype=float)
+    if t.ndim != 1 or n.shape != t.shape or t.size < 2:
+        raise ValueError(f"t and speed_rpm must be 1-D of equal length >= 2; got {t.shape} and {n.shape}")
+    if np.any(n <= 0):
+        raise ValueError("speed_rpm must be > 0 throughout (the angle must increase monotonically)")
+    return np.concatenate([[0.0], np.cumsum(0.5 * (n[1:] + n[:-1]) * np.diff(t))]) / 60.0
+
+
+def resample_to_angle(t: np.ndarray, x: np.ndarray, speed_rpm: np.ndarray, samples_per_rev: int = 256):
+    """Resample ``x(t)`` onto a uniform grid of the shaft angle integrated from ``speed_rpm``.
+
+    Returns (revs, x_at_revs, t_at_revs): the angle grid [rev] from 0 in steps of 1/samples_per_rev, the
+    signal there (cubic interpolation in time) and the times of the grid points.  An order k is then a
+    tone of k cycles per revolution whatever the speed.  The caller keeps the content below
+    samples_per_rev/2 orders at the lowest speed (low-pass the record first if it is not)."""
+    from scipy.interpolate import CubicSpline
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    if samples_per_rev < 4:
+        raise ValueError(f"samples_per_rev = {samples_per_rev} is too small; allowed: >= 4")
+    ang = shaft_angle(t, speed_rpm)
+    revs = np.arange(0.0, ang[-1], 1.0 / samples_per_rev)
+    t_at = np.interp(revs, ang, t)
+    x_at = CubicSpline(t, x)(t_at)
+    return revs, x_at, t_at
+
+
+@dataclass
+class OrderMap:
+    orders: np.ndarray       # [cycles/rev], spacing 1/revs_per_window
+    speed: np.ndarray        # [r/min]: speed at each window's centre angle
+    time: np.ndarray         # [s]: time of each window's centre angle
+    amplitude: np.ndarray    # (len(speed), len(orders)), amplitude-correct (Hann) in the unit of x
+
+
+def order_map(t: np.ndarray, x: np.ndarray, speed_rpm: np.ndarray, samples_per_rev: int = 256,
+              revs_per_window: float = 16.0, overlap: float = 0.5, max_order: float | None = None) -> OrderMap:
+    """Order map of a run-up: short Hann windows of ``revs_per_window`` revolutions on the uniform angle
+    grid (``resample_to_angle``), each an amplitude spectrum over orders (resolution 1/revs_per_window).
+    ``overlap`` in [0, 1); ``max_order`` crops the order axis (default samples_per_rev/2)."""
+    if not (0.0 <= overlap < 1.0):
+        raise ValueError(f"overlap = {overlap!r} is out of range; allowed: [0, 1)")
+    t = np.asarray(t, dtype=float)
+    speed_rpm = np.asarray(speed_rpm, dtype=float)
+    revs, xa, ta = resample_to_angle(t, x, speed_rpm, samples_per_rev)
+    nw = int(round(revs_per_window * samples_per_rev))
+    if nw < 16 or nw > revs.size:
+        raise ValueError(f"revs_per_window = {revs_per_window!r} gives {nw} samples per window of a "
+                         f"{revs.size}-sample angle record; allowed: 16 samples up to the record length")
+    hop = max(1, int(round(nw * (1.0 - overlap))))
+    starts = np.arange(0, revs.size - nw + 1, hop)
+    orders = np.fft.rfftfreq(nw, 1.0 / samples_per_rev)
+    keep = orders <= (max_order if max_order is not None else samples_per_rev / 2)
+    amp, spd, tm = [], [], []
+    for s in starts:
+        _, a = amplitude_spectrum(xa[s:s + nw], 1.0 / samples_per_rev)
+        amp.append(a[keep])
+        # the speed at the window's centre angle: a Hann window reads a slowly varying amplitude as its
+        # value at the centre of the angle window (exact for a variation linear in angle)
+        tc = ta[s + nw // 2]
+        spd.append(float(np.interp(tc, t, speed_rpm)))
+        tm.append(tc)
+    return OrderMap(orders[keep], np.array(spd), np.array(tm), np.array(amp))
+
+
+def order_cuts(om: OrderMap, orders) -> dict[float, np.ndarray]:
+    """Amplitude of each order in ``orders`` against the map's speeds (interpolated DFT, ``hann_line``)."""
+    out = {}
+    for k in orders:
+        out[float(k)] = np.array([hann_line(om.orders, row, float(k), 2)[0] for row in om.amplitude])
+    return out
