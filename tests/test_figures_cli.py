@@ -106,3 +106,15 @@ def test_sweep_subcommand_on_an_existing_scheduler(tmp_path, capsys):
 def _f1(n):
     from hgrbs import Parameters
     return Parameters().frequencies(n)["f1"]
+
+
+def test_spread_moves_labels_apart_and_keeps_them_near():
+    import numpy as np
+    from hgrbs_tools.plotting import spread
+    want = np.array([5.0, 1.0, 1.1, 1.2, 9.0])
+    got = spread(want, 0.5)
+    s = np.sort(got)
+    assert np.all(np.diff(s) >= 0.5 - 1e-9)
+    assert got[0] == 5.0 and got[4] == 9.0            # isolated labels stay put
+    assert np.mean(got[1:4]) == pytest.approx(1.1)    # a cluster centres on its wishes
+    assert list(np.argsort(got)) == list(np.argsort(want))

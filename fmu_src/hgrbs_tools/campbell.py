@@ -98,44 +98,88 @@ class Campbell:
                             + ", ".join(c.dofs))
         return "\n".join(rows)
 
-    def plot(self, path, fmax: float = 1000.0, labels=None, title: str = ""):
+    def plot(self, path, fmax: float | None = None, labels=None, title: str = "", fmin: float = 4.0):
+        """The diagram on a log frequency axis from ``fmin`` to ``fmax`` (default: the highest speed's
+        mesh frequency + 10 %, at least 2 kHz, so every f_m crossing shows).  Mode labels sit in the right
+        margin and excitation labels at the line ends, spread so that none collide; the legend is below the
+        axes.  Crossings: open circles, bearing-line crossings red."""
+        from hgrbs_tools.plotting import spread
         plt = _plt()
+        if fmax is None:
+            fmax = max(2000.0, 1.1 * float(self.excitation("f_m", np.array([self.speeds[-1]]))[0]))
         labels = [e[0] for e in EXCITATIONS] if labels is None else list(labels)
-        fig, ax = plt.subplots(figsize=(9, 6.5))
+        fig, ax = plt.subplots(figsize=(12, 8.5))
+        lf0, lf1 = math.log10(fmin), math.log10(fmax)
+        gap = 0.026 * (lf1 - lf0)             # label height in log10 units (9 pt on an 8.5 in figure)
+        right = []                            # (log10 f wished, text, colour) of labels in the right margin
         for j in range(self.natural.shape[1]):
-            if self.natural[:, j].min() <= fmax:
-                ax.plot(self.speeds, self.natural[:, j], color="k", lw=1.2)
-                ax.text(self.speeds[-1], self.natural[-1, j], f" {self.natural[-1, j]:.0f} Hz", fontsize=6,
-                        va="center")
-        nn = np.linspace(self.speeds[0], self.speeds[-1], 200)
+            fj = self.natural[:, j]
+            if np.nanmin(fj) <= fmax:
+                ax.plot(self.speeds, fj, color="k", lw=1.1)
+                right.append((math.log10(fj[-1]), f"{fj[-1]:.1f} Hz  ({', '.join(self.dofs[j][:2])})"
+                              if self.dofs else f"{fj[-1]:.1f} Hz", "k"))
+        nn = np.linspace(self.speeds[0], self.speeds[-1], 300)
         colors = {"f1": "C0", "f2": "C1", "f3": "C2", "f4": "C3", "f_t": "C4", "f_m": "C5"}
+        top = []                              # (speed where the line leaves through the top, text, colour)
+        left = []                             # (log10 f at the lowest speed, text, colour): the line's start
         for lab in labels:
             base = next(e[1] for e in EXCITATIONS if e[0] == lab)
             e = self.excitation(lab, nn)
             if e.min() > fmax:
                 continue
-            ls = "-" if lab == base else "--"
-            ax.plot(nn, e, color=colors[base], lw=0.9, ls=ls)
-            k = int(np.argmin(np.abs(np.clip(e, None, fmax) - min(fmax, e.max()))))
-            ax.text(nn[k], min(e[k], fmax), lab, fontsize=7, color=colors[base], va="bottom")
-        cr = [c for c in self.crossings if c.excitation in labels and c.frequency <= fmax]
+            ax.plot(nn, e, color=colors[base], lw=1.0, ls="-" if lab == base else "--")
+            if e[0] < fmin:
+                continue
+            left.append((math.log10(e[0]), lab, colors[base]))
+            if e[-1] > fmax:
+                top.append((float(np.interp(fmax, e, nn)), lab, colors[base]))
+        cr = [c for c in self.crossings if c.excitation in labels and fmin <= c.frequency <= fmax]
         bear = [c for c in cr if c.excitation in BEARING_LINES]
         other = [c for c in cr if c.excitation not in BEARING_LINES]
         if other:
-            ax.plot([c.n_in for c in other], [c.frequency for c in other], "o", mfc="none", mec="0.4", ms=5,
-                    label="crossing")
+            ax.plot([c.n_in for c in other], [c.frequency for c in other], "o", mfc="none", mec="0.3", ms=6,
+                    label="an excitation line meets a mode")
         if bear:
             ax.plot([c.n_in for c in bear], [c.frequency for c in bear], "o", color="C3", ms=6,
-                    label="bearing variable-stiffness frequency meets a mode")
+                    label="a bearing ball-pass line (f3, f4 and harmonics) meets a mode")
         ax.set_xlim(self.speeds[0], self.speeds[-1])
-        ax.set_ylim(0, fmax)
-        ax.set_xlabel("input speed n_in [r/min]")
-        ax.set_ylabel("frequency [Hz]")
-        ax.set_title(title or "Campbell diagram: natural frequencies of the linearisation and excitation lines")
-        ax.grid(alpha=0.3)
-        ax.legend(loc="upper left", fontsize=8)
-        fig.tight_layout()
-        save_png(fig, path, dpi=100)
+        ax.set_yscale("log")
+        ax.set_ylim(fmin, fmax)
+        ticks = [v for v in (5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000) if fmin <= v <= fmax]
+        ax.set_yticks(ticks, [f"{v:g}" for v in ticks])
+        ax.yaxis.set_minor_formatter(plt.NullFormatter())
+        # right-margin labels: spread in log10 f, joined to their line ends by leaders
+        if right:
+            pos = spread([r[0] for r in right], gap, lf0 + gap / 2, lf1 - gap / 2)
+            for (want, text, col), y in zip(right, pos):
+                ax.annotate(text, xy=(1.0, 10 ** want), xycoords=("axes fraction", "data"),
+                            xytext=(1.03, 10 ** y), textcoords=("axes fraction", "data"), fontsize=8.5,
+                            color=col, va="center", ha="left",
+                            arrowprops=dict(arrowstyle="-", color=col, lw=0.5, shrinkA=0, shrinkB=0))
+        if left:
+            pos = spread([r[0] for r in left], gap, lf0 + gap / 2, lf1 - gap / 2)
+            for (want, text, col), y in zip(left, pos):
+                ax.annotate(text, xy=(0.0, 10 ** want), xycoords=("axes fraction", "data"),
+                            xytext=(-0.07, 10 ** y), textcoords=("axes fraction", "data"), fontsize=9,
+                            color=col, va="center", ha="right",
+                            arrowprops=dict(arrowstyle="-", color=col, lw=0.5, shrinkA=0, shrinkB=0))
+        if top:
+            span = self.speeds[-1] - self.speeds[0]
+            pos = spread([t[0] for t in top], 0.045 * span)
+            for (want, text, col), x in zip(top, pos):
+                ax.annotate(text, xy=(want, fmax), xycoords="data", xytext=(x, 10 ** (lf1 + 0.02 * (lf1 - lf0))),
+                            textcoords="data", fontsize=9, color=col, ha="center", va="bottom",
+                            annotation_clip=False,
+                            arrowprops=dict(arrowstyle="-", color=col, lw=0.5, shrinkA=0, shrinkB=0))
+        ax.set_xlabel("input speed n_in [r/min]", fontsize=11)
+        ax.set_ylabel("frequency [Hz]", fontsize=11, labelpad=52)
+        ax.tick_params(labelsize=10)
+        ax.set_title(title or "Campbell diagram: modes of the linearisation (black), excitation lines "
+                     "(solid: f1 f2 f3 f4 f_t f_m, dashed: harmonics)", fontsize=11, pad=26)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=9, frameon=False)
+        fig.subplots_adjust(left=0.13, right=0.7, top=0.9, bottom=0.13)
+        save_png(fig, path, dpi=110)
         plt.close(fig)
         return path
 

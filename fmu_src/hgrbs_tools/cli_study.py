@@ -71,7 +71,9 @@ def cmd_figures(args) -> int:
     from .figures import make_all
     paths = make_all(args.output, data_dir=args.data, t_end=args.t_end, t_skip=args.t_skip,
                      speeds=_values(args.speeds), rhos=_values(args.rho), gammas=_values(args.gamma),
-                     scheduler=args.scheduler, n_workers=args.workers, progress=not args.no_progress)
+                     scan=_values(args.scan), scheduler=args.scheduler, n_workers=args.workers,
+                     progress=not args.no_progress, report=args.report, template=args.template,
+                     runup=not args.no_runup)
     for p in paths:
         print(p)
     return 0
@@ -130,14 +132,22 @@ def register(sub) -> None:
     ap.add_argument("--no-progress", action="store_true")
     ap.set_defaults(func=_run(cmd_campbell))
 
-    ap = sub.add_parser("figures", help="the paper's figure set (Figs. 5-19 and the Campbell diagram) into a folder")
+    ap = sub.add_parser("figures", help="the paper's figure set (Figs. 5-19, the Campbell diagram, a run-up order map), numbers.json and the report")
     ap.add_argument("output", help="folder for the PNGs (and numbers.json)")
     ap.add_argument("--data", default=None, help="folder for the sweep datasets (default OUTPUT/data); reused")
     ap.add_argument("--t-end", type=float, default=2.5, help="simulated time of every run [s] (default 2.5)")
     ap.add_argument("--t-skip", type=float, default=0.5, help="transient left out [s] (default 0.5)")
-    ap.add_argument("--speeds", default="300:900:20", help="speed waterfall [r/min] (default 300:900:20)")
-    ap.add_argument("--rho", default="0:1e-4:11j", help="eccentricity waterfall [m] (default 0:1e-4:11j)")
-    ap.add_argument("--gamma", default="0:1e-4:11j", help="clearance waterfall [m] (default 0:1e-4:11j)")
+    ap.add_argument("--speeds", default="300:900:20", help="speed study [r/min] (default 300:900:20)")
+    ap.add_argument("--rho", default="0:1e-4:11j", help="eccentricity study [m] (default 0:1e-4:11j)")
+    ap.add_argument("--gamma", default="0:1e-4:11j", help="clearance study [m] (default 0:1e-4:11j)")
+    ap.add_argument("--scan", default="470:570:5", help="fine speed scan for the f4 peak of gear2.z [r/min] "
+                                                       "(default 470:570:5)")
+    ap.add_argument("--report", default=None, metavar="PATH",
+                    help="render the report template into PATH (e.g. docs/reproduction.md): every number from "
+                         "numbers.json")
+    ap.add_argument("--template", default=None, metavar="PATH",
+                    help="report template (default OUTPUT/reproduction.template.md)")
+    ap.add_argument("--no-runup", action="store_true", help="leave out the run-up order-tracking figure")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--no-progress", action="store_true")

@@ -82,3 +82,48 @@ def _save(fig, axes, xlabel, title, path):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+# ---- shared by the figure set -----------------------------------------------------------------------
+
+def fine_display(unit: str):
+    """Display scale and unit for vibration amplitudes (um, urad, kN): the lines of interest are 0.01-100."""
+    return {"m": (1e6, "µm"), "rad": (1e6, "µrad"), "N": (1e-3, "kN")}.get(unit, (1.0, unit))
+
+
+def spread(values, gap: float, lo: float = -float("inf"), hi: float = float("inf")):
+    """Positions for labels wanted at ``values`` (1-D, any order) moved apart so that neighbours are at
+    least ``gap`` apart, each as close to its wish as the others allow, kept in [lo, hi] where room allows
+    (a 1-D least-displacement packing: clusters of overlapping labels are centred on their wishes)."""
+    import numpy as np
+    v = np.asarray(values, dtype=float)
+    order = np.argsort(v)
+    want = v[order]
+    # clusters: each a run of labels packed at the gap, centred on the mean of its wishes
+    clusters = [[w] for w in want]
+    starts = [w for w in want]
+    changed = True
+    while changed:
+        changed = False
+        k = 0
+        while k < len(clusters) - 1:
+            end_k = starts[k] + gap * (len(clusters[k]) - 1)
+            if end_k + gap > starts[k + 1] + 1e-12:
+                merged = clusters[k] + clusters[k + 1]
+                n = len(merged)
+                centre = float(np.mean(merged))
+                clusters[k] = merged
+                starts[k] = centre - gap * (n - 1) / 2
+                del clusters[k + 1], starts[k + 1]
+                changed = True
+            else:
+                k += 1
+    pos = np.concatenate([s + gap * np.arange(len(c)) for s, c in zip(starts, clusters)]) if clusters else want
+    if pos.size:
+        if pos[0] < lo:
+            pos = pos + (lo - pos[0])
+        if pos[-1] > hi:
+            pos = pos - min(pos[-1] - hi, max(0.0, pos[0] - lo))
+    out = np.empty_like(pos)
+    out[order] = pos
+    return out

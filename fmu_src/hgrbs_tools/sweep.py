@@ -41,9 +41,20 @@ DEFAULT_SIGNALS: tuple[str, ...] = (
     "bearing1.x", "bearing1.y", "bearing1.z",
     "bearing3.x", "bearing3.y", "bearing3.z",
     "mesh.F",
+    "shaft1.twist", "shaft2.twist", "mesh.DTE",
 )
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2          # 2: derived signals (shaft twists, DTE) may be swept
+
+
+def _signal_names() -> tuple[str, ...]:
+    from hgrbs.analysis import DERIVED
+    return tuple(OUTPUT_NAMES) + tuple(d for d in DERIVED if d not in OUTPUT_NAMES)
+
+
+def _signal_unit(name: str) -> str:
+    from hgrbs.analysis import DERIVED
+    return OUTPUT_UNITS[name] if name in OUTPUT_UNITS else DERIVED[name][0]
 
 
 def unit_of(name: str) -> str:
@@ -91,9 +102,10 @@ class SweepSpec:
                 expand_case({k: v})
         self.grid = {k: [float(v) for v in vals] for k, vals in self.grid.items()}
         self.signals = tuple(self.signals)
+        names = _signal_names()
         for s in self.signals:
-            if s not in OUTPUT_NAMES:
-                raise ParameterError("signals", s, "one of the output names " + ", ".join(OUTPUT_NAMES),
+            if s not in names:
+                raise ParameterError("signals", s, "one of the output or derived names " + ", ".join(names),
                                      reason="not an output")
         for name, lo, hi in (("t_skip", 0.0, math.inf), ("dt_out", 1e-6, 1e-2), ("fmax", 0.0, math.inf)):
             v = getattr(self, name)
@@ -135,7 +147,7 @@ def run_case(case: dict[str, float], spec_dict: dict) -> dict:
     """One sweep case (runs in a worker): simulate from the static equilibrium, return the summary.
 
     Kept a plain function of plain data so it pickles to any dask worker."""
-    from hgrbs.analysis import amplitude_spectrum
+    from hgrbs.analysis import amplitude_spectrum, derived_signal
     from hgrbs.model import GearStage, SolverSettings
     t0 = time.perf_counter()
     values = {**spec_dict["base"], **expand_case(case)}
@@ -150,7 +162,7 @@ def run_case(case: dict[str, float], spec_dict: dict) -> dict:
     keep = slice(res.t.size - n_keep, None)
     spectra, p2p, mean, rms = [], [], [], []
     for s in spec_dict["signals"]:
-        x = res[s][keep]
+        x = derived_signal(res, s)[keep]
         f, a = amplitude_spectrum(x, dt)
         spectra.append(a[f <= spec_dict["fmax"]].astype(np.float32))
         p2p.append(float(np.ptp(x)))
@@ -189,7 +201,7 @@ def _empty_dataset(spec: SweepSpec, coords: dict[str, list[float]]):
     ds["status"].attrs.update(long_name="1 done, 0 not computed, -1 failed")
     ds["wall_time"].attrs.update(units="s", long_name="wall time of the case in its worker")
     ds.attrs.update(spec.settings())
-    ds.attrs["signal_units"] = ",".join(OUTPUT_UNITS[s] for s in spec.signals)
+    ds.attrs["signal_units"] = ",".join(_signal_unit(s) for s in spec.signals)
     return ds
 
 
