@@ -12,17 +12,21 @@ from hgrbs_tools.cli import main
 pytest.importorskip("distributed", reason="dask.distributed is needed for the sweeps behind the figures")
 
 FIGS = ["fig05_500rpm_gear1", "fig06_500rpm_gear2", "fig07_500rpm_torsion", "fig08_700rpm_gear1",
-        "fig09_700rpm_gear2", "fig10_700rpm_torsion", "fig11_waterfall_speed_lateral",
-        "fig12_waterfall_speed_torsion", "fig13_rho100_gear1", "fig14_rho100_gear2", "fig15_rho100_torsion",
-        "fig16_waterfall_eccentricity_lateral", "fig17_waterfall_eccentricity_torsion",
-        "fig18_waterfall_clearance_lateral", "fig19_waterfall_clearance_torsion", "campbell"]
+        "fig09_700rpm_gear2", "fig10_700rpm_torsion", "fig11_map_speed_lateral", "fig11_lines_speed",
+        "fig12_map_speed_torsion", "fig13_rho100_gear1", "fig14_rho100_gear2", "fig15_rho100_torsion",
+        "fig16_map_eccentricity_lateral", "fig17_map_eccentricity_torsion", "fig16_lines_eccentricity",
+        "fig18_map_clearance_lateral", "fig18_map_clearance_lateral_cm1", "fig19_map_clearance_torsion",
+        "fig18_lines_clearance", "campbell", "runup_order_map_bearing3x"]
+DOCS = __import__("pathlib").Path(__file__).resolve().parents[1] / "docs"
 
 
 @pytest.fixture(scope="module")
 def figure_set(tmp_path_factory):
     out = tmp_path_factory.mktemp("figs")
-    rc = main(["figures", str(out), "--t-end", "0.25", "--t-skip", "0.05", "--speeds", "400,500",
-               "--rho", "5e-5,1e-4", "--gamma", "3e-5,6e-5", "--workers", "1", "--no-progress"])
+    shutil.copy(DOCS / "figures" / "reproduction.template.md", out / "reproduction.template.md")
+    rc = main(["figures", str(out), "--t-end", "0.25", "--t-skip", "0.05", "--speeds", "400,500,600",
+               "--rho", "5e-5,1e-4", "--gamma", "3e-5,6e-5", "--scan", "490,500", "--workers", "1",
+               "--no-progress", "--report", str(out / "report.md")])
     assert rc == 0
     return out
 
@@ -31,13 +35,17 @@ def test_figures_are_produced(figure_set):
     for name in FIGS:
         p = figure_set / f"{name}.png"
         assert p.exists(), name
-        assert 5_000 < p.stat().st_size < 300_000, name
+        assert 5_000 < p.stat().st_size < 400_000, name
         with Image.open(p) as im:
-            assert im.format == "PNG" and im.size[0] > 500 and im.size[1] > 250
+            assert im.format == "PNG" and im.size[0] >= 1000 and im.size[1] > 400, name
     numbers = json.loads((figure_set / "numbers.json").read_text())
-    assert numbers["speed_sweep"]["cases"] == 2 and numbers["clearance_sweep"]["cases"] == 4
-    assert set(numbers["runs"]) == {"500", "700", "500_rho100"}
-    assert "f_m" in numbers["runs"]["500"]["gear1.theta"]["lines"]
+    assert numbers["speed_sweep"]["cases"] == 3 and numbers["clearance_sweep"]["cases"] == 4
+    assert {"500", "700", "500_rho100", "500_Tr0", "700_Tr0", "500_beta0", "500_cm1"} <= set(numbers["runs"])
+    assert "f_m" in numbers["runs"]["500"]["shaft1.twist"]["lines"]
+    assert set(numbers["claims"]) == {str(k) for k in range(1, 37)}
+    assert all(c["our"] and c["verdict"] for c in numbers["claims"].values())
+    report = (figure_set / "report.md").read_text()
+    assert "{{" not in report and numbers["claims"]["2"]["verdict"] in report
     assert (figure_set / "campbell_crossings.txt").read_text().count("\n") > 3
 
 
@@ -118,3 +126,24 @@ def test_spread_moves_labels_apart_and_keeps_them_near():
     assert got[0] == 5.0 and got[4] == 9.0            # isolated labels stay put
     assert np.mean(got[1:4]) == pytest.approx(1.1)    # a cluster centres on its wishes
     assert list(np.argsort(got)) == list(np.argsort(want))
+
+
+def test_committed_report_is_the_template_rendered_with_the_committed_numbers():
+    """Every number the report quotes comes from numbers.json: docs/reproduction.md must be exactly
+    docs/figures/reproduction.template.md rendered with docs/figures/numbers.json (regenerate both with
+    `hgrbs figures docs/figures --report docs/reproduction.md`)."""
+    from hgrbs_tools.figures import render_report
+    numbers = json.loads((DOCS / "figures" / "numbers.json").read_text(encoding="utf-8"))
+    template = (DOCS / "figures" / "reproduction.template.md").read_text(encoding="utf-8")
+    assert render_report(template, numbers) == (DOCS / "reproduction.md").read_text(encoding="utf-8")
+    # the claims table quotes each row's numbers from numbers.json, one row per claim
+    for k in range(1, 37):
+        assert f"{{{{claims/{k}/our}}}}" in template and f"{{{{claims/{k}/verdict}}}}" in template
+    with pytest.raises(KeyError, match="nope"):
+        render_report("{{claims/nope}}", numbers)
+
+
+def test_committed_figures_are_readable():
+    for name in FIGS:
+        with Image.open(DOCS / "figures" / f"{name}.png") as im:
+            assert im.size[0] >= 1000, name

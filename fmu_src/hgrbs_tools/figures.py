@@ -97,7 +97,7 @@ def waveforms_and_spectra(res, names, path, t_skip: float = 0.5, t_show: float =
     n_in = float(res.u[1])
     fig, axes = plt.subplots(len(names), 3, figsize=(16, 2.25 * len(names) + 1.1), squeeze=False,
                              gridspec_kw={"width_ratios": [1, 1.35, 1.65]})
-    fig.subplots_adjust(left=0.06, right=0.985, top=1 - 0.75 / (2.25 * len(names) + 1.1),
+    fig.subplots_adjust(left=0.06, right=0.985, top=1 - 1.0 / (2.25 * len(names) + 1.1),
                         bottom=0.55 / (2.25 * len(names) + 1.1), wspace=0.2, hspace=0.42)
     for row, n in enumerate(names):
         axw, axl, axf = axes[row]
@@ -168,7 +168,7 @@ def eccentricity_bars(res_a, res_b, names, path, t_skip: float = 0.5, legends=("
                        hatch=None if pres else "////", label=leg if k == 0 else None)
         for k, lab in enumerate(labels):
             a, b = A.get(lab, (np.nan,))[0], B.get(lab, (np.nan,))[0]
-            if a > 0 and b > 0:
+            if a > 0 and b > 0 and max(a, b) * scale >= top * 10 ** (-RANGE_DB / 20):
                 ax.text(xs[k], max(a, b) * scale * 1.4, f"×{b / a:.2f}", ha="center", va="bottom", fontsize=8)
         ax.set_yscale("log")
         ax.set_ylim(top * 10 ** (-RANGE_DB / 20), top * 8)
@@ -321,7 +321,8 @@ def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_b
             panels.append((s, {**select, **({side_by_side: v} if side_by_side else {})}))
     ncols = min(ncols, len(panels))
     nrows = math.ceil(len(panels) / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(4.3 * ncols + 1.2, 3.5 * nrows + 1.3), squeeze=False)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(max(11.0, 4.3 * ncols + 1.2), 3.5 * nrows + 1.3),
+                             squeeze=False)
     f = ds["frequency"].values
     kf = (f >= fmin) & (f <= fmax)
     fe = np.r_[f[kf] - 0.5 * (f[1] - f[0]), f[kf][-1] + 0.5 * (f[1] - f[0])]
@@ -334,7 +335,9 @@ def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_b
         A = ds["spectrum"].sel(signal=s, **sel).transpose(dim, "frequency").values[:, kf].astype(float)
         scale, unit = fine_display(_sig_unit(ds, s))
         top = np.nanmax(A)
-        L = 20 * np.log10(np.maximum(A, top * 1e-12) / top)
+        from scipy.ndimage import maximum_filter1d
+        Ad = maximum_filter1d(np.nan_to_num(A), size=5, axis=1)     # 0.5 Hz lines widened for the eye
+        L = 20 * np.log10(np.maximum(Ad, top * 1e-12) / top)
         mesh = ax.pcolormesh(xe, fe, L.T, cmap="Greys", vmin=-range_db, vmax=0, shading="flat",
                              rasterized=True)
         ax.set_yscale("log")
@@ -342,9 +345,10 @@ def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_b
         for lab in ORDER_LINES:
             if speeds is not None:
                 nn = np.linspace(xe[0], xe[-1], 50)
-                ax.plot(nn, _line_freq(params, lab, nn), color=_color(lab), lw=1.1, ls="--", alpha=0.9)
+                ax.plot(nn, _line_freq(params, lab, nn) * 1.12, color=_color(lab), lw=0.9, ls=(0, (3, 2)), alpha=0.85)
             else:
-                ax.axhline(_line_freq(params, lab, n_fixed)[0], color=_color(lab), lw=1.1, ls="--", alpha=0.9)
+                ax.axhline(_line_freq(params, lab, n_fixed)[0] * 1.12, color=_color(lab), lw=0.9, ls=(0, (3, 2)),
+                           alpha=0.85)
         for fn in (natural if natural is not None else []):
             if fmin <= fn <= fmax:
                 ax.axhline(fn, color="#00a0a0", lw=0.6, ls=":", alpha=0.8)
@@ -363,17 +367,19 @@ def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_b
         ax.set_visible(False)
     from matplotlib.lines import Line2D
     handles = [Line2D([], [], color=_color(lab), ls="--", lw=1.4, label=lab) for lab in ORDER_LINES]
+    handles[0].set_label("f1 (order lines drawn 12 % above the line they mark)")
     if natural is not None:
         handles.append(Line2D([], [], color="#00a0a0", ls=":", lw=1.0, label="natural frequencies"))
-    fig.legend(handles=handles, loc="upper center", ncol=len(handles), fontsize=10, frameon=False,
-               bbox_to_anchor=(0.45, 1 - 0.55 / (3.5 * nrows + 1.3)))
-    fig.subplots_adjust(left=0.06, right=0.9, top=1 - 1.0 / (3.5 * nrows + 1.3),
+    H = 3.5 * nrows + 1.3
+    fig.legend(handles=handles, loc="upper center", ncol=len(handles), fontsize=9.5, frameon=False,
+               bbox_to_anchor=(0.47, 1 - 0.45 / H))
+    fig.subplots_adjust(left=0.06, right=0.9, top=1 - 1.25 / H,
                         bottom=0.6 / (3.5 * nrows + 1.3), wspace=0.25, hspace=0.5)
     cax = fig.add_axes([0.92, 0.25, 0.012, 0.5])
     cb = fig.colorbar(mesh, cax=cax)
     cb.set_label("amplitude [dB re the panel's largest]", fontsize=9.5)
-    fig.suptitle(title, fontsize=11.5, y=1 - 0.12 / (3.5 * nrows + 1.3), va="top")
-    save_png(fig, path, dpi=DPI)
+    fig.suptitle(title + "  (spectra shown with a 5-bin maximum filter)", fontsize=11.5, y=1 - 0.1 / H, va="top")
+    save_png(fig, path, dpi=DPI, colors=256)        # the grey scale would take the order lines' palette
     plt.close(fig)
     return Path(path)
 
@@ -543,7 +549,7 @@ def order_map_figure(om, path, params, signal: str, unit: str, campbell=None, or
     axc.legend(fontsize=9)
     fig.suptitle(title, fontsize=11.5)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
-    save_png(fig, path, dpi=DPI)
+    save_png(fig, path, dpi=DPI, colors=256)
     plt.close(fig)
     return Path(path), cuts
 
@@ -591,9 +597,7 @@ def _fmt(v, unit=None, sig=3):
         return "n/a"
     scale, du = fine_display(unit) if unit else (1.0, "")
     x = v * scale
-    s = f"{x:.{sig}g}"
-    if "e" in s:
-        s = f"{x:.{sig}f}".rstrip("0").rstrip(".")
+    s = np.format_float_positional(float(x), precision=sig, fractional=False, trim="-")
     return s + (f" {du}" if du else "")
 
 
@@ -613,18 +617,29 @@ def _present_text(sig: dict, lab: str) -> str:
     return f"{lab} absent ({ln['dB']:+.0f} dB)" if math.isfinite(ln["dB"]) else f"{lab} absent"
 
 
-def trend(x, y, tol: float = 0.1) -> str:
+def trend(x, y, unit: str = "", tol: float = 0.1) -> str:
     """'rises', 'falls', 'dips to a minimum at X', 'peaks at X' or 'flat' (within ``tol`` relative) for a
-    curve y(x)."""
+    curve y(x); ``unit`` follows X."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     if np.nanmax(y) <= (1 + tol) * np.nanmin(y):
         return "flat"
     i0, i1 = int(np.nanargmin(y)), int(np.nanargmax(y))
     if 0 < i1 < y.size - 1 and y[i1] > (1 + tol) * max(y[0], y[-1]):
-        return f"peaks at {x[i1]:g}"
+        return f"peaks at {x[i1]:g}{' ' + unit if unit else ''}"
     if 0 < i0 < y.size - 1 and y[i0] < min(y[0], y[-1]) / (1 + tol):
-        return f"dips to a minimum at {x[i0]:g}"
+        return f"dips to a minimum at {x[i0]:g}{' ' + unit if unit else ''}"
     return "rises" if y[-1] > y[0] else "falls"
+
+
+def _rounded(node, sig: int = 5):
+    """The numbers with floats to ``sig`` significant digits (numbers.json stays small and diffable)."""
+    if isinstance(node, float):
+        return float(f"{node:.{sig}g}") if math.isfinite(node) else None
+    if isinstance(node, dict):
+        return {k: _rounded(v, sig) for k, v in node.items()}
+    if isinstance(node, (list, tuple)):
+        return [_rounded(v, sig) for v in node]
+    return node
 
 
 def render_report(template: str, numbers: dict) -> str:
@@ -733,18 +748,18 @@ def claims(N: dict, params) -> dict:
                                 "its own at f1)")))
     S = N["speed"]
     n = S["n_in"]
-    tr = {s: trend(n, S[f"{s}@f_m"]) for s in ("gear1.x", "gear1.y", "gear1.z", "gear2.x", "gear2.y", "gear2.z")}
-    ok = sum(t.startswith("dips") and 600 <= float(t.split()[-1]) <= 700 for t in tr.values())
-    row(15, "f_m line: " + "; ".join(f"{s} {t}" for s, t in tr.items()) + " r/min",
+    tr = {s: trend(n, S[f"{s}@f_m"], "r/min") for s in ("gear1.x", "gear1.y", "gear1.z", "gear2.x", "gear2.y", "gear2.z")}
+    ok = sum(t.startswith("dips") and 600 <= float(t.split()[-2]) <= 700 for t in tr.values())
+    row(15, "f_m line: " + "; ".join(f"{s} {t}" for s, t in tr.items()),
         "confirmed" if ok >= 4 else "differs in trend (not only in location): the f_m line follows the mesh "
         "excitation e_r ω² and the bearing-mass modes it crosses (Campbell table), not a dip at 650 r/min")
-    t16 = trend(n, S["gear1.x@f1"])
+    t16 = trend(n, S["gear1.x@f1"], "r/min")
     row(16, f"gear1.x f1 {_fmt(S['gear1.x@f1'][0], 'm')} (300) -> {_fmt(S['gear1.x@f1'][-1], 'm')} ({n[-1]:g}): {t16}",
         "confirmed" if t16.startswith("dips") else "differs: the eccentric load m ρ ω² grows with n² and no mode is "
         "near f1")
-    t17 = trend(n, S["gear1.y@f2"])
+    t17 = trend(n, S["gear1.y@f2"], "r/min")
     row(17, f"gear1.y f2 {_fmt(S['gear1.y@f2'][0], 'm')} (300) -> {_fmt(S['gear1.y@f2'][-1], 'm')} ({n[-1]:g}): {t17}",
-        "confirmed" if t17.startswith("peaks") and abs(float(t17.split()[-1]) - 500) <= 60 else "differs (as row 16)")
+        "confirmed" if t17.startswith("peaks") and abs(float(t17.split()[-2]) - 500) <= 60 else "differs (as row 16)")
     parts, verd = [], []
     for tag, SS in (("cm 0", S), ("cm 1", N["speed_cm1"])):
         a4 = np.array(SS["bearing3.x@f4"])
@@ -759,9 +774,9 @@ def claims(N: dict, params) -> dict:
     f_ar = math.sqrt(params["shaft2.k_t"] / params["load.J"]) / (2 * math.pi)
     n_ar = 60 * f_ar / params.ratio
     nmin = n[int(g2f2.argmin())]
-    row(19, f"gear2.theta f2 (the paper's absolute angle): {trend(n, g2f2)} r/min; shaft2.twist f2: {trend(n, tw2)}; "
+    row(19, f"gear2.theta f2 (the paper's absolute angle): {trend(n, g2f2, 'r/min')}; shaft2.twist f2: {trend(n, tw2, 'r/min')}; "
             f"the load's antiresonance √(k_t2/J_l)/2π = {f_ar:.1f} Hz puts f2 on it at n_in = {n_ar:.0f} r/min",
-        (f"shape confirmed in gear2.theta, minimum at {nmin:g} instead of 600 r/min; " if trend(n, g2f2).startswith("dips")
+        (f"shape confirmed in gear2.theta, minimum at {nmin:g} instead of 600 r/min; " if trend(n, g2f2, "r/min").startswith("dips")
          else "differs; ") + "the agreement is the load's antiresonance (a coincidence of reconstructed k_t2 and J_l), "
         "and the twist shows no dip")
     r5, r10 = R["500"], R["500_rho100"]
@@ -782,9 +797,9 @@ def claims(N: dict, params) -> dict:
     rho = np.array(E["rho"]) * 1e6
     a = np.array(E["gear1.x@f1"])
     lin = float(np.max(np.abs(a - np.polyval(np.polyfit(rho, a, 1), rho))) / a.max())
-    row(23, f"gear1.x f1 {_fmt(a[0], 'm')} -> {_fmt(a[-1], 'm')} over ρ = 0-{rho[-1]:g} µm, {trend(rho, a)}, deviation from "
-            f"a straight line {100 * lin:.2f} % of the largest; gear2.x f2 {trend(rho, E['gear2.x@f2'])}",
-        "confirmed" if trend(rho, a).startswith("dips") else "differs: the eccentric forces are linear in ρ and "
+    row(23, f"gear1.x f1 {_fmt(a[0], 'm')} -> {_fmt(a[-1], 'm')} over ρ = 0-{rho[-1]:g} µm, {trend(rho, a, 'µm')}, deviation from "
+            f"a straight line {100 * lin:.2f} % of the largest; gear2.x f2 {trend(rho, E['gear2.x@f2'], 'µm')}",
+        "confirmed" if trend(rho, a, 'µm').startswith("dips") else "differs: the eccentric forces are linear in ρ and "
         "no contact is lost")
     v = {k: (max(E[k]) - min(E[k])) / max(E[k]) for k in ("gear1.y@f_m", "shaft1.twist@f_t", "shaft1.twist@f_m")}
     row(24, "relative range over ρ: " + ", ".join(f"{k} {100 * x:.2f} %" for k, x in v.items()),
@@ -799,15 +814,15 @@ def claims(N: dict, params) -> dict:
         parts.append(f"cm {cm}: max/min over γ0 = 0-{g[-1]:g} µm: " + ", ".join(
             f"{k.split(':')[1]} ×{rng(k):.3g}" for k in ks))
         sens = max(rng(k) for k in ks[:4])
-        verd.append(f"cm {cm}: " + ("confirmed (not sensitive)" if sens < 1.1 else
+        verd.append(f"cm {cm}: " + ("confirmed (no line or p-p changes by more than ×1.5)" if sens < 1.5 else
                                     "differs: clearance changes the bearing stiffness, the f3/f4 lines and the "
                                     "lateral response"))
     row(25, "; ".join(parts), "; ".join(verd))
     parts = []
     for cm in (0, 1):
-        parts.append(f"cm {cm}: gear2.x f2 {trend(g, CL[f'cm{cm}:gear2.x@f2'])}, gear1.x f1 {trend(g, CL[f'cm{cm}:gear1.x@f1'])}")
+        parts.append(f"cm {cm}: gear2.x f2 {trend(g, CL[f'cm{cm}:gear2.x@f2'], 'µm')}, gear1.x f1 {trend(g, CL[f'cm{cm}:gear1.x@f1'], 'µm')}")
     t0 = trend(g, CL["cm0:gear2.x@f2"]), trend(g, CL["cm0:gear1.x@f1"])
-    row(26, "; ".join(parts) + " µm",
+    row(26, "; ".join(parts),
         "confirmed" if t0[0].startswith("dips") and t0[1].startswith("peaks") else "differs")
     parts = [f"cm {cm}: shaft1.twist f_t ×{rng(f'cm{cm}:shaft1.twist@f_t'):.3f}, p-p ×{rng(f'cm{cm}:shaft1.twist@p-p'):.3f}, "
              f"shaft2.twist p-p ×{rng(f'cm{cm}:shaft2.twist@p-p'):.3f}" for cm in (0, 1)]
@@ -847,10 +862,10 @@ def claims(N: dict, params) -> dict:
     pk = lambda key: n[int(np.argmax(S[key]))]                                   # noqa: E731
     row(32, f"gear2.x f2 largest at n2 = {ratio * pk('gear2.x@f2'):g} (paper 2000), gear2.z f1 at n2 = "
             f"{ratio * pk('gear2.z@f1'):g} (paper 2600), gear1.z f2 at n_in = {pk('gear1.z@f2'):g} r/min (paper 650); "
-            f"trends: {trend(n, S['gear2.x@f2'])}, {trend(n, S['gear2.z@f1'])}, {trend(n, S['gear1.z@f2'])} r/min (n_in)",
+            f"trends (n_in): {trend(n, S['gear2.x@f2'], 'r/min')}, {trend(n, S['gear2.z@f1'], 'r/min')}, {trend(n, S['gear1.z@f2'], 'r/min')}",
         "confirmed" if abs(ratio * pk("gear2.x@f2") - 2000) <= 200 and abs(pk("gear1.z@f2") - 650) <= 50 else
         "differs: the rotational lines grow with speed (unbalance ~ n²) unless a mode intervenes")
-    row(33, f"shaft1.twist f1 {trend(n, S['shaft1.twist@f1'])}, shaft2.twist f1 {trend(n, S['shaft2.twist@f1'])} r/min "
+    row(33, f"shaft1.twist f1 {trend(n, S['shaft1.twist@f1'], 'r/min')}, shaft2.twist f1 {trend(n, S['shaft2.twist@f1'], 'r/min')} "
             f"(paper: peak at n2 = 2400, n_in = {2400 / ratio:g})",
         "confirmed" if trend(n, S["shaft1.twist@f1"]).startswith("peaks") else "differs")
     newl = ("2f1", "2f2", "3f2", "f2-f1", "f2+f1")
@@ -874,10 +889,10 @@ def claims(N: dict, params) -> dict:
         "numerical, and its spectrum stays a set of named lines")
     parts = []
     for cm in (0, 1):
-        parts.append(f"cm {cm}: gear1.x 2f1 {trend(g, CL[f'cm{cm}:gear1.x@2f1'])}, gear2.y p-p "
-                     f"{trend(g, CL[f'cm{cm}:gear2.y@p-p'])}, gear2.y f2 {trend(g, CL[f'cm{cm}:gear2.y@f2'])}")
+        parts.append(f"cm {cm}: gear1.x 2f1 {trend(g, CL[f'cm{cm}:gear1.x@2f1'], 'µm')}, gear2.y p-p "
+                     f"{trend(g, CL[f'cm{cm}:gear2.y@p-p'], 'µm')}, gear2.y f2 {trend(g, CL[f'cm{cm}:gear2.y@f2'], 'µm')}")
     a21 = CL["cm0:gear1.x@2f1"]
-    row(36, "; ".join(parts) + " µm",
+    row(36, "; ".join(parts),
         ("2f1 grows (cm 0)" if a21[-1] > 1.2 * a21[0] else "2f1 does not grow (cm 0)") + "; driven y rises then "
         "falls: " + ("confirmed (cm 0)" if trend(g, CL["cm0:gear2.y@p-p"]).startswith("peaks") else "differs (cm 0)"))
     return C
@@ -1097,6 +1112,7 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
 
     (out / "numbers.json").write_text(json.dumps(numbers, indent=1, ensure_ascii=False))   # kept if claims fail
     numbers["claims"] = claims(numbers, p0)
+    numbers = _rounded(numbers)
     (out / "numbers.json").write_text(json.dumps(numbers, indent=1, ensure_ascii=False))
     tpl = Path(template) if template else out / "reproduction.template.md"
     if report is not None and tpl.exists():

@@ -12,7 +12,7 @@ def _plt():
     return plt
 
 
-def save_png(fig, path, dpi: int = 80) -> Path:
+def save_png(fig, path, dpi: int = 80, colors: int = 128) -> Path:
     """Save and shrink: the PNG is re-encoded with an adaptive 128-colour palette (Pillow, which
     matplotlib already depends on), a 3-4x smaller file for line plots at no visible loss, so the committed
     figures stay under 300 kB."""
@@ -20,7 +20,7 @@ def save_png(fig, path, dpi: int = 80) -> Path:
     path = Path(path)
     fig.savefig(path, dpi=dpi)
     with Image.open(path) as im:
-        q = im.convert("RGB").quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+        q = im.convert("RGB").quantize(colors=colors, method=Image.Quantize.MEDIANCUT)
     q.save(path, optimize=True)
     return path
 

@@ -282,9 +282,14 @@ def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n
             spec_dict["signals"] = list(spec.signals)
             spec_dict["base"] = dict(spec.base)
             futures = {}
+            # the key names the sweep's settings too: two sweeps sharing a case (n_in = 500 in the speed
+            # sweep and in a fine scan with another fmax) must not share a dask result
+            import hashlib
+            tag = hashlib.sha1(repr(sorted(spec.settings().items())).encode()).hexdigest()[:10]
             for c in todo:
                 case = dict(zip(spec.dims, c))
-                fut = client.submit(run_case, case, spec_dict, pure=False, key=f"hgrbs-case-{_case_key(case)}")
+                fut = client.submit(run_case, case, spec_dict, pure=False,
+                                    key=f"hgrbs-case-{tag}-{_case_key(case)}")
                 futures[fut] = c
             bar = tqdm(total=len(todo), desc=f"sweep {path.name}", unit="case", disable=not progress)
             last_write = time.perf_counter()
