@@ -41,9 +41,20 @@ DEFAULT_SIGNALS: tuple[str, ...] = (
     "bearing1.x", "bearing1.y", "bearing1.z",
     "bearing3.x", "bearing3.y", "bearing3.z",
     "mesh.F",
+    "shaft1.twist", "shaft2.twist", "mesh.DTE",
 )
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2          # 2: derived signals (shaft twists, DTE) may be swept
+
+
+def _signal_names() -> tuple[str, ...]:
+    from hgrbs.analysis import DERIVED
+    return tuple(OUTPUT_NAMES) + tuple(d for d in DERIVED if d not in OUTPUT_NAMES)
+
+
+def _signal_unit(name: str) -> str:
+    from hgrbs.analysis import DERIVED
+    return OUTPUT_UNITS[name] if name in OUTPUT_UNITS else DERIVED[name][0]
 
 
 def unit_of(name: str) -> str:
@@ -91,9 +102,10 @@ class SweepSpec:
                 expand_case({k: v})
         self.grid = {k: [float(v) for v in vals] for k, vals in self.grid.items()}
         self.signals = tuple(self.signals)
+        names = _signal_names()
         for s in self.signals:
-            if s not in OUTPUT_NAMES:
-                raise ParameterError("signals", s, "one of the output names " + ", ".join(OUTPUT_NAMES),
+            if s not in names:
+                raise ParameterError("signals", s, "one of the output or derived names " + ", ".join(names),
                                      reason="not an output")
         for name, lo, hi in (("t_skip", 0.0, math.inf), ("dt_out", 1e-6, 1e-2), ("fmax", 0.0, math.inf)):
             v = getattr(self, name)
@@ -135,7 +147,7 @@ def run_case(case: dict[str, float], spec_dict: dict) -> dict:
     """One sweep case (runs in a worker): simulate from the static equilibrium, return the summary.
 
     Kept a plain function of plain data so it pickles to any dask worker."""
-    from hgrbs.analysis import amplitude_spectrum
+    from hgrbs.analysis import amplitude_spectrum, derived_signal
     from hgrbs.model import GearStage, SolverSettings
     t0 = time.perf_counter()
     values = {**spec_dict["base"], **expand_case(case)}
@@ -150,7 +162,7 @@ def run_case(case: dict[str, float], spec_dict: dict) -> dict:
     keep = slice(res.t.size - n_keep, None)
     spectra, p2p, mean, rms = [], [], [], []
     for s in spec_dict["signals"]:
-        x = res[s][keep]
+        x = derived_signal(res, s)[keep]
         f, a = amplitude_spectrum(x, dt)
         spectra.append(a[f <= spec_dict["fmax"]].astype(np.float32))
         p2p.append(float(np.ptp(x)))
@@ -189,7 +201,7 @@ def _empty_dataset(spec: SweepSpec, coords: dict[str, list[float]]):
     ds["status"].attrs.update(long_name="1 done, 0 not computed, -1 failed")
     ds["wall_time"].attrs.update(units="s", long_name="wall time of the case in its worker")
     ds.attrs.update(spec.settings())
-    ds.attrs["signal_units"] = ",".join(OUTPUT_UNITS[s] for s in spec.signals)
+    ds.attrs["signal_units"] = ",".join(_signal_unit(s) for s in spec.signals)
     return ds
 
 
@@ -270,9 +282,14 @@ def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n
             spec_dict["signals"] = list(spec.signals)
             spec_dict["base"] = dict(spec.base)
             futures = {}
+            # the key names the sweep's settings too: two sweeps sharing a case (n_in = 500 in the speed
+            # sweep and in a fine scan with another fmax) must not share a dask result
+            import hashlib
+            tag = hashlib.sha1(repr(sorted(spec.settings().items())).encode()).hexdigest()[:10]
             for c in todo:
                 case = dict(zip(spec.dims, c))
-                fut = client.submit(run_case, case, spec_dict, pure=False, key=f"hgrbs-case-{_case_key(case)}")
+                fut = client.submit(run_case, case, spec_dict, pure=False,
+                                    key=f"hgrbs-case-{tag}-{_case_key(case)}")
                 futures[fut] = c
             bar = tqdm(total=len(todo), desc=f"sweep {path.name}", unit="case", disable=not progress)
             last_write = time.perf_counter()
