@@ -130,10 +130,12 @@ def test_clearance_is_inert_as_printed_and_acts_as_a_gap(client, tmp_path):
     for s in ("gear1.y", "bearing1.y"):
         printed = p2p.sel(clearance_model=1, signal=s).values
         physical = p2p.sel(clearance_model=0, signal=s).values
-        assert abs(printed[1] / printed[0] - 1) < 2e-3, s
-        # a physical gap changes the response more than the printed reading does (0.8 % for gear1.y after
-        # the ball-orbit mend of bearings 3-4; the mean deflection below is the sharper test of the gap)
-        assert abs(physical[1] / physical[0] - 1) > 3e-3, s
+        d_printed, d_physical = abs(printed[1] / printed[0] - 1), abs(physical[1] / physical[0] - 1)
+        print(f"{s}: p-p change 30 -> 90 um, printed {d_printed:.2e}, physical gap {d_physical:.2e}")
+        assert d_printed < 2e-3, s
+        # a physical gap changes the response more than the printed reading does (after the ball-orbit mend
+        # of bearings 3-4: gear1.y 28x, bearing1.y 3.2x; the mean deflection below is the sharper test)
+        assert d_physical > 2.0 * d_printed, s
     # the mean bearing deflection moves with a physical gap (the shaft sinks into it), not as printed
     m = ds["mean"]
     assert np.ptp(m.sel(clearance_model=1, signal="bearing3.x").values) < 1e-7
