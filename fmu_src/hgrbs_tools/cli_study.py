@@ -79,6 +79,18 @@ def cmd_figures(args) -> int:
     return 0
 
 
+def cmd_runup(args) -> int:
+    import json
+    from hgrbs.params import Parameters
+    from .runup import make
+    p = Parameters.from_ssv(args.ssv) if args.ssv else Parameters()
+    numbers = make(args.output, p, t_ramp=args.t_ramp)
+    path = Path(args.output) / "runup.json"
+    path.write_text(json.dumps(numbers, indent=1))
+    print(path)
+    return 0
+
+
 def _run(func):
     def wrapped(args):
         try:
@@ -131,6 +143,16 @@ def register(sub) -> None:
     ap.add_argument("--output", "-o", default="campbell.png")
     ap.add_argument("--no-progress", action="store_true")
     ap.set_defaults(func=_run(cmd_campbell))
+
+    ap = sub.add_parser("runup", help="run-up of the drivetrain variant 300 -> 900 r/min with order tracking",
+                        description="The drivetrain variant driven by a constant torque surplus over a generator "
+                                    "torque law (k n^2 to rated torque at 500 r/min, rated power above); order "
+                                    "maps and order cuts of mesh.F, bearing3.F_z and mesh.DTE with the Campbell "
+                                    "crossings marked; numbers in OUTPUT/runup.json.")
+    ap.add_argument("output", help="folder for the PNGs and runup.json")
+    ap.add_argument("--t-ramp", type=float, default=20.0, help="duration of the ramp [s] (default 20)")
+    ap.add_argument("--ssv", default=None, help="parameter set (.ssv) instead of the reference values")
+    ap.set_defaults(func=_run(cmd_runup))
 
     ap = sub.add_parser("figures", help="the paper's figure set (Figs. 5-19, the Campbell diagram, a run-up order map), numbers.json and the report")
     ap.add_argument("output", help="folder for the PNGs (and numbers.json)")
