@@ -8,7 +8,8 @@ _invalidate_stale()      # before the compiled modules load their on-disk caches
 from .dofs import DOF_NAMES, INPUT_NAMES, OUTPUT_NAMES, N_STATE  # noqa: E402
 from .params import Parameters, ParameterError, SPECS, NAMES  # noqa: E402
 from .model import GearStage, SolverSettings, IntegrationError, check_inputs  # noqa: E402
+from .variant import GearStageDrivetrain  # noqa: E402
 
 __version__ = "0.1.0"
-__all__ = ["GearStage", "Parameters", "ParameterError", "SolverSettings", "IntegrationError", "check_inputs",
+__all__ = ["GearStage", "GearStageDrivetrain", "Parameters", "ParameterError", "SolverSettings", "IntegrationError", "check_inputs",
            "DOF_NAMES", "INPUT_NAMES", "OUTPUT_NAMES", "N_STATE", "SPECS", "NAMES"]

@@ -76,6 +76,9 @@ OUTPUTS: tuple[Output, ...] = (
     Output("T_out", "N.m", "Load torque on the output terminal, the kinematic T1/i of Eq. 8 (torque fluctuation "
                            "included)"),
     Output("n_out", "rpm", "Speed of the output terminal (nominal driven speed plus torsional vibration)"),
+    Output("shaft1.T", "N.m", "Torque in the driving shaft, k_t1 (theta_d - theta_1) + c_t1 (theta_d' - theta_1')"),
+    Output("shaft2.T", "N.m", "Torque in the driven shaft, k_t2 (theta_2 - theta_l) + c_t2 (theta_2' - theta_l')"),
+    Output("mesh.DTE", "m", "Dynamic transmission error along the line of action, r_b1 theta_1 - r_b2 theta_2"),
 )
 OUTPUT_NAMES: tuple[str, ...] = tuple(r[0] for r in OUTPUTS)
 OUTPUT_UNITS: dict[str, str] = {r[0]: r[1] for r in OUTPUTS}
@@ -89,4 +92,65 @@ OUT_MESH_F = OUTPUT["mesh.F"]
 OUT_MESH_DELTA = OUTPUT["mesh.delta"]
 OUT_T_OUT = OUTPUT["T_out"]
 OUT_N_OUT = OUTPUT["n_out"]
+OUT_SHAFT1_T = OUTPUT["shaft1.T"]
+OUT_SHAFT2_T = OUTPUT["shaft2.T"]
+OUT_MESH_DTE = OUTPUT["mesh.DTE"]
 assert OUTPUT_NAMES[:N_DOF] == DOF_NAMES and OUT_FB == N_DOF and len(BEARING_LOAD_NAMES) == 12
+
+
+# ---- the drivetrain variant (model id integrators.GEAR_STAGE_DRIVETRAIN) ---------------------------------
+# State: the base's [q (22), qdot (22), Phi] followed by the frame speed and three energy integrals::
+#
+#     y[44]  Phi     frame angle (the input shaft's nominal rotation), dPhi/dt = Omega
+#     y[45]  Omega   frame speed [rad/s], constant within a step (dOmega/dt = 0); rebase moves it
+#     y[46]  W_port  work of the two port torques, int (T_in phi_d' - T_load phi_l') dt  [J]
+#     y[47]  E_diss  energy dissipated by every damper, int sum c v_rel^2 dt            [J]
+#     y[48]  W_ball  work of ball passage, int sum_j sum_k dV_j/dphi_k phi_k' dt          [J]
+#
+# Absolute angles phi = r Phi + theta, absolute speeds r Omega + theta' (r = 1 for the input terminal and
+# gear 1, r = i = z1/z2 for gear 2 and the output terminal).
+OMEGA = N_STATE
+E_PORT = N_STATE + 1
+E_DISS = N_STATE + 2
+E_BALL = N_STATE + 3
+N_STATE_DRIVETRAIN = N_STATE + 4
+# torsional DOFs and their ratio to the frame (for the absolute angles and rebase)
+TORSION_RATIO = ((TH_D, 0), (TH1, 0), (TH2, 1), (TH_L, 1))     # 0: ratio 1, 1: ratio i
+
+DRIVETRAIN_INPUT_NAMES: tuple[str, ...] = ("T_in", "T_load", "rho_1", "rho_2")
+U_T_LOAD = 1            # the slot of n_in in the base's input vector
+assert DRIVETRAIN_INPUT_NAMES[U_T_IN] == "T_in" and DRIVETRAIN_INPUT_NAMES[U_RHO1] == "rho_1"
+
+_BASE_DT = {r.name: r for r in OUTPUTS if r.name != "T_out"}
+_BASE_DT.update({n: Output(n, "rad" if n.endswith("theta") else "m",
+                           f"Displacement {n} (Eq. 21 DOF; angles as vibration about the rotating frame)")
+                 for n in DOF_NAMES})
+_BASE_DT["n_out"] = Output("n_out", "rpm", "Absolute speed of the output terminal")
+DRIVETRAIN_OUTPUTS: tuple[Output, ...] = (
+    *_BASE_DT.values(),
+    Output("n_in", "rpm", "Absolute speed of the input terminal"),
+    Output("energy.port_work", "J", "Work of the two port torques since the start, "
+                                    "int (T_in phi_d' - T_load phi_l') dt"),
+    Output("energy.dissipated", "J", "Energy dissipated by all dampers since the start (mesh, torsional shafts, "
+                                     "shaft spans, bearings to ground)"),
+    Output("energy.ball_pass_work", "J", "Work of ball passage since the start, int sum dV_bearing/dphi_k phi_k' dt "
+                                         "(port_work + ball_pass_work = change of kinetic and elastic energy + "
+                                         "dissipated)"),
+)
+del _BASE_DT
+DRIVETRAIN_OUTPUT_NAMES: tuple[str, ...] = tuple(r[0] for r in DRIVETRAIN_OUTPUTS)
+DRIVETRAIN_OUTPUT_UNITS: dict[str, str] = {r[0]: r[1] for r in DRIVETRAIN_OUTPUTS}
+DRIVETRAIN_OUTPUT_DESCRIPTIONS: dict[str, str] = {r[0]: r[2] for r in DRIVETRAIN_OUTPUTS}
+N_OUTPUT_DRIVETRAIN = len(DRIVETRAIN_OUTPUTS)
+DRIVETRAIN_OUTPUT = {name: i for i, name in enumerate(DRIVETRAIN_OUTPUT_NAMES)}
+DOUT_MESH_F = DRIVETRAIN_OUTPUT["mesh.F"]
+DOUT_MESH_DELTA = DRIVETRAIN_OUTPUT["mesh.delta"]
+DOUT_N_OUT = DRIVETRAIN_OUTPUT["n_out"]
+DOUT_SHAFT1_T = DRIVETRAIN_OUTPUT["shaft1.T"]
+DOUT_SHAFT2_T = DRIVETRAIN_OUTPUT["shaft2.T"]
+DOUT_MESH_DTE = DRIVETRAIN_OUTPUT["mesh.DTE"]
+DOUT_N_IN = DRIVETRAIN_OUTPUT["n_in"]
+DOUT_E_PORT = DRIVETRAIN_OUTPUT["energy.port_work"]
+DOUT_E_DISS = DRIVETRAIN_OUTPUT["energy.dissipated"]
+DOUT_E_BALL = DRIVETRAIN_OUTPUT["energy.ball_pass_work"]
+assert DRIVETRAIN_OUTPUT_NAMES[:N_DOF + 12] == OUTPUT_NAMES[:N_DOF + 12]

@@ -17,16 +17,17 @@ import numpy as np
 from numba import njit
 
 from .dofs import N_DOF
-from .kernel import outputs_into, rhs_into
+from .kernel import outputs_drivetrain_into, outputs_into, rhs_drivetrain_into, rhs_into
 from .numerics import JIT, JIT_INLINE
 from .rotor import rotor_after_step, rotor_rhs_into
 
 # ---- models ---------------------------------------------------------------------------------------
 GEAR_STAGE = 0        # the 22-DOF gear stage (kernel.py): U = [T_in, n_in, rho_1, rho_2], P = layout.pack
 ROTOR = 1             # the drivetrain rotor (rotor.py): 5 states, U = [v, T_gen], P = layout.pack_rotor
-# 2 is reserved for the drivetrain variant of the gear stage (same 22 DOFs, inputs T_in and T_load, free
-# rigid-body mode): one more branch in model_rhs (and model_outputs), nothing else here.
-MODEL_IDS = (GEAR_STAGE, ROTOR)
+GEAR_STAGE_DRIVETRAIN = 2   # the gear stage's drivetrain variant (kernel.rhs_drivetrain_into): the same 22 DOFs
+#                             plus frame speed and energy states (dofs.N_STATE_DRIVETRAIN), U = [T_in, T_load,
+#                             rho_1, rho_2], P = layout.pack; the frame is rebased between calls (kernel.rebase)
+MODEL_IDS = (GEAR_STAGE, ROTOR, GEAR_STAGE_DRIVETRAIN)
 
 
 @njit(**JIT_INLINE)
@@ -36,6 +37,8 @@ def model_rhs(model, t, y, P, U, dy, f, fb):
         rhs_into(t, y, P, U, dy, f, fb)
     elif model == ROTOR:
         rotor_rhs_into(t, y, P, U, dy)
+    elif model == GEAR_STAGE_DRIVETRAIN:
+        rhs_drivetrain_into(t, y, P, U, dy, f, fb)
     else:
         raise ValueError("unknown model id")
 
@@ -51,6 +54,8 @@ def model_after_step(model, y, P):
 def model_outputs(model, t, y, P, U, out, f, fb):
     if model == GEAR_STAGE:
         outputs_into(t, y, P, U, out, f, fb)
+    elif model == GEAR_STAGE_DRIVETRAIN:
+        outputs_drivetrain_into(t, y, P, U, out, f, fb)
     else:
         raise ValueError("model has no compiled outputs")
 

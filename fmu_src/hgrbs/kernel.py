@@ -21,47 +21,75 @@ import numpy as np
 from numba import njit
 
 from .bearing import bearing_element
-from .dofs import (BEARING_GEAR_X, BEARING_X, N_DOF, N_OUTPUT, OUT_FB, OUT_MESH_DELTA, OUT_MESH_F, OUT_N_OUT,
-                   OUT_T_OUT, PHI, TH1, TH2, TH_D, TH_L, U_N_IN, U_RHO1, U_RHO2, U_T_IN, X1, X2, Y1, Y2, Z1, Z2)
+from .dofs import (BEARING_GEAR_X, BEARING_X, DOUT_E_BALL, DOUT_E_DISS, DOUT_E_PORT, DOUT_MESH_DELTA,
+                   DOUT_MESH_DTE, DOUT_MESH_F, DOUT_N_IN, DOUT_N_OUT, DOUT_SHAFT1_T, DOUT_SHAFT2_T, E_BALL,
+                   E_DISS, E_PORT, N_DOF, N_OUTPUT, N_OUTPUT_DRIVETRAIN, OMEGA, OUT_FB, OUT_MESH_DELTA,
+                   OUT_MESH_DTE, OUT_MESH_F, OUT_N_OUT, OUT_SHAFT1_T, OUT_SHAFT2_T, OUT_T_OUT, PHI, TH1, TH2,
+                   TH_D, TH_L, U_N_IN, U_RHO1, U_RHO2, U_T_IN, U_T_LOAD, X1, X2, Y1, Y2, Z1, Z2)
 from .gear import gear_block
-from .layout import (B_CAGE, B_IM, NBP, P_B0, P_CT1, P_CT2, P_G, P_IJ1, P_IJ2, P_IJD, P_IJL, P_IM1, P_IM2,
+from .layout import (B_C, B_CAGE, B_CSX, B_CSY, B_CSZ, B_IM, NBP, P_CM, P_KM, P_B0, P_CT1, P_CT2, P_G, P_IJ1, P_IJ2, P_IJD, P_IJL, P_IM1, P_IM2,
                      P_KT1, P_KT2, P_M1, P_M2, P_OMT, P_PHIE, P_PHIT, P_RATIO, P_RB1, P_RB2, P_SPSI, P_CPSI,
                      P_TB, P_TR, P_Z1)
-from .mesh import mesh_force
+from .mesh import mesh_deflection
 from .numerics import FASTMATH, JIT, JIT_INLINE, sincos  # noqa: F401  (JIT, FASTMATH: the package's options)
 
 RPM = math.pi / 30.0
 
 
+# the excitation switch of the shared element code (a compile-time constant at every call site below: after
+# inlining, the compiler folds the branches, so the base model pays nothing for the variant)
+KINEMATIC = 0         # the base model: phases from the frame, n_in an input, T_out = T1/i
+DRIVETRAIN = 1        # the drivetrain variant: phases from absolute angles, frame speed a state, T_load an input
+
+
 @njit(**JIT_INLINE)
-def _forces(t, y, P, U, f, fb):
-    """Generalised forces f (everything but the inertia terms) and bearing loads fb (4x3 flat).
-    Returns (F, delta, T1, c1, s1, c2, s2): mesh force, mesh deflection, input torque and cos/sin of the
-    two gears' rotation angles (reused by the mass solve)."""
+def _forces_model(t, y, P, U, f, fb, variant):
+    """Generalised forces f (everything but the inertia terms) and bearing loads fb (4x3 flat) of the base
+    model (variant KINEMATIC) or of the drivetrain variant (DRIVETRAIN: frame speed y[OMEGA], input torque
+    U[0] without fluctuation, load torque U[1], transmission-error and cage phases from the absolute angles).
+    Returns (F, delta, ddelta, T1, Tout, c1, s1, c2, s2, W1, W2, tq1, tq2): mesh force, deflection and its
+    rate, the two end torques, cos/sin of the two gears' absolute angles (reused by the mass solve), their
+    absolute speeds and the two shaft torques."""
     v0 = N_DOF
-    w1 = U[U_N_IN] * RPM
     ratio = P[P_RATIO]
+    if variant == DRIVETRAIN:
+        w1 = y[OMEGA]
+    else:
+        w1 = U[U_N_IN] * RPM
     w2 = w1 * ratio
     rho1 = U[U_RHO1]
     rho2 = U[U_RHO2]
     Phi = y[PHI]
     Phi2 = Phi * ratio
-    c1, s1 = sincos(Phi + y[TH1])
-    c2, s2 = sincos(Phi2 + y[TH2])
-    cme, sme = sincos(P[P_Z1] * Phi + P[P_PHIE])
-    _, sT = sincos(P[P_OMT] * t + P[P_PHIT])
+    ph1 = Phi + y[TH1]
+    ph2 = Phi2 + y[TH2]
+    c1, s1 = sincos(ph1)
+    c2, s2 = sincos(ph2)
     W1 = w1 + y[v0 + TH1]
     W2 = w2 + y[v0 + TH2]
+    if variant == DRIVETRAIN:
+        # absolute angles drive the excitation: mesh phase z1 phi1 at the rate z1 W1, cages of phi1, phi2
+        cme, sme = sincos(P[P_Z1] * ph1 + P[P_PHIE])
+        wme = W1
+        cage1 = ph1
+        cage2 = ph2
+        T1 = U[U_T_IN]
+        Tout = U[U_T_LOAD]
+    else:
+        cme, sme = sincos(P[P_Z1] * Phi + P[P_PHIE])
+        wme = w1
+        cage1 = Phi
+        cage2 = Phi2
+        _, sT = sincos(P[P_OMT] * t + P[P_PHIT])
+        T1 = U[U_T_IN] + P[P_TR] * sT          # Eq. 7
+        Tout = T1 / ratio                       # Eq. 8
 
     # mesh (Eqs. 2-6)
-    F, delta = mesh_force(y, P, rho1, rho2, c1, s1, c2, s2, W1, W2, cme, sme, w1)
+    delta, ddelta = mesh_deflection(y, P, rho1, rho2, c1, s1, c2, s2, W1, W2, cme, sme, wme)
+    F = P[P_KM] * delta + P[P_CM] * ddelta
     Fx = F * P[P_CPSI]
     Fy = F * P[P_SPSI]
     Fz = F * P[P_TB]
-
-    # torques (Eqs. 7-8)
-    T1 = U[U_T_IN] + P[P_TR] * sT
-    Tout = T1 / ratio
 
     g = P[P_G]
     m1 = P[P_M1]
@@ -83,8 +111,16 @@ def _forces(t, y, P, U, f, fb):
     # bearings and shaft spans; ball 1 of bearing j at sigma_j r/(R + r) times its shaft's angle (B_CAGE)
     for j in range(4):
         o = P_B0 + j * NBP
-        cc, sc = sincos((Phi if j < 2 else Phi2) * P[o + B_CAGE])
+        cc, sc = sincos((cage1 if j < 2 else cage2) * P[o + B_CAGE])
         bearing_element(y, P, o, BEARING_X[j], BEARING_GEAR_X[j], cc, sc, g, f, fb, 3 * j)
+    return F, delta, ddelta, T1, Tout, c1, s1, c2, s2, W1, W2, tq1, tq2
+
+
+@njit(**JIT_INLINE)
+def _forces(t, y, P, U, f, fb):
+    """The base model's generalised forces and bearing loads (``_forces_model`` with KINEMATIC).
+    Returns (F, delta, T1, c1, s1, c2, s2)."""
+    F, delta, _dd, T1, _to, c1, s1, c2, s2, _w1, _w2, _q1, _q2 = _forces_model(t, y, P, U, f, fb, KINEMATIC)
     return F, delta, T1, c1, s1, c2, s2
 
 
@@ -146,6 +182,9 @@ def outputs_into(t, y, P, U, out, f, fb):
     out[OUT_MESH_DELTA] = delta
     out[OUT_T_OUT] = T1 / P[P_RATIO]
     out[OUT_N_OUT] = (U[U_N_IN] * RPM * P[P_RATIO] + y[N_DOF + TH_L]) / RPM
+    out[OUT_SHAFT1_T] = P[P_KT1] * (y[TH_D] - y[TH1]) + P[P_CT1] * (y[N_DOF + TH_D] - y[N_DOF + TH1])
+    out[OUT_SHAFT2_T] = P[P_KT2] * (y[TH2] - y[TH_L]) + P[P_CT2] * (y[N_DOF + TH2] - y[N_DOF + TH_L])
+    out[OUT_MESH_DTE] = P[P_RB1] * y[TH1] - P[P_RB2] * y[TH2]
 
 
 @njit(**JIT)
@@ -153,3 +192,113 @@ def outputs(t, y, P, U):
     out = np.empty(N_OUTPUT)
     outputs_into(t, y, P, U, out, np.empty(N_DOF), np.empty(12))
     return out
+
+
+# ---- the drivetrain variant (MODEL.md "The drivetrain variant"; state layout in dofs.py) ----------------
+@njit(**JIT_INLINE)
+def _dissipation(y, P, ddelta):
+    """Power dissipated by every damper, sum c v_rel^2: mesh c_m delta'^2, the two torsional shafts, the
+    twelve shaft-span dampers and the twelve bearing dampers to ground."""
+    v0 = N_DOF
+    d1 = y[v0 + TH_D] - y[v0 + TH1]
+    d2 = y[v0 + TH2] - y[v0 + TH_L]
+    p = P[P_CM] * ddelta * ddelta + P[P_CT1] * d1 * d1 + P[P_CT2] * d2 * d2
+    for j in range(4):
+        o = P_B0 + j * NBP
+        ib = v0 + BEARING_X[j]
+        ig = v0 + BEARING_GEAR_X[j]
+        dx = y[ib] - y[ig]
+        dyy = y[ib + 1] - y[ig + 1]
+        dz = y[ib + 2] - y[ig + 2]
+        p += P[o + B_CSX] * dx * dx + P[o + B_CSY] * dyy * dyy + P[o + B_CSZ] * dz * dz
+        p += P[o + B_C] * (y[ib] * y[ib] + y[ib + 1] * y[ib + 1] + y[ib + 2] * y[ib + 2])
+    return p
+
+
+@njit(**JIT_INLINE)
+def _ball_pass_power(y, P, fb, W1, W2):
+    """sum_j sum_k (dV_j/dphi_k) phi_k': the explicit rate of change of the bearings' potential with the ball
+    angles at fixed displacements.  dV/dphi_k = Q_k (v_k/S_k)(-x sin phi_k + y cos phi_k), so the sum over the
+    balls of bearing j is y F_bx - x F_by (its load's moment about the ideal centre, sign flipped), and every
+    ball of it moves at sigma_j c_j times its shaft's absolute speed (B_CAGE)."""
+    p = 0.0
+    for j in range(4):
+        o = P_B0 + j * NBP
+        ib = BEARING_X[j]
+        w = (W1 if j < 2 else W2) * P[o + B_CAGE]
+        p += (y[ib + 1] * fb[3 * j] - y[ib] * fb[3 * j + 1]) * w
+    return p
+
+
+@njit(**JIT)
+def rhs_drivetrain_into(t, y, P, U, dy, f, fb):
+    """dy = fun(t, y) of the drivetrain variant, U = [T_in, T_load, rho_1, rho_2], y of length
+    dofs.N_STATE_DRIVETRAIN; scratch f (22) and fb (12) as rhs_into."""
+    F, delta, ddelta, T1, Tout, c1, s1, c2, s2, W1, W2, tq1, tq2 = _forces_model(t, y, P, U, f, fb, DRIVETRAIN)
+    a = dy[N_DOF:2 * N_DOF]
+    _accelerations(P, U, f, a, c1, s1, c2, s2)
+    for i in range(N_DOF):
+        dy[i] = y[N_DOF + i]
+    Om = y[OMEGA]
+    dy[PHI] = Om
+    dy[OMEGA] = 0.0
+    ratio = P[P_RATIO]
+    dy[E_PORT] = T1 * (Om + y[N_DOF + TH_D]) - Tout * (ratio * Om + y[N_DOF + TH_L])
+    dy[E_DISS] = _dissipation(y, P, ddelta)
+    dy[E_BALL] = _ball_pass_power(y, P, fb, W1, W2)
+
+
+@njit(**JIT)
+def rhs_drivetrain(t, y, P, U):
+    dy = np.empty_like(y)
+    rhs_drivetrain_into(t, y, P, U, dy, np.empty(N_DOF), np.empty(12))
+    return dy
+
+
+@njit(**JIT)
+def generalized_forces_drivetrain(t, y, P, U):
+    """The 22 generalised forces (without inertia) of the variant at state y."""
+    f = np.empty(N_DOF)
+    fb = np.empty(12)
+    _forces_model(t, y, P, U, f, fb, DRIVETRAIN)
+    return f
+
+
+@njit(**JIT)
+def outputs_drivetrain_into(t, y, P, U, out, f, fb):
+    """Outputs of the variant in the order of dofs.DRIVETRAIN_OUTPUTS."""
+    F, delta, ddelta, T1, Tout, c1, s1, c2, s2, W1, W2, tq1, tq2 = _forces_model(t, y, P, U, f, fb, DRIVETRAIN)
+    for i in range(N_DOF):
+        out[i] = y[i]
+    for i in range(12):
+        out[OUT_FB + i] = fb[i]
+    out[DOUT_MESH_F] = F
+    out[DOUT_MESH_DELTA] = delta
+    out[DOUT_N_OUT] = (P[P_RATIO] * y[OMEGA] + y[N_DOF + TH_L]) / RPM
+    out[DOUT_SHAFT1_T] = tq1
+    out[DOUT_SHAFT2_T] = tq2
+    out[DOUT_MESH_DTE] = P[P_RB1] * y[TH1] - P[P_RB2] * y[TH2]
+    out[DOUT_N_IN] = (y[OMEGA] + y[N_DOF + TH_D]) / RPM
+    out[DOUT_E_PORT] = y[E_PORT]
+    out[DOUT_E_DISS] = y[E_DISS]
+    out[DOUT_E_BALL] = y[E_BALL]
+
+
+@njit(**JIT)
+def outputs_drivetrain(t, y, P, U):
+    out = np.empty(N_OUTPUT_DRIVETRAIN)
+    outputs_drivetrain_into(t, y, P, U, out, np.empty(N_DOF), np.empty(12))
+    return out
+
+
+@njit(**JIT)
+def rebase(y, ratio):
+    """Move the variant's frame speed to the input terminal's absolute speed, in place: Omega += theta_d',
+    and each torsional DOF's theta' -= its ratio (1 or i) times the change.  Absolute angles (Phi, theta
+    unchanged) and absolute speeds stay the same."""
+    d = y[N_DOF + TH_D]
+    y[OMEGA] += d
+    y[N_DOF + TH_D] -= d
+    y[N_DOF + TH1] -= d
+    y[N_DOF + TH2] -= ratio * d
+    y[N_DOF + TH_L] -= ratio * d

@@ -10,10 +10,11 @@ from .numerics import JIT_INLINE
 
 
 @njit(**JIT_INLINE)
-def mesh_force(y, P, rho1, rho2, c1, s1, c2, s2, W1, W2, cme, sme, w1):
-    """(F, delta): mesh force F = k_m delta + c_m delta' and deflection delta (Eq. 3), for gear angles with
+def mesh_deflection(y, P, rho1, rho2, c1, s1, c2, s2, W1, W2, cme, sme, w1):
+    """(delta, delta'): deflection along the line of action (Eq. 3) and its rate, for gear angles with
     cos/sin (c1, s1), (c2, s2), absolute speeds W1, W2, and the transmission-error phase's cos/sin (cme, sme)
-    at input speed w1."""
+    turning at w1 (the rate of the mesh phase is z1 w1: the base's nominal speed, the variant's absolute
+    speed of gear 1)."""
     v0 = N_DOF
     cpsi = P[P_CPSI]
     spsi = P[P_SPSI]
@@ -28,4 +29,12 @@ def mesh_force(y, P, rho1, rho2, c1, s1, c2, s2, W1, W2, cme, sme, w1):
               + (y[v0 + X1] - rho1 * s1 * W1 - y[v0 + X2] + rho2 * s2 * W2) * cpsi
               + (y[v0 + Y1] + rho1 * c1 * W1 - y[v0 + Y2] + rho2 * c2 * W2) * spsi
               + (y[v0 + Z1] - y[v0 + Z2]) * tb - edot)
+    return delta, ddelta
+
+
+@njit(**JIT_INLINE)
+def mesh_force(y, P, rho1, rho2, c1, s1, c2, s2, W1, W2, cme, sme, w1):
+    """(F, delta): mesh force F = k_m delta + c_m delta' (Eq. 4) and deflection delta (arguments as
+    mesh_deflection)."""
+    delta, ddelta = mesh_deflection(y, P, rho1, rho2, c1, s1, c2, s2, W1, W2, cme, sme, w1)
     return P[P_KM] * delta + P[P_CM] * ddelta, delta

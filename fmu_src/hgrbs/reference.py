@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from .dofs import (BEARING_ORBIT, DOF, N_DOF, PHI, INPUT_NAMES)
+from .dofs import (BEARING_ORBIT, DOF, DRIVETRAIN_INPUT_NAMES, E_BALL, E_DISS, E_PORT, N_DOF, N_STATE_DRIVETRAIN,
+                   OMEGA, PHI, INPUT_NAMES)
 from .params import Parameters
 
 _SPANS = [  # (bearing, gear) pairs joined by a shaft span
@@ -24,11 +25,14 @@ def _geometry(p: Parameters):
     return p.base_radius(1), p.base_radius(2), math.cos(psi), math.sin(psi), tb
 
 
-def ball_angles(p: Parameters, j: int, y) -> np.ndarray:
+def ball_angles(p: Parameters, j: int, y, variant: bool = False) -> np.ndarray:
     """Eq. 12: angles phi_k of the balls of bearing j (1..4) at state y, sigma_j r/(R + r) times the angle of
     the bearing's shaft plus the ball offsets; sigma_j = dofs.BEARING_ORBIT[j - 1] (the balls orbit in their
-    own shaft's sense: -1 on the driven shaft, which turns clockwise)."""
+    own shaft's sense: -1 on the driven shaft, which turns clockwise).  The shaft's angle is the nominal one
+    (base model) or, in the drivetrain variant, the absolute angle of its gear (Phi + theta1, i Phi + theta2)."""
     shaft_phase = y[PHI] if j <= 2 else y[PHI] * p.ratio
+    if variant:
+        shaft_phase = shaft_phase + y[DOF["gear1.theta" if j <= 2 else "gear2.theta"]]
     nb = p[f"bearing{j}.N_b"]
     return BEARING_ORBIT[j - 1] * p.cage_ratio(j) * shaft_phase + 2.0 * np.pi * np.arange(nb) / nb
 
@@ -50,17 +54,17 @@ def bearing_load_ref(p: Parameters, j: int, phi, xyz) -> np.ndarray:
     return np.array([np.sum(Q * cosa * np.cos(phi)), np.sum(Q * cosa * np.sin(phi)), s * np.sum(Q * sina)])
 
 
-def _phases(p, y, u):
-    T_in, n_in, rho1, rho2 = u
-    w1 = 2 * math.pi * n_in / 60.0
+def _phases(p, y, u, variant=False):
+    """Nominal (frame) speeds and the two gears' absolute angles; the variant's frame speed is the state."""
+    w1 = y[OMEGA] if variant else 2 * math.pi * u[1] / 60.0
     w2 = w1 * p.ratio
     ph1 = y[PHI] + y[DOF["gear1.theta"]]
     ph2 = y[PHI] * p.ratio + y[DOF["gear2.theta"]]
     return w1, w2, ph1, ph2
 
 
-def mass_matrix(p: Parameters, y, u) -> np.ndarray:
-    _, _, ph1, ph2 = _phases(p, y, u)
+def mass_matrix(p: Parameters, y, u, variant: bool = False) -> np.ndarray:
+    _, _, ph1, ph2 = _phases(p, y, u, variant)
     rho1, rho2 = u[2], u[3]
     M = np.zeros((N_DOF, N_DOF))
     M[DOF["input.theta"], DOF["input.theta"]] = p["input.J"]
@@ -79,9 +83,9 @@ def mass_matrix(p: Parameters, y, u) -> np.ndarray:
     return M
 
 
-def _mesh(p, t, y, u):
+def _mesh(p, t, y, u, variant=False):
     rb1, rb2, cpsi, spsi, tb = _geometry(p)
-    w1, w2, ph1, ph2 = _phases(p, y, u)
+    w1, w2, ph1, ph2 = _phases(p, y, u, variant)
     rho1, rho2 = u[2], u[3]
     q, v = y[:N_DOF], y[N_DOF:2 * N_DOF]
     D, V = (lambda n: q[DOF[n]]), (lambda n: v[DOF[n]])
@@ -91,9 +95,10 @@ def _mesh(p, t, y, u):
     vxg1, vyg1 = V("gear1.x") - rho1 * math.sin(ph1) * W1, V("gear1.y") + rho1 * math.cos(ph1) * W1
     vxg2, vyg2 = V("gear2.x") - rho2 * math.sin(ph2) * W2, V("gear2.y") - rho2 * math.cos(ph2) * W2
     z1 = p["gear1.teeth"]
-    mesh_phase = z1 * y[PHI] + p["mesh.phi_e"]
+    # the variant's transmission error turns with gear 1's absolute angle phi1 = Phi + theta1
+    mesh_phase = z1 * (ph1 if variant else y[PHI]) + p["mesh.phi_e"]
     e = p["mesh.e_0"] + p["mesh.e_r"] * math.sin(mesh_phase)
-    edot = p["mesh.e_r"] * math.cos(mesh_phase) * z1 * w1
+    edot = p["mesh.e_r"] * math.cos(mesh_phase) * z1 * (W1 if variant else w1)
     delta = (rb1 * D("gear1.theta") - rb2 * D("gear2.theta") + (xg1 - xg2) * cpsi + (yg1 - yg2) * spsi
              + (D("gear1.z") - D("gear2.z")) * tb - e)
     ddelta = (rb1 * V("gear1.theta") - rb2 * V("gear2.theta") + (vxg1 - vxg2) * cpsi + (vyg1 - vyg2) * spsi
@@ -101,14 +106,16 @@ def _mesh(p, t, y, u):
     return delta, ddelta
 
 
-def forces_ref(p: Parameters, t: float, y, u):
-    """Generalised forces, bearing loads (4x3), mesh force, deflection and input torque."""
+def forces_ref(p: Parameters, t: float, y, u, variant: bool = False):
+    """Generalised forces, bearing loads (4x3), mesh force, deflection and input torque; ``variant``: the
+    drivetrain variant (u = [T_in, T_load, rho_1, rho_2], no torque fluctuation, -T_load on the output
+    terminal, frame speed y[OMEGA], excitation phases from absolute angles)."""
     rb1, rb2, cpsi, spsi, tb = _geometry(p)
-    w1, w2, ph1, ph2 = _phases(p, y, u)
+    w1, w2, ph1, ph2 = _phases(p, y, u, variant)
     rho1, rho2 = u[2], u[3]
     q, v = y[:N_DOF], y[N_DOF:2 * N_DOF]
     f = np.zeros(N_DOF)
-    delta, ddelta = _mesh(p, t, y, u)
+    delta, ddelta = _mesh(p, t, y, u, variant)
     F = p["mesh.k"] * delta + p["mesh.c"] * ddelta
     # mesh: generalised force -F d(delta)/dq (delta is linear in q except through the centroids)
     grad = np.zeros(N_DOF)
@@ -117,9 +124,13 @@ def forces_ref(p: Parameters, t: float, y, u):
     grad[DOF["gear1.y"]], grad[DOF["gear2.y"]] = spsi, -spsi
     grad[DOF["gear1.z"]], grad[DOF["gear2.z"]] = tb, -tb
     f -= F * grad
-    T1 = u[0] + p["torque.T_r"] * math.sin(p["torque.omega"] * t + p["torque.phi"])
+    if variant:
+        T1, T_load = u[0], u[1]
+    else:
+        T1 = u[0] + p["torque.T_r"] * math.sin(p["torque.omega"] * t + p["torque.phi"])
+        T_load = T1 / p.ratio
     f[DOF["input.theta"]] += T1
-    f[DOF["load.theta"]] -= T1 / p.ratio
+    f[DOF["load.theta"]] -= T_load
     for (a, b, k, c) in (("input.theta", "gear1.theta", "shaft1.k_t", "shaft1.c_t"),
                          ("gear2.theta", "load.theta", "shaft2.k_t", "shaft2.c_t")):
         s = p[k] * (q[DOF[a]] - q[DOF[b]]) + p[c] * (v[DOF[a]] - v[DOF[b]])
@@ -136,7 +147,7 @@ def forces_ref(p: Parameters, t: float, y, u):
     for j, gi in _SPANS:
         ib = [DOF[f"bearing{j}.{c}"] for c in "xyz"]
         ig = [DOF[f"gear{gi}.{c}"] for c in "xyz"]
-        Fb[j - 1] = bearing_load_ref(p, j, ball_angles(p, j, y), q[ib])
+        Fb[j - 1] = bearing_load_ref(p, j, ball_angles(p, j, y, variant), q[ib])
         for n, c in enumerate("xyz"):
             s = (p[f"bearing{j}.k_s{c}"] * (q[ib[n]] - q[ig[n]])
                  + p[f"bearing{j}.c_s{c}"] * (v[ib[n]] - v[ig[n]]))
@@ -185,4 +196,105 @@ def energy_ref(p: Parameters, t: float, y, u) -> float:
         V += p[f"gear{gi}.m"] * g * q[DOF[f"gear{gi}.y"]]
     T1 = u[0] + p["torque.T_r"] * math.sin(p["torque.omega"] * t + p["torque.phi"])
     V += -T1 * q[DOF["input.theta"]] + T1 / p.ratio * q[DOF["load.theta"]]
+    return float(T + V)
+
+
+# ---- the drivetrain variant -----------------------------------------------------------------------------
+_DAMPERS_T = (("input.theta", "gear1.theta", "shaft1.c_t"), ("gear2.theta", "load.theta", "shaft2.c_t"))
+
+
+def absolute_speeds(p: Parameters, y) -> dict[str, float]:
+    """Absolute angular speeds [rad/s] of the variant's four torsional DOFs, r Omega + theta'."""
+    v = y[N_DOF:2 * N_DOF]
+    r = {"input.theta": 1.0, "gear1.theta": 1.0, "gear2.theta": p.ratio, "load.theta": p.ratio}
+    return {n: r[n] * y[OMEGA] + v[DOF[n]] for n in r}
+
+
+def _ball_pass_power_ref(p: Parameters, y) -> float:
+    """sum_j sum_k dV_j/dphi_k phi_k', ball by ball (V_j = sum_k 2/5 K_c delta_k^5/2)."""
+    q = y[:N_DOF]
+    w = absolute_speeds(p, y)
+    total = 0.0
+    for j in range(1, 5):
+        b = f"bearing{j}."
+        d_b, a0, g0 = p[b + "d_b"], p[b + "alpha_0"], p[b + "gamma_0"]
+        A0 = p[b + "f_i"] * d_b + p[b + "f_o"] * d_b - d_b
+        A = A0 if p["clearance_model"] == 0 else A0 + g0
+        x, yy, z = (q[DOF[f"{b}{c}"]] for c in "xyz")
+        phi = ball_angles(p, j, y, variant=True)
+        u = A * math.sin(a0) + p[b + "axial_sense"] * z
+        v = A * math.cos(a0) + x * np.cos(phi) + yy * np.sin(phi)
+        S = np.hypot(u, v)
+        d = np.maximum(S - A0 - g0, 0.0)
+        dV_dphi = p[b + "K_c"] * d ** 1.5 * (v / S) * (-x * np.sin(phi) + yy * np.cos(phi))
+        phidot = BEARING_ORBIT[j - 1] * p.cage_ratio(j) * w["gear1.theta" if j <= 2 else "gear2.theta"]
+        total += float(np.sum(dV_dphi)) * phidot
+    return total
+
+
+def _dissipation_ref(p: Parameters, t, y, u) -> float:
+    v = y[N_DOF:2 * N_DOF]
+    _, ddelta = _mesh(p, t, y, u, variant=True)
+    D = p["mesh.c"] * ddelta ** 2
+    for a, b, c in _DAMPERS_T:
+        D += p[c] * (v[DOF[a]] - v[DOF[b]]) ** 2
+    for j, gi in _SPANS:
+        for c in "xyz":
+            vb = v[DOF[f"bearing{j}.{c}"]]
+            D += p[f"bearing{j}.c_s{c}"] * (vb - v[DOF[f"gear{gi}.{c}"]]) ** 2 + p[f"bearing{j}.c"] * vb ** 2
+    return float(D)
+
+
+def rhs_drivetrain_ref(p: Parameters, t: float, y, u) -> np.ndarray:
+    """dy/dt of the drivetrain variant (state dofs.N_STATE_DRIVETRAIN, u = [T_in, T_load, rho_1, rho_2])."""
+    assert len(u) == len(DRIVETRAIN_INPUT_NAMES) and len(y) == N_STATE_DRIVETRAIN
+    f, *_ = forces_ref(p, t, y, u, variant=True)
+    dy = np.zeros_like(y, dtype=float)
+    dy[:N_DOF] = y[N_DOF:2 * N_DOF]
+    dy[N_DOF:2 * N_DOF] = np.linalg.solve(mass_matrix(p, y, u, variant=True), f)
+    dy[PHI] = y[OMEGA]
+    w = absolute_speeds(p, y)
+    dy[E_PORT] = u[0] * w["input.theta"] - u[1] * w["load.theta"]
+    dy[E_DISS] = _dissipation_ref(p, t, y, u)
+    dy[E_BALL] = _ball_pass_power_ref(p, y)
+    return dy
+
+
+def energy_drivetrain_ref(p: Parameters, t: float, y, u) -> float:
+    """Mechanical energy of the variant: kinetic energy with the absolute speeds (each gear's centroid and its
+    rotation about it), springs, mesh 1/2 k_m delta^2, Hertz contacts 2/5 K_c delta^5/2 and gravity.  The port
+    torques are not potentials here: their work is the state E_PORT.  Balance (rho = e_r = 0):
+    W_port + W_ball = Delta(energy) + E_diss."""
+    q, v = y[:N_DOF], y[N_DOF:2 * N_DOF]
+    w = absolute_speeds(p, y)
+    _, _, ph1, ph2 = _phases(p, y, u, variant=True)
+    T = 0.5 * p["input.J"] * w["input.theta"] ** 2 + 0.5 * p["load.J"] * w["load.theta"] ** 2
+    for j in range(1, 5):
+        T += 0.5 * p[f"bearing{j}.m"] * sum(v[DOF[f"bearing{j}.{c}"]] ** 2 for c in "xyz")
+    for gi, rho, ph, sgn in ((1, u[2], ph1, 1.0), (2, u[3], ph2, -1.0)):
+        m, J = p[f"gear{gi}.m"], p[f"gear{gi}.J"]
+        W = w[f"gear{gi}.theta"]
+        vx = v[DOF[f"gear{gi}.x"]] - rho * W * math.sin(ph)
+        vy = v[DOF[f"gear{gi}.y"]] + sgn * rho * W * math.cos(ph)
+        T += 0.5 * m * (vx ** 2 + vy ** 2 + v[DOF[f"gear{gi}.z"]] ** 2) + 0.5 * J * W ** 2
+    # the potential: the base's, without the end torques' work, at the variant's ball and mesh phases
+    delta, _ = _mesh(p, t, y, u, variant=True)
+    V = 0.5 * p["mesh.k"] * delta ** 2
+    V += 0.5 * p["shaft1.k_t"] * (q[DOF["input.theta"]] - q[DOF["gear1.theta"]]) ** 2
+    V += 0.5 * p["shaft2.k_t"] * (q[DOF["gear2.theta"]] - q[DOF["load.theta"]]) ** 2
+    g = p["g"]
+    for j, gi in _SPANS:
+        for c in "xyz":
+            V += 0.5 * p[f"bearing{j}.k_s{c}"] * (q[DOF[f"bearing{j}.{c}"]] - q[DOF[f"gear{gi}.{c}"]]) ** 2
+        V += p[f"bearing{j}.m"] * g * q[DOF[f"bearing{j}.y"]]
+        b = f"bearing{j}."
+        d_b, a0, g0 = p[b + "d_b"], p[b + "alpha_0"], p[b + "gamma_0"]
+        A0 = (p[b + "f_i"] + p[b + "f_o"] - 1.0) * d_b
+        A = A0 if p["clearance_model"] == 0 else A0 + g0
+        phi = ball_angles(p, j, y, variant=True)
+        x, yy, z = (q[DOF[f"bearing{j}.{c}"]] for c in "xyz")
+        S = np.hypot(A * math.sin(a0) + p[b + "axial_sense"] * z, A * math.cos(a0) + x * np.cos(phi) + yy * np.sin(phi))
+        V += 0.4 * p[b + "K_c"] * np.sum(np.maximum(S - A0 - g0, 0.0) ** 2.5)
+    for gi in (1, 2):
+        V += p[f"gear{gi}.m"] * g * q[DOF[f"gear{gi}.y"]]
     return float(T + V)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .dofs import OUTPUT_UNITS
+from .dofs import DRIVETRAIN_OUTPUT_UNITS, OUTPUT_UNITS
 
 
 @dataclass
@@ -25,7 +25,7 @@ class Result:
     signal = __getitem__
 
     def unit(self, name: str) -> str:
-        return OUTPUT_UNITS.get(name, "")
+        return OUTPUT_UNITS.get(name) or DRIVETRAIN_OUTPUT_UNITS.get(name, "")
 
     def window(self, t_skip: float = 0.5) -> "Result":
         keep = self.t >= self.t[0] + t_skip - 1e-12

@@ -1,0 +1,205 @@
+"""The drivetrain variant of the gear stage (MODEL.md "The drivetrain variant"): the stage as a torsional element
+of a drivetrain loop, torque in and speed out at both ends, from the same right-hand side as the base model
+(``kernel._forces_model`` with the DRIVETRAIN switch; model id ``integrators.GEAR_STAGE_DRIVETRAIN``).
+
+    >>> m = GearStageDrivetrain()
+    >>> u = m.inputs()                       # [T_in, T_load, rho_1, rho_2], T_load = T_in/i by default
+    >>> y = m.start(500.0, u)                # base static equilibrium, chain turning at 500 r/min
+    >>> y = m.advance(y, 0.0, 1e-3, u)       # one communication step (rebased at its end)
+    >>> out = m.outputs(1e-3, y, u)          # dofs.DRIVETRAIN_OUTPUTS order
+
+State (dofs.py): the base's [q, qdot, Phi] plus the frame speed Omega and the energy integrals W_port, E_diss,
+W_ball.  ``rebase`` moves Omega to the input terminal's absolute speed (absolute angles and speeds unchanged);
+``advance`` rebases at its end, so the frame follows the input terminal at each communication point.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from . import kernel
+from .dofs import (DOF_NAMES, DRIVETRAIN_INPUT_NAMES, DRIVETRAIN_OUTPUT_NAMES, DRIVETRAIN_OUTPUTS, N_DOF,
+                   N_STATE, N_STATE_DRIVETRAIN, OMEGA, TH_D, TH_L, U_RHO1, U_RHO2)
+from .integrators import GEAR_STAGE_DRIVETRAIN, dp5_advance, rk4_advance
+from .model import GearStage, IntegrationError, Modes, SolverSettings, StaticState
+from .params import Parameters, check_value
+
+RPM = math.pi / 30.0
+
+
+def check_drivetrain_inputs(u) -> None:
+    """Validate [T_in, T_load, rho_1, rho_2]: T_in and the eccentricities by their rules (rules.csv),
+    T_load finite."""
+    u = np.asarray(u, dtype=float)
+    if u.shape != (len(DRIVETRAIN_INPUT_NAMES),):
+        raise ValueError(f"drivetrain inputs are {DRIVETRAIN_INPUT_NAMES}, got {u.shape[0]} values")
+    for k, name in ((0, "T_in"), (2, "rho_1"), (3, "rho_2")):
+        check_value(name, float(u[k]))
+    if not math.isfinite(u[1]):
+        raise ValueError(f"T_load = {u[1]!r} N.m is not finite")
+
+
+class GearStageDrivetrain:
+    """The 22-DOF gear stage as a free torsional element (drivetrain variant) with its solver."""
+
+    MODEL = GEAR_STAGE_DRIVETRAIN
+    INPUT_NAMES = DRIVETRAIN_INPUT_NAMES
+    OUTPUTS = DRIVETRAIN_OUTPUTS
+    OUTPUT_NAMES = DRIVETRAIN_OUTPUT_NAMES
+    N_STATE = N_STATE_DRIVETRAIN
+
+    def __init__(self, params: Parameters | None = None, solver: SolverSettings | None = None):
+        self.base = GearStage(params, solver)
+        self.params = self.base.params
+        self.solver = self.base.solver
+        self.P = self.base.P                 # the same packed parameters as the base (T_r is not read)
+        self.ratio = float(self.params.ratio)
+        self.h_next = self.solver.h          # DP5 step memory
+        self._static: dict[tuple, StaticState] = {}
+
+    # ---- inputs --------------------------------------------------------------------------------
+    def inputs(self, T_in: float | None = None, T_load: float | None = None, rho_1: float | None = None,
+               rho_2: float | None = None) -> np.ndarray:
+        """u = [T_in, T_load, rho_1, rho_2]; defaults: T_in and rho from the parameters, T_load = T_in/i."""
+        T_in = float(self.params["T_in"]) if T_in is None else float(T_in)
+        T_load = T_in / self.ratio if T_load is None else float(T_load)
+        rho_1 = float(self.params["rho_1"]) if rho_1 is None else float(rho_1)
+        rho_2 = float(self.params["rho_2"]) if rho_2 is None else float(rho_2)
+        return np.array([T_in, T_load, rho_1, rho_2])
+
+    @property
+    def J_tot(self) -> float:
+        """Inertia of the chain's rigid-body mode referred to the input: J_d + J1 + i^2 (J2 + J_l)."""
+        p, i = self.params, self.ratio
+        return p["input.J"] + p["gear1.J"] + i * i * (p["gear2.J"] + p["load.J"])
+
+    # ---- start ---------------------------------------------------------------------------------
+    def static_equilibrium(self, T_in: float, n_0: float = 500.0) -> StaticState:
+        """The base model's static equilibrium at T_in (theta_d pinned, the output terminal loaded by T_in/i,
+        rho = 0, mean loads only), cached per (T_in, n_0)."""
+        key = (float(T_in), float(n_0))
+        if key not in self._static:
+            ub = self.base.inputs(T_in=float(T_in), n_in=float(n_0), rho_1=0.0, rho_2=0.0)
+            self._static[key] = self.base.static_equilibrium(ub)
+        return self._static[key]
+
+    def start(self, n_0: float, u: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """Initial state: the base static equilibrium at u's T_in, the chain turning at n_0 [rpm] (Omega),
+        theta' = 0, Phi = 0, energy states 0."""
+        u = np.asarray(u, dtype=float)
+        check_drivetrain_inputs(u)
+        st = self.static_equilibrium(u[0], n_0)
+        y = np.zeros(N_STATE_DRIVETRAIN)
+        y[:N_STATE] = st.y
+        y[OMEGA] = float(n_0) * RPM
+        return y
+
+    # ---- pure functions ------------------------------------------------------------------------
+    def rhs(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return kernel.rhs_drivetrain(float(t), y, self.P, np.asarray(u, dtype=float))
+
+    def outputs(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Outputs in the order of dofs.DRIVETRAIN_OUTPUTS (no direct feedthrough from u except through the
+        state's history: the outputs read only the state)."""
+        return kernel.outputs_drivetrain(float(t), y, self.P, np.asarray(u, dtype=float))
+
+    def rebase(self, y: np.ndarray) -> np.ndarray:
+        """A copy of y with the frame speed moved to the input terminal's absolute speed."""
+        y = np.array(y, dtype=float)
+        kernel.rebase(y, self.ratio)
+        return y
+
+    def absolute_speeds(self, y: np.ndarray) -> np.ndarray:
+        """[input, gear 1, gear 2, output] absolute speeds [rad/s]."""
+        i = self.ratio
+        v = y[N_DOF:2 * N_DOF]
+        from .dofs import TH1, TH2
+        return np.array([y[OMEGA] + v[TH_D], y[OMEGA] + v[TH1], i * y[OMEGA] + v[TH2], i * y[OMEGA] + v[TH_L]])
+
+    def energy(self, t: float, y: np.ndarray, u: np.ndarray) -> float:
+        """Mechanical energy (kinetic with absolute speeds, elastic, Hertz, gravity): reference.py."""
+        from .reference import energy_drivetrain_ref
+        return energy_drivetrain_ref(self.params, t, y, u)
+
+    def frequencies(self, n: float | None = None) -> dict[str, float]:
+        """Excitation frequencies at input speed n [rpm] (as the base)."""
+        return self.params.frequencies(n)
+
+    # ---- stepping ------------------------------------------------------------------------------
+    def integrate(self, y: np.ndarray, t: float, t_end: float, u: np.ndarray) -> np.ndarray:
+        """Integrate from t to exactly t_end with the configured method, inputs held, WITHOUT rebasing."""
+        u = np.asarray(u, dtype=float)
+        s = self.solver
+        if s.method == "RK4":
+            ynew, n, ok = rk4_advance(GEAR_STAGE_DRIVETRAIN, y, float(t), float(t_end), s.h, self.P, u)
+        else:
+            ynew, h, n, nrej, ok = dp5_advance(GEAR_STAGE_DRIVETRAIN, y, float(t), float(t_end), self.h_next,
+                                               s.rtol, s.atol, s.hmax, self.P, u)
+            if ok:
+                self.h_next = h
+        if not ok:
+            raise IntegrationError(f"state stopped being finite (or the step collapsed) between t = {t:.9g} s "
+                                   f"and t = {t_end:.9g} s with {s.method}; check the inputs and solver.h")
+        return ynew
+
+    def advance(self, y: np.ndarray, t: float, t_end: float, u: np.ndarray) -> np.ndarray:
+        """One communication step: integrate from t to exactly t_end (inputs held), then rebase at t_end."""
+        ynew = self.integrate(y, t, t_end, u)
+        kernel.rebase(ynew, self.ratio)
+        return ynew
+
+    def simulate(self, t_end: float, dt_out: float = 1e-4, u: np.ndarray | None = None, u_of_t=None,
+                 n_0: float = 500.0, frame_every: float | None = None, y0: np.ndarray | None = None,
+                 t0: float = 0.0):
+        """Run from ``start(n_0, u)`` (or y0), inputs u held or ``u_of_t(t)`` sampled at the start of each
+        output interval (held over it, as a master would), outputs at every dt_out.  The frame is rebased
+        every ``frame_every`` seconds (None: at every output point; math.inf: never)."""
+        from .results import Result
+        u = self.inputs() if u is None else np.asarray(u, dtype=float)
+        u0 = np.asarray(u_of_t(t0), dtype=float) if u_of_t is not None else u
+        check_drivetrain_inputs(u0)
+        y = self.start(n_0, u0, t0) if y0 is None else np.array(y0, dtype=float)
+        n = int(round((t_end - t0) / dt_out))
+        times = t0 + dt_out * np.arange(n + 1)
+        out = np.empty((n + 1, len(DRIVETRAIN_OUTPUT_NAMES)))
+        f, fb = np.empty(N_DOF), np.empty(12)
+        kernel.outputs_drivetrain_into(times[0], y, self.P, u0, out[0], f, fb)
+        every = dt_out if frame_every is None else float(frame_every)
+        next_rebase = t0 + every
+        uk = u0
+        for k in range(n):
+            uk = np.asarray(u_of_t(times[k]), dtype=float) if u_of_t is not None else u
+            y = self.integrate(y, times[k], times[k + 1], uk)
+            if times[k + 1] >= next_rebase - 1e-9 * dt_out:
+                kernel.rebase(y, self.ratio)
+                while next_rebase <= times[k + 1] + 1e-9 * dt_out:
+                    next_rebase += every
+            kernel.outputs_drivetrain_into(times[k + 1], y, self.P, uk, out[k + 1], f, fb)
+        return Result(times, out, DRIVETRAIN_OUTPUT_NAMES, self.params, u, y_final=y)
+
+    # ---- linearisation --------------------------------------------------------------------------
+    def linearize(self, n_0: float = 500.0, u: np.ndarray | None = None, y: np.ndarray | None = None) -> Modes:
+        """Natural frequencies and mode shapes of the variant at its start state (or y): K = -df/dq
+        (symmetric part), C = -df/dqdot of the variant's own generalised forces (excitation phases following
+        the absolute angles, mean loads: T_r = e_r = 0, rho = 0), M its mass matrix; eigh(K, M).  The chain
+        is free at both ends, as in the base (one zero frequency)."""
+        u = self.inputs() if u is None else np.asarray(u, dtype=float)
+        us = u.copy()
+        us[U_RHO1] = us[U_RHO2] = 0.0
+        y0 = self.start(n_0, us) if y is None else np.array(y, dtype=float)
+        P = self.base.P_static
+        K = np.empty((N_DOF, N_DOF))
+        C = np.empty((N_DOF, N_DOF))
+        for k in range(N_DOF):
+            for mat, off, d in ((K, 0, 1e-8 if DOF_NAMES[k].endswith("theta") else 1e-10), (C, N_DOF, 1e-6)):
+                yp, ym = y0.copy(), y0.copy()
+                yp[off + k] += d
+                ym[off + k] -= d
+                mat[:, k] = -(kernel.generalized_forces_drivetrain(0.0, yp, P, us)
+                              - kernel.generalized_forces_drivetrain(0.0, ym, P, us)) / (2 * d)
+        from .reference import mass_matrix
+        M = mass_matrix(self.params, y0, us, variant=True)
+        lam, V = scipy.linalg.eigh(0.5 * (K + K.T), M)
+        return Modes(np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi), V, K, M, C)
