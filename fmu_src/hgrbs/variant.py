@@ -21,7 +21,7 @@ import scipy.linalg
 
 from . import kernel
 from .dofs import (DOF_NAMES, DRIVETRAIN_INPUT_NAMES, DRIVETRAIN_OUTPUT_NAMES, DRIVETRAIN_OUTPUTS, N_DOF,
-                   N_STATE, N_STATE_DRIVETRAIN, OMEGA, TH_D, TH_L, U_RHO1, U_RHO2)
+                   N_STATE, N_STATE_DRIVETRAIN, OMEGA, PHI, TH1, TH2, TH_D, TH_L, U_RHO1, U_RHO2)
 from .integrators import GEAR_STAGE_DRIVETRAIN, dp5_advance, rk4_advance
 from .model import GearStage, IntegrationError, Modes, SolverSettings, StaticState
 from .params import Parameters, check_value
@@ -86,13 +86,18 @@ class GearStageDrivetrain:
         return self._static[key]
 
     def start(self, n_0: float, u: np.ndarray, t: float = 0.0) -> np.ndarray:
-        """Initial state: the base static equilibrium at u's T_in, the chain turning at n_0 [rpm] (Omega),
-        theta' = 0, Phi = 0, energy states 0."""
+        """Initial state: the base static equilibrium at u's T_in (theta as there: theta_d = 0), the chain
+        turning at n_0 [rpm] (Omega), theta' = 0, energy states 0.  The frame angle Phi = -theta_1 puts gear 1's
+        absolute angle at 0, so the balls of bearings 1-2 sit where the base's static state has them (the
+        base places them by the nominal angle, 0 at the start); those of bearings 3-4 follow gear 2's absolute
+        angle, i Phi + theta_2 = theta_2 - i theta_1 (the static twist of the mesh and the driven shaft's
+        supports, -6 mrad at the reference state)."""
         u = np.asarray(u, dtype=float)
         check_drivetrain_inputs(u)
         st = self.static_equilibrium(u[0], n_0)
         y = np.zeros(N_STATE_DRIVETRAIN)
         y[:N_STATE] = st.y
+        y[PHI] = -st.y[TH1]
         y[OMEGA] = float(n_0) * RPM
         return y
 
@@ -115,7 +120,6 @@ class GearStageDrivetrain:
         """[input, gear 1, gear 2, output] absolute speeds [rad/s]."""
         i = self.ratio
         v = y[N_DOF:2 * N_DOF]
-        from .dofs import TH1, TH2
         return np.array([y[OMEGA] + v[TH_D], y[OMEGA] + v[TH1], i * y[OMEGA] + v[TH2], i * y[OMEGA] + v[TH_L]])
 
     def energy(self, t: float, y: np.ndarray, u: np.ndarray) -> float:
