@@ -37,6 +37,28 @@ def test_kernel_equals_numpy_reference(ref_static, overrides):
         f, Fb, F, delta, T1 = forces_ref(p, t, y, u)
         np.testing.assert_allclose(out[22:34], Fb.ravel(), rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(out[34:37], [F, delta, T1 / p.ratio], rtol=1e-10)
+        # the shaft torques and the dynamic transmission error (appended outputs), from the DOFs by name
+        from hgrbs.dofs import DOF, OUTPUT
+        q, v = y[:N_DOF], y[N_DOF:2 * N_DOF]
+        th = {n: (q[DOF[n]], v[DOF[n]]) for n in ("input.theta", "gear1.theta", "gear2.theta", "load.theta")}
+        T_s1 = (p["shaft1.k_t"] * (th["input.theta"][0] - th["gear1.theta"][0])
+                + p["shaft1.c_t"] * (th["input.theta"][1] - th["gear1.theta"][1]))
+        T_s2 = (p["shaft2.k_t"] * (th["gear2.theta"][0] - th["load.theta"][0])
+                + p["shaft2.c_t"] * (th["gear2.theta"][1] - th["load.theta"][1]))
+        dte = p.base_radius(1) * th["gear1.theta"][0] - p.base_radius(2) * th["gear2.theta"][0]
+        for name, want in (("shaft1.T", T_s1), ("shaft2.T", T_s2), ("mesh.DTE", dte)):
+            assert out[OUTPUT[name]] == pytest.approx(want, rel=1e-10), name
+        # and they agree with the reference's torsional forces: f_theta_d = T1 - T_s1, f_theta_l = T_s2 - T1/i
+        assert out[OUTPUT["shaft1.T"]] == pytest.approx(T1 - f[DOF["input.theta"]], rel=1e-9)
+        assert out[OUTPUT["shaft2.T"]] == pytest.approx(f[DOF["load.theta"]] + T1 / p.ratio, rel=1e-9)
+
+
+def test_new_outputs_are_appended():
+    """Value references are append-only: the three outputs added with the drivetrain variant come last."""
+    from hgrbs.dofs import OUTPUT_NAMES, OUTPUT_UNITS
+    assert OUTPUT_NAMES[-3:] == ("shaft1.T", "shaft2.T", "mesh.DTE")
+    assert OUTPUT_NAMES[34:38] == ("mesh.F", "mesh.delta", "T_out", "n_out")
+    assert [OUTPUT_UNITS[n] for n in OUTPUT_NAMES[-3:]] == ["N.m", "N.m", "m"]
 
 
 def test_eccentric_mass_matrix_is_solved_not_dropped(ref_static):

@@ -236,26 +236,31 @@ def test_linearised_modes_are_the_base_models(dt):
     np.testing.assert_allclose(mv.M, mb.M, rtol=1e-14)
 
 
-def test_free_vibration_rings_at_the_linearised_frequencies(dt):
-    """Start from the static state with the velocities of a few modes (chain at rest, balanced torques, no
-    excitation); each modal coordinate's zero crossings give its frequency to 0.5 %."""
+@pytest.mark.parametrize("k", [1, 2, 3, 4, 17])
+def test_free_vibration_rings_at_the_linearised_frequencies(k):
+    """Start from the static state with the velocity of one mode (chain at rest, balanced torques, no
+    excitation): a damped sinusoid fitted to its modal coordinate rings at the linearised damped frequency to
+    0.5 % (modes: train torsion ~87 Hz, axial ~104 Hz, lateral ~132 and ~196 Hz, the mesh mode ~2.34 kHz)."""
+    import scipy.optimize
     m = GearStageDrivetrain(Parameters({"mesh.e_r": 0.0, "rho_1": 0.0, "rho_2": 0.0}))
     u = m.inputs()
     modes = m.linearize(0.0)
     fd, zeta = modes.damped()
-    pick = [1, 2, 3, 4]
     y0 = m.start(0.0, u)
-    for k in pick:   # modal amplitude ~ 2 um / rad-equivalent of a mass-normalised shape
-        y0[N_DOF:2 * N_DOF] += 2e-6 * 2 * math.pi * modes.frequencies[k] / np.max(np.abs(modes.shapes[:, k])) \
-            * modes.shapes[:, k]
-    r = m.simulate(0.12, 5e-5, u=u, n_0=0.0, y0=y0)
+    shape = modes.shapes[:, k]
+    y0[N_DOF:2 * N_DOF] += 2e-6 * 2 * math.pi * modes.frequencies[k] / np.max(np.abs(shape)) * shape
+    r = m.simulate(0.08, 2e-5, u=u, n_0=0.0, y0=y0)
     q = np.column_stack([r[n] for n in DOF_NAMES]) - y0[:N_DOF]
-    eta = q @ modes.M @ modes.shapes[:, pick]
-    for col, k in enumerate(pick):
-        x = eta[:, col] - np.mean(eta[:, col])
-        s = np.signbit(x)
-        idx = np.nonzero(s[1:] != s[:-1])[0]
-        tc = r.t[idx] - x[idx] * (r.t[idx + 1] - r.t[idx]) / (x[idx + 1] - x[idx])
-        tc = tc[tc > 0.005]
-        f = (len(tc) - 1) / (2 * (tc[-1] - tc[0]))
-        assert f == pytest.approx(modes.frequencies[k], rel=5e-3), (k, f, modes.frequencies[k], zeta[k])
+    x = q @ modes.M @ shape                     # the modal coordinate
+    s = np.signbit(x - np.mean(x))
+    idx = np.nonzero(s[1:] != s[:-1])[0]
+    f0 = (len(idx) - 1) / (2 * (r.t[idx[-1]] - r.t[idx[0]]))      # first guess from the zero crossings
+
+    def ring(t, A, sigma, f, ph, c):
+        return A * np.exp(-sigma * t) * np.cos(2 * np.pi * f * t + ph) + c
+
+    popt, _ = scipy.optimize.curve_fit(ring, r.t, x, p0=[np.max(np.abs(x)), 2 * np.pi * f0 * 0.02, f0, -np.pi / 2, 0.0])
+    f = popt[2]
+    assert f == pytest.approx(fd[k], rel=5e-3), (k, f, fd[k], zeta[k])
+    if zeta[k] < 0.05:
+        assert f == pytest.approx(modes.frequencies[k], rel=5e-3), (k, f, modes.frequencies[k])
