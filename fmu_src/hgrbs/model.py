@@ -258,6 +258,3 @@ class GearStage:
                 if progress is not None:
                     progress(k + 1, n)
         return Result(times, out, OUTPUT_NAMES, self.params, u, y_final=y)
-
-
-from .variant import GearStageDrivetrain  # noqa: E402,F401  (the drivetrain variant's facade, built on GearStage)
