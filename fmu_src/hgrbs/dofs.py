@@ -114,8 +114,6 @@ E_PORT = N_STATE + 1
 E_DISS = N_STATE + 2
 E_BALL = N_STATE + 3
 N_STATE_DRIVETRAIN = N_STATE + 4
-# torsional DOFs and their ratio to the frame (for the absolute angles and rebase)
-TORSION_RATIO = ((TH_D, 0), (TH1, 0), (TH2, 1), (TH_L, 1))     # 0: ratio 1, 1: ratio i
 
 DRIVETRAIN_INPUT_NAMES: tuple[str, ...] = ("T_in", "T_load", "rho_1", "rho_2")
 U_T_LOAD = 1            # the slot of n_in in the base's input vector
