@@ -37,7 +37,7 @@ def run_up(params=None, n0: float = 300.0, n1: float = 900.0, t_ramp: float = 20
     variant's outputs (``hgrbs.dofs.DRIVETRAIN_OUTPUTS``) plus ``T_in`` and ``T_load`` as applied."""
     from hgrbs import Parameters
     from hgrbs.dofs import DRIVETRAIN_OUTPUTS
-    from hgrbs.model import GearStageDrivetrain
+    from hgrbs import GearStageDrivetrain
     from hgrbs.results import Result
 
     p = params if params is not None else Parameters()
