@@ -16,7 +16,8 @@ FIGS = ["fig05_500rpm_gear1", "fig06_500rpm_gear2", "fig07_500rpm_torsion", "fig
         "fig12_map_speed_torsion", "fig13_rho100_gear1", "fig14_rho100_gear2", "fig15_rho100_torsion",
         "fig16_map_eccentricity_lateral", "fig17_map_eccentricity_torsion", "fig16_lines_eccentricity",
         "fig18_map_clearance_lateral", "fig18_map_clearance_lateral_cm1", "fig19_map_clearance_torsion",
-        "fig18_lines_clearance", "campbell", "runup_order_map_bearing3x"]
+        "fig18_lines_clearance", "campbell", "runup_order_map_mesh_F", "runup_order_map_bearing3_F_z",
+        "runup_order_map_mesh_DTE"]
 DOCS = __import__("pathlib").Path(__file__).resolve().parents[1] / "docs"
 
 
@@ -26,7 +27,7 @@ def figure_set(tmp_path_factory):
     shutil.copy(DOCS / "figures" / "reproduction.template.md", out / "reproduction.template.md")
     rc = main(["figures", str(out), "--t-end", "0.25", "--t-skip", "0.05", "--speeds", "400,500,600",
                "--rho", "5e-5,1e-4", "--gamma", "3e-5,6e-5", "--scan", "490,500", "--workers", "1",
-               "--no-progress", "--report", str(out / "report.md")])
+               "--no-progress", "--runup-ramp", "1.0", "--report", str(out / "report.md")])
     assert rc == 0
     return out
 

@@ -73,7 +73,7 @@ def cmd_figures(args) -> int:
                      speeds=_values(args.speeds), rhos=_values(args.rho), gammas=_values(args.gamma),
                      scan=_values(args.scan), scheduler=args.scheduler, n_workers=args.workers,
                      progress=not args.no_progress, report=args.report, template=args.template,
-                     runup=not args.no_runup)
+                     runup=not args.no_runup, runup_ramp=args.runup_ramp)
     for p in paths:
         print(p)
     return 0
@@ -169,7 +169,8 @@ def register(sub) -> None:
                          "numbers.json")
     ap.add_argument("--template", default=None, metavar="PATH",
                     help="report template (default OUTPUT/reproduction.template.md)")
-    ap.add_argument("--no-runup", action="store_true", help="leave out the run-up order-tracking figure")
+    ap.add_argument("--no-runup", action="store_true", help="leave out the run-up order-tracking figures")
+    ap.add_argument("--runup-ramp", type=float, default=20.0, help="duration of the run-up's ramp [s] (default 20)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--no-progress", action="store_true")

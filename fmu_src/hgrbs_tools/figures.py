@@ -12,7 +12,7 @@ reproduction report, from library runs and sweep datasets.
   against the parameter for the lines the paper's text names.
 - The Campbell diagram (campbell.py) to the highest speed's mesh frequency, crossings tabulated.
 - ``order_map_figure``: an order map (order against speed) with the Campbell crossings marked, and order
-  cuts, for run-up studies (``run_up`` makes one with the gear stage).
+  cuts, for run-up studies (the drivetrain variant's run-up: ``hgrbs_tools.runup``).
 
 ``make_all(out_dir, ...)`` produces the set (``hgrbs figures``) and ``numbers.json``; with a report
 template it renders the report (``render_report``), so every number the report quotes comes from there.
@@ -465,37 +465,6 @@ def excitation_orders(params) -> dict[str, float]:
     return {"f1": 1.0, "f2": fr["f2"], "f3": fr["f3"], "f4": fr["f4"], "f_m": fr["f_m"]}
 
 
-def run_up(model, n0: float, n1: float, t_ramp: float, t_hold: float = 0.5, dt_out: float = 1e-4,
-           step: float = 1e-3, **inputs):
-    """A run-up of the gear stage: ``t_hold`` s at n0, then a linear ramp to n1 in ``t_ramp`` s (the
-    speed input changed every ``step`` s; the model integrates the shaft angle, so the phases stay
-    continuous).  Returns (Result, speed [r/min] at every output sample)."""
-    from hgrbs.results import Result
-    u = model.inputs(n_in=n0, **inputs)
-    y = model.static_equilibrium(u).y
-    t_end = t_hold + t_ramp
-    k_per = int(round(step / dt_out))
-    n_chunks = int(round(t_end / step))
-    ts, outs, spd = [], [], []
-    t = 0.0
-    for c in range(n_chunks):
-        tc = c * step
-        n = n0 if tc < t_hold else n0 + (n1 - n0) * min(1.0, (tc + 0.5 * step - t_hold) / t_ramp)
-        u = u.copy()
-        u[1] = n
-        r = model.simulate(tc + step, dt_out, u, y0=y, t0=tc)
-        y = r.y_final
-        sl = slice(0, None) if c == 0 else slice(1, None)
-        ts.append(r.t[sl])
-        outs.append(r.data[sl])
-        spd.append(np.full(r.t[sl].size, n))
-        t = tc + step
-        assert r.t.size == k_per + 1
-    del t
-    res = Result(np.concatenate(ts), np.concatenate(outs), r.names, model.params, u, y_final=y)
-    return res, np.concatenate(spd)
-
-
 def order_map_figure(om, path, params, signal: str, unit: str, campbell=None, orders: dict | None = None,
                      title: str = "", range_db: float = RANGE_DB, omin: float = 0.5):
     """Left: the order map (input speed against order, log, dB re its largest), the excitation orders
@@ -512,14 +481,31 @@ def order_map_figure(om, path, params, signal: str, unit: str, campbell=None, or
     L = 20 * np.log10(np.maximum(A, top * 1e-12) / top)
     sp = om.speed
     se = np.r_[sp[0] - 0.5 * (sp[1] - sp[0]), 0.5 * (sp[1:] + sp[:-1]), sp[-1] + 0.5 * (sp[-1] - sp[-2])]
-    do = om.orders[1] - om.orders[0]
-    ko = om.orders >= omin
-    oe = np.r_[om.orders[ko] - 0.5 * do, om.orders[ko][-1] + 0.5 * do]
-    mesh = axm.pcolormesh(se, oe, L[:, ko].T, cmap="Greys", vmin=-range_db, vmax=0, shading="flat", rasterized=True)
+    # on the log order axis the FFT's uniform order bins get thinner than a pixel at high orders and a line
+    # one bin wide (the mesh order 100 at 1/8 order resolution) would vanish: each of ~400 log-spaced display
+    # rows shows the largest bin it holds (max-pooling keeps every line visible at its true level)
+    oe = np.geomspace(omin, om.orders[-1], 401)
+    row = np.clip(np.searchsorted(oe, om.orders, side="right") - 1, -1, oe.size - 2)
+    Lrow = np.full((L.shape[0], oe.size - 1), -np.inf)
+    ok = (row >= 0) & (om.orders >= omin)
+    for j in np.unique(row[ok]):
+        Lrow[:, j] = L[:, ok & (row == j)].max(axis=1)
+    empty = ~np.isfinite(Lrow[0])                 # rows narrower than a bin at low orders: the nearest bin
+    if empty.any():
+        centres = np.sqrt(oe[:-1] * oe[1:])[empty]
+        near = np.abs(om.orders[None, :] - centres[:, None]).argmin(axis=1)
+        Lrow[:, empty] = L[:, near]
+    mesh = axm.pcolormesh(se, oe, Lrow.T, cmap="Greys", vmin=-range_db, vmax=0, shading="flat", rasterized=True)
     axm.set_yscale("log")
     axm.set_ylim(omin, om.orders[-1])
+    # the excitation orders are marked at both edges (a line across the map would hide the very order it
+    # names): a tick in the axes and its label outside on the right
     for lab, k in orders.items():
-        axm.axhline(k, color=_color(lab), ls="--", lw=1.1, label=f"{lab} (order {k:.3g})")
+        for x0, x1 in ((se[0], se[0] + 0.03 * (se[-1] - se[0])), (se[-1] - 0.03 * (se[-1] - se[0]), se[-1])):
+            axm.plot([x0, x1], [k, k], color=_color(lab), lw=2.5, solid_capstyle="butt",
+                     label=f"{lab} (order {k:.3g})" if x0 == se[0] else None)
+        axm.annotate(lab, (1.0, k), xycoords=("axes fraction", "data"), xytext=(4, 0), textcoords="offset points",
+                     va="center", fontsize=9, color=_color(lab), annotation_clip=False)
     if campbell is not None:
         nn = np.linspace(se[0], se[-1], 100)
         for j in range(campbell.natural.shape[1]):
@@ -532,7 +518,7 @@ def order_map_figure(om, path, params, signal: str, unit: str, campbell=None, or
     axm.set_xlabel("input speed n_in [r/min]", fontsize=10)
     axm.set_ylabel("order of the input shaft [cycles/rev]", fontsize=10)
     axm.legend(fontsize=8.5, loc="lower right", framealpha=0.85)
-    cb = fig.colorbar(mesh, ax=axm, pad=0.01)
+    cb = fig.colorbar(mesh, ax=axm, pad=0.05)
     cb.set_label("dB re the largest", fontsize=9.5)
     axm.set_title(f"order map of {signal} (0 dB = {top * scale:.3g} {dunit})", fontsize=10.5)
     cuts = order_cuts(om, list(orders.values()))
@@ -915,7 +901,8 @@ CL_ITEMS = [("gear1.x", ("f1", "2f1", "p-p")), ("gear1.y", ("f2", "f_m", "f3", "
 
 def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, speeds=None, rhos=None,
              gammas=None, scan=None, campbell_speeds=None, scheduler=None, n_workers=None, progress: bool = True,
-             log=print, report=None, template=None, runup: bool = True, floor_db: float = FLOOR_DB,
+             log=print, report=None, template=None, runup: bool = True, runup_ramp: float = 20.0,
+             floor_db: float = FLOOR_DB,
              within_db: float = WITHIN_DB) -> list[Path]:
     """Produce the figure set into ``out_dir``; sweep datasets go to ``data_dir`` (reused: a rerun computes
     only missing cases).  Writes ``numbers.json`` (every value the report quotes, the claims' texts and
@@ -1091,24 +1078,11 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
                          "a_500": _fmt(float(a4[int(np.argmin(np.abs(sc['n_in'].values - 500)))]), "m"),
                          "range": f"{scan[0]:g}-{scan[-1]:g}", "step": f"{scan[1] - scan[0]:g}"}
 
-    # order tracking of a run-up (the gear stage; the drivetrain variant is wired the same way)
+    # order tracking of a run-up of the drivetrain variant (hgrbs_tools.runup, also ``hgrbs runup``)
     if runup:
-        m = GearStage(p0)
-        n0, n1 = float(speeds[0]), float(speeds[-1])
-        res, spd = run_up(m, n0, n1, t_ramp=6.0, t_hold=0.5)
-        keep = res.t >= 0.5
-        from hgrbs.analysis import order_map
-        om = order_map(res.t[keep], res["bearing3.x"][keep], spd[keep], samples_per_rev=512, revs_per_window=8,
-                       overlap=0.75, max_order=160)
-        p, cuts = order_map_figure(om, out / "runup_order_map_bearing3x.png", p0, "bearing3.x", "m", campbell=camp,
-                                   title=f"Run-up {n0:g} -> {n1:g} r/min in 6 s (gear stage, clearance_model 0): "
-                                         "order tracking of bearing3.x")
-        paths.append(p)
-        ords = excitation_orders(p0)
-        kf4 = int(np.argmax(cuts[float(ords["f4"])]))
-        numbers["runup"] = {"n0": n0, "n1": n1, "t_ramp": 6.0, "f4_order": round(ords["f4"], 3),
-                            "f4_max_at": round(float(om.speed[kf4]), 0),
-                            "f4_max": _fmt(float(cuts[float(ords["f4"])][kf4]), "m")}
+        from hgrbs_tools.runup import SIGNALS as RUNUP_SIGNALS, make as make_runup
+        numbers["runup"] = make_runup(out, p0, t_ramp=runup_ramp, log=log, campbell=camp)
+        paths += [out / f"runup_order_map_{sig.replace('.', '_')}.png" for sig, _ in RUNUP_SIGNALS]
 
     (out / "numbers.json").write_text(json.dumps(numbers, indent=1, ensure_ascii=False))   # kept if claims fail
     numbers["claims"] = claims(numbers, p0)

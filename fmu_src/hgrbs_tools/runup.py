@@ -102,10 +102,11 @@ def order_maps(res, info, samples_per_rev: int = 512, revs_per_window: float = 8
             for s, _ in SIGNALS}
 
 
-def make(out_dir, params=None, t_ramp: float = 20.0, log=print, campbell_speeds=None) -> dict:
-    """The run-up figures (one order map + cuts per signal) and their numbers; returns the numbers."""
+def make(out_dir, params=None, t_ramp: float = 20.0, log=print, campbell=None) -> dict:
+    """The run-up figures (one order map + cuts per signal) and their numbers; returns the numbers.
+    ``campbell``: a Campbell diagram to mark (default: one over the run-up's speeds, every 25 r/min)."""
     from hgrbs import Parameters
-    from hgrbs_tools.campbell import campbell
+    from hgrbs_tools.campbell import campbell as make_campbell
     from hgrbs_tools.figures import excitation_orders, order_map_figure
 
     out = Path(out_dir)
@@ -114,11 +115,12 @@ def make(out_dir, params=None, t_ramp: float = 20.0, log=print, campbell_speeds=
     res, info = run_up(p, t_ramp=t_ramp)
     log(f"run-up: {info['n0']:g} -> {res['n_in'][-1]:.1f} r/min in {t_ramp:g} s "
         f"(surplus {info['surplus']:.0f} N.m on J_tot {info['J_tot']:.1f} kg.m2)")
-    speeds = campbell_speeds if campbell_speeds is not None else np.arange(info["n0"], info["n1"] + 1, 25.0)
-    camp = campbell(speeds, p, fmax=2500.0)
+    camp = campbell if campbell is not None else make_campbell(np.arange(info["n0"], info["n1"] + 1, 25.0), p,
+                                                               fmax=2500.0)
     maps = order_maps(res, info)
     orders = excitation_orders(p)
     numbers = {"info": {k: float(v) for k, v in info.items()}, "signals": {}}
+    part = mesh_participation(p, camp, set(orders))
     for s, unit in SIGNALS:
         path = out / f"runup_order_map_{s.replace('.', '_')}.png"
         _, cuts = order_map_figure(maps[s], path, p, s, unit, campbell=camp, orders=orders,
@@ -129,9 +131,50 @@ def make(out_dir, params=None, t_ramp: float = 20.0, log=print, campbell_speeds=
         for lab, k in orders.items():
             c = cuts[float(k)]
             j = int(np.nanargmax(c))
-            per[lab] = {"order": float(k), "max": float(c[j]), "at_rpm": float(maps[s].speed[j]),
-                        "crossings_rpm": [round(cr.n_in, 1) for cr in camp.crossings if cr.excitation == lab
-                                          and info["n0"] <= cr.n_in <= info["n1"]]}
+            at = float(maps[s].speed[j])
+            crs = [cr for cr in camp.crossings if cr.excitation == lab and info["n0"] <= cr.n_in <= info["n1"]]
+            per[lab] = {"order": float(k), "max": float(c[j]), "at_rpm": at,
+                        "crossings_rpm": [round(cr.n_in, 1) for cr in crs],
+                        # is the largest value of the cut a resonance? the ratio of the cut's largest value to
+                        # the median of the cut (a line that only grows with speed has its largest at the end)
+                        "peak_over_median": float(c[j] / np.nanmedian(c))}
+            if crs:
+                near = min(crs, key=lambda cr: abs(cr.n_in - at))
+                per[lab]["nearest_crossing"] = {"rpm": round(near.n_in, 1), **part[f"{near.excitation}@{near.n_in:.0f}"]}
         numbers["signals"][s] = per
         log(f"  {path}")
+    fm = [v for k, v in part.items() if k.startswith("f_m@")]
+    numbers["fm_crossings"] = {"count": len(fm), "participation_max": max(v["participation"] for v in fm) if fm else 0.0,
+                               "modes_hz": ", ".join(f"{v['mode_hz']:.0f}" for v in fm),
+                               "mesh_mode_hz": part["mesh_mode"]["mode_hz"]}
     return numbers
+
+
+def mesh_participation(params, camp, excitations) -> dict:
+    """How much each mode that an excitation line crosses moves the mesh: |d(delta)/dq . phi_k| of its
+    mass-normalised shape, relative to the largest over all modes (the mesh mode).  A mode the mesh hardly
+    deflects is hardly forced by the transmission error and shows no peak in mesh.F when f_m crosses it."""
+    from hgrbs import GearStage
+    from hgrbs.dofs import DOF
+    from hgrbs.layout import P_CPSI, P_SPSI, P_TB
+    m = GearStage(params)
+    modes = m.linearize()
+    P = m.P
+    g = np.zeros(len(DOF))
+    g[DOF["gear1.theta"]], g[DOF["gear2.theta"]] = params.base_radius(1), -params.base_radius(2)
+    g[DOF["gear1.x"]], g[DOF["gear2.x"]] = P[P_CPSI], -P[P_CPSI]
+    g[DOF["gear1.y"]], g[DOF["gear2.y"]] = P[P_SPSI], -P[P_SPSI]
+    g[DOF["gear1.z"]], g[DOF["gear2.z"]] = P[P_TB], -P[P_TB]
+    part = np.abs(g @ modes.shapes)
+    part = part / part.max()
+    out = {}
+    for c in camp.crossings:
+        if c.excitation not in excitations:
+            continue
+        k = int(np.argmin(np.abs(modes.frequencies - c.frequency)))
+        out[f"{c.excitation}@{c.n_in:.0f}"] = {"mode_hz": float(modes.frequencies[k]), "participation": float(part[k]),
+                                               "dofs": ", ".join(modes.dominant_dofs(k))}
+    k_mesh = int(np.argmax(part))
+    out["mesh_mode"] = {"mode_hz": float(modes.frequencies[k_mesh]), "participation": 1.0,
+                        "dofs": ", ".join(modes.dominant_dofs(k_mesh))}
+    return out
