@@ -141,14 +141,15 @@ def test_every_parameter_has_exactly_one_rule_row_and_vice_versa():
 
 def test_settings_rows_and_derived_constants():
     assert [s.name for s in P.SETTINGS] == ["n_max", "solver.method", "solver.h", "solver.rtol", "solver.atol",
-                                            "solver.hmax"]
+                                            "solver.hmax", "solver.ramp"]
     assert P.N_MAX == 3000.0 and P.SETTING["n_max"].unit == "rpm" and P.SETTING["n_max"].rule.text == "(0, inf)"
     assert P.SOLVER_METHODS == METHODS == ("RK4", "DP5") and P.SETTING["solver.method"].default == "RK4"
-    assert P.DEFAULT_H == 2e-5 and P.SETTING["solver.h"].unit == "s"
-    assert P.SETTING["solver.h"].rule.text == "(0, 0.001]"
+    assert P.DEFAULT_H == 0.0 and P.SETTING["solver.h"].unit == "s"        # 0: the automatic step
+    assert P.SETTING["solver.h"].rule.text == "[0, 0.001]"
+    assert P.SETTING["solver.ramp"].default == 0.0 and P.SETTING["solver.ramp"].rule.text == "[0, inf)"
     s = SolverSettings()
-    assert (s.method, s.h, s.rtol, s.atol, s.hmax) == tuple(P.SETTING[f"solver.{k}"].default
-                                                          for k in ("method", "h", "rtol", "atol", "hmax"))
+    assert (s.method, s.h, s.rtol, s.atol, s.hmax, s.ramp) == tuple(
+        P.SETTING[f"solver.{k}"].default for k in ("method", "h", "rtol", "atol", "hmax", "ramp"))
     assert SolverSettings.RULES["h"] is P.SETTING["solver.h"].rule
     # the settings are not model parameters
     assert not set(P.SETTING) & set(NAMES)
@@ -222,7 +223,7 @@ def test_messages_name_variable_value_unit_and_range():
                              "(n_max = 3000 rpm)")
     assert (ei.value.name, ei.value.value, ei.value.unit, ei.value.causality) == ("n_in", 3500.0, "rpm", "input")
     with pytest.raises(ParameterError, match=r"^parameter 'solver\.h' = 0\.002 s is out of range; allowed: "
-                                             r"finite, in \(0, 0\.001\]$"):
+                                             r"finite, in \[0, 0\.001\]$"):
         P.check_value("solver.h", 2e-3)
     with pytest.raises(ParameterError, match=r"^parameter 'solver\.method' = 'Euler' is not allowed; allowed: "
                                              r"one of \{RK4, DP5\}$"):

@@ -63,3 +63,44 @@ def bearing_element(y, P, o, ib, ig, c0, s0, g, f, fb, jb):
     f[ig] += sx
     f[ig + 1] += sy
     f[ig + 2] += sz
+
+
+@njit(**JIT_INLINE)
+def bearing_ball_extremes(P, o, c0, s0, x, y, z):
+    """(Q_max, delta_max): the largest single-ball load Q_k = K_c delta_k^1.5 (Eq. 18) of the bearing whose
+    block starts at P[o], and its contact deflection, at bearing-mass displacement (x, y, z).
+
+    Q_k grows with S_k = sqrt(u^2 + v_k^2), i.e. with |v_k| (u is the same for every ball), so the most loaded
+    ball is the one of largest v_k^2: one short loop without square roots (padding balls are masked to 0,
+    below any real ball's v_k^2), then one contact.  Exact, not an estimate: it is the max of the Q_k that
+    ``bearing_load`` sums."""
+    u = P[o + B_ASA] + P[o + B_SENSE] * z
+    aca = P[o + B_ACA]
+    vmax2 = 0.0
+    for k in range(NB_MAX):
+        ck = P[o + B_COS + k]
+        sk = P[o + B_SIN + k]
+        v = aca + x * (c0 * ck - s0 * sk) + y * (s0 * ck + c0 * sk)
+        vv = P[o + B_MASK + k] * v * v
+        vmax2 = vv if vv > vmax2 else vmax2
+    d = math.sqrt(u * u + vmax2) - P[o + B_OFF]
+    d = d if d > 0.0 else 0.0
+    return P[o + B_KC] * d * math.sqrt(d), d
+
+
+@njit(**JIT_INLINE)
+def bearing_n_loaded(P, o, c0, s0, x, y, z):
+    """Number of balls in contact (delta_k > 0, Eq. 18) of the bearing whose block starts at P[o]."""
+    u = P[o + B_ASA] + P[o + B_SENSE] * z
+    uu = u * u
+    aca = P[o + B_ACA]
+    off = P[o + B_OFF]
+    n = 0
+    for k in range(NB_MAX):
+        if P[o + B_MASK + k] != 0.0:
+            ck = P[o + B_COS + k]
+            sk = P[o + B_SIN + k]
+            v = aca + x * (c0 * ck - s0 * sk) + y * (s0 * ck + c0 * sk)
+            if math.sqrt(uu + v * v) - off > 0.0:
+                n += 1
+    return n

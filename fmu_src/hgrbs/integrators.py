@@ -16,8 +16,12 @@ import math
 import numpy as np
 from numba import njit
 
-from .dofs import N_DOF
-from .kernel import outputs_into, rhs_into
+from .dofs import N_DOF, TH1, TH2, TH_D, TH_L
+from .kernel import (N_PT, cage_cs, outputs_into, ramp_into, rhs_into, rhs_mesh_into, sample_point,
+                     shaft1_torque, stats_add, stats_finish, stats_reset)
+from .layout import P_RB1
+from .statistics import (BALL_LOAD_BOUND, DISPLACEMENT_BOUND, MAX_CONTACT_DEFLECTION, MAX_DISPLACEMENT,
+                         NOT_FINITE, OK, STEP_COLLAPSED, TOO_MANY_STEPS)
 from .numerics import JIT, JIT_INLINE
 from .rotor import rotor_after_step, rotor_rhs_into
 
@@ -55,6 +59,54 @@ def model_outputs(model, t, y, P, U, out, f, fb):
         raise ValueError("model has no compiled outputs")
 
 
+@njit(**JIT_INLINE)
+def model_rhs_mesh(model, t, y, P, U, dy, f, fb):
+    """model_rhs that also returns the mesh force F of the evaluation (the statistics' sample).  A 22-DOF
+    stage model without its own entry here gets F from its torque balance on gear 1, f[TH1] = T_s1 - F r_b1
+    (MODEL.md §5; the variant's too), exact to rounding."""
+    if model == GEAR_STAGE:
+        return rhs_mesh_into(t, y, P, U, dy, f, fb)
+    model_rhs(model, t, y, P, U, dy, f, fb)
+    if model == ROTOR:
+        raise ValueError("the rotor model has no interval statistics")
+    return (shaft1_torque(y, P) - f[TH1]) / P[P_RB1]
+
+
+@njit(**JIT_INLINE)
+def model_cage_cs(model, y, P, cs):
+    """cos/sin of ball 1's angle of each of the four bearings into cs[2 j], cs[2 j + 1], as the model's
+    right-hand side places the balls (the base stage: kernel.cage_cs).  The drivetrain variant (id 2), whose
+    cages follow their shafts' absolute angles, adds its branch here."""
+    for j in range(4):
+        c, s = cage_cs(y, P, j)
+        cs[2 * j] = c
+        cs[2 * j + 1] = s
+
+
+# translational DOFs of the 22-DOF layout (1.0) vs angles (0.0): the displacement bound's mask
+_TRANSLATION = np.array([0.0 if i in (TH_D, TH1, TH2, TH_L) else 1.0 for i in range(N_DOF)])
+
+
+@njit(**JIT_INLINE)
+def model_check(model, y):
+    """The divergence guard on an accepted state: (status, index, value).  Every model: finite; the 22-DOF
+    stage models: |q| <= MAX_DISPLACEMENT for every translational DOF (statistics.py)."""
+    if not _all_finite(y):
+        for i in range(y.shape[0]):
+            if not math.isfinite(y[i]):
+                return NOT_FINITE, i, y[i]
+    if model == GEAR_STAGE or model == 2:
+        big = 0.0
+        for i in range(N_DOF):
+            a = abs(y[i]) * _TRANSLATION[i]
+            big = a if a > big else big
+        if big > MAX_DISPLACEMENT:
+            for i in range(N_DOF):
+                if abs(y[i]) * _TRANSLATION[i] > MAX_DISPLACEMENT:
+                    return DISPLACEMENT_BOUND, i, y[i]
+    return OK, -1, 0.0
+
+
 # ---- tableaus --------------------------------------------------------------------------------------
 RK4_C = np.array([0.0, 0.5, 0.5, 1.0])
 RK4_A = np.array([[0.0, 0.0, 0.0, 0.0],
@@ -83,8 +135,10 @@ SAFETY = 0.9        # fraction of the optimal step actually taken
 MIN_FACTOR = 0.2    # never shrink a step by more than 5x at once
 MAX_FACTOR = 10.0   # never grow a step by more than 10x at once
 ERR_EXP = -1.0 / (DP5_ERROR_ORDER + 1)
-MAX_STEPS = 10_000_000   # per advance call: stops a runaway step-size collapse
-H_MIN = 1e-15       # [s] DP5 gives up (ok False) when the step collapses below this
+MAX_STEPS = 2_000_000    # DP5 steps (accepted + rejected) per advance call: a few seconds at most, never a hang
+MAX_REJECTS = 60         # DP5 rejections in a row (each shrinks the step >= 1/0.9x): the error is not controllable
+H_MIN = 1e-15       # [s] DP5 gives up (STEP_COLLAPSED) when the step collapses below this ...
+H_MIN_REL = 1e-12   # ... or below this fraction of the time (a step that no longer moves t)
 TIME_EPS = 1e-12    # relative tolerance of "landed on t_end" (a step shorter than this is merged)
 
 
@@ -167,28 +221,119 @@ def _step_count(t0, t_end, h):
     return int(math.ceil(span / h - TIME_EPS * (1.0 + span / h))) if span > 0 else 0
 
 
+@njit(**JIT_INLINE)
+def _ramp_factor(t, ramp_t0, ramp_T):
+    """Clean-start factor 0.5 (1 - cos(pi (t - t0)/T)) on [t0, t0 + T], 1 after (and for T = 0)."""
+    if ramp_T <= 0.0 or t >= ramp_t0 + ramp_T:
+        return 1.0
+    x = (t - ramp_t0) / ramp_T
+    if x <= 0.0:
+        return 0.0
+    return 0.5 * (1.0 - math.cos(math.pi * x))
+
+
+@njit(**JIT_INLINE)
+def _eval(model, t, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, dy, f, fb, mesh):
+    """One right-hand side at (t, y), the excitations ramped when a clean start is under way; with mesh
+    True it returns the mesh force of the evaluation (model_rhs_mesh), else 0."""
+    if ramping:
+        r = _ramp_factor(t, ramp_t0, ramp_T)
+        if r < 1.0:
+            ramp_into(r, P, U, Pr, Ur)
+            if mesh:
+                return model_rhs_mesh(model, t, y, Pr, Ur, dy, f, fb)
+            model_rhs(model, t, y, Pr, Ur, dy, f, fb)
+            return 0.0
+    if mesh:
+        return model_rhs_mesh(model, t, y, P, U, dy, f, fb)
+    model_rhs(model, t, y, P, U, dy, f, fb)
+    return 0.0
+
+
+@njit(**JIT_INLINE)
+def _sample(model, y, P, F, fb, cs, pt):
+    """Point values at y (kernel.sample_point) with the model's cage angles; returns the guard's status
+    (BALL_LOAD_BOUND when a contact deflection passes MAX_CONTACT_DEFLECTION) and the bearing."""
+    model_cage_cs(model, y, P, cs)
+    sample_point(y, P, F, fb, cs, pt)
+    for j in range(4):
+        if not pt[14 + j] <= MAX_CONTACT_DEFLECTION:
+            return BALL_LOAD_BOUND, j
+    return OK, -1
+
+
 @njit(**JIT)
-def erk_fixed_advance(model, y0, t0, t_end, h, A, B, C, P, U):
-    """Fixed-step explicit RK with tableau (A, B, C) from t0 to exactly t_end (the last step shortened).
-    Returns (y, n_steps, ok); ok is False when the state stopped being finite (y is then the last finite
-    state)."""
+def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ramp_t0, ramp_T, trace):
+    """THE fixed-step explicit RK loop (tableau A, B, C) from t0 to exactly t_end, the last step shortened,
+    guarded, with the interval statistics and the clean-start ramp.
+
+    stats (N_STAT, statistics.py) is filled when want_stats: the forces at y_k are those of the first stage
+    of step k + 1 (one extra evaluation at t_end).  ramp_T > 0 scales the excitations by the ramp factor at
+    every stage time (clean start from ramp_t0).  trace (m x (1 + n), m may be 0): a test hook, the time and
+    state at the end of each of the first m steps.
+    Returns (y, n_steps, status, t_fail, i_fail, v_fail, n_trace): status OK, or NOT_FINITE /
+    DISPLACEMENT_BOUND (i_fail the state index, v_fail its value) / BALL_LOAD_BOUND (i_fail the bearing,
+    v_fail the contact deflection [m]), t_fail the time of the offending state; y is then meaningless."""
+    if not h > 0.0:
+        raise ValueError("fixed-step RK: the step h must be positive")
     ns = B.shape[0]
     y, ynew, K, ytmp, f, fb = _scratch(y0, ns)
+    ramping = ramp_T > 0.0 and t0 < ramp_t0 + ramp_T
+    Pr = P.copy() if ramping else P
+    Ur = U.copy() if ramping else U
+    pt = np.empty(N_PT)
+    cs = np.empty(8)
+    if want_stats:
+        stats_reset(stats)
+    wsum = 0.0
+    ntr = 0
     nsteps = _step_count(t0, t_end, h)
     for k in range(nsteps):
         t = t0 + k * h
         hk = h if k < nsteps - 1 else t_end - t
         for s in range(ns):
             if _stage_state(y, hk, A, K, s, ytmp):
-                model_rhs(model, t + C[s] * hk, ytmp, P, U, K[s], f, fb)
+                _eval(model, t + C[s] * hk, ytmp, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[s], f, fb, False)
+            elif want_stats and s == 0 and k > 0:
+                # the forces at y_k, evaluated anyway: the statistics' sample of the end of step k (length h)
+                F = _eval(model, t, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[s], f, fb, True)
+                st, j = _sample(model, y, P, F, fb, cs, pt)
+                if st != OK:
+                    return y, k, st, t, j, pt[14 + j], ntr
+                stats_add(stats, pt, h)
+                wsum += h
             else:
-                model_rhs(model, t + C[s] * hk, y, P, U, K[s], f, fb)
+                _eval(model, t + C[s] * hk, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[s], f, fb, False)
         _combine(y, hk, B, K, ynew)
         model_after_step(model, ynew, P)
-        if not _all_finite(ynew):
-            return y, k, False
+        st, i, v = model_check(model, ynew)
+        if st != OK:
+            return y, k, st, t + hk, i, v, ntr
         y, ynew = ynew, y
-    return y, nsteps, True
+        if ntr < trace.shape[0]:
+            trace[ntr, 0] = t + hk
+            trace[ntr, 1:] = y
+            ntr += 1
+    if want_stats:
+        F = _eval(model, t_end, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[0], f, fb, True)
+        st, j = _sample(model, y, P, F, fb, cs, pt)
+        if st != OK:
+            return y, nsteps, st, t_end, j, pt[14 + j], ntr
+        w = t_end - (t0 + (nsteps - 1) * h) if nsteps > 0 else 1.0       # H = 0: the value at the point
+        stats_add(stats, pt, w)
+        wsum += w
+        stats_finish(stats, wsum, pt, y, P, cs)
+    return y, nsteps, OK, t_end, -1, 0.0, ntr
+
+
+@njit(**JIT)
+def erk_fixed_advance(model, y0, t0, t_end, h, A, B, C, P, U):
+    """Fixed-step explicit RK with tableau (A, B, C) from t0 to exactly t_end (the last step shortened).
+    Returns (y, n_steps, ok); ok is False when the state stopped being finite or left its bounds
+    (statistics.py; y is then the last good state).  ``erk_fixed_run`` without statistics or ramp."""
+    y, n, st, tf, i, v, _ = erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, np.empty(0), False, 0.0, 0.0,
+                                          np.empty((0, 1)))
+    return y, n, st == OK
 
 
 @njit(**JIT)
@@ -199,19 +344,40 @@ def rk4_advance(model, y0, t0, t_end, h, P, U):
 
 
 @njit(**JIT)
-def rk4_record(model, y0, times, h, P, U, out):
-    """RK4 through the output times (each interval stepped exactly as ``rk4_advance`` steps it), writing
-    the outputs at every time into out[k].  Returns (y_final, n_done, ok): a library run in one call."""
+def rk4_run(model, y0, t0, t_end, h, P, U, stats, want_stats, ramp_t0, ramp_T, trace):
+    """``erk_fixed_run`` with the RK4 tableau (GearStage.advance's entry)."""
+    return erk_fixed_run(model, y0, t0, t_end, h, RK4_A, RK4_B, RK4_C, P, U, stats, want_stats, ramp_t0,
+                         ramp_T, trace)
+
+
+@njit(**JIT_INLINE)
+def _ramped_outputs(model, t, y, P, U, Pr, Ur, ramp_t0, ramp_T, out, f, fb):
+    r = _ramp_factor(t, ramp_t0, ramp_T)
+    if r < 1.0:
+        ramp_into(r, P, U, Pr, Ur)
+        model_outputs(model, t, y, Pr, Ur, out, f, fb)
+    else:
+        model_outputs(model, t, y, P, U, out, f, fb)
+
+
+@njit(**JIT)
+def rk4_record(model, y0, times, h, P, U, out, ramp_t0=0.0, ramp_T=0.0):
+    """RK4 through the output times (each interval stepped exactly as ``rk4_run`` steps it), writing
+    the outputs at every time into out[k].  Returns (y_final, n_done, status, t_fail, i_fail, v_fail):
+    a library run in one call (status as ``erk_fixed_run``)."""
     f = np.empty(N_DOF)
     fb = np.empty(12)
     y = y0.copy()
-    model_outputs(model, times[0], y, P, U, out[0], f, fb)
+    Pr = P.copy()
+    Ur = U.copy()
+    _ramped_outputs(model, times[0], y, P, U, Pr, Ur, ramp_t0, ramp_T, out[0], f, fb)
     for k in range(times.shape[0] - 1):
-        y, n, ok = rk4_advance(model, y, times[k], times[k + 1], h, P, U)
-        if not ok:
-            return y, k, False
-        model_outputs(model, times[k + 1], y, P, U, out[k + 1], f, fb)
-    return y, times.shape[0] - 1, True
+        y, n, st, tf, i, v, _ = rk4_run(model, y, times[k], times[k + 1], h, P, U, np.empty(0), False, ramp_t0,
+                                        ramp_T, np.empty((0, 1)))
+        if st != OK:
+            return y, k, st, tf, i, v
+        _ramped_outputs(model, times[k + 1], y, P, U, Pr, Ur, ramp_t0, ramp_T, out[k + 1], f, fb)
+    return y, times.shape[0] - 1, OK, times[-1], -1, 0.0
 
 
 @njit(**JIT)
@@ -233,33 +399,95 @@ def _rms_error(y, ynew, K, h, rtol, atol, err):
 
 
 @njit(**JIT)
-def dp5_advance(model, y0, t0, t_end, h0, rtol, atol, hmax, P, U):
-    """Dormand-Prince 5(4) with error control from t0 to exactly t_end, first trying step h0.
-    Returns (y, h_next, n_accepted, n_rejected, ok)."""
+def _dp5_first_step(model, t0, y0, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, rtol, atol, hmax, f0, y1, f1, f, fb):
+    """Automatic first step (E. Hairer, S. P. Norsett, G. Wanner, Solving ODEs I, II.4; scipy's
+    select_initial_step): h from the scaled norms of y0, f(y0) and the change of f over a trial Euler step."""
+    n = y0.shape[0]
+    _eval(model, t0, y0, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, f0, f, fb, False)
+    d0 = 0.0
+    d1 = 0.0
+    for i in range(n):
+        sc = atol + rtol * abs(y0[i])
+        d0 += (y0[i] / sc) ** 2
+        d1 += (f0[i] / sc) ** 2
+    d0 = math.sqrt(d0 / n)
+    d1 = math.sqrt(d1 / n)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, hmax)
+    for i in range(n):
+        y1[i] = y0[i] + h0 * f0[i]
+    _eval(model, t0 + h0, y1, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, f1, f, fb, False)
+    d2 = 0.0
+    for i in range(n):
+        sc = atol + rtol * abs(y0[i])
+        d2 += ((f1[i] - f0[i]) / sc) ** 2
+    d2 = math.sqrt(d2 / n) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (DP5_ERROR_ORDER + 1))
+    return min(100.0 * h0, h1, hmax)
+
+
+@njit(**JIT)
+def dp5_run(model, y0, t0, t_end, h0, rtol, atol, hmax, P, U, stats, want_stats, ramp_t0, ramp_T, trace):
+    """THE Dormand-Prince 5(4) loop with error control from t0 to exactly t_end, first trying step h0
+    (h0 <= 0: an automatic first step), guarded, with the interval statistics (over the accepted steps: the
+    forces at y_new are those of the last, FSAL stage) and the clean-start ramp (as ``erk_fixed_run``).
+    A step below H_MIN_REL of the time (at least H_MIN), MAX_REJECTS rejections in a row or MAX_STEPS
+    steps end the call with STEP_COLLAPSED / TOO_MANY_STEPS rather than a hang.
+    Returns (y, h_next, n_accepted, n_rejected, status, t_fail, i_fail, v_fail, n_trace)."""
     n = y0.shape[0]
     y, ynew, K, ytmp, f, fb = _scratch(y0, DP5_B.shape[0])
     errv = np.empty(n)
+    ramping = ramp_T > 0.0 and t0 < ramp_t0 + ramp_T
+    Pr = P.copy() if ramping else P
+    Ur = U.copy() if ramping else U
+    pt = np.empty(N_PT)
+    cs = np.empty(8)
+    if want_stats:
+        stats_reset(stats)
+    wsum = 0.0
+    ntr = 0
     t = t0
+    if not h0 > 0.0:
+        h0 = _dp5_first_step(model, t0, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, rtol, atol, hmax, K[0],
+                             ytmp, K[1], f, fb)
     h = min(h0, hmax)
     nacc = 0
     nrej = 0
+    nrow = 0
     fsal = False
     while t_end - t > TIME_EPS * max(1.0, abs(t_end)):
-        if nacc + nrej > MAX_STEPS:
-            return y, h, nacc, nrej, False
+        if nacc + nrej >= MAX_STEPS:
+            return y, h, nacc, nrej, TOO_MANY_STEPS, t, -1, float(nacc + nrej), ntr
         hh = min(h, t_end - t)
         last = hh == t_end - t
         if not fsal:
-            model_rhs(model, t, y, P, U, K[0], f, fb)
+            _eval(model, t, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[0], f, fb, False)
         for s in range(1, 7):
             _stage_state(y, hh, DP5_A, K, s, ytmp)       # every DP5 row past the first is nonzero
-            model_rhs(model, t + DP5_C[s] * hh, ytmp, P, U, K[s], f, fb)
+            if s == 6 and want_stats:
+                F = _eval(model, t + DP5_C[s] * hh, ytmp, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[s], f, fb,
+                          True)
+            else:
+                _eval(model, t + DP5_C[s] * hh, ytmp, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[s], f, fb,
+                      False)
         # stage 7 is evaluated at y_new (its A row is B), so ytmp holds y_new
         for i in range(n):
             ynew[i] = ytmp[i]
         model_after_step(model, ynew, P)
         err = _rms_error(y, ynew, K, hh, rtol, atol, errv)
         if err <= 1.0 and _all_finite(ynew):
+            st, i, v = model_check(model, ynew)
+            if st != OK:
+                return y, h, nacc, nrej, st, t + hh, i, v, ntr
+            if want_stats:
+                st, j = _sample(model, ynew, P, F, fb, cs, pt)
+                if st != OK:
+                    return y, h, nacc, nrej, st, t + hh, j, pt[14 + j], ntr
+                stats_add(stats, pt, hh)
+                wsum += hh
             fac = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
             t = t_end if last else t + hh
             y, ynew = ynew, y
@@ -267,6 +495,11 @@ def dp5_advance(model, y0, t0, t_end, h0, rtol, atol, hmax, P, U):
                 K[0, i] = K[6, i]
             fsal = True
             nacc += 1
+            nrow = 0
+            if ntr < trace.shape[0]:
+                trace[ntr, 0] = t
+                trace[ntr, 1:] = y
+                ntr += 1
             # a final step shortened to land on t_end says little about the step the next call can take
             h = min(hmax, max(h, hh * fac)) if (last and hh < h) else min(hmax, hh * fac)
         else:
@@ -277,6 +510,27 @@ def dp5_advance(model, y0, t0, t_end, h0, rtol, atol, hmax, P, U):
             h = hh * fac
             fsal = True
             nrej += 1
-            if h < H_MIN:
-                return y, h, nacc, nrej, False
-    return y, h, nacc, nrej, True
+            nrow += 1
+            if h < max(H_MIN, H_MIN_REL * abs(t)):
+                return y, h, nacc, nrej, STEP_COLLAPSED, t, -1, h, ntr
+            if nrow >= MAX_REJECTS:
+                return y, h, nacc, nrej, TOO_MANY_STEPS, t, -1, float(nrow), ntr
+    if want_stats:
+        if wsum == 0.0:          # H = 0: the values at the point
+            F = _eval(model, t_end, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[1], f, fb, True)
+            st, j = _sample(model, y, P, F, fb, cs, pt)
+            stats_add(stats, pt, 1.0)
+            wsum = 1.0
+        else:
+            model_cage_cs(model, y, P, cs)
+        stats_finish(stats, wsum, pt, y, P, cs)
+    return y, h, nacc, nrej, OK, t_end, -1, 0.0, ntr
+
+
+@njit(**JIT)
+def dp5_advance(model, y0, t0, t_end, h0, rtol, atol, hmax, P, U):
+    """Dormand-Prince 5(4) with error control from t0 to exactly t_end, first trying step h0 (<= 0:
+    automatic).  Returns (y, h_next, n_accepted, n_rejected, ok): ``dp5_run`` without statistics or ramp."""
+    y, h, nacc, nrej, st, tf, i, v, _ = dp5_run(model, y0, t0, t_end, h0, rtol, atol, hmax, P, U, np.empty(0),
+                                                False, 0.0, 0.0, np.empty((0, 1)))
+    return y, h, nacc, nrej, st == OK

@@ -20,14 +20,16 @@ import math
 import numpy as np
 from numba import njit
 
-from .bearing import bearing_element
+from .bearing import bearing_ball_extremes, bearing_element, bearing_n_loaded
 from .dofs import (BEARING_GEAR_X, BEARING_X, N_DOF, N_OUTPUT, OUT_FB, OUT_MESH_DELTA, OUT_MESH_F, OUT_N_OUT,
                    OUT_T_OUT, PHI, TH1, TH2, TH_D, TH_L, U_N_IN, U_RHO1, U_RHO2, U_T_IN, X1, X2, Y1, Y2, Z1, Z2)
 from .gear import gear_block
-from .layout import (B_CAGE, B_IM, NBP, P_B0, P_CT1, P_CT2, P_G, P_IJ1, P_IJ2, P_IJD, P_IJL, P_IM1, P_IM2,
-                     P_KT1, P_KT2, P_M1, P_M2, P_OMT, P_PHIE, P_PHIT, P_RATIO, P_RB1, P_RB2, P_SPSI, P_CPSI,
-                     P_TB, P_TR, P_Z1)
+from .layout import (B_CAGE, B_IM, NBP, P_B0, P_CT1, P_CT2, P_ER, P_G, P_IJ1, P_IJ2, P_IJD, P_IJL, P_IM1,
+                     P_IM2, P_KT1, P_KT2, P_M1, P_M2, P_OMT, P_PHIE, P_PHIT, P_RATIO, P_RB1, P_RB2, P_SPSI,
+                     P_CPSI, P_TB, P_TR, P_Z1)
 from .mesh import mesh_force
+from .statistics import (S_B0, S_F_MAX, S_F_MIN, S_F_RMS, S_FR, S_FR_MAX, S_FR_RMS, S_FZ_MAX,
+                         S_N_LOADED, S_NB, S_Q_MAX, S_T_MAX, S_T_MIN)
 from .numerics import FASTMATH, JIT, JIT_INLINE, sincos  # noqa: F401  (JIT, FASTMATH: the package's options)
 
 RPM = math.pi / 30.0
@@ -153,3 +155,112 @@ def outputs(t, y, P, U):
     out = np.empty(N_OUTPUT)
     outputs_into(t, y, P, U, out, np.empty(N_DOF), np.empty(12))
     return out
+
+
+# ---- interval statistics and clean starts: NEW entries (``_forces`` is left as it is) ----------------------
+# Generic over the 22-DOF stage models: a sample is a function of the state y, the packed P, the mesh force F
+# and the bearing loads fb of one right-hand-side evaluation, plus the cage angles of the model
+# (integrators.model_cage_cs).  Layout of a point vector pt (N_PT): the values at one instant,
+#     pt[0] mesh.F   pt[1] shaft1.T   pt[2 + j] F_r   pt[6 + j] |F_z|   pt[10 + j] Q_max   pt[14 + j] delta_max
+N_PT = 18
+
+
+@njit(**JIT)
+def rhs_mesh_into(t, y, P, U, dy, f, fb):
+    """``rhs_into`` that also returns the mesh force F of the evaluation (for the interval statistics)."""
+    F, delta, T1, c1, s1, c2, s2 = _forces(t, y, P, U, f, fb)
+    a = dy[N_DOF:2 * N_DOF]
+    _accelerations(P, U, f, a, c1, s1, c2, s2)
+    for i in range(N_DOF):
+        dy[i] = y[N_DOF + i]
+    dy[PHI] = U[U_N_IN] * RPM
+    return F
+
+
+@njit(**JIT_INLINE)
+def cage_cs(y, P, j):
+    """cos/sin of ball 1's angle of bearing j (0-based) in the base model: sigma_j c_j times its shaft's
+    nominal angle (Phi for bearings 1-2, i Phi for 3-4), as ``_forces`` places it."""
+    a = y[PHI] if j < 2 else y[PHI] * P[P_RATIO]
+    return sincos(a * P[P_B0 + j * NBP + B_CAGE])
+
+
+@njit(**JIT_INLINE)
+def shaft1_torque(y, P):
+    """T_s1 = k_t1 (theta_d - theta_1) + c_t1 (theta_d' - theta_1'), the input-shaft torque (MODEL.md §5)."""
+    return P[P_KT1] * (y[TH_D] - y[TH1]) + P[P_CT1] * (y[N_DOF + TH_D] - y[N_DOF + TH1])
+
+
+@njit(**JIT_INLINE)
+def sample_point(y, P, F, fb, cs, pt):
+    """The values of one instant into pt (layout above), from the state y, the mesh force F and the bearing
+    loads fb of the evaluation at y, and the cage cos/sin of the four bearings cs (8: c, s per bearing)."""
+    pt[0] = F
+    pt[1] = shaft1_torque(y, P)
+    for j in range(4):
+        bx = fb[3 * j]
+        by = fb[3 * j + 1]
+        bz = fb[3 * j + 2]
+        pt[2 + j] = math.sqrt(bx * bx + by * by)
+        pt[6 + j] = abs(bz)
+        ib = BEARING_X[j]
+        q, d = bearing_ball_extremes(P, P_B0 + j * NBP, cs[2 * j], cs[2 * j + 1], y[ib], y[ib + 1], y[ib + 2])
+        pt[10 + j] = q
+        pt[14 + j] = d
+
+
+@njit(**JIT_INLINE)
+def stats_reset(acc):
+    for i in range(acc.shape[0]):
+        acc[i] = 0.0
+    acc[S_F_MAX] = -math.inf
+    acc[S_F_MIN] = math.inf
+    acc[S_T_MAX] = -math.inf
+    acc[S_T_MIN] = math.inf
+
+
+@njit(**JIT_INLINE)
+def stats_add(acc, pt, w):
+    """Fold the point pt, weighted by the internal step length w, into the running statistics acc (sums of
+    w F^2 in the rms slots until ``stats_finish``)."""
+    F = pt[0]
+    acc[S_F_MAX] = F if F > acc[S_F_MAX] else acc[S_F_MAX]
+    acc[S_F_MIN] = F if F < acc[S_F_MIN] else acc[S_F_MIN]
+    acc[S_F_RMS] += w * F * F
+    T = pt[1]
+    acc[S_T_MAX] = T if T > acc[S_T_MAX] else acc[S_T_MAX]
+    acc[S_T_MIN] = T if T < acc[S_T_MIN] else acc[S_T_MIN]
+    for j in range(4):
+        o = S_B0 + S_NB * j
+        fr = pt[2 + j]
+        acc[o + S_FR_MAX] = fr if fr > acc[o + S_FR_MAX] else acc[o + S_FR_MAX]
+        acc[o + S_FR_RMS] += w * fr * fr
+        fz = pt[6 + j]
+        acc[o + S_FZ_MAX] = fz if fz > acc[o + S_FZ_MAX] else acc[o + S_FZ_MAX]
+        q = pt[10 + j]
+        acc[o + S_Q_MAX] = q if q > acc[o + S_Q_MAX] else acc[o + S_Q_MAX]
+
+
+@njit(**JIT_INLINE)
+def stats_finish(acc, wsum, pt_end, y_end, P, cs):
+    """Turn the sums into rms over wsum = H and write the values at the communication point (F_r from the
+    point pt_end at y_end, n_loaded from the ball loop at y_end with cage cos/sin cs)."""
+    acc[S_F_RMS] = math.sqrt(acc[S_F_RMS] / wsum)
+    for j in range(4):
+        o = S_B0 + S_NB * j
+        acc[o + S_FR_RMS] = math.sqrt(acc[o + S_FR_RMS] / wsum)
+        acc[o + S_FR] = pt_end[2 + j]
+        ib = BEARING_X[j]
+        acc[o + S_N_LOADED] = bearing_n_loaded(P, P_B0 + j * NBP, cs[2 * j], cs[2 * j + 1],
+                                               y_end[ib], y_end[ib + 1], y_end[ib + 2])
+
+
+@njit(**JIT_INLINE)
+def ramp_into(r, P, U, Pr, Ur):
+    """Clean start (solver.ramp): Pr, Ur = P, U with the excitations scaled by the factor r in [0, 1] -- the
+    transmission-error ripple e_r, the torque fluctuation T_r and the eccentricities rho_1, rho_2.  The mean
+    loads (T_in, e_0, gravity) are those of the static start and are not ramped."""
+    Pr[P_ER] = r * P[P_ER]
+    Pr[P_TR] = r * P[P_TR]
+    Ur[U_RHO1] = r * U[U_RHO1]
+    Ur[U_RHO2] = r * U[U_RHO2]

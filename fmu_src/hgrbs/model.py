@@ -16,17 +16,69 @@ import scipy.optimize
 
 from . import kernel
 from .dofs import (DOF_NAMES, INPUT_NAMES, N_DOF, N_STATE, OUTPUT_NAMES, PHI, TH_D, U_RHO1, U_RHO2)
-from .integrators import GEAR_STAGE, dp5_advance, rk4_advance, rk4_record
+from .integrators import GEAR_STAGE, dp5_run, rk4_record, rk4_run
 from .layout import pack
 from .params import DEFAULT_H, N_MAX, SETTING, SOLVER_METHODS, ParameterError, Parameters, check_value
+from . import statistics as _st
+from .statistics import N_STAT, STAT_NAMES
 
-# DEFAULT_H (2e-5 s, rules.csv solver.h): mesh force and bearing-load p-p within 1 % of h/4 (benchmarks/);
-# RK4 is stable below ~9.4e-5 s here (fastest mode 4.7 kHz, MODEL.md)
+# DEFAULT_H (0 s, rules.csv solver.h): the automatic step (GearStage.step_size); RK4 is stable below
+# ~9.4e-5 s here (fastest mode 4.7 kHz, MODEL.md), GearStage.stability_limit computes it
 METHODS = SOLVER_METHODS          # ("RK4", "DP5"), rules.csv solver.method
+
+# ---- the automatic step (solver.h = 0) -------------------------------------------------------------------
+RK4_STABILITY = 2.785     # RK4's stability interval on the negative real axis: h_stab = RK4_STABILITY / omega_max
+STABILITY_MARGIN = 0.9    # a solver.h above STABILITY_MARGIN * h_stab is refused (check_step)
+AUTO_MARGIN = 0.6         # the automatic step is at most AUTO_MARGIN * h_stab ...
+STEPS_PER_MESH_PERIOD = 10  # ... and at most T_mesh / STEPS_PER_MESH_PERIOD at the current speed: mesh force
+                          # and bearing-load p-p within 1 % of a quarter-step run (benchmarks/bench_model.py)
+H_GRID = 1e-4             # [s] the automatic step divides it (H_GRID / k): the usual communication steps
+                          # (k' * 1e-4 s) are whole numbers of internal steps, so the grid does not move with H
 
 
 class IntegrationError(RuntimeError):
-    """The state stopped being finite (or DP5 could not meet its tolerance)."""
+    """The integration could not go on: the state stopped being finite or left its physical bounds
+    (statistics.MAX_DISPLACEMENT, MAX_CONTACT_DEFLECTION), or DP5's step collapsed / was rejected too often.
+    The message names the bound, the variable, its value and the time; the step is not taken (``advance``
+    returns nothing half-done: the caller keeps its state)."""
+
+    def __init__(self, message, status=None, time=None, variable=None, value=None):
+        super().__init__(message)
+        self.status, self.time, self.variable, self.value = status, time, variable, value
+
+
+def _state_name(i: int) -> str:
+    if 0 <= i < N_DOF:
+        return DOF_NAMES[i]
+    if N_DOF <= i < 2 * N_DOF:
+        return DOF_NAMES[i - N_DOF] + " velocity"
+    return "Phi (input-shaft phase)" if i == PHI else f"state[{i}]"
+
+
+def _failure(status, t0, t_end, tf, i, v, method) -> IntegrationError:
+    keep = f"the step from t = {t0:.9g} s to {t_end:.9g} s is not taken (state and outputs keep t = {t0:.9g} s)"
+    if status == _st.NOT_FINITE:
+        name = _state_name(i)
+        msg = f"{method}: {name} = {v!r} stopped being finite at t = {tf:.9g} s"
+    elif status == _st.DISPLACEMENT_BOUND:
+        name = _state_name(i)
+        msg = (f"{method}: {name} = {v:.6g} m at t = {tf:.9g} s is beyond the bound MAX_DISPLACEMENT = "
+               f"{_st.MAX_DISPLACEMENT:g} m (|q| of a translational DOF): the integration diverges")
+    elif status == _st.BALL_LOAD_BOUND:
+        name = f"bearing{i + 1}.Q_max"
+        msg = (f"{method}: a ball of bearing{i + 1} is deflected by {v:.6g} m at t = {tf:.9g} s, beyond the "
+               f"bound MAX_CONTACT_DEFLECTION = {_st.MAX_CONTACT_DEFLECTION:g} m ({name}): the integration "
+               "diverges")
+    elif status == _st.STEP_COLLAPSED:
+        name = "solver.h"
+        msg = f"{method}: the step size collapsed to {v:.3g} s at t = {tf:.9g} s"
+    elif status == _st.TOO_MANY_STEPS:
+        name = "solver.rtol"
+        msg = (f"{method}: gave up at t = {tf:.9g} s after {v:.0f} rejected steps in a row or steps in one "
+               "call (check solver.rtol/atol)")
+    else:
+        name, msg = None, f"{method}: unknown failure {status} at t = {tf:.9g} s"
+    return IntegrationError(f"{msg}; {keep}; check the inputs and solver.h", status, tf, name, v)
 
 
 @dataclass
@@ -37,12 +89,13 @@ class SolverSettings:
     rtol: float = SETTING["solver.rtol"].default
     atol: float = SETTING["solver.atol"].default
     hmax: float = SETTING["solver.hmax"].default     # DP5 largest step
+    ramp: float = SETTING["solver.ramp"].default     # clean start: excitations ramped in over this time [s]
 
     # derived view of the numeric rules (read by the FMU slave's variable table)
-    RULES = {k: SETTING[f"solver.{k}"].rule for k in ("h", "rtol", "atol", "hmax")}
+    RULES = {k: SETTING[f"solver.{k}"].rule for k in ("h", "rtol", "atol", "hmax", "ramp")}
 
     def __post_init__(self):
-        for k in ("method", "h", "rtol", "atol", "hmax"):
+        for k in ("method", "h", "rtol", "atol", "hmax", "ramp"):
             setattr(self, k, check_value(f"solver.{k}", getattr(self, k)))
 
 
@@ -105,7 +158,10 @@ class GearStage:
         # the static problem leaves out the torque fluctuation and the transmission error ripple
         self.params_static = self.params.replace({"torque.T_r": 0.0, "mesh.e_r": 0.0})
         self.P_static = pack(self.params_static)
-        self.h_next = self.solver.h      # DP5 step memory (part of the solver state)
+        self.h_next = self.solver.h      # DP5 step memory (part of the solver state; <= 0: automatic first step)
+        self.t_start = 0.0               # start of the clean-start ramp (set by static_equilibrium)
+        self._h_stab = None              # RK4 stability limit [s] (stability_limit), and its fastest mode [Hz]
+        self._f_max = None
 
     # ---- inputs and pure functions -------------------------------------------------------------
     def inputs(self, **override) -> np.ndarray:
@@ -130,6 +186,7 @@ class GearStage:
         velocities and every phase 0: Levenberg-Marquardt from rest (the bearings start out of contact,
         so the Jacobian is singular there), then Newton to a residual below ``tol``."""
         u = self.inputs() if u is None else np.asarray(u, dtype=float)
+        self.t_start = float(t)
         us = u.copy()
         us[U_RHO1] = us[U_RHO2] = 0.0
         P = self.P_static
@@ -212,21 +269,99 @@ class GearStage:
         freqs = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
         return Modes(freqs, V, K, M, C)
 
+    # ---- the step: stability limit, check, automatic step ----------------------------------------------
+    def stability_limit(self, static: StaticState | None = None) -> float:
+        """RK4's stability limit h_stab = RK4_STABILITY / omega_max [s], omega_max the largest natural
+        angular frequency of the linearisation at the static state (computed when None).  It moves with the
+        parameters (mesh.k, the bearings' contact stiffness at the static load, ...).  Kept for step_size."""
+        st = static if static is not None else self.static_equilibrium()
+        f_max = float(np.max(self.linearize(st).frequencies))
+        self._f_max = f_max
+        self._h_stab = RK4_STABILITY / (2 * math.pi * f_max)
+        return self._h_stab
+
+    def check_step(self, static: StaticState | None = None) -> float:
+        """The check for exitInitializationMode: computes the stability limit (``stability_limit``) and, for
+        RK4 with a fixed step, refuses a ``solver.h`` above STABILITY_MARGIN * h_stab with a ParameterError
+        naming solver.h, its value and the limit.  Returns h_stab."""
+        hs = self.stability_limit(static)
+        h = self.solver.h
+        if self.solver.method == "RK4" and h > STABILITY_MARGIN * hs:
+            raise ParameterError("solver.h", h, f"0 (automatic step) or (0, {STABILITY_MARGIN * hs:.4g}]",
+                                 "above the RK4 stability limit", unit="s",
+                                 note=f"({STABILITY_MARGIN:g} h_stab, h_stab = {RK4_STABILITY}/omega_max = "
+                                      f"{hs:.4g} s: fastest mode {self._f_max:.0f} Hz at the static state of "
+                                      "these parameters)")
+        return hs
+
+    def step_size(self, u: np.ndarray | None = None) -> float:
+        """The RK4 internal step for inputs u: solver.h when positive, else the automatic step
+        h = H_GRID / k, the largest such value <= min(AUTO_MARGIN h_stab, T_mesh / STEPS_PER_MESH_PERIOD),
+        T_mesh = 60 / (n_in z1) at the current speed (h_stab from the static state of u if not yet known)."""
+        h = self.solver.h
+        if h > 0.0:
+            return h
+        u = self.inputs() if u is None else u
+        if self._h_stab is None:
+            self.stability_limit(self.static_equilibrium(u, t=self.t_start))
+        h = AUTO_MARGIN * self._h_stab
+        n_in = float(u[1])
+        if n_in > 0.0:
+            h = min(h, 60.0 / (n_in * self.params["gear1.teeth"]) / STEPS_PER_MESH_PERIOD)
+        k = max(1, math.ceil(H_GRID / h - 1e-9))
+        return H_GRID / k
+
     # ---- stepping -------------------------------------------------------------------------------
-    def advance(self, y: np.ndarray, t: float, t_end: float, u: np.ndarray | None = None) -> np.ndarray:
-        """Integrate from t to exactly t_end with the configured method; inputs u held constant."""
+    def new_statistics(self) -> np.ndarray:
+        """An array for ``advance(..., stats=)``: N_STAT floats in the order of statistics.STATISTICS."""
+        return np.zeros(N_STAT)
+
+    def initial_statistics(self, y: np.ndarray, u: np.ndarray | None = None, t: float = 0.0,
+                           stats: np.ndarray | None = None) -> np.ndarray:
+        """The statistics at one instant (initialization mode, a zero-length step): every statistic is the
+        value at (t, y) (max = min = the value, rms = |value|)."""
+        u = self.inputs() if u is None else u
+        stats = self.new_statistics() if stats is None else stats
+        rk4_run(GEAR_STAGE, y, float(t), float(t), 1e-4, self.P, u, stats, True, self.t_start, self.solver.ramp,
+                _NO_TRACE)
+        return stats
+
+    def excitation(self, t: float, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(P, u) as the right-hand side sees them at time t: with a clean start (solver.ramp > 0) under way,
+        copies with e_r, T_r, rho_1, rho_2 scaled by the ramp factor; otherwise self.P and u themselves.  For
+        outputs consistent with the ramped run: kernel.outputs_into(t, y, *model.excitation(t, u), ...)."""
+        from .integrators import _ramp_factor
+        r = _ramp_factor(float(t), self.t_start, self.solver.ramp)
+        if r >= 1.0:
+            return self.P, u
+        P, uu = self.P.copy(), np.array(u, dtype=float)
+        kernel.ramp_into(r, self.P, np.asarray(u, dtype=float), P, uu)
+        return P, uu
+
+    def advance(self, y: np.ndarray, t: float, t_end: float, u: np.ndarray | None = None,
+                stats: np.ndarray | None = None) -> np.ndarray:
+        """Integrate from t to exactly t_end with the configured method; inputs u held constant.
+        stats: an array of N_STAT (``new_statistics``) filled with the interval statistics of (t, t_end]
+        (statistics.STATISTICS order), or None.  Raises IntegrationError (and changes nothing: neither y,
+        stats nor the DP5 step memory) when the state stops being finite or leaves its bounds."""
         u = self.inputs() if u is None else u
         s = self.solver
+        want = stats is not None
+        buf = np.empty(N_STAT) if want else _NO_STATS
+        t, t_end = float(t), float(t_end)
         if s.method == "RK4":
-            ynew, n, ok = rk4_advance(GEAR_STAGE, y, float(t), float(t_end), s.h, self.P, u)
+            ynew, n, st, tf, i, v, _ = rk4_run(GEAR_STAGE, y, t, t_end, self.step_size(u), self.P, u, buf,
+                                               want, self.t_start, s.ramp, _NO_TRACE)
         else:
-            ynew, h, n, nrej, ok = dp5_advance(GEAR_STAGE, y, float(t), float(t_end), self.h_next, s.rtol, s.atol,
-                                               s.hmax, self.P, u)
-            if ok:
+            ynew, h, n, nrej, st, tf, i, v, _ = dp5_run(GEAR_STAGE, y, t, t_end, self.h_next, s.rtol, s.atol,
+                                                        s.hmax, self.P, u, buf, want, self.t_start, s.ramp,
+                                                        _NO_TRACE)
+            if st == _st.OK:
                 self.h_next = h
-        if not ok:
-            raise IntegrationError(f"state stopped being finite (or the step collapsed) between t = {t:.9g} s "
-                                   f"and t = {t_end:.9g} s with {s.method}; check the inputs and solver.h")
+        if st != _st.OK:
+            raise _failure(st, t, t_end, tf, i, v, s.method)
+        if want:
+            stats[:] = buf
         return ynew
 
     def simulate(self, t_end: float, dt_out: float = 1e-4, u: np.ndarray | None = None,
@@ -235,26 +370,38 @@ class GearStage:
         from .results import Result
         u = self.inputs() if u is None else np.asarray(u, dtype=float)
         check_inputs(u)
-        y = self.static_equilibrium(u, t=t0).y if y0 is None else y0.copy()
+        if y0 is None:
+            st = self.static_equilibrium(u, t=t0)
+            y = st.y
+            if self.solver.h <= 0.0 and self._h_stab is None:
+                self.stability_limit(st)
+        else:
+            y = y0.copy()
         n = int(round((t_end - t0) / dt_out))
         times = t0 + dt_out * np.arange(n + 1)
         out = np.empty((n + 1, len(OUTPUT_NAMES)))
         if self.solver.method == "RK4":
             # compiled through all output points in chunks (a chunk per progress report)
+            h = self.step_size(u)
             chunk = max(1, n // 50) if progress is not None else n
             for k0 in range(0, n, chunk):
                 k1 = min(n, k0 + chunk)
-                y, done, ok = rk4_record(GEAR_STAGE, y, times[k0:k1 + 1], self.solver.h, self.P, u, out[k0:k1 + 1])
-                if not ok:
-                    raise IntegrationError(f"state stopped being finite near t = {times[k0 + done]:.9g} s")
+                y, done, st, tf, i, v = rk4_record(GEAR_STAGE, y, times[k0:k1 + 1], h, self.P, u,
+                                                   out[k0:k1 + 1], self.t_start, self.solver.ramp)
+                if st != _st.OK:
+                    raise _failure(st, times[k0 + done], times[k0 + done + 1], tf, i, v, "RK4")
                 if progress is not None:
                     progress(k1, n)
         else:
             f, fb = np.empty(N_DOF), np.empty(12)
-            kernel.outputs_into(times[0], y, self.P, u, out[0], f, fb)
+            kernel.outputs_into(times[0], y, *self.excitation(times[0], u), out[0], f, fb)
             for k in range(n):
                 y = self.advance(y, times[k], times[k + 1], u)
-                kernel.outputs_into(times[k + 1], y, self.P, u, out[k + 1], f, fb)
+                kernel.outputs_into(times[k + 1], y, *self.excitation(times[k + 1], u), out[k + 1], f, fb)
                 if progress is not None:
                     progress(k + 1, n)
         return Result(times, out, OUTPUT_NAMES, self.params, u, y_final=y)
+
+
+_NO_TRACE = np.empty((0, 1))
+_NO_STATS = np.empty(0)
