@@ -65,27 +65,45 @@ def bearing_element(y, P, o, ib, ig, c0, s0, g, f, fb, jb):
     f[ig + 2] += sz
 
 
-@njit(**JIT_INLINE)
-def bearing_ball_extremes(P, o, c0, s0, x, y, z):
-    """(Q_max, delta_max): the largest single-ball load Q_k = K_c delta_k^1.5 (Eq. 18) of the bearing whose
-    block starts at P[o], and its contact deflection, at bearing-mass displacement (x, y, z).
+# the max-reduction over the balls vectorises only with LLVM's no-NaN flag, so this one function (called on
+# accepted, finite states only) is compiled with full fastmath and not inlined at numba's IR level (LLVM
+# inlines it with its own flags)
+JIT_MAXLOOP = dict(cache=True, fastmath=True, error_model="numpy", nogil=True)
 
-    Q_k grows with S_k = sqrt(u^2 + v_k^2), i.e. with |v_k| (u is the same for every ball), so the most loaded
-    ball is the one of largest v_k^2: one short loop without square roots (padding balls are masked to 0,
-    below any real ball's v_k^2), then one contact.  Exact, not an estimate: it is the max of the Q_k that
-    ``bearing_load`` sums."""
+
+@njit(**JIT_MAXLOOP)
+def bearing_s2_max(P, o, c0, s0, x, y, z):
+    """max_k S_k^2 = u^2 + max_k v_k^2 over the balls of the bearing whose block starts at P[o], at
+    bearing-mass displacement (x, y, z): the most loaded ball's squared curvature-centre distance.
+
+    Q_k = K_c max(S_k - A0 - gamma_0, 0)^1.5 (Eq. 18) grows with S_k, and S_k with |v_k| (u is the same for
+    every ball), so the largest ball load is ``ball_load_of_s2(P, o, bearing_s2_max(...))``: exact, the max
+    of the Q_k that ``bearing_load`` sums, from one short loop without square roots (padding balls are masked
+    to 0, below any real ball's v_k^2); the max over the steps of an interval is taken on S^2 directly."""
     u = P[o + B_ASA] + P[o + B_SENSE] * z
     aca = P[o + B_ACA]
+    # the projection x cos(phi_k) + y sin(phi_k) with the ball offsets: a = x c0 + y s0, b = y c0 - x s0
+    a = x * c0 + y * s0
+    b = y * c0 - x * s0
     vmax2 = 0.0
     for k in range(NB_MAX):
-        ck = P[o + B_COS + k]
-        sk = P[o + B_SIN + k]
-        v = aca + x * (c0 * ck - s0 * sk) + y * (s0 * ck + c0 * sk)
-        vv = P[o + B_MASK + k] * v * v
-        vmax2 = vv if vv > vmax2 else vmax2
-    d = math.sqrt(u * u + vmax2) - P[o + B_OFF]
-    d = d if d > 0.0 else 0.0
-    return P[o + B_KC] * d * math.sqrt(d), d
+        v = aca + a * P[o + B_COS + k] + b * P[o + B_SIN + k]
+        vmax2 = max(vmax2, P[o + B_MASK + k] * v * v)
+    return u * u + vmax2
+
+
+@njit(**JIT_INLINE)
+def ball_deflection_of_s2(P, o, s2):
+    """Contact deflection delta = max(S - A0 - gamma_0, 0) of a ball at squared distance s2 (Eqs. 14-16)."""
+    d = math.sqrt(s2) - P[o + B_OFF]
+    return d if d > 0.0 else 0.0
+
+
+@njit(**JIT_INLINE)
+def ball_load_of_s2(P, o, s2):
+    """Hertz ball load Q = K_c delta^1.5 (Eq. 18) of a ball at squared distance s2."""
+    d = ball_deflection_of_s2(P, o, s2)
+    return P[o + B_KC] * d * math.sqrt(d)
 
 
 @njit(**JIT_INLINE)

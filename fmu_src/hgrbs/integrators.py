@@ -17,9 +17,9 @@ import numpy as np
 from numba import njit
 
 from .dofs import N_DOF, TH1, TH2, TH_D, TH_L
-from .kernel import (N_PT, cage_cs, outputs_into, ramp_into, rhs_into, rhs_mesh_into, sample_point,
-                     shaft1_torque, stats_add, stats_finish, stats_reset)
-from .layout import P_RB1
+from .kernel import (N_PT, cage_cs, outputs_into, ramp_into, rhs_into, rhs_mesh_into, sample_deflection,
+                     sample_point,                     shaft1_torque, stats_add, stats_finish, stats_reset)
+from .layout import B_CAGE, B_OFF, NBP, P_B0, P_RB1
 from .statistics import (BALL_LOAD_BOUND, DISPLACEMENT_BOUND, MAX_CONTACT_DEFLECTION, MAX_DISPLACEMENT,
                          NOT_FINITE, OK, STEP_COLLAPSED, TOO_MANY_STEPS)
 from .numerics import JIT, JIT_INLINE
@@ -78,9 +78,13 @@ def model_cage_cs(model, y, P, cs):
     right-hand side places the balls (the base stage: kernel.cage_cs).  The drivetrain variant (id 2), whose
     cages follow their shafts' absolute angles, adds its branch here."""
     for j in range(4):
-        c, s = cage_cs(y, P, j)
-        cs[2 * j] = c
-        cs[2 * j + 1] = s
+        if j % 2 == 1 and P[P_B0 + j * NBP + B_CAGE] == P[P_B0 + (j - 1) * NBP + B_CAGE]:
+            cs[2 * j] = cs[2 * j - 2]          # the shaft's two bearings alike: one angle (the usual case)
+            cs[2 * j + 1] = cs[2 * j - 1]
+        else:
+            c, s = cage_cs(y, P, j)
+            cs[2 * j] = c
+            cs[2 * j + 1] = s
 
 
 # translational DOFs of the 22-DOF layout (1.0) vs angles (0.0): the displacement bound's mask
@@ -251,15 +255,26 @@ def _eval(model, t, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, dy, f, fb, mesh):
 
 
 @njit(**JIT_INLINE)
-def _sample(model, y, P, F, fb, cs, pt):
+def _sample(model, y, P, F, fb, cs, pt, s2_bound):
     """Point values at y (kernel.sample_point) with the model's cage angles; returns the guard's status
-    (BALL_LOAD_BOUND when a contact deflection passes MAX_CONTACT_DEFLECTION) and the bearing."""
+    (BALL_LOAD_BOUND when a contact deflection passes MAX_CONTACT_DEFLECTION, i.e. S^2 passes s2_bound[j])
+    and the bearing."""
     model_cage_cs(model, y, P, cs)
     sample_point(y, P, F, fb, cs, pt)
     for j in range(4):
-        if not pt[14 + j] <= MAX_CONTACT_DEFLECTION:
+        if not pt[10 + j] <= s2_bound[j]:
             return BALL_LOAD_BOUND, j
     return OK, -1
+
+
+@njit(**JIT_INLINE)
+def _s2_bounds(P):
+    """S^2 of a ball deflected by MAX_CONTACT_DEFLECTION, per bearing (A0 + gamma_0 + MAX_CONTACT_DEFLECTION)^2."""
+    b = np.empty(4)
+    for j in range(4):
+        r = P[P_B0 + j * NBP + B_OFF] + MAX_CONTACT_DEFLECTION
+        b[j] = r * r
+    return b
 
 
 @njit(**JIT)
@@ -283,6 +298,7 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
     Ur = U.copy() if ramping else U
     pt = np.empty(N_PT)
     cs = np.empty(8)
+    s2b = _s2_bounds(P)
     if want_stats:
         stats_reset(stats)
     wsum = 0.0
@@ -297,9 +313,9 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
             elif want_stats and s == 0 and k > 0:
                 # the forces at y_k, evaluated anyway: the statistics' sample of the end of step k (length h)
                 F = _eval(model, t, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[s], f, fb, True)
-                st, j = _sample(model, y, P, F, fb, cs, pt)
+                st, j = _sample(model, y, P, F, fb, cs, pt, s2b)
                 if st != OK:
-                    return y, k, st, t, j, pt[14 + j], ntr
+                    return y, k, st, t, j, sample_deflection(P, pt, j), ntr
                 stats_add(stats, pt, h)
                 wsum += h
             else:
@@ -316,9 +332,9 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
             ntr += 1
     if want_stats:
         F = _eval(model, t_end, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[0], f, fb, True)
-        st, j = _sample(model, y, P, F, fb, cs, pt)
+        st, j = _sample(model, y, P, F, fb, cs, pt, s2b)
         if st != OK:
-            return y, nsteps, st, t_end, j, pt[14 + j], ntr
+            return y, nsteps, st, t_end, j, sample_deflection(P, pt, j), ntr
         w = t_end - (t0 + (nsteps - 1) * h) if nsteps > 0 else 1.0       # H = 0: the value at the point
         stats_add(stats, pt, w)
         wsum += w
@@ -445,6 +461,7 @@ def dp5_run(model, y0, t0, t_end, h0, rtol, atol, hmax, P, U, stats, want_stats,
     Ur = U.copy() if ramping else U
     pt = np.empty(N_PT)
     cs = np.empty(8)
+    s2b = _s2_bounds(P)
     if want_stats:
         stats_reset(stats)
     wsum = 0.0
@@ -483,9 +500,9 @@ def dp5_run(model, y0, t0, t_end, h0, rtol, atol, hmax, P, U, stats, want_stats,
             if st != OK:
                 return y, h, nacc, nrej, st, t + hh, i, v, ntr
             if want_stats:
-                st, j = _sample(model, ynew, P, F, fb, cs, pt)
+                st, j = _sample(model, ynew, P, F, fb, cs, pt, s2b)
                 if st != OK:
-                    return y, h, nacc, nrej, st, t + hh, j, pt[14 + j], ntr
+                    return y, h, nacc, nrej, st, t + hh, j, sample_deflection(P, pt, j), ntr
                 stats_add(stats, pt, hh)
                 wsum += hh
             fac = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
@@ -518,7 +535,7 @@ def dp5_run(model, y0, t0, t_end, h0, rtol, atol, hmax, P, U, stats, want_stats,
     if want_stats:
         if wsum == 0.0:          # H = 0: the values at the point
             F = _eval(model, t_end, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[1], f, fb, True)
-            st, j = _sample(model, y, P, F, fb, cs, pt)
+            st, j = _sample(model, y, P, F, fb, cs, pt, s2b)
             stats_add(stats, pt, 1.0)
             wsum = 1.0
         else:

@@ -20,7 +20,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .bearing import bearing_ball_extremes, bearing_element, bearing_n_loaded
+from .bearing import (ball_deflection_of_s2, ball_load_of_s2, bearing_element, bearing_n_loaded,
+                      bearing_s2_max)
 from .dofs import (BEARING_GEAR_X, BEARING_X, N_DOF, N_OUTPUT, OUT_FB, OUT_MESH_DELTA, OUT_MESH_F, OUT_N_OUT,
                    OUT_T_OUT, PHI, TH1, TH2, TH_D, TH_L, U_N_IN, U_RHO1, U_RHO2, U_T_IN, X1, X2, Y1, Y2, Z1, Z2)
 from .gear import gear_block
@@ -161,8 +162,9 @@ def outputs(t, y, P, U):
 # Generic over the 22-DOF stage models: a sample is a function of the state y, the packed P, the mesh force F
 # and the bearing loads fb of one right-hand-side evaluation, plus the cage angles of the model
 # (integrators.model_cage_cs).  Layout of a point vector pt (N_PT): the values at one instant,
-#     pt[0] mesh.F   pt[1] shaft1.T   pt[2 + j] F_r   pt[6 + j] |F_z|   pt[10 + j] Q_max   pt[14 + j] delta_max
-N_PT = 18
+#     pt[0] mesh.F   pt[1] shaft1.T   pt[2 + j] F_r^2   pt[6 + j] |F_z|   pt[10 + j] max_k S_k^2 (bearing.py)
+# (squares: no square root per step; the max over the interval is taken on them and rooted once at its end)
+N_PT = 14
 
 
 @njit(**JIT)
@@ -200,13 +202,16 @@ def sample_point(y, P, F, fb, cs, pt):
     for j in range(4):
         bx = fb[3 * j]
         by = fb[3 * j + 1]
-        bz = fb[3 * j + 2]
-        pt[2 + j] = math.sqrt(bx * bx + by * by)
-        pt[6 + j] = abs(bz)
+        pt[2 + j] = bx * bx + by * by
+        pt[6 + j] = abs(fb[3 * j + 2])
         ib = BEARING_X[j]
-        q, d = bearing_ball_extremes(P, P_B0 + j * NBP, cs[2 * j], cs[2 * j + 1], y[ib], y[ib + 1], y[ib + 2])
-        pt[10 + j] = q
-        pt[14 + j] = d
+        pt[10 + j] = bearing_s2_max(P, P_B0 + j * NBP, cs[2 * j], cs[2 * j + 1], y[ib], y[ib + 1], y[ib + 2])
+
+
+@njit(**JIT_INLINE)
+def sample_deflection(P, pt, j):
+    """Contact deflection [m] of the most loaded ball of bearing j (0-based) in the point pt."""
+    return ball_deflection_of_s2(P, P_B0 + j * NBP, pt[10 + j])
 
 
 @njit(**JIT_INLINE)
@@ -221,35 +226,37 @@ def stats_reset(acc):
 
 @njit(**JIT_INLINE)
 def stats_add(acc, pt, w):
-    """Fold the point pt, weighted by the internal step length w, into the running statistics acc (sums of
-    w F^2 in the rms slots until ``stats_finish``)."""
+    """Fold the point pt, weighted by the internal step length w, into the running statistics acc (until
+    ``stats_finish``: sums of w F^2 in the rms slots, the max of F_r^2 and of S^2 in the F_r_max and Q_max
+    slots)."""
     F = pt[0]
-    acc[S_F_MAX] = F if F > acc[S_F_MAX] else acc[S_F_MAX]
-    acc[S_F_MIN] = F if F < acc[S_F_MIN] else acc[S_F_MIN]
+    acc[S_F_MAX] = max(acc[S_F_MAX], F)
+    acc[S_F_MIN] = min(acc[S_F_MIN], F)
     acc[S_F_RMS] += w * F * F
     T = pt[1]
-    acc[S_T_MAX] = T if T > acc[S_T_MAX] else acc[S_T_MAX]
-    acc[S_T_MIN] = T if T < acc[S_T_MIN] else acc[S_T_MIN]
+    acc[S_T_MAX] = max(acc[S_T_MAX], T)
+    acc[S_T_MIN] = min(acc[S_T_MIN], T)
     for j in range(4):
         o = S_B0 + S_NB * j
-        fr = pt[2 + j]
-        acc[o + S_FR_MAX] = fr if fr > acc[o + S_FR_MAX] else acc[o + S_FR_MAX]
-        acc[o + S_FR_RMS] += w * fr * fr
-        fz = pt[6 + j]
-        acc[o + S_FZ_MAX] = fz if fz > acc[o + S_FZ_MAX] else acc[o + S_FZ_MAX]
-        q = pt[10 + j]
-        acc[o + S_Q_MAX] = q if q > acc[o + S_Q_MAX] else acc[o + S_Q_MAX]
+        fr2 = pt[2 + j]
+        acc[o + S_FR_MAX] = max(acc[o + S_FR_MAX], fr2)
+        acc[o + S_FR_RMS] += w * fr2
+        acc[o + S_FZ_MAX] = max(acc[o + S_FZ_MAX], pt[6 + j])
+        acc[o + S_Q_MAX] = max(acc[o + S_Q_MAX], pt[10 + j])
 
 
 @njit(**JIT_INLINE)
 def stats_finish(acc, wsum, pt_end, y_end, P, cs):
-    """Turn the sums into rms over wsum = H and write the values at the communication point (F_r from the
-    point pt_end at y_end, n_loaded from the ball loop at y_end with cage cos/sin cs)."""
+    """Turn the running values into the statistics: rms over wsum = H, roots of the squared maxima, the ball
+    load of the largest S^2, and the values at the communication point (F_r from the point pt_end at y_end,
+    n_loaded from the ball loop at y_end with cage cos/sin cs)."""
     acc[S_F_RMS] = math.sqrt(acc[S_F_RMS] / wsum)
     for j in range(4):
         o = S_B0 + S_NB * j
         acc[o + S_FR_RMS] = math.sqrt(acc[o + S_FR_RMS] / wsum)
-        acc[o + S_FR] = pt_end[2 + j]
+        acc[o + S_FR_MAX] = math.sqrt(acc[o + S_FR_MAX])
+        acc[o + S_Q_MAX] = ball_load_of_s2(P, P_B0 + j * NBP, acc[o + S_Q_MAX])
+        acc[o + S_FR] = math.sqrt(pt_end[2 + j])
         ib = BEARING_X[j]
         acc[o + S_N_LOADED] = bearing_n_loaded(P, P_B0 + j * NBP, cs[2 * j], cs[2 * j + 1],
                                                y_end[ib], y_end[ib + 1], y_end[ib + 2])

@@ -32,6 +32,9 @@ STABILITY_MARGIN = 0.9    # a solver.h above STABILITY_MARGIN * h_stab is refuse
 AUTO_MARGIN = 0.6         # the automatic step is at most AUTO_MARGIN * h_stab ...
 STEPS_PER_MESH_PERIOD = 10  # ... and at most T_mesh / STEPS_PER_MESH_PERIOD at the current speed: mesh force
                           # and bearing-load p-p within 1 % of a quarter-step run (benchmarks/bench_model.py)
+STEPS_PER_MESH_MODE = 6   # ... and at most 1 / (f_mm STEPS_PER_MESH_MODE), f_mm the mode of the largest mesh strain
+                          # energy (2.34 kHz here, limit 7.1e-5 s, inactive; it sets the step of a stiffer mesh:
+                          # mesh.k = 5e10 puts that mode at 7.9 kHz, where 0.6 h_stab = 3.3e-5 s is 4.8 % off)
 H_GRID = 1e-4             # [s] the automatic step divides it (H_GRID / k): the usual communication steps
                           # (k' * 1e-4 s) are whole numbers of internal steps, so the grid does not move with H
 
@@ -162,6 +165,7 @@ class GearStage:
         self.t_start = 0.0               # start of the clean-start ramp (set by static_equilibrium)
         self._h_stab = None              # RK4 stability limit [s] (stability_limit), and its fastest mode [Hz]
         self._f_max = None
+        self._f_mesh_mode = None
 
     # ---- inputs and pure functions -------------------------------------------------------------
     def inputs(self, **override) -> np.ndarray:
@@ -275,9 +279,24 @@ class GearStage:
         angular frequency of the linearisation at the static state (computed when None).  It moves with the
         parameters (mesh.k, the bearings' contact stiffness at the static load, ...).  Kept for step_size."""
         st = static if static is not None else self.static_equilibrium()
-        f_max = float(np.max(self.linearize(st).frequencies))
+        modes = self.linearize(st)
+        f_max = float(np.max(modes.frequencies))
         self._f_max = f_max
         self._h_stab = RK4_STABILITY / (2 * math.pi * f_max)
+        # the mesh mode: the largest share of the mesh's strain energy k_m (g phi)^2 in phi^T K phi
+        y0 = st.y
+        g = np.empty(N_DOF)
+        k_delta = OUTPUT_NAMES.index("mesh.delta")
+        for k in range(N_DOF):
+            d = 1e-8
+            yp, ym = y0.copy(), y0.copy()
+            yp[k] += d
+            ym[k] -= d
+            g[k] = (kernel.outputs(0.0, yp, st.P, st.u)[k_delta] - kernel.outputs(0.0, ym, st.P, st.u)[k_delta]) / (2 * d)
+        V = modes.shapes
+        lam = (2 * math.pi * modes.frequencies) ** 2
+        share = np.where(lam > 0, self.params["mesh.k"] * (g @ V) ** 2 / np.where(lam > 0, lam, 1.0), 0.0)
+        self._f_mesh_mode = float(modes.frequencies[int(np.argmax(share))])
         return self._h_stab
 
     def check_step(self, static: StaticState | None = None) -> float:
@@ -296,15 +315,16 @@ class GearStage:
 
     def step_size(self, u: np.ndarray | None = None) -> float:
         """The RK4 internal step for inputs u: solver.h when positive, else the automatic step
-        h = H_GRID / k, the largest such value <= min(AUTO_MARGIN h_stab, T_mesh / STEPS_PER_MESH_PERIOD),
-        T_mesh = 60 / (n_in z1) at the current speed (h_stab from the static state of u if not yet known)."""
+        h = H_GRID / k, the largest such value <= min(AUTO_MARGIN h_stab, T_mesh / STEPS_PER_MESH_PERIOD,
+        1 / (f_mm STEPS_PER_MESH_MODE)), T_mesh = 60 / (n_in z1) at the current speed, f_mm the mesh mode
+        (h_stab and f_mm from the static state of u if not yet known)."""
         h = self.solver.h
         if h > 0.0:
             return h
         u = self.inputs() if u is None else u
         if self._h_stab is None:
             self.stability_limit(self.static_equilibrium(u, t=self.t_start))
-        h = AUTO_MARGIN * self._h_stab
+        h = min(AUTO_MARGIN * self._h_stab, 1.0 / (self._f_mesh_mode * STEPS_PER_MESH_MODE))
         n_in = float(u[1])
         if n_in > 0.0:
             h = min(h, 60.0 / (n_in * self.params["gear1.teeth"]) / STEPS_PER_MESH_PERIOD)
