@@ -21,7 +21,6 @@ import numpy as np
 
 from hgrbs import GearStage, Parameters, SolverSettings
 from hgrbs.dofs import BEARING_LOAD_NAMES, N_DOF
-from hgrbs.model import DEFAULT_H
 from hgrbs.reference import rhs_ref
 
 
@@ -87,15 +86,46 @@ def bench_convergence(T):
         ok = max(devs) <= 0.01
         print(f"h = {h:7.1e} s: largest p-p deviation {devs[0]:.2e} (500 r/min), {devs[1]:.2e} (700 r/min)"
               f"  {'pass' if ok else 'FAIL'}")
-    print(f"default step: {DEFAULT_H:g} s (passes with margin at both speeds; the mesh period at 3000 r/min,"
-          f" the FMU's n_max, is still 10 steps)")
+    print("default: solver.h = 0, the automatic step (below)")
     return chosen
+
+
+def bench_auto_step(T):
+    """The automatic step (solver.h = 0) per speed and its 1 % check against a quarter-step run; the cost of
+    the interval statistics side by side with the plain loop."""
+    from hgrbs.integrators import GEAR_STAGE, rk4_run
+    from hgrbs.statistics import N_STAT
+    print("\n== automatic step (solver.h = 0): min(0.6 h_stab, T_mesh/10, 1/(6 f_mesh_mode)), 1e-4 s / k ==")
+    m0 = GearStage()
+    print(f"h_stab = {m0.stability_limit():.4g} s (fastest mode {m0._f_max:.0f} Hz), mesh mode "
+          f"{m0._f_mesh_mode:.0f} Hz")
+    for n_in in (300.0, 500.0, 700.0, 1500.0, 3000.0):
+        p = Parameters({"n_in": n_in})
+        h = GearStage(p).step_size()
+        a, b = pp(h, n_in, T), pp(h / 4, n_in, T)
+        dev = max(abs(a[k] - b[k]) / b[k] for k in a)
+        print(f"{n_in:6.0f} r/min: h = {h:.4g} s ({1e-3 / h:.0f} steps per 1 ms), largest p-p deviation vs h/4 "
+              f"{dev:.2e}  {'pass' if dev <= 0.01 else 'FAIL'}")
+    st = m0.static_equilibrium()
+    u = m0.inputs()
+    s = np.empty(N_STAT)
+    tr = np.empty((0, 1))
+
+    def once(want):
+        t = time.perf_counter()
+        rk4_run(GEAR_STAGE, st.y, 0.0, 0.1, 5e-5, m0.P, u, s, want, 0.0, 0.0, tr)
+        return time.perf_counter() - t
+    once(False), once(True)
+    runs = [(once(False), once(True)) for _ in range(15)]
+    a, b = min(r[0] for r in runs) / 2000, min(r[1] for r in runs) / 2000
+    print(f"RK4 step {a * 1e9:.0f} ns, with interval statistics {b * 1e9:.0f} ns ({(b / a - 1) * 100:+.1f} %, "
+          "target <= 10 %)")
 
 
 def bench_realtime():
     from hgrbs.integrators import GEAR_STAGE, rk4_advance
     print("\n== real-time factor, 2 s of the reference case ==")
-    for h in (DEFAULT_H, 5e-5):
+    for h in (2e-5, 5e-5):             # the former default and the automatic step at 500 r/min
         m = GearStage(solver=SolverSettings(h=h))
         st = m.static_equilibrium()
         u = m.inputs()
@@ -127,6 +157,7 @@ def main():
     args = ap.parse_args()
     bench_rhs()
     bench_convergence(1.0 if args.quick else 2.0)
+    bench_auto_step(1.0)
     bench_realtime()
     bench_jit()
 

@@ -20,3 +20,27 @@ def test_bad_input_is_a_named_error_not_a_traceback(tmp_path, capsys):
     assert main(["run", "--library", "--set", "gear1.m=-3", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "gear1.m" in err and "-3.0" in err and "(0, inf)" in err and "Traceback" not in err
+
+
+def test_input_series_columns_are_converted_to_the_fmu_units(tmp_path):
+    """``hgrbs simulate --input``: a time column and a column per input, units in the header converted."""
+    from types import SimpleNamespace as V
+
+    import pytest
+    from hgrbs.params import ParameterError
+    from hgrbs_tools.fmu_host import _plain, read_input_series
+    fv = {"T_in": V(causality="input", unit="N.m"), "n_in": V(causality="input", unit="rpm"),
+          "rho_1": V(causality="input", unit="m"), "mesh.F": V(causality="output", unit="N")}
+    p = tmp_path / "series.csv"
+    p.write_text("time,T_in [kN.m],n_in,rho_1 [mm]\n0,28.6,500,0\n0.5,30,600,0.1\n")
+    s = read_input_series(p, fv)
+    assert list(s.dtype.names) == ["time", "T_in", "n_in", "rho_1"]
+    assert s["T_in"][1] == 30000.0 and s["n_in"][1] == 600.0 and abs(s["rho_1"][1] - 1e-4) < 1e-18
+    p.write_text("time,mesh.F\n0,1\n")
+    with pytest.raises(ParameterError, match="not an input") as ei:
+        read_input_series(p, fv)
+    assert "np.str_" not in _plain(ei.value)
+    p.write_text("time,T_in [kg]\n0,1\n")
+    with pytest.raises(ParameterError, match="convertible"):
+        read_input_series(p, fv)
+    assert _plain("x np.str_('bearing1.Q_max') y np.float64(2.5)") == "x bearing1.Q_max y 2.5"

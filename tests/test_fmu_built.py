@@ -370,7 +370,7 @@ def test_state_that_stops_being_finite_returns_an_error(fmu):
             for _ in range(200):
                 g.step(1e-3)
         assert info.value.status in (FMI2_DISCARD, FMI2_ERROR)
-        assert any("finite" in e for e in g.errors())
+        assert any("finite" in e or "bound" in e for e in g.errors())     # the divergence guard's bound
         assert np.all(np.isfinite(g.outputs()))
 
 

@@ -199,7 +199,7 @@ BAD = [
     ("gear1.m", 0.0, ["gear1.m", "0.0", "(0, inf)"]),
     ("bearing2.f_i", 0.4, ["bearing2.f_i", "0.4", "(0.5, 1]"]),
     ("bearing1.N_b", 40, ["bearing1.N_b", "40", "[3, 16]"]),
-    ("solver.h", 0.0, ["solver.h", "0.0", "(0, 0.001]"]),
+    ("solver.h", -1e-5, ["solver.h", "-1e-05", "[0, 0.001]"]),
     ("solver.method", "RK45", ["solver.method", "RK45", "RK4, DP5"]),
 ]
 
@@ -252,7 +252,7 @@ def test_state_that_stops_being_finite_is_an_error_not_nan():
         if not ok:
             break
     assert ok is False, "the unstable run did not fail"
-    assert "finite" in errors(s)[0]
+    assert "finite" in errors(s)[0] or "bound" in errors(s)[0]       # the divergence guard names its bound
     assert np.all(np.isfinite(s.get_real(vrs)))
     assert s.do_step((k + 1) * 1e-3, 1e-3) is False       # sticky until reset / state restore
 

@@ -29,6 +29,11 @@ def register(subparsers) -> None:
                     help="outputs to plot and analyse, comma separated (default %(default)s)")
     ap.add_argument("--t-skip", type=float, default=None,
                     help="transient left out of spectra and plots [s] (default min(0.5, stop/4))")
+    ap.add_argument("--input", type=Path, default=None, metavar="SERIES.csv",
+                    help="drive the inputs from a time series: a 'time' column and a column per input, headers "
+                         "'NAME' (the FMU's unit) or 'NAME [unit]', e.g. 'T_in [kN.m]'")
+    ap.add_argument("--record", default=None, metavar="NAME,...",
+                    help="outputs to record, comma separated (default: all outputs)")
     ap.add_argument("--fmax", type=float, default=1000.0, help="highest frequency of spectra and lines [Hz]")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--no-plots", action="store_true", help="do not write the PNG figures")
@@ -68,7 +73,8 @@ def write_results(res, out: Path) -> Path:
 
 def cmd_simulate(args) -> int:
     from hgrbs.analysis import identify_lines, lines_table
-    from .fmu_host import FMUHostError, ensure_fmu, parse_set, simulate, start_values, variables
+    from .fmu_host import (FMUHostError, _plain, ensure_fmu, parse_set, read_input_series, simulate, start_values,
+                           variables)
     from hgrbs.params import ParameterError
     from hgrbs_tools.plotting import display, plot_spectra, plot_waveforms
 
@@ -80,22 +86,32 @@ def cmd_simulate(args) -> int:
         fmu = ensure_fmu(args.fmu)
         fvars = variables(fmu)
         sv = start_values(ssv=args.ssv, sets=parse_set(args.sets, fvars), fmu=fmu)
+        series = read_input_series(args.input, fvars) if args.input is not None else None
+        record = None
+        if args.record:
+            record = [s.strip() for s in args.record.split(",") if s.strip()]
+            for s in record:
+                if s not in fvars or fvars[s].causality != "output":
+                    raise ParameterError("--record", s, "output names of the FMU", reason="not an output")
         signals = [s.strip() for s in args.signals.split(",") if s.strip()]
+        if record is not None:
+            signals = [s for s in signals if s in record] or record[:4]
         for s in signals:
             if s not in fvars or fvars[s].causality != "output":
                 raise ParameterError("--signals", s, "output names of the FMU, e.g. " + ", ".join(DEFAULT_SIGNALS),
                                      reason="not an output")
     except (ParameterError, ValueError, FileNotFoundError) as exc:
-        print(f"hgrbs simulate: {exc}", file=sys.stderr)
+        print(f"hgrbs simulate: {_plain(exc)}", file=sys.stderr)
         return 2
     print(f"FMU {fmu}")
     if sv:
         print("start values: " + ", ".join(f"{k}={v}" for k, v in sv.items()))
     try:
-        res = simulate(fmu, stop=args.stop, step=args.step, start_values=sv,
+        res = simulate(fmu, stop=args.stop, step=args.step, start_values=sv, output=record, input=series,
                        progress=False if args.no_progress else None)
     except FMUHostError as exc:
-        print(f"hgrbs simulate: the FMU refused the run: {exc}", file=sys.stderr)
+        # the FMU's own messages (error, discard, fatal) are part of the exception's text: always shown
+        print(f"hgrbs simulate: the FMU refused the run: {_plain(exc)}", file=sys.stderr)
         return 1
     out = write_results(res, args.out)
     print(f"results {out}  ({len(res.t)} points, {len(res.names)} outputs)")

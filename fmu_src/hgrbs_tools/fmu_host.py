@@ -33,6 +33,65 @@ class FMUHostError(RuntimeError):
         super().__init__(message + detail)
 
 
+# ---- input time series ---------------------------------------------------------------------------------
+_PREFIX = {"k": 1e3, "M": 1e6, "m": 1e-3, "u": 1e-6, "\u00b5": 1e-6, "G": 1e9}
+
+
+def _unit_factor(unit: str, want: str, where: str) -> float:
+    """Factor from ``unit`` to the FMU's unit ``want`` (hgrbs.units; an SI prefix on the first symbol is
+    allowed: kN.m, mm, um)."""
+    from hgrbs.units import UNITS, same_dimension
+    unit = unit.strip()
+    if unit in ("", want):
+        return 1.0
+    cands = [(unit, 1.0)]
+    if len(unit) > 1 and unit[0] in _PREFIX:
+        cands.append((unit[1:], _PREFIX[unit[0]]))
+    w = UNITS.get(want)
+    for name, pre in cands:
+        spec = UNITS.get(name)
+        if spec is not None and w is not None and same_dimension(spec[0], w[0]):
+            return pre * spec[1] / w[1]
+    raise ParameterError(where, unit, f"a unit of the dimension of {want!r} (e.g. {want}, k{want})",
+                         reason="not a convertible unit")
+
+
+def read_input_series(path: Path | str, fmu_vars: Mapping) -> np.ndarray:
+    """A CSV time series for fmpy's ``input=``: a ``time`` column [s] and a column per input, its header
+    ``NAME`` (the FMU's unit) or ``NAME [unit]`` (converted to the FMU's unit).  Returns the structured
+    array fmpy takes; raises ParameterError naming the column."""
+    import csv
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = [r for r in csv.reader(f) if r and not r[0].lstrip().startswith("#")]
+    if len(rows) < 2:
+        raise ParameterError("--input", str(path), "a CSV file with a header and at least one row",
+                             reason="empty")
+    cols = []
+    for h in rows[0]:
+        h = h.strip()
+        name, unit = (h.split("[", 1)[0].strip(), h.split("[", 1)[1].rstrip("]").strip()) if "[" in h else (h, "")
+        cols.append((name, unit))
+    if cols[0][0] != "time":
+        raise ParameterError("--input", cols[0][0], "'time' as the first column", reason="not the time column")
+    data = np.array([[float(x) for x in r] for r in rows[1:]], dtype=float)
+    if data.shape[1] != len(cols):
+        raise ParameterError("--input", str(path), f"{len(cols)} values in every row", reason="ragged")
+    out = np.zeros(data.shape[0], dtype=[(n, float) for n, _ in cols])
+    for k, (name, unit) in enumerate(cols):
+        if k == 0:
+            out["time"] = data[:, 0] * _unit_factor(unit, "s", "--input time")
+            continue
+        v = fmu_vars.get(name)
+        if v is None or v.causality != "input":
+            raise ParameterError(f"--input column {name!r}", name, "an input of the FMU: "
+                                 + ", ".join(n for n, x in fmu_vars.items() if x.causality == "input"),
+                                 reason="not an input")
+        out[name] = data[:, k] * _unit_factor(unit, v.unit or "1", f"--input column {name!r}")
+    if np.any(np.diff(out["time"]) < 0):
+        raise ParameterError("--input", str(path), "non-decreasing times", reason="not sorted")
+    return out
+
+
 # ---- the FMU file ----------------------------------------------------------------------------------
 def build(build_dir: Path | None = None) -> Path:
     """Build build/HelicalGearStage.fmu with the project's recipe (hgrbs_tools.build)."""
@@ -145,10 +204,11 @@ def parameters_of(values: Mapping) -> tuple[Parameters, np.ndarray]:
 # ---- simulate_fmu ------------------------------------------------------------------------------------
 def simulate(fmu: Path | str | None = None, stop: float = 2.0, step: float = 1e-4, start: float = 0.0,
              start_values: Mapping | None = None, output: list[str] | None = None,
-             progress: bool | None = None, logger: Callable | None = None):
+             progress: bool | None = None, logger: Callable | None = None, input: np.ndarray | None = None):
     """Run the FMU with fmpy ``simulate_fmu`` (communication step = output interval = ``step``) and
     return a :class:`hgrbs.results.Result`.  ``progress``: a tqdm bar (default: on for runs of more
-    than 2000 steps).  Raises FMUHostError with the FMU's log messages when a call is refused."""
+    than 2000 steps).  ``input``: a structured array (``read_input_series``) that drives the inputs.
+    Raises FMUHostError with the FMU's log messages when a call is refused."""
     from fmpy import simulate_fmu
     from fmpy.fmi1 import FMICallException
 
@@ -182,9 +242,12 @@ def simulate(fmu: Path | str | None = None, stop: float = 2.0, step: float = 1e-
     try:
         r = simulate_fmu(str(fmu), start_time=start, stop_time=stop, output_interval=step,
                          start_values=sv, output=names, step_finished=step_finished, logger=log,
-                         debug_logging=True)   # pythonfmu forwards no message at all with loggingOn=false
+                         input=input, debug_logging=True)   # pythonfmu forwards no message at all with loggingOn=false
     except FMICallException as exc:
-        raise FMUHostError(f"{fmu.name}: {exc}", messages) from None
+        raise FMUHostError(f"{fmu.name}: {exc}" + ("" if _has_error(messages) else
+                                                   " (the FMU logged no message)"), messages) from None
+    except Exception as exc:          # fmpy's own errors (e.g. a variable it cannot set)
+        raise FMUHostError(f"{fmu.name}: {type(exc).__name__}: {_plain(exc)}", messages) from None
     finally:
         if bar is not None:
             bar.close()
@@ -199,6 +262,16 @@ def simulate(fmu: Path | str | None = None, stop: float = 2.0, step: float = 1e-
     except ParameterError:
         params, u = None, None
     return Result(np.asarray(r["time"], dtype=float), data, tuple(names), params, u)
+
+
+def _has_error(messages) -> bool:
+    return any(lvl in ("discard", "error", "fatal") for lvl, _ in messages)
+
+
+def _plain(obj) -> str:
+    """Text of an exception or value with numpy scalars shown as plain values (no np.str_('...'))."""
+    import re
+    return re.sub(r"np\.(?:str_|float64|int64)\(('?)(.*?)\1\)", r"\2", str(obj))
 
 
 # ---- one instance, step by step ------------------------------------------------------------------------
