@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from hgrbs import GearStageDrivetrain, Parameters
+from hgrbs import GearStageDrivetrain, Parameters, SolverSettings
 from hgrbs.dofs import (BEARING_LOAD_NAMES, DOF, DOF_NAMES, DRIVETRAIN_OUTPUT, DRIVETRAIN_OUTPUT_NAMES,
                         DRIVETRAIN_OUTPUTS, E_BALL, E_DISS, E_PORT, N_DOF, N_STATE_DRIVETRAIN, OMEGA, OUTPUT,
                         PHI, TH1, TH2, TH_D, TH_L)
@@ -152,9 +152,11 @@ def test_energy_balance(n_b):
         assert abs(residual) < 1e-2 * abs(W_ball), (residual, W_ball)
 
 
-def test_a_torque_step_keeps_the_speeds_continuous(dt):
+def test_a_torque_step_keeps_the_speeds_continuous():
     """A step of T_in at a communication point: the speeds are a state (continuous); across it they move only
-    by what the new acceleration gives over one solver step."""
+    by what the new acceleration gives over one solver step.  (A fixed step of 2e-5 s: the comparison of two
+    runs that end tau apart needs the integration error well below the acceleration's share over tau.)"""
+    dt = GearStageDrivetrain(solver=SolverSettings(h=2e-5))
     u0 = dt.inputs()
     u1 = u0.copy()
     u1[0] += 10_000.0

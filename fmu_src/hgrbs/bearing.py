@@ -63,3 +63,62 @@ def bearing_element(y, P, o, ib, ig, c0, s0, g, f, fb, jb):
     f[ig] += sx
     f[ig + 1] += sy
     f[ig + 2] += sz
+
+
+# the max-reduction over the balls vectorises only with LLVM's no-NaN flag, so this one function (called on
+# accepted, finite states only) is compiled with full fastmath and not inlined at numba's IR level (LLVM
+# inlines it with its own flags)
+JIT_MAXLOOP = dict(cache=True, fastmath=True, error_model="numpy", nogil=True)
+
+
+@njit(**JIT_MAXLOOP)
+def bearing_s2_max(P, o, c0, s0, x, y, z):
+    """max_k S_k^2 = u^2 + max_k v_k^2 over the balls of the bearing whose block starts at P[o], at
+    bearing-mass displacement (x, y, z): the most loaded ball's squared curvature-centre distance.
+
+    Q_k = K_c max(S_k - A0 - gamma_0, 0)^1.5 (Eq. 18) grows with S_k, and S_k with |v_k| (u is the same for
+    every ball), so the largest ball load is ``ball_load_of_s2(P, o, bearing_s2_max(...))``: exact, the max
+    of the Q_k that ``bearing_load`` sums, from one short loop without square roots (padding balls are masked
+    to 0, below any real ball's v_k^2); the max over the steps of an interval is taken on S^2 directly."""
+    u = P[o + B_ASA] + P[o + B_SENSE] * z
+    aca = P[o + B_ACA]
+    # the projection x cos(phi_k) + y sin(phi_k) with the ball offsets: a = x c0 + y s0, b = y c0 - x s0
+    a = x * c0 + y * s0
+    b = y * c0 - x * s0
+    vmax2 = 0.0
+    for k in range(NB_MAX):
+        v = aca + a * P[o + B_COS + k] + b * P[o + B_SIN + k]
+        vmax2 = max(vmax2, P[o + B_MASK + k] * v * v)
+    return u * u + vmax2
+
+
+@njit(**JIT_INLINE)
+def ball_deflection_of_s2(P, o, s2):
+    """Contact deflection delta = max(S - A0 - gamma_0, 0) of a ball at squared distance s2 (Eqs. 14-16)."""
+    d = math.sqrt(s2) - P[o + B_OFF]
+    return d if d > 0.0 else 0.0
+
+
+@njit(**JIT_INLINE)
+def ball_load_of_s2(P, o, s2):
+    """Hertz ball load Q = K_c delta^1.5 (Eq. 18) of a ball at squared distance s2."""
+    d = ball_deflection_of_s2(P, o, s2)
+    return P[o + B_KC] * d * math.sqrt(d)
+
+
+@njit(**JIT_INLINE)
+def bearing_n_loaded(P, o, c0, s0, x, y, z):
+    """Number of balls in contact (delta_k > 0, Eq. 18) of the bearing whose block starts at P[o]."""
+    u = P[o + B_ASA] + P[o + B_SENSE] * z
+    uu = u * u
+    aca = P[o + B_ACA]
+    off = P[o + B_OFF]
+    n = 0
+    for k in range(NB_MAX):
+        if P[o + B_MASK + k] != 0.0:
+            ck = P[o + B_COS + k]
+            sk = P[o + B_SIN + k]
+            v = aca + x * (c0 * ck - s0 * sk) + y * (s0 * ck + c0 * sk)
+            if math.sqrt(uu + v * v) - off > 0.0:
+                n += 1
+    return n

@@ -22,8 +22,8 @@ import scipy.linalg
 from . import kernel
 from .dofs import (DOF_NAMES, DRIVETRAIN_INPUT_NAMES, DRIVETRAIN_OUTPUT_NAMES, DRIVETRAIN_OUTPUTS, N_DOF,
                    N_STATE, N_STATE_DRIVETRAIN, OMEGA, PHI, TH1, TH2, TH_D, TH_L, U_RHO1, U_RHO2)
-from .integrators import GEAR_STAGE_DRIVETRAIN, dp5_advance, rk4_advance
-from .model import GearStage, IntegrationError, Modes, SolverSettings, StaticState
+from .integrators import GEAR_STAGE_DRIVETRAIN
+from .model import GearStage, IntegrationError, Modes, SolverSettings, StaticState  # noqa: F401  (IntegrationError: raised through base.integrate)
 from .params import Parameters, check_value
 
 RPM = math.pi / 30.0
@@ -56,7 +56,6 @@ class GearStageDrivetrain:
         self.solver = self.base.solver
         self.P = self.base.P                 # the same packed parameters as the base (T_r is not read)
         self.ratio = float(self.params.ratio)
-        self.h_next = self.solver.h          # DP5 step memory
         self._static: dict[tuple, StaticState] = {}
 
     # ---- inputs --------------------------------------------------------------------------------
@@ -132,25 +131,41 @@ class GearStageDrivetrain:
         return self.params.frequencies(n)
 
     # ---- stepping ------------------------------------------------------------------------------
-    def integrate(self, y: np.ndarray, t: float, t_end: float, u: np.ndarray) -> np.ndarray:
-        """Integrate from t to exactly t_end with the configured method, inputs held, WITHOUT rebasing."""
-        u = np.asarray(u, dtype=float)
-        s = self.solver
-        if s.method == "RK4":
-            ynew, n, ok = rk4_advance(GEAR_STAGE_DRIVETRAIN, y, float(t), float(t_end), s.h, self.P, u)
-        else:
-            ynew, h, n, nrej, ok = dp5_advance(GEAR_STAGE_DRIVETRAIN, y, float(t), float(t_end), self.h_next,
-                                               s.rtol, s.atol, s.hmax, self.P, u)
-            if ok:
-                self.h_next = h
-        if not ok:
-            raise IntegrationError(f"state stopped being finite (or the step collapsed) between t = {t:.9g} s "
-                                   f"and t = {t_end:.9g} s with {s.method}; check the inputs and solver.h")
-        return ynew
+    def base_inputs(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The base model's input vector [T_in, n_in, rho_1, rho_2] at the input terminal's current speed
+        (what the base's step rule and stability limit read)."""
+        n = (y[OMEGA] + y[N_DOF + TH_D]) / RPM
+        return np.array([u[0], max(n, 0.0), u[2], u[3]])
 
-    def advance(self, y: np.ndarray, t: float, t_end: float, u: np.ndarray) -> np.ndarray:
+    def step_size(self, y: np.ndarray, u: np.ndarray) -> float:
+        """The RK4 internal step: solver.h when positive, else the base's automatic step at the current
+        speed of the input terminal (GearStage.step_size)."""
+        return self.base.step_size(self.base_inputs(y, u))
+
+    def check_step(self, u: np.ndarray | None = None, n_0: float = 500.0) -> float:
+        """exitInitializationMode's check (GearStage.check_step) at the static state of the start."""
+        u = self.inputs() if u is None else np.asarray(u, dtype=float)
+        return self.base.check_step(self.static_equilibrium(float(u[0]), n_0))
+
+    def new_statistics(self) -> np.ndarray:
+        return self.base.new_statistics()
+
+    def initial_statistics(self, y: np.ndarray, u: np.ndarray, t: float = 0.0,
+                           stats: np.ndarray | None = None) -> np.ndarray:
+        return self.base.initial_statistics(y, np.asarray(u, dtype=float), t, stats, model=GEAR_STAGE_DRIVETRAIN)
+
+    # ---- stepping ------------------------------------------------------------------------------
+    def integrate(self, y: np.ndarray, t: float, t_end: float, u: np.ndarray,
+                  stats: np.ndarray | None = None) -> np.ndarray:
+        """Integrate from t to exactly t_end with the configured method, inputs held, WITHOUT rebasing: the
+        base's one stepping call (guards, statistics, ramp) with this model's id."""
+        u = np.asarray(u, dtype=float)
+        return self.base.integrate(GEAR_STAGE_DRIVETRAIN, y, t, t_end, u, stats, self.step_size(y, u))
+
+    def advance(self, y: np.ndarray, t: float, t_end: float, u: np.ndarray,
+                stats: np.ndarray | None = None) -> np.ndarray:
         """One communication step: integrate from t to exactly t_end (inputs held), then rebase at t_end."""
-        ynew = self.integrate(y, t, t_end, u)
+        ynew = self.integrate(y, t, t_end, u, stats)
         kernel.rebase(ynew, self.ratio)
         return ynew
 

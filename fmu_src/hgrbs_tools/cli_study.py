@@ -69,11 +69,17 @@ def cmd_campbell(args) -> int:
 
 def cmd_figures(args) -> int:
     from .figures import make_all
+    from .runup import SIGNALS, make as make_runup
+    runup = None
+    if not args.no_runup:             # the run-up study first: the report quotes its numbers
+        runup = make_runup(args.output, t_ramp=args.runup_ramp)
     paths = make_all(args.output, data_dir=args.data, t_end=args.t_end, t_skip=args.t_skip,
                      speeds=_values(args.speeds), rhos=_values(args.rho), gammas=_values(args.gamma),
                      scan=_values(args.scan), scheduler=args.scheduler, n_workers=args.workers,
                      progress=not args.no_progress, report=args.report, template=args.template,
-                     runup=not args.no_runup, runup_ramp=args.runup_ramp)
+                     runup=runup)
+    if runup is not None:
+        paths += [Path(args.output) / f"runup_order_map_{s.replace('.', '_')}.png" for s, _ in SIGNALS]
     for p in paths:
         print(p)
     return 0

@@ -901,7 +901,7 @@ CL_ITEMS = [("gear1.x", ("f1", "2f1", "p-p")), ("gear1.y", ("f2", "f_m", "f3", "
 
 def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, speeds=None, rhos=None,
              gammas=None, scan=None, campbell_speeds=None, scheduler=None, n_workers=None, progress: bool = True,
-             log=print, report=None, template=None, runup: bool = True, runup_ramp: float = 20.0,
+             log=print, report=None, template=None, runup: dict | None = None,
              floor_db: float = FLOOR_DB,
              within_db: float = WITHIN_DB) -> list[Path]:
     """Produce the figure set into ``out_dir``; sweep datasets go to ``data_dir`` (reused: a rerun computes
@@ -1078,11 +1078,10 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
                          "a_500": _fmt(float(a4[int(np.argmin(np.abs(sc['n_in'].values - 500)))]), "m"),
                          "range": f"{scan[0]:g}-{scan[-1]:g}", "step": f"{scan[1] - scan[0]:g}"}
 
-    # order tracking of a run-up of the drivetrain variant (hgrbs_tools.runup, also ``hgrbs runup``)
-    if runup:
-        from hgrbs_tools.runup import SIGNALS as RUNUP_SIGNALS, make as make_runup
-        numbers["runup"] = make_runup(out, p0, t_ramp=runup_ramp, log=log, campbell=camp)
-        paths += [out / f"runup_order_map_{sig.replace('.', '_')}.png" for sig, _ in RUNUP_SIGNALS]
+    # the run-up of the drivetrain variant (hgrbs_tools.runup: its figures are made there, its numbers are
+    # passed in so that the report quotes them)
+    if runup is not None:
+        numbers["runup"] = runup
 
     (out / "numbers.json").write_text(json.dumps(numbers, indent=1, ensure_ascii=False))   # kept if claims fail
     numbers["claims"] = claims(numbers, p0)
