@@ -69,8 +69,9 @@ def test_sweep_dataset_coordinates_and_resume(client, tmp_path):
 def test_grid_with_alias_and_a_failed_case(client, tmp_path):
     """Two swept names make a grid; a case whose integration blows up is reported, the rest go on."""
     path = tmp_path / "grid.nc"
-    # mesh.k 1e4 x stiffer puts the mesh mode far past the RK4 stability limit at h = 2e-5 s
-    spec = SweepSpec({"mesh.k": [4.29e9, 4.29e13], "gamma_0": [3e-5, 6e-5]}, **SHORT)
+    # mesh.k 1e4 x stiffer puts the mesh mode far past the RK4 stability limit at a fixed h = 2e-5 s (the
+    # automatic step, solver.h = 0, would shrink to it)
+    spec = SweepSpec({"mesh.k": [4.29e9, 4.29e13], "gamma_0": [3e-5, 6e-5]}, h=2e-5, **SHORT)
     logged = []
     ds = run_sweep(spec, path, client=client, progress=False, log=logged.append)
     assert ds.attrs["computed"] == 2 and ds.attrs["failed"] == 2
