@@ -99,7 +99,7 @@ def test_gear_stage_kernel_slices_may_be_split(monkeypatch, tmp_path):
     from hgrbs_tools.build import SRC
 
     def run(table):
-        monkeypatch.setattr(gs, "_TABLE", table)
+        monkeypatch.setattr(gs.HelicalGearStage, "_TABLE", table)
         s = gs.HelicalGearStage(instance_name="x", resources=str(SRC))
         s.setup_experiment(0.0)
         s.enter_initialization_mode()

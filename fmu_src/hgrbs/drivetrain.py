@@ -1,33 +1,36 @@
-"""The wind-turbine drivetrain around the gear stage: wind source, rotor with its upstream stages and pitch
-controller, generator with its torque controller.  Plain Python (no FMI): the drivetrain FMU slaves
-(``fmu_src/Drivetrain*.py``) wrap these classes one to one, and the tests run them without any FMU.
+"""The wind-turbine drivetrain around the gear stage: wind source, rotor with its compliant low-speed shaft,
+upstream stages and pitch controller, generator with its torque controller.  Plain Python (no FMI): the
+drivetrain FMU slaves (``fmu_src/models/Drivetrain*/``) wrap these classes one to one, and the tests run them
+without any FMU.
 
-Signal flow of the closed loop (the Drivetrain system, ``ssp/Drivetrain``)::
+The loop is closed THROUGH the gear stage (the Drivetrain system, ``ssp/Drivetrain``, with the stage's
+drivetrain variant ``HelicalGearStageDrivetrain``: torques in at both terminals, speeds out)::
 
     Wind.v -> Rotor.v
-    Rotor.n_in  -> GearStage.n_in      (gearbox-side speed of the low-speed shaft times the upstream ratio)
     Rotor.T_in  -> GearStage.T_in      (low-speed shaft torque through the upstream stages, eta_up / ratio_up)
+    GearStage.n_in -> Rotor.n_in       (the stage input's speed; / ratio_up: the gearbox side of the shaft)
     GearStage.n_out -> Generator.n_gen
-    Generator.T_gen -> Rotor.T_gen     (back through ratio_gs * ratio_up to the rotor shaft)
+    Generator.T_gen -> GearStage.T_load
+
+The cut is at the compliant low-speed shaft: the rotor holds the rotor inertia and the shaft, the stage
+everything that turns on the gearbox side (its ``input.J`` the upstream stages referred to its input,
+``load.J`` the generator rotor), so the rotor holds no gearbox-side inertia of its own (the old ``J_hs``,
+which counted the stage and the generator a second time, is gone: nothing of it is left outside the stage)::
+
+    J_rotor d(omega_r)/dt = T_aero - T_shaft,    d(theta)/dt = omega_r - omega_g,    omega_g = n_in / ratio_up
+    T_shaft = k_shaft theta + c_shaft (omega_r - omega_g),     T_in = eta_up T_shaft / ratio_up
 
 ``ratio_gs`` is the gear stage's own z1/z2 (``hgrbs.Parameters().ratio``): the stage's parameters own it, and
-the rotor and :func:`k_optimal` take it from a ``stage`` argument (a ``Parameters``; default: the reference
-gear stage), never from a parameter of their own.
+:func:`k_optimal` takes it from a ``stage`` argument (a ``Parameters``; default: the reference gear stage).
+Aerodynamic torque is ``0.5 rho pi R^3 v^2 Cp(lambda, beta) / lambda`` with the analytic Cp(lambda, beta) of
+Heier (as used by Slootweg et al., IEEE Trans. Power Syst. 18 (2003)); a PI pitch controller on the rotor speed
+holds the rated speed above rated wind.  The generator applies ``T = k omega^2`` below rated speed (optimal
+tip-speed tracking when ``k = k_opt``, :func:`k_optimal`) and ``T = P_rated / omega`` above (constant power),
+on a low-pass filtered speed (the gear stage output speed carries mesh-frequency vibration that a 1 ms
+controller must not alias); it integrates no inertia (the stage's ``load.J`` is the generator rotor).
 
-The gear stage (the 22-DOF model) is a vibration model about the nominal rotation ``n_in``: it carries no
-rigid-body dynamics of the train (its T_out = T_in / i balances the load terminal, the paper's Eq. 8).  The
-rigid-body dynamics of the whole train therefore live in the rotor component, as the standard two-mass model:
-
-    J_rotor  d(omega_r)/dt = T_aero - T_shaft
-    J_hs     d(omega_h)/dt = eta_up T_shaft - ratio_up ratio_gs T_gen
-    d(theta)/dt            = omega_r - omega_h,      T_shaft = k_shaft theta + c_shaft (omega_r - omega_h)
-
-with ``J_hs`` the gearbox and generator inertias referred to the low-speed shaft.  Aerodynamic torque is
-``0.5 rho pi R^3 v^2 Cp(lambda, beta) / lambda`` with the analytic Cp(lambda, beta) of Heier (as used by
-Slootweg et al., IEEE Trans. Power Syst. 18 (2003)); a PI pitch controller on omega_h holds the rated speed
-above rated wind.  The generator applies ``T = k omega^2`` below rated speed (optimal tip-speed tracking when
-``k = k_opt``, :func:`k_optimal`) and ``T = P_rated / omega`` above (constant power), on a low-pass filtered
-speed (the gear stage output speed carries mesh-frequency vibration that a 1 ms controller must not alias).
+:class:`RigidStage` is the stage as one rigid body (its inertias referred to its input, the ratio z1/z2), the
+stand-in of :func:`simulate_plain` (no FMI, no 22-DOF model).
 
 All values are SI (rpm at the speed connectors, as the gear stage's n_in/n_out).  Numbers: a 1.5 MW,
 70 m rotor turbine (WindPACT-1.5 MW class: R = 35 m, rotor inertia 3e6 kg.m2); the upstream ratio 20 puts
@@ -92,7 +95,9 @@ GENERATOR_PARAMS: tuple[ParamSpec, ...] = _TABLES["Generator"]
 
 # names that left a table, with where their value lives now (a clear error rather than a silent ignore)
 _MOVED = {("Rotor", "ratio_gs"): "the gear stage's z1/z2 (gear1.teeth / gear2.teeth of hgrbs.Parameters), "
-                                 "passed as stage=Parameters(...)"}
+                                 "passed as stage=Parameters(...)",
+          ("Rotor", "J_hs"): "the gear stage's inertias (HelicalGearStageDrivetrain input.J: the upstream stages, "
+                             "load.J: the generator rotor); the rotor keeps none of the gearbox side"}
 
 
 def check_params(table, values: dict | None, component: str) -> dict:
@@ -174,21 +179,21 @@ class Wind:
         return max(0.0, self.p["v_mean"] + self.turbulence(t) + self.gust(t))
 
 
-# ---- rotor, upstream stages and pitch ------------------------------------------------------------------
+# ---- rotor, low-speed shaft, upstream stages and pitch ---------------------------------------------------
 class Rotor:
-    """Two-mass rotor / low-speed shaft / upstream stages with the pitch controller.
+    """Rotor inertia, compliant low-speed shaft and upstream stages, with the pitch controller; the gearbox
+    side of the shaft is the gear stage's input terminal (its speed an input, the shaft torque an output).
 
-    State ``x = [omega_r, omega_h, theta, pitch, integral of the speed error]``.  Inputs held over a
-    communication step: wind speed ``v`` [m/s], generator torque ``T_gen`` [N.m].  ``stage``: the gear
-    stage whose ratio z1/z2 the generator torque comes through (a Parameters; default the reference)."""
+    State ``x = [omega_r, theta, pitch, integral of the speed error]``.  Inputs held over a communication
+    step: wind speed ``v`` [m/s], the gear stage's input speed ``n_in`` [rpm]."""
 
     def __init__(self, params: dict | None = None, stage: Parameters | dict | None = None):
         self.p = p = check_params(ROTOR_PARAMS, params, "Rotor")
         self.G = p["ratio_up"] * stage_ratio(stage)
         self.w_rated = p["n_rated"] * RPM
         self.area_r3 = 0.5 * p["rho_air"] * math.pi * p["R"] ** 3
-        self.P = pack_rotor(p, self.G)
-        self.x = np.zeros(5)
+        self.P = pack_rotor(p)
+        self.x = np.zeros(4)
 
     def aero_torque(self, omega_r: float, v: float, pitch: float) -> tuple[float, float, float]:
         """(T_aero [N.m], tsr, Cp) at rotor speed omega_r [rad/s], wind v [m/s]."""
@@ -198,6 +203,11 @@ class Rotor:
         c = cp(lam, pitch)
         return self.area_r3 * v * v * c / max(lam, 1e-3), lam, c
 
+    def n_in0(self) -> float:
+        """The gear stage's input speed at the start [rpm]: the rotor's n_rotor0 through the upstream ratio
+        (the stage's n_0)."""
+        return self.p["n_rotor0"] * self.p["ratio_up"]
+
     def initialize(self, v: float) -> np.ndarray:
         """Start at n_rotor0 and pitch0, with the shaft twisted to carry the aerodynamic torque at wind v
         and the pitch controller's integrator preloaded so that it holds pitch0 at zero speed error."""
@@ -205,46 +215,74 @@ class Rotor:
         w0 = p["n_rotor0"] * RPM
         b0 = min(p["pitch0"], p["pitch_max"])
         T_a, _, _ = self.aero_torque(w0, v, b0)
-        self.x = np.array([w0, w0, T_a / p["k_shaft"], b0, b0 / p["Ki"] if p["Ki"] > 0 else 0.0])
+        self.x = np.array([w0, T_a / p["k_shaft"], b0, b0 / p["Ki"] if p["Ki"] > 0 else 0.0])
         return self.x
 
-    def rhs(self, x, v: float, T_gen: float) -> np.ndarray:
-        """Time derivative of the state ``x`` at wind ``v`` and generator torque ``T_gen``."""
-        dx = np.empty(5)
-        rotor_rhs_into(0.0, np.asarray(x, dtype=float), self.P, np.array([float(v), float(T_gen)]), dx)
+    def rhs(self, x, v: float, n_in: float) -> np.ndarray:
+        """Time derivative of the state ``x`` at wind ``v`` and the stage's input speed ``n_in`` [rpm]."""
+        dx = np.empty(4)
+        rotor_rhs_into(0.0, np.asarray(x, dtype=float), self.P, np.array([float(v), float(n_in)]), dx)
         return dx
 
-    def advance(self, t: float, dt: float, v: float, T_gen: float) -> np.ndarray:
+    def advance(self, t: float, dt: float, v: float, n_in: float) -> np.ndarray:
         """RK4 over [t, t + dt] in equal sub-steps no longer than ``h``; inputs held."""
         n = max(1, int(math.ceil(dt / self.p["h"] - 1e-9)))       # equal sub-steps, none longer than h
         x, _, ok = rk4_advance(ROTOR, self.x, 0.0, float(dt), float(dt) / n, self.P,
-                               np.array([float(v), float(T_gen)]))
+                               np.array([float(v), float(n_in)]))
         if not ok:
             raise FloatingPointError(f"rotor state stopped being finite at t = {t + dt:.6g} s")
         self.x = x
         return x
 
-    OUTPUTS = ("n_in", "T_in", "n_rotor", "T_aero", "T_shaft", "P_aero", "P_loss", "tsr", "Cp", "pitch")
-    OUTPUT_UNITS = {"n_in": "rpm", "T_in": "N.m", "n_rotor": "rpm", "T_aero": "N.m", "T_shaft": "N.m",
-                    "P_aero": "W", "P_loss": "W", "tsr": "1", "Cp": "1", "pitch": "rad"}
+    OUTPUTS = ("T_in", "n_rotor", "T_aero", "T_shaft", "P_aero", "P_loss", "P_damp", "E_shaft", "tsr", "Cp",
+               "pitch")
+    OUTPUT_UNITS = {"T_in": "N.m", "n_rotor": "rpm", "T_aero": "N.m", "T_shaft": "N.m", "P_aero": "W",
+                    "P_loss": "W", "P_damp": "W", "E_shaft": "J", "tsr": "1", "Cp": "1", "pitch": "rad"}
 
-    def outputs(self, v: float) -> dict[str, float]:
+    def outputs(self, v: float, n_in: float) -> dict[str, float]:
         p = self.p
-        wr, wh, th, beta, _ = self.x
+        wr, th, beta, _ = self.x
+        wg = n_in * RPM / p["ratio_up"]
         T_a, lam, c = self.aero_torque(wr, v, beta)
-        T_s = p["k_shaft"] * th + p["c_shaft"] * (wr - wh)
+        T_s = p["k_shaft"] * th + p["c_shaft"] * (wr - wg)
         return {
-            "n_in": wh * p["ratio_up"] / RPM,
             "T_in": p["eta_up"] * T_s / p["ratio_up"],
             "n_rotor": wr / RPM,
             "T_aero": T_a,
             "T_shaft": T_s,
             "P_aero": T_a * wr,
-            "P_loss": (1.0 - p["eta_up"]) * T_s * wh,
+            "P_loss": (1.0 - p["eta_up"]) * T_s * wg,
+            "P_damp": p["c_shaft"] * (wr - wg) ** 2,
+            "E_shaft": 0.5 * p["k_shaft"] * th * th,
             "tsr": lam,
             "Cp": c,
             "pitch": beta,
         }
+
+
+class RigidStage:
+    """The gear stage as one rigid body (no FMI, no 22-DOF model): the stand-in of :func:`simulate_plain`.
+    ``J_tot domega_in/dt = T_in - i T_load`` with J_tot = input.J + gear1.J + i^2 (gear2.J + load.J) of the
+    stage's parameters (``input_J``: the drivetrain variant's default, the upstream stages referred to the
+    stage input), i = z1/z2; exact update for the torques held over a step."""
+
+    INPUT_J = 73.0
+
+    def __init__(self, stage: Parameters | dict | None = None, n_0: float = 500.0, input_J: float | None = None):
+        p = stage if isinstance(stage, Parameters) else Parameters(stage or {})
+        self.i = p.ratio
+        jd = self.INPUT_J if input_J is None else float(input_J)
+        self.J = jd + p["gear1.J"] + self.i ** 2 * (p["gear2.J"] + p["load.J"])
+        self.w = n_0 * RPM
+
+    def advance(self, dt: float, T_in: float, T_load: float):
+        self.w += dt * (T_in - self.i * T_load) / self.J
+
+    def outputs(self) -> dict[str, float]:
+        return {"n_in": self.w / RPM, "n_out": self.i * self.w / RPM}
+
+    def kinetic_energy(self) -> float:
+        return 0.5 * self.J * self.w ** 2
 
 
 # ---- generator and its torque controller ---------------------------------------------------------------
@@ -276,33 +314,37 @@ class Generator:
 
 
 def simulate_plain(t_end: float, dt: float = 1e-3, wind: dict | None = None, rotor: dict | None = None,
-                   generator: dict | None = None, stage: Parameters | dict | None = None) -> dict[str, np.ndarray]:
-    """Run wind + rotor + generator without the gear stage (rigid gear stage of ``stage``'s ratio:
-    n_out = z1/z2 * n_in), with the same Jacobi exchange as the co-simulation.  Returns arrays keyed by
-    output name."""
+                   generator: dict | None = None, stage: Parameters | dict | None = None,
+                   input_J: float | None = None) -> dict[str, np.ndarray]:
+    """Run wind + rotor + the rigid stage (:class:`RigidStage` of ``stage``) + generator, with the same
+    Jacobi exchange as the co-simulation of ssp/Drivetrain.  Returns arrays keyed by output name (the
+    rigid stage's n_in, n_out among them)."""
     W, Rt = Wind(wind), Rotor(rotor, stage)
     Gn = Generator({"k_opt": k_optimal(rotor, stage), "n_gen0": Rt.p["n_rotor0"] * Rt.G, **(generator or {})})
-    i_gs = stage_ratio(stage)
+    St = RigidStage(stage, Rt.n_in0(), input_J)
     v = W.speed(0.0)
     Rt.initialize(v)
-    ro = Rt.outputs(v)
-    go = Gn.outputs(ro["n_in"] * i_gs)
+    so = St.outputs()
+    ro = Rt.outputs(v, so["n_in"])
+    go = Gn.outputs(so["n_out"])
     n = int(round(t_end / dt))
-    rec = {k: np.empty(n + 1) for k in ("t", "v", *Rotor.OUTPUTS, *Generator.OUTPUTS)}
+    rec = {k: np.empty(n + 1) for k in ("t", "v", *Rotor.OUTPUTS, *Generator.OUTPUTS, "n_in", "n_out", "E_stage")}
 
     def store(k, t):
         rec["t"][k], rec["v"][k] = t, v
-        for name, val in (*ro.items(), *go.items()):
+        for name, val in (*ro.items(), *go.items(), *so.items()):
             rec[name][k] = val
+        rec["E_stage"][k] = St.kinetic_energy()
 
     store(0, 0.0)
     for k in range(n):
         t = k * dt
-        n_gen = ro["n_in"] * i_gs
-        Rt.advance(t, dt, v, go["T_gen"])
-        Gn.advance(dt, n_gen)
+        Rt.advance(t, dt, v, so["n_in"])
+        Gn.advance(dt, so["n_out"])
+        St.advance(dt, ro["T_in"], go["T_gen"])
         v = W.speed(t + dt)
-        ro = Rt.outputs(v)
-        go = Gn.outputs(ro["n_in"] * i_gs)
+        so = St.outputs()
+        ro = Rt.outputs(v, so["n_in"])
+        go = Gn.outputs(so["n_out"])
         store(k + 1, t + dt)
     return rec

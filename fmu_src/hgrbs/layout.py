@@ -73,21 +73,23 @@ def pack(p: Parameters) -> np.ndarray:
 
 
 # ---- the drivetrain rotor (drivetrain.Rotor, compiled in rotor.py): its own packed vector -----------------
-(R_RADIUS, R_AR3, R_KSHAFT, R_CSHAFT, R_IJROT, R_IJHS, R_ETA, R_G, R_WRATED, R_KP, R_KI, R_PITCHMAX,
+(R_RADIUS, R_AR3, R_KSHAFT, R_CSHAFT, R_IJROT, R_RPM_LSS, R_ETA, R_RATIO_UP, R_WRATED, R_KP, R_KI, R_PITCHMAX,
  R_PITCHRATE, R_IPITCHTAU) = range(14)
 N_R = 14
 
 
-def pack_rotor(r: dict, G: float) -> np.ndarray:
-    """Packed parameters of the rotor model from its validated parameter dict (drivetrain.ROTOR_PARAMS names)
-    and the total ratio G (upstream stages times the gear stage's z1/z2, which the stage's parameters own);
-    reciprocals of the inertias and the pitch time constant, so the compiled right-hand side multiplies."""
+def pack_rotor(r: dict) -> np.ndarray:
+    """Packed parameters of the rotor model from its validated parameter dict (drivetrain.ROTOR_PARAMS
+    names): the reciprocals of the rotor inertia and the pitch time constant (the compiled right-hand side
+    multiplies), and the factor from the gear stage's n_in [rpm] to the gearbox-side low-speed shaft speed
+    [rad/s] (pi/30 / ratio_up).  The rotor holds no inertia of the gearbox side: the gear stage does."""
     R = np.zeros(N_R)
     R[R_RADIUS] = r["R"]
     R[R_AR3] = 0.5 * r["rho_air"] * math.pi * r["R"] ** 3
     R[R_KSHAFT], R[R_CSHAFT] = r["k_shaft"], r["c_shaft"]
-    R[R_IJROT], R[R_IJHS] = 1.0 / r["J_rotor"], 1.0 / r["J_hs"]
-    R[R_ETA], R[R_G] = r["eta_up"], G
+    R[R_IJROT] = 1.0 / r["J_rotor"]
+    R[R_RPM_LSS] = math.pi / 30.0 / r["ratio_up"]
+    R[R_ETA], R[R_RATIO_UP] = r["eta_up"], r["ratio_up"]
     R[R_WRATED] = r["n_rated"] * math.pi / 30.0
     R[R_KP], R[R_KI] = r["Kp"], r["Ki"]
     R[R_PITCHMAX], R[R_PITCHRATE], R[R_IPITCHTAU] = r["pitch_max"], r["pitch_rate"], 1.0 / r["pitch_tau"]

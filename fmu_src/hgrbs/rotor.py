@@ -1,7 +1,9 @@
-"""Compiled right-hand side of the drivetrain rotor (drivetrain.Rotor): a 5-state two-mass rotor, low-speed
-shaft and PI pitch controller, stepped by the package's one RK4 (integrators.py, model id ROTOR).
+"""Compiled right-hand side of the drivetrain rotor (drivetrain.Rotor): the rotor inertia, the compliant
+low-speed shaft and the PI pitch controller, stepped by the package's one RK4 (integrators.py, model id ROTOR).
+The gearbox side of the shaft is the gear stage's input terminal: its speed is an input (the stage's n_in
+through the upstream ratio), the shaft torque an output (drivetrain.Rotor.outputs).
 
-State ``x = [omega_r, omega_h, theta, pitch, integral of the speed error]``, inputs ``U = [v, T_gen]``,
+State ``x = [omega_r, theta, pitch, integral of the speed error]``, inputs ``U = [v, n_in]`` (n_in in rpm),
 parameters packed by ``layout.pack_rotor`` (slots R_*).
 """
 from __future__ import annotations
@@ -10,13 +12,13 @@ import math
 
 from numba import njit
 
-from .layout import (R_AR3, R_CSHAFT, R_ETA, R_G, R_IJHS, R_IJROT, R_IPITCHTAU, R_KI, R_KP, R_KSHAFT,
-                     R_PITCHMAX, R_PITCHRATE, R_RADIUS, R_WRATED)
+from .layout import (R_AR3, R_CSHAFT, R_IJROT, R_IPITCHTAU, R_KI, R_KP, R_KSHAFT, R_PITCHMAX, R_PITCHRATE,
+                     R_RADIUS, R_RPM_LSS, R_WRATED)
 from .numerics import JIT
 
-N_ROTOR_STATE = 5
-U_V, U_T_GEN = 0, 1
-X_PITCH = 3
+N_ROTOR_STATE = 4
+U_V, U_N_IN = 0, 1
+X_PITCH = 2
 
 # Heier's Cp(lambda, beta) coefficients (beta in degrees in the published formula)
 CP_C = (0.5176, 116.0, 0.4, 5.0, 21.0, 0.0068)
@@ -35,24 +37,24 @@ def _cp(tsr, pitch):
 
 @njit(**JIT)
 def rotor_rhs_into(t, x, P, U, dx):
-    """dx = d/dt x at wind U[U_V] and generator torque U[U_T_GEN] (held)."""
-    wr, wh, th, beta, integ = x[0], x[1], x[2], x[3], x[4]
+    """dx = d/dt x at wind U[U_V] and the gear stage's input speed U[U_N_IN] [rpm] (held)."""
+    wr, th, beta, integ = x[0], x[1], x[2], x[3]
     v = U[U_V]
+    wg = U[U_N_IN] * P[R_RPM_LSS]          # gearbox-side speed of the low-speed shaft
     T_a = 0.0
     if v > 0.0:
         lam = wr * P[R_RADIUS] / v
         T_a = P[R_AR3] * v * v * _cp(lam, beta) / max(lam, 1e-3)
-    T_s = P[R_KSHAFT] * th + P[R_CSHAFT] * (wr - wh)
-    e = wh - P[R_WRATED]
+    T_s = P[R_KSHAFT] * th + P[R_CSHAFT] * (wr - wg)
+    e = wr - P[R_WRATED]
     raw = P[R_KP] * e + P[R_KI] * integ
     pmax = P[R_PITCHMAX]
     sat = (raw <= 0.0 and e < 0.0) or (raw >= pmax and e > 0.0)
     cmd = min(max(raw, 0.0), pmax)
     dx[0] = (T_a - T_s) * P[R_IJROT]
-    dx[1] = (P[R_ETA] * T_s - P[R_G] * U[U_T_GEN]) * P[R_IJHS]
-    dx[2] = wr - wh
-    dx[3] = min(max((cmd - beta) * P[R_IPITCHTAU], -P[R_PITCHRATE]), P[R_PITCHRATE])
-    dx[4] = 0.0 if sat else e          # conditional integration (anti-windup)
+    dx[1] = wr - wg
+    dx[2] = min(max((cmd - beta) * P[R_IPITCHTAU], -P[R_PITCHRATE]), P[R_PITCHRATE])
+    dx[3] = 0.0 if sat else e          # conditional integration (anti-windup)
 
 
 @njit(**JIT)

@@ -10,12 +10,42 @@
   ``physics.mismatch(hgrbs, resources_dir)``: how an ``hgrbs`` the host imported before differs from it.
 
 ``register_all`` imports pythonfmu when called; ``slave`` imports it at import (it ships in the FMU).
+
+Python keeps ONE ``hgrbs_fmi`` per process, imported from the first FMU's resources folder, and hosts delete
+an FMU's extraction folder when they are done with it (fmpy's ``simulate_fmu`` does).  :func:`attach` (called
+by every script at import and by the slave base for every instance, with the FMU's own resources folder)
+points the package at the live folder, so a submodule first imported by a later FMU (``gear_stage`` for the
+drivetrain variant after a drivetrain component, say) and the committed value-reference lists are found there.
 """
 from __future__ import annotations
 
+import os
+import sys
+from pathlib import Path
+
 from .variables import Var
 
-__all__ = ["Var", "register_all", "escape_log"]
+__all__ = ["Var", "register_all", "escape_log", "attach"]
+
+
+def attach(resources_dir) -> None:
+    """Make ``resources_dir/hgrbs_fmi`` (an FMU's live resources) the first place this package's
+    not-yet-imported submodules and its value-reference lists are read from; folders that are gone are
+    dropped from the package path.  Never raises."""
+    try:
+        if resources_dir is None:
+            return
+        d = Path(resources_dir) / "hgrbs_fmi"
+        if not d.is_dir():
+            return
+        here = str(d)
+        path = [p for p in __path__ if p != here and os.path.isdir(p)]
+        __path__[:] = [here] + path
+        slave = sys.modules.get(__name__ + ".slave")
+        if slave is not None:
+            slave.absorb_committed(d / "value_references")
+    except Exception:
+        pass
 
 
 def escape_log(msg: str) -> str:

@@ -43,7 +43,7 @@ import numpy as np
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from . import escape_log, register_all
+from . import attach, escape_log, register_all
 from .physics import load_hgrbs, mismatch
 from .variables import Var
 
@@ -75,6 +75,16 @@ def _read_committed_file(p: Path) -> list[dict]:
 # from the first FMU's resources, and hosts delete an FMU's extraction folder when they are done with it,
 # so a later FMU of the same process must not need a file of the first one's folder.
 _COMMITTED = {p.stem: _read_committed_file(p) for p in sorted(VR_DIR.glob("*.csv"))} if VR_DIR.is_dir() else {}
+
+
+def absorb_committed(folder: Path) -> None:
+    """Add the lists of ``folder`` (a later FMU's live ``hgrbs_fmi/value_references``) that this process has
+    not read yet (``hgrbs_fmi.attach``); the lists read first are kept."""
+    folder = Path(folder)
+    if folder.is_dir():
+        for p in sorted(folder.glob("*.csv")):
+            if p.stem not in _COMMITTED:
+                _COMMITTED[p.stem] = _read_committed_file(p)
 
 
 def read_committed(model_id: str) -> list[dict]:
@@ -141,6 +151,7 @@ class Slave(Fmi2Slave):
         self._initialized = False
         self._t = 0.0
         self._stale = 0                            # bit flags of what a read must bring up to date first
+        attach(self.resources)                     # this FMU's live resources (see hgrbs_fmi.attach)
         hg = load_hgrbs(self.resources)            # before anything else imports hgrbs
         self._hg = hg
         table = list(self.table(hg))

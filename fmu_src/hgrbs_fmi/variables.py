@@ -25,7 +25,7 @@ class Var:
     parameter -> fixed/exact, calculatedParameter -> fixed/calculated, input -> continuous (no initial),
     output -> continuous/calculated, local -> continuous/calculated.
     ``unit`` is a name from ``hgrbs.units.UNITS`` (Reals must have one; "1" for dimensionless).
-    ``min``/``max`` are written when finite.
+    ``min``/``max`` are written when finite.  ``depends``/``initial_depends``: see the fields.
     """
     name: str
     causality: str = "local"
@@ -37,6 +37,10 @@ class Var:
     max: float | None = None
     description: str = ""
     initial: str | None = None
+    # ModelStructure: the names an output depends on directly (``Outputs``) and at initialization
+    # (``InitialUnknowns``); None leaves the list out (FMI 2.0: depends on all knowns), () is "no dependency"
+    depends: tuple | None = None
+    initial_depends: tuple | None = None
 
     def __post_init__(self):
         if self.causality not in CAUSALITIES:

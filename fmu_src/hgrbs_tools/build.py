@@ -42,6 +42,7 @@ DOCS = (ROOT / "docs" / "model.md", ROOT / "docs" / "hosts.md")    # copied into
 # model identifier -> DefaultExperiment
 MODELS = {
     "HelicalGearStage": {"startTime": 0.0, "stopTime": 2.0, "stepSize": 1e-4},
+    "HelicalGearStageDrivetrain": {"startTime": 0.0, "stopTime": 2.0, "stepSize": 1e-4},
     "DrivetrainWind": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
     "DrivetrainRotor": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
     "DrivetrainGenerator": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
@@ -262,14 +263,23 @@ def finish_model_description(xml: bytes, table: list[Var], experiment: dict | No
         ms.remove(child)
     idx = {sv.get("name"): i + 1 for i, sv in enumerate(svs)}
     outs = [v for v in table if v.causality == "output"]
+    def unknown(parent, v, deps):
+        el = etree.SubElement(parent, "Unknown", index=str(idx[v.name]))
+        if deps is not None:          # () -> dependencies="": no dependency (no direct feedthrough)
+            bad = [d for d in deps if d not in idx]
+            if bad:
+                raise BuildError(f"variable {v.name}: dependencies {bad} are not variables of the table")
+            el.set("dependencies", " ".join(str(i) for i in sorted(idx[d] for d in deps)))
+        return el
+
     if outs:
         oe = etree.SubElement(ms, "Outputs")
         for v in outs:
-            etree.SubElement(oe, "Unknown", index=str(idx[v.name]))
+            unknown(oe, v, v.depends)
     init = [v for v in table if (v.causality == "output" and v.initial in ("approx", "calculated"))
             or v.causality == "calculatedParameter"]
     if init:
         ie = etree.SubElement(ms, "InitialUnknowns")
         for v in sorted(init, key=lambda v: idx[v.name]):
-            etree.SubElement(ie, "Unknown", index=str(idx[v.name]))
+            unknown(ie, v, v.initial_depends)
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)

@@ -2,13 +2,20 @@
 the packed archives ``build/<System>.ssp`` (zip: SystemStructure.ssd, the .ssv files, resources/*.fmu).
 
 - ``GearStage``: the gear stage FMU alone, bound to ``reference.ssv`` (every row of parameters.csv).
-- ``Drivetrain``: Wind -> Rotor -> GearStage -> Generator -> Rotor, the closed loop of a 1.5 MW turbine
-  (hgrbs.drivetrain); each extra component is its own small pythonfmu FMU (DrivetrainWind/Rotor/Generator).
+- ``Drivetrain``: the closed loop of a 1.5 MW turbine THROUGH the gear stage (hgrbs.drivetrain): Wind -> Rotor
+  (rotor inertia, compliant low-speed shaft, upstream stages, pitch) <-> GearStage (the drivetrain variant
+  HelicalGearStageDrivetrain: T_in in, n_in out at the input; n_out out, T_load in at the output) <->
+  Generator; each extra component is its own small pythonfmu FMU (DrivetrainWind/Rotor/Generator).
 - ``ssp/cases/*.ssv``: the paper's cases as parameter sets of the gear stage component.
 
 Every component has exactly one ParameterBinding (an .ssv next to the .ssd, names = the FMU's variable
 names, no prefix): that is the form both libcosim (which applies only a component's first set by default)
-and the hgrbs runner apply.  No LinearTransformation: connected connectors carry the same unit.
+and the hgrbs runner apply.  fmpy's ``simulate_ssp`` applies no binding; its ``parameter_set`` argument
+takes names prefixed with the component (``GearStage.solver.h``): each package also carries
+``system.ssv``, the same values prefixed, referenced by no binding (``fmpy.ssp.ssd.read_ssv``).  Only
+connected inputs are declared as connectors (fmpy sets every declared input from its connection each step,
+and its resolver fails on an unconnected one).  No LinearTransformation: connected connectors carry the same
+unit.
 
     python -m hgrbs_tools.systems --write-sources ssp     # regenerate the committed sources
     python build_fmu.py                                 # builds the FMUs, then calls build_systems()
@@ -30,6 +37,8 @@ SSP_SOURCES = ROOT / "ssp"
 
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 GEAR_STAGE_FMU = "HelicalGearStage.fmu"
+DRIVETRAIN_STAGE_FMU = "HelicalGearStageDrivetrain.fmu"     # the stage in the drivetrain (torques in, speeds out)
+SYSTEM_SSV = "system.ssv"       # every binding of the package, prefixed with the component (fmpy's parameter_set)
 DRIVETRAIN_MODELS = {             # component name -> model identifier (fmu_src/models/<id>/)
     "Wind": "DrivetrainWind",
     "Rotor": "DrivetrainRotor",
@@ -44,10 +53,10 @@ DRIVETRAIN_GEARSTAGE = {"solver.h": (5e-5, "s", "Real",
 
 CONNECTIONS = (   # (start element, start connector, end element, end connector)
     ("Wind", "v", "Rotor", "v"),
-    ("Rotor", "n_in", "GearStage", "n_in"),
+    ("GearStage", "n_in", "Rotor", "n_in"),
     ("Rotor", "T_in", "GearStage", "T_in"),
     ("GearStage", "n_out", "Generator", "n_gen"),
-    ("Generator", "T_gen", "Rotor", "T_gen"),
+    ("Generator", "T_gen", "GearStage", "T_load"),
 )
 
 # the paper's cases (Sec. 3): speed, eccentricity of both gears, bearing clearance, both clearance models
@@ -59,11 +68,18 @@ CASE_MODELS = (0, 1)
 
 # ---- component interfaces ----------------------------------------------------------------------------
 def gear_stage_connectors():
-    """(name, kind, unit) of the gear stage FMU's inputs and outputs (its public contract: hgrbs.dofs)."""
-    from hgrbs.dofs import INPUT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS
+    """(name, kind, unit) of the gear stage FMU's outputs (GearStage.ssp connects nothing: its inputs are
+    bound by the parameter set, not declared as connectors)."""
+    from hgrbs.dofs import OUTPUT_NAMES, OUTPUT_UNITS
+    return [(n, "output", OUTPUT_UNITS[n]) for n in OUTPUT_NAMES]
+
+
+def drivetrain_stage_connectors():
+    """(name, kind, unit) of the drivetrain variant's connected inputs and its outputs (hgrbs.dofs)."""
+    from hgrbs.dofs import DRIVETRAIN_OUTPUTS
     from hgrbs.params import SPEC
-    return [(n, "input", SPEC[n].unit) for n in INPUT_NAMES] + \
-           [(n, "output", OUTPUT_UNITS[n]) for n in OUTPUT_NAMES]
+    return [("T_in", "input", SPEC["T_in"].unit), ("T_load", "input", "N.m")] + \
+           [(o[0], "output", o[1]) for o in DRIVETRAIN_OUTPUTS]
 
 
 def drivetrain_tables():
@@ -71,12 +87,23 @@ def drivetrain_tables():
     from hgrbs import drivetrain as dt
     return {
         "Wind": ([("v", "output", "m/s")], dt.WIND_PARAMS),
-        "Rotor": ([("v", "input", "m/s"), ("T_gen", "input", "N.m")]
+        "Rotor": ([("v", "input", "m/s"), ("n_in", "input", "rpm")]
                   + [(n, "output", dt.Rotor.OUTPUT_UNITS[n]) for n in dt.Rotor.OUTPUTS], dt.ROTOR_PARAMS),
         "Generator": ([("n_gen", "input", "rpm")]
                       + [(n, "output", dt.Generator.OUTPUT_UNITS[n]) for n in dt.Generator.OUTPUTS],
                       dt.GENERATOR_PARAMS),
     }
+
+
+def drivetrain_stage_values(values=None):
+    """The gear stage's bindings in the drivetrain: its RK4 step, and n_0 = the rotor's start speed through
+    the upstream ratio (name -> (value, unit, kind, description))."""
+    values = values or drivetrain_values()
+    r = values["Rotor"]
+    out = dict(DRIVETRAIN_GEARSTAGE)
+    out["n_0"] = (r["n_rotor0"] * r["ratio_up"], "rpm", "Real",
+                  "Input terminal speed at the start: n_rotor0 * ratio_up of rotor.ssv")
+    return out
 
 
 def drivetrain_values():
@@ -162,6 +189,19 @@ def _units_of(connectors):
     return out
 
 
+def write_system_ssv(path: Path, bindings: dict) -> Path:
+    """``system.ssv``: every binding of a package, named ``Component.variable`` (fmpy's ``parameter_set``;
+    referenced by no ParameterBinding, so libcosim and the hgrbs runner leave it alone)."""
+    from hgrbs.ssv import write_ssv
+    vals, desc = {}, {}
+    for comp, rows in bindings.items():
+        for n, row in rows.items():
+            vals[f"{comp}.{n}"] = row[:3]
+            if len(row) > 3 and row[3]:
+                desc[f"{comp}.{n}"] = row[3]
+    return write_ssv(path, vals, name="system", descriptions=desc)
+
+
 def write_gear_stage_sources(dest: Path) -> list[Path]:
     from lxml import etree
 
@@ -178,9 +218,11 @@ def write_gear_stage_sources(dest: Path) -> list[Path]:
     _oms_annotation(system, experiment["stepSize"])
     _finish_ssd(root, _units_of(cons), experiment)
     p = Parameters()
-    ssv = write_ssv(dest / "reference.ssv", {n: (p[n], SPEC[n].unit, SPEC[n].kind) for n in NAMES},
-                    name="reference", descriptions={n: SPEC[n].description for n in NAMES})
-    return [_write_xml(root, dest / "SystemStructure.ssd"), ssv]
+    rows = {n: (p[n], SPEC[n].unit, SPEC[n].kind, SPEC[n].description) for n in NAMES}
+    ssv = write_ssv(dest / "reference.ssv", {n: r[:3] for n, r in rows.items()},
+                    name="reference", descriptions={n: r[3] for n, r in rows.items()})
+    return [_write_xml(root, dest / "SystemStructure.ssd"), ssv,
+            write_system_ssv(dest / SYSTEM_SSV, {"GearStage": rows})]
 
 
 def write_drivetrain_sources(dest: Path) -> list[Path]:
@@ -190,22 +232,25 @@ def write_drivetrain_sources(dest: Path) -> list[Path]:
     dest = Path(dest)
     tables = drivetrain_tables()
     values = drivetrain_values()
-    root = _ssd_root("Drivetrain", "1.5 MW wind-turbine drivetrain: wind, rotor with upstream stages and pitch "
-                     "control, the helical gear stage, generator with its torque controller")
+    root = _ssd_root("Drivetrain", "1.5 MW wind-turbine drivetrain closed through the gear stage: wind, rotor with "
+                     "the low-speed shaft, upstream stages and pitch control, the helical gear stage (drivetrain "
+                     "variant: torques in, speeds out), generator with its torque controller")
     system = etree.SubElement(root, f"{{{SSD_NS}}}System", name="Drivetrain")
     elements = etree.SubElement(system, f"{{{SSD_NS}}}Elements")
     units, out = [], []
     descriptions = {"Wind": "Wind source (DrivetrainWind FMU)",
-                    "Rotor": "Rotor, low-speed shaft, upstream stages, pitch control (DrivetrainRotor FMU)",
-                    "Generator": "Generator torque controller (DrivetrainGenerator FMU)"}
+                    "Rotor": "Rotor, compliant low-speed shaft, upstream stages, pitch control (DrivetrainRotor FMU)",
+                    "Generator": "Generator torque controller (DrivetrainGenerator FMU; its rotor inertia is the "
+                                 "gear stage's load.J)"}
     for comp in ("Wind", "Rotor"):
         cons, table = tables[comp]
         _component(elements, comp, f"resources/{DRIVETRAIN_MODELS[comp]}.fmu", cons,
                    f"{comp.lower()}.ssv", descriptions[comp])
         units += cons
-    gcons = gear_stage_connectors()
-    _component(elements, "GearStage", f"resources/{GEAR_STAGE_FMU}", gcons, "gearstage.ssv",
-               "HelicalGearStage FMU (hgrbs), reference parameters")
+    gcons = drivetrain_stage_connectors()
+    _component(elements, "GearStage", f"resources/{DRIVETRAIN_STAGE_FMU}", gcons, "gearstage.ssv",
+               "HelicalGearStageDrivetrain FMU (hgrbs): the stage as a torsional member of the drivetrain, "
+               "reference parameters")
     units += gcons
     cons, table = tables["Generator"]
     _component(elements, "Generator", f"resources/{DRIVETRAIN_MODELS['Generator']}.fmu", cons,
@@ -218,17 +263,22 @@ def write_drivetrain_sources(dest: Path) -> list[Path]:
     _oms_annotation(system, DRIVETRAIN_EXPERIMENT["stepSize"])
     _finish_ssd(root, _units_of(units), DRIVETRAIN_EXPERIMENT)
     out.append(_write_xml(root, dest / "SystemStructure.ssd"))
+    bindings = {}
     for comp in ("Wind", "Rotor", "Generator"):
         table = tables[comp][1]
-        vals = {p.name: (values[comp][p.name], p.unit, p.kind) for p in table}
         desc = {p.name: p.description for p in table}
         if comp == "Generator":
             desc["k_opt"] = ("Torque constant of the k*omega^2 law, computed from the rotor of rotor.ssv "
                              "(hgrbs.drivetrain.k_optimal): eta_up 0.5 rho pi R^5 Cp_max / (lambda_opt^3 G^3)")
             desc["n_gen0"] = "Initial filtered speed: n_rotor0 * ratio_up of rotor.ssv times the gear stage's z1/z2"
-        out.append(write_ssv(dest / f"{comp.lower()}.ssv", vals, name=comp.lower(), descriptions=desc))
-    out.append(write_ssv(dest / "gearstage.ssv", {k: v[:3] for k, v in DRIVETRAIN_GEARSTAGE.items()},
-                         name="gearstage", descriptions={k: v[3] for k, v in DRIVETRAIN_GEARSTAGE.items()}))
+        bindings[comp] = {p.name: (values[comp][p.name], p.unit, p.kind, desc[p.name]) for p in table}
+    bindings["GearStage"] = drivetrain_stage_values(values)
+    for comp in ("Wind", "Rotor", "Generator", "GearStage"):
+        rows = bindings[comp]
+        out.append(write_ssv(dest / f"{comp.lower()}.ssv", {k: v[:3] for k, v in rows.items()}, name=comp.lower(),
+                             descriptions={k: v[3] for k, v in rows.items()}))
+    out.append(write_system_ssv(dest / SYSTEM_SSV, {c: bindings[c] for c in ("Wind", "Rotor", "GearStage",
+                                                                          "Generator")}))
     return out
 
 
@@ -291,7 +341,8 @@ def build_systems(build_dir: Path, fmus: dict[str, Path], sources: Path = SSP_SO
         raise RuntimeError(f"ssp/ sources are out of date with the parameters ({', '.join(stale)}): run "
                            "python -m hgrbs_tools.systems --write-sources ssp")
     gs = Path(fmus["HelicalGearStage"])
-    dt = [Path(fmus[DRIVETRAIN_MODELS[c]]) for c in ("Wind", "Rotor")] + [gs, Path(fmus[DRIVETRAIN_MODELS["Generator"]])]
+    dt = [Path(fmus[DRIVETRAIN_MODELS[c]]) for c in ("Wind", "Rotor")] + \
+        [Path(fmus["HelicalGearStageDrivetrain"]), Path(fmus[DRIVETRAIN_MODELS["Generator"]])]
     return [pack(Path(sources) / "GearStage", [gs], build_dir / "GearStage.ssp"),
             pack(Path(sources) / "Drivetrain", dt, build_dir / "Drivetrain.ssp")]
 

@@ -3,7 +3,12 @@ rated speed, constant power above, on the low-pass filtered speed.  Input ``n_ge
 stage's n_out); outputs ``T_gen`` [N.m], ``P_gen`` [W], ``n_filt`` [rpm]."""
 from pathlib import Path
 
-from hgrbs_fmi.physics import load_hgrbs
+import hgrbs_fmi
+
+# this FMU's live resources first (the hgrbs_fmi of the process may come from a deleted extraction folder)
+hgrbs_fmi.attach(Path(__file__).resolve().parent)
+
+from hgrbs_fmi.physics import load_hgrbs  # noqa: E402
 
 # before anything imports hgrbs: this module is the first load of an FMU's script, from its resources
 # folder (the script's own folder); later loads in the process reuse sys.modules (hgrbs_fmi.physics)

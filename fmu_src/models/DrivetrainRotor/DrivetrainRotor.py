@@ -1,11 +1,18 @@
-"""pythonfmu slave: the rotor with its upstream stages and pitch controller (hgrbs.drivetrain.Rotor).
-Inputs wind speed ``v`` and generator torque ``T_gen``; outputs the gear stage's inputs ``n_in`` and
-``T_in`` and the rotor's own signals (speed, aerodynamic torque and power, tip-speed ratio, Cp, pitch)."""
+"""pythonfmu slave: the rotor with its compliant low-speed shaft, upstream stages and pitch controller
+(hgrbs.drivetrain.Rotor).  Inputs wind speed ``v`` and the gear stage's input speed ``n_in`` (the gearbox
+side of the shaft, through the upstream ratio); outputs the gear stage's input torque ``T_in`` and the rotor's
+own signals (speed, aerodynamic torque and power, shaft torque, losses, tip-speed ratio, Cp, pitch).  It holds
+no gearbox-side inertia: the gear stage (HelicalGearStageDrivetrain) does."""
 from pathlib import Path
 
 import numpy as np
 
-from hgrbs_fmi.physics import load_hgrbs
+import hgrbs_fmi
+
+# this FMU's live resources first (the hgrbs_fmi of the process may come from a deleted extraction folder)
+hgrbs_fmi.attach(Path(__file__).resolve().parent)
+
+from hgrbs_fmi.physics import load_hgrbs  # noqa: E402
 
 # before anything imports hgrbs: this module is the first load of an FMU's script, from its resources
 # folder (the script's own folder); later loads in the process reuse sys.modules (hgrbs_fmi.physics)
@@ -16,13 +23,14 @@ from hgrbs.drivetrain import ROTOR_PARAMS, Rotor  # noqa: E402
 from hgrbs_fmi.slave import DrivetrainSlave, committed_order, variables  # noqa: E402
 
 _DESC = {
-    "n_in": "Gear stage input speed: gearbox-side low-speed shaft speed times ratio_up",
     "T_in": "Gear stage input torque: low-speed shaft torque times eta_up / ratio_up",
     "n_rotor": "Rotor speed",
     "T_aero": "Aerodynamic torque 0.5 rho pi R^3 v^2 Cp / lambda",
     "T_shaft": "Low-speed shaft torque",
     "P_aero": "Aerodynamic power T_aero * omega_rotor",
-    "P_loss": "Power lost in the upstream stages (1 - eta_up) T_shaft omega",
+    "P_loss": "Power lost in the upstream stages (1 - eta_up) T_shaft omega_g (omega_g = n_in / ratio_up)",
+    "P_damp": "Power dissipated by the low-speed shaft's damper c_shaft (omega_r - omega_g)^2",
+    "E_shaft": "Strain energy of the low-speed shaft 0.5 k_shaft theta^2",
     "tsr": "Tip-speed ratio omega_rotor R / v",
     "Cp": "Power coefficient Cp(lambda, pitch)",
     "pitch": "Blade pitch angle",
@@ -30,14 +38,15 @@ _DESC = {
 
 VARIABLES = committed_order("DrivetrainRotor", variables(
     inputs=[("v", "m/s", 11.0, "Hub-height wind speed"),
-            ("T_gen", "N.m", 0.0, "Generator torque (on the generator shaft)")],
+            ("n_in", "rpm", 400.0, "Gear stage input speed (its output n_in); the gearbox side of the "
+                                   "low-speed shaft turns at n_in / ratio_up")],
     outputs=[(n, Rotor.OUTPUT_UNITS[n], _DESC[n]) for n in Rotor.OUTPUTS],
     params=ROTOR_PARAMS))
 
 
 class DrivetrainRotor(DrivetrainSlave):
-    description = ("Rotor (Cp(lambda, pitch) aerodynamics, PI pitch control) with the low-speed shaft and the "
-                   "upstream stages: two-mass rigid-body dynamics of the drivetrain")
+    description = ("Rotor (Cp(lambda, pitch) aerodynamics, PI pitch control) with the compliant low-speed shaft "
+                   "and the upstream stages: reads the gear stage's input speed, hands it the shaft torque")
     VARIABLES = VARIABLES
     PARAMS = ROTOR_PARAMS
     COMPONENT = "Rotor"
@@ -49,12 +58,12 @@ class DrivetrainRotor(DrivetrainSlave):
         obj.initialize(inputs["v"])
 
     def step(self, obj, t, dt, inputs):
-        obj.advance(t, dt, inputs["v"], inputs["T_gen"])
+        obj.advance(t, dt, inputs["v"], inputs["n_in"])
 
     def outputs(self, obj, inputs):
-        return obj.outputs(inputs["v"])
+        return obj.outputs(inputs["v"], inputs["n_in"])
 
-    # the FMU state as JSON-able data: the 5 states; the rest of the object follows from the parameters
+    # the FMU state as JSON-able data: the 4 states; the rest of the object follows from the parameters
     def physics_state(self, obj):
         return {"x": obj.x.tolist()}
 

@@ -2,7 +2,12 @@
 mean plus seeded turbulence plus an IEC extreme operating gust.  No inputs; output ``v`` [m/s]."""
 from pathlib import Path
 
-from hgrbs_fmi.physics import load_hgrbs
+import hgrbs_fmi
+
+# this FMU's live resources first (the hgrbs_fmi of the process may come from a deleted extraction folder)
+hgrbs_fmi.attach(Path(__file__).resolve().parent)
+
+from hgrbs_fmi.physics import load_hgrbs  # noqa: E402
 
 # before anything imports hgrbs: this module is the first load of an FMU's script, from its resources
 # folder (the script's own folder); later loads in the process reuse sys.modules (hgrbs_fmi.physics)

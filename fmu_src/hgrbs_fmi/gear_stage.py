@@ -1,0 +1,469 @@
+"""The gear-stage slave logic shared by the two gear-stage FMUs, on the project's slave base
+(``hgrbs_fmi.slave.Slave``: value array, typed get/set, the one value check, sticky error, doStep preamble,
+JSON state, bootstrap).
+
+- :class:`GearStageSlave`: the 22-DOF model of ``hgrbs`` behind FMI.  What it does for both FMUs:
+  the table from the physics package's tables, in the committed value-reference order; in initialization
+  mode the outputs are the start state of the values set so far, computed lazily when an output is read
+  (only when something changed since); the calculated parameters (base radii) follow the parameters; the
+  model is rebuilt only when parameters or solver settings changed; the FMU state adds the state vector
+  and the DP5 step memory to the base's values.
+- :class:`KinematicStage` (``HelicalGearStage.fmu``): ``hgrbs.GearStage``, input speed and torque
+  prescribed, T_out = T_in / i; the start is the static equilibrium; ball-pass frequencies at the current
+  ``n_in``, computed when read.
+- :class:`DrivetrainStage` (``HelicalGearStageDrivetrain.fmu``): ``hgrbs.model.GearStageDrivetrain``, the
+  stage as a torsional member of a drivetrain (MODEL.md, "The drivetrain variant"): torques in at both
+  terminals (``T_in``, ``T_load``), speeds out (``n_in``, ``n_out``); no output depends directly on an
+  input (the model description says so); parameter ``n_0`` the speed at the start.
+
+A script (``fmu_src/models/<Id>/<Id>.py``) subclasses one of the two with its ``MODEL_ID`` and
+``description`` and exposes ``VARIABLES`` with :func:`module_variables`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from . import Var
+from .physics import load_hgrbs
+from .slave import Slave, SlaveError, committed_order, index_of, spec_var
+
+_OUT, _FBP, _CALC = 1, 2, 4          # what a read needs up to date: outputs, ball-pass, calculated
+_ALL = _OUT | _FBP | _CALC
+
+
+def _calculated() -> list[Var]:
+    return [
+        Var("gear1.r_b", "calculatedParameter", "fixed", "Real", None, "m",
+            description="Base radius of the driving gear, m_n z_1 cos(alpha_t) / (2 cos(beta))"),
+        Var("gear2.r_b", "calculatedParameter", "fixed", "Real", None, "m",
+            description="Base radius of the driven gear, m_n z_2 cos(alpha_t) / (2 cos(beta))"),
+    ]
+
+
+def module_variables(cls):
+    """A script's PEP 562 module ``__getattr__`` giving ``VARIABLES`` (built on first access, after the
+    physics package is loaded)."""
+    def __getattr__(name):
+        if name == "VARIABLES":
+            return cls.table_for(load_hgrbs(None))
+        raise AttributeError(f"module {cls.__module__!r} has no attribute {name!r}")
+    return __getattr__
+
+
+class GearStageSlave(Slave):
+    """The common part of the gear-stage FMUs (see the module docstring); subclasses define the table
+    (``build_table``), the model (``make_model``), the start state (``start_state``), the inputs
+    (``INPUTS``) and the outputs the model computes (``output_names``)."""
+
+    MODEL_ID = ""
+    INPUTS: tuple[str, ...] = ()
+    BALLPASS = False
+    _TABLE: list[Var] | None = None            # per subclass (set on the class by table_for)
+
+    # ---- the table --------------------------------------------------------------------------------------
+    @classmethod
+    def build_table(cls, hg) -> list[Var]:
+        raise NotImplementedError
+
+    @classmethod
+    def table_for(cls, hg) -> list[Var]:
+        """The table in value-reference order: the committed rows first, new rows after (append-only)."""
+        if cls.__dict__.get("_TABLE") is None:
+            cls._TABLE = committed_order(cls.MODEL_ID, cls.build_table(hg))
+        return cls._TABLE
+
+    def table(self, hg):
+        return self.table_for(hg)
+
+    @classmethod
+    def output_names(cls, hg) -> tuple[str, ...]:
+        raise NotImplementedError
+
+    # ---- the model ----------------------------------------------------------------------------------------
+    def make_model(self, params, solver):
+        raise NotImplementedError
+
+    def start_state(self, u) -> np.ndarray:
+        raise NotImplementedError
+
+    def model_params(self):
+        """The physics parameters of the current values (Parameters; ParameterError when invalid)."""
+        vals = {n: self._values[self._index[n]] for n in self._param_names}
+        return self._hg.Parameters(vals)
+
+    # ---- setup -----------------------------------------------------------------------------------------
+    def setup(self):
+        hg = self._hg
+        from hgrbs.dofs import N_DOF
+        ix, vals = self._index, self._values
+        names = self.output_names(hg)
+        self._u_ix = index_of([ix[n] for n in self.INPUTS])
+        self._out_ix = index_of([ix[n] for n in names])
+        self._u_view = vals[self._u_ix] if isinstance(self._u_ix, slice) else None
+        self._out_view = isinstance(self._out_ix, slice)
+        self._out = vals[self._out_ix] if self._out_view else np.empty(len(names))
+        self._f = np.empty(N_DOF)
+        self._fb = np.empty(12)
+        self._needs[self._out_ix] = _OUT
+        if self.BALLPASS:
+            self._fbp_ix = [ix[f"bearing{j}.f_ballpass"] for j in range(1, 5)]
+            self._needs[self._fbp_ix] = _FBP
+        for i, v in enumerate(self._table):
+            if v.causality == "calculatedParameter":
+                self._needs[i] = _CALC
+        self._fbp_n = math.nan                    # the n_in the ball-pass outputs were computed for
+        self._params_for_fbp = None
+        self._static_ok = False                   # self._y is the start state of the current values
+        self._param_names = [v.name for v in self._table if v.causality == "parameter"
+                             and v.name in hg.params.SPEC]
+        self.model = None
+        self._y = None
+        # initialization mode: outputs and calculated parameters follow the parameters and inputs set so
+        # far, computed lazily when read (refresh): the start solve only when an output is read and
+        # something changed since the last solve, never on a set
+        self._stale = _OUT
+        self._update_calculated()
+
+    def _u(self):
+        return self._u_view if self._u_view is not None else self._values[self._u_ix]
+
+    # ---- what a set makes stale -----------------------------------------------------------------------
+    def changed(self, i):
+        if not self._initialized:
+            # a master iterating initial values sets the same values again: no change, no new solve
+            self._stale |= _ALL
+
+    # ---- derived values ----------------------------------------------------------------------------
+    def _update_calculated(self, params=None):
+        try:
+            p = params if params is not None else self.model_params()
+        except Exception:
+            return
+        self._values[self._index["gear1.r_b"]] = p.base_radius(1)
+        self._values[self._index["gear2.r_b"]] = p.base_radius(2)
+        self._params_for_fbp = p
+        self._stale &= ~_CALC
+        self._update_ballpass()
+
+    def _update_ballpass(self):
+        pass
+
+    def refresh(self, need: int) -> None:
+        """Bring what a read needs up to date; in initialization mode the calculated parameters and the
+        outputs: the start state of the current parameters and inputs, as exitInitializationMode will
+        make it."""
+        if not self._initialized and self._error is None:
+            if self._stale & _CALC:
+                self._stale &= ~_CALC
+                self._fbp_n = math.nan
+                try:
+                    self._update_calculated(self.model_params())
+                except Exception as exc:
+                    self._warn(f"initialization mode: calculated parameters not updated: {exc}")
+            if need & _OUT and self._stale & _OUT:
+                self._preview_start()
+
+    def _preview_start(self) -> None:
+        self._stale &= ~_OUT
+        self._static_ok = False
+        try:
+            u = self._prepare()
+            self._y = self._checked_start(u)
+            self._write_outputs(self._t)
+            self._static_ok = True
+        except SlaveError as exc:          # exitInitializationMode reports it as an error
+            self._warn(f"initialization mode (outputs read): {exc}")
+        except Exception as exc:           # never escape (fatal)
+            self._warn(f"initialization mode: outputs not computed: {type(exc).__name__}: {exc}")
+
+    def _write_outputs(self, t):
+        raise NotImplementedError
+
+    # ---- FMI life cycle ----------------------------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        super().setup_experiment(start_time, stop_time, tolerance)
+        self._stale |= _OUT                  # the start state depends on the start time (mesh phase)
+
+    def _solver_settings(self):
+        return self._hg.SolverSettings(method=self.value("solver.method"), h=self.value("solver.h"),
+                                       rtol=self.value("solver.rtol"), atol=self.value("solver.atol"),
+                                       hmax=self.value("solver.hmax"))
+
+    def _prepare(self):
+        """The model of the current parameters and solver settings (built anew only when they changed)
+        and the inputs, checked again (a bound may name a parameter set after the input); SlaveError when
+        a value or a combination is not allowed."""
+        hg = self._hg
+        try:
+            params = self.model_params()
+        except hg.ParameterError as exc:
+            raise SlaveError(str(exc)) from None
+        for i in range(len(self._table)):
+            if self._table[i].causality == "input":
+                try:
+                    self.check_value(i, float(self._values[i]))
+                except ValueError as exc:
+                    raise SlaveError(str(exc)) from None
+        solver = self._solver_settings()
+        if self.model is None or self.model.params != params or self.model.solver != solver:
+            try:
+                self.model = self.make_model(params, solver)
+            except hg.ParameterError as exc:
+                raise SlaveError(str(exc)) from None
+        self._update_calculated(params)
+        return self._u().copy()
+
+    def _checked_start(self, u):
+        y = np.asarray(self.start_state(u), dtype=float)
+        if not np.all(np.isfinite(y)):
+            raise SlaveError("the start state (static equilibrium) is not finite")
+        return y.copy()
+
+    def initialize(self):
+        """Build the model from the parameters set in initialization mode and the start state of the
+        current parameters and inputs: the outputs at the start time are that state (already solved if an
+        output was read in initialization mode since the last change)."""
+        u = self._prepare()
+        self.model.h_next = self.model.solver.h
+        if not (self._static_ok and not self._stale & _OUT):
+            self._y = self._checked_start(u)
+        self._write_outputs(self._t)
+        self._stale = 0
+
+    def advance(self, t, dt):
+        t_end = t + dt
+        try:
+            y = self.model.advance(self._y, t, t_end, self._u())
+        except self._hg.IntegrationError as exc:
+            raise SlaveError(f"doStep from t = {t:.9g} s by {dt:.9g} s: {exc}") from None
+        except Exception as exc:
+            raise SlaveError(f"doStep failed: {type(exc).__name__}: {exc}") from None
+        self._y = y
+        self._write_outputs(t_end)
+
+    # ---- FMU state: the base's values plus the state vector and the DP5 step memory --------------------
+    def get_state(self):
+        return {"y": None if self._y is None else np.asarray(self._y, dtype=float).tolist(),
+                "h_next": None if self.model is None else float(self.model.h_next)}
+
+    def set_state(self, data):
+        self._y = None if data["y"] is None else np.array(data["y"], dtype=float)
+        self._fbp_n = math.nan                   # derived values: recomputed when next read
+        self._static_ok = False
+        self._stale = _ALL
+        if self._initialized:
+            params = self.model_params()
+            solver = self._solver_settings()
+            if self.model is None or self.model.params != params or self.model.solver != solver:
+                self.model = self.make_model(params, solver)
+            self._update_calculated(params)
+            self._stale = 0
+        if self.model is not None and data["h_next"] is not None:
+            self.model.h_next = float(data["h_next"])
+
+
+# ---- HelicalGearStage: speed and torque prescribed ----------------------------------------------------------
+class KinematicStage(GearStageSlave):
+    """``hgrbs.GearStage`` behind FMI: inputs T_in, n_in, rho_1, rho_2; T_out = T_in / i (Eq. 8)."""
+
+    BALLPASS = True
+
+    @classmethod
+    def build_table(cls, hg) -> list[Var]:
+        """Inputs, the kernel's outputs, the ball-pass frequencies, the parameters, the FMU settings and the
+        calculated parameters: every row from the physics package's tables (dofs.OUTPUTS, parameters.csv
+        with rules.csv)."""
+        from hgrbs.dofs import INPUT_NAMES, OUTPUTS
+        spec = hg.params.SPEC
+        rows: list[Var] = [spec_var(spec[name], "input") for name in INPUT_NAMES]
+        rows += [Var(o.name, "output", "continuous", "Real", None, o.unit, description=o.description)
+                 for o in OUTPUTS]
+        for j in range(1, 5):
+            rows.append(Var(f"bearing{j}.f_ballpass", "output", "continuous", "Real", None, "Hz",
+                            description=f"Ball-pass frequency of bearing {j} at the current n_in (outer race, "
+                                        "N_b * shaft frequency * cage ratio)"))
+        rows += [spec_var(s, "parameter") for s in hg.SPECS if s.causality == "parameter"]
+        rows += [spec_var(s, "parameter") for s in hg.params.SETTINGS]
+        return rows + _calculated()
+
+    @classmethod
+    def output_names(cls, hg):
+        from hgrbs.dofs import OUTPUT_NAMES
+        return OUTPUT_NAMES
+
+    @property
+    def INPUTS(self):
+        from hgrbs.dofs import INPUT_NAMES
+        return INPUT_NAMES
+
+    def setup(self):
+        from hgrbs import kernel
+        self._kernel = kernel
+        self._n_in_vr = self._index["n_in"]
+        super().setup()
+
+    def changed(self, i):
+        if i == self._n_in_vr:
+            self._stale |= _FBP                   # the ball-pass outputs follow n_in when read
+        super().changed(i)
+
+    def make_model(self, params, solver):
+        return self._hg.GearStage(params, solver)
+
+    def start_state(self, u):
+        st = self.model.static_equilibrium(u, t=self._t)
+        if st.residual > 1e-3:
+            self._warn(f"static equilibrium residual {st.residual:.3g} (N or N.m) after {st.iterations} "
+                       "iterations")
+        return st.y
+
+    def _write_outputs(self, t):
+        self._kernel.outputs_into(t, self._y, self.model.P, self._u(), self._out, self._f, self._fb)
+        if not self._out_view:
+            self._values[self._out_ix] = self._out
+
+    def _update_ballpass(self):
+        p = self._params_for_fbp
+        if p is None:
+            return
+        n_in = float(self._values[self._n_in_vr])
+        fr = p.frequencies(n_in)
+        for j, i in enumerate(self._fbp_ix):
+            self._values[i] = fr[f"bearing{j + 1}.f_ballpass"]
+        self._fbp_n = n_in
+        self._stale &= ~_FBP
+
+    def refresh(self, need: int) -> None:
+        """Also the ball-pass frequencies at the current n_in (not recomputed on every n_in set, ~13 us,
+        but when read and n_in changed)."""
+        super().refresh(need)
+        if need & _FBP:
+            if self._values[self._n_in_vr] != self._fbp_n:
+                self._update_ballpass()
+            self._stale &= ~_FBP
+
+
+# ---- HelicalGearStageDrivetrain: torques in, speeds out ----------------------------------------------------
+# the variant leaves the torque fluctuation out (T_in is the host shaft's torque, MODEL.md)
+VARIANT_DROPPED = ("torque.T_r", "torque.omega", "torque.phi")
+VARIANT_INPUTS = ("T_in", "T_load", "rho_1", "rho_2")
+VARIANT_J_D = 73.0          # kg.m2: the upstream stages referred to the stage input (MODEL.md's linear check)
+
+_VARIANT_DESCRIPTIONS = {
+    "T_in": "Torque the host's shaft applies at the input terminal (no internal fluctuation)",
+    "T_load": "Torque the load (generator) applies against the output terminal's rotation; start T_in/i",
+    "input.J": ("Rotational inertia at the input terminal: what turns rigidly with the input terminal on the "
+                "stage's side of the host's compliant shaft (the upstream stages referred to the stage input, "
+                "73 kg.m2 by default); the host must not count it again"),
+    "load.J": ("Rotational inertia at the output terminal: the generator rotor (30 kg.m2); the host's generator "
+               "model must not count it again"),
+}
+
+
+def variant_specs(hg) -> dict:
+    """The rule rows of the variant's own values (T_load, n_0): from the physics package when it has them
+    (hgrbs.params.ALL_SPEC or a variant table), else the one definition here."""
+    have = {}
+    for where in (getattr(hg.params, "ALL_SPEC", {}), getattr(hg.params, "VARIANT_SPEC", {}),
+                  getattr(getattr(hg, "variant", None), "SPEC", {}) or {}):
+        for n in ("T_load", "n_0"):
+            if n in where and n not in have:
+                have[n] = where[n]
+    if len(have) < 2:
+        ratio = hg.Parameters().ratio
+        T_in = hg.params.SPEC["T_in"].default
+        PS, parse = hg.params.ParamSpec, hg.params.parse_range
+        have.setdefault("T_load", PS("T_load", "T_load", T_in / ratio, "N.m", "input",
+                                     _VARIANT_DESCRIPTIONS["T_load"], "variant", "Real",
+                                     parse("(-inf, inf)", "Real"), "model"))
+        have.setdefault("n_0", PS("n_0", "n_0", 500.0, "rpm", "parameter",
+                                  "Speed of the input terminal at the start", "variant", "Real",
+                                  parse("[0, 3000]", "Real"), "model"))
+    return have
+
+
+class DrivetrainStage(GearStageSlave):
+    """``hgrbs.model.GearStageDrivetrain`` behind FMI (see the module docstring)."""
+
+    INPUTS = VARIANT_INPUTS
+
+    @classmethod
+    def build_table(cls, hg) -> list[Var]:
+        from hgrbs.dofs import DRIVETRAIN_OUTPUTS
+        spec = hg.params.SPEC
+        vs = variant_specs(hg)
+        ratio = hg.Parameters().ratio
+
+        def var_of(s, causality, start=None, description=None):
+            v = spec_var(s, causality)
+            kw = {}
+            if start is not None:
+                kw["start"] = float(start)
+            if description is not None:
+                kw["description"] = description
+            return dataclasses.replace(v, **kw) if kw else v
+
+        rows: list[Var] = [
+            var_of(spec["T_in"], "input", description=_VARIANT_DESCRIPTIONS["T_in"]),
+            var_of(vs["T_load"], "input", start=spec["T_in"].default / ratio,
+                   description=_VARIANT_DESCRIPTIONS["T_load"]),
+            var_of(spec["rho_1"], "input"),
+            var_of(spec["rho_2"], "input"),
+        ]
+        # no output depends directly on an input (the state carries every one: no algebraic loop for a
+        # master); at the start n_in = n_0 and n_out = n_0 z1/z2 whatever the inputs, the energies are 0
+        start_deps = {"n_in": ("n_0",), "n_out": ("n_0", "gear1.teeth", "gear2.teeth")}
+        rows += [Var(o[0], "output", "continuous", "Real", None, o[1], description=o[2], depends=(),
+                     initial_depends=(() if o[0].startswith("energy.") else start_deps.get(o[0])))
+                 for o in DRIVETRAIN_OUTPUTS]
+        rows.append(var_of(vs["n_0"], "parameter"))
+        for s in hg.SPECS:
+            if s.causality != "parameter" or s.name in VARIANT_DROPPED:
+                continue
+            if s.name == "input.J":
+                rows.append(var_of(s, "parameter", start=VARIANT_J_D, description=_VARIANT_DESCRIPTIONS[s.name]))
+            elif s.name == "load.J":
+                rows.append(var_of(s, "parameter", description=_VARIANT_DESCRIPTIONS[s.name]))
+            else:
+                rows.append(spec_var(s, "parameter"))
+        rows += [spec_var(s, "parameter") for s in hg.params.SETTINGS if s.name != "n_max"]
+        return rows + _calculated()
+
+    @classmethod
+    def output_names(cls, hg):
+        from hgrbs.dofs import DRIVETRAIN_OUTPUTS
+        return tuple(o[0] for o in DRIVETRAIN_OUTPUTS)
+
+    def setup(self):
+        self._vspec = variant_specs(self._hg)
+        super().setup()
+
+    def spec_of(self, name):
+        s = self._vspec.get(name)
+        return s if s is not None else super().spec_of(name)
+
+    def model_params(self):
+        vals = {n: self._values[self._index[n]] for n in self._param_names}
+        vals.update({n: 0.0 for n in VARIANT_DROPPED if n == "torque.T_r"})
+        return self._hg.Parameters(vals)
+
+    def make_model(self, params, solver):
+        return _variant_class(self._hg)(params, solver)
+
+    def start_state(self, u):
+        return self.model.start(self.value("n_0"), u, t=self._t)
+
+    def _write_outputs(self, t):
+        out = self.model.outputs(t, self._y, self._u())
+        self._values[self._out_ix] = out
+
+
+def _variant_class(hg):
+    cls = getattr(hg, "GearStageDrivetrain", None)
+    if cls is None:
+        import importlib
+        cls = importlib.import_module("hgrbs.model").GearStageDrivetrain
+    return cls
