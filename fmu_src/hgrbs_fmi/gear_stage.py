@@ -438,6 +438,8 @@ class DrivetrainStage(GearStageSlave):
         return tuple(o[0] for o in DRIVETRAIN_OUTPUTS)
 
     def setup(self):
+        from hgrbs import kernel
+        self._kernel = kernel
         self._vspec = variant_specs(self._hg)
         super().setup()
 
@@ -457,8 +459,9 @@ class DrivetrainStage(GearStageSlave):
         return self.model.start(self.value("n_0"), u, t=self._t)
 
     def _write_outputs(self, t):
-        out = self.model.outputs(t, self._y, self._u())
-        self._values[self._out_ix] = out
+        self._kernel.outputs_drivetrain_into(t, self._y, self.model.P, self._u(), self._out, self._f, self._fb)
+        if not self._out_view:
+            self._values[self._out_ix] = self._out
 
 
 def _variant_class(hg):

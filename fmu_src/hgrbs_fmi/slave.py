@@ -37,6 +37,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +52,16 @@ STATE_FORMAT = "hgrbs_fmi.state/1"
 VR_DIR = Path(__file__).resolve().parent / "value_references"
 SETTABLE = ("parameter", "input")
 
+
+
+# pythonfmu 0.7's C++ side (findClass, at every fmi2Instantiate) releases one reference of the slave script's
+# module dict that it does not own (PyModule_GetDict returns a borrowed one).  A script whose module-level
+# functions hold its globals (many references) hides that for a while; a thin script (its class from
+# hgrbs_fmi) has only the module's own reference, so the second instantiation in a process finds the dict
+# freed ("module has no attribute ''", then a crash).  Every class of the base holds one reference of its
+# module's dict when it is defined (the cushion findClass takes first), and every instance gives the one
+# findClass took back, for good (one list slot an instantiation).
+_PINNED: list = []
 
 
 class SlaveError(Exception):
@@ -145,12 +156,21 @@ class Slave(Fmi2Slave):
     author = "hgrbs project"
     version = "0.1.0"
 
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        mod = sys.modules.get(cls.__module__)
+        if mod is not None:
+            _PINNED.append(mod.__dict__)           # the cushion for pythonfmu's findClass (above)
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._error: str | None = None
         self._initialized = False
         self._t = 0.0
         self._stale = 0                            # bit flags of what a read must bring up to date first
+        mod = sys.modules.get(type(self).__module__)
+        if mod is not None:
+            _PINNED.append(mod.__dict__)           # the reference pythonfmu's findClass released (above)
         attach(self.resources)                     # this FMU's live resources (see hgrbs_fmi.attach)
         hg = load_hgrbs(self.resources)            # before anything else imports hgrbs
         self._hg = hg
