@@ -53,7 +53,7 @@ TIERS = {
     "physics": ("test_params", "test_kernel", "test_integrators", "test_static", "test_energy", "test_modes",
                 "test_response", "test_drivetrain", "test_jitcache", "test_layout"),
     "slave": ("test_fmu_slave",),
-    "fmu": ("test_fmu_built", "test_ssp", "test_native_host", "test_models"),
+    "fmu": ("test_fmu_built", "test_ssp", "test_native_host", "test_models", "test_drivetrain_fmu"),
     "studies": ("test_analysis", "test_sweep", "test_campbell", "test_figures_cli", "test_cli_run"),
 }
 _TIER_OF = {mod: tier for tier, mods in TIERS.items() for mod in mods}

@@ -50,7 +50,7 @@ def test_gust_shape():
 
 def test_below_rated_settles_at_optimal_tip_speed_ratio():
     lam, _ = dt.optimal_tsr()
-    r = dt.simulate_plain(120.0, 1e-2, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": 14.0})
+    r = dt.simulate_plain(120.0, 2e-3, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": 14.0})
     assert r["tsr"][0] < 0.85 * lam                    # starts well off the optimum
     assert r["tsr"][-1] == pytest.approx(lam, rel=2e-3)
     assert r["pitch"].max() == 0.0
@@ -63,7 +63,7 @@ def test_below_rated_settles_at_optimal_tip_speed_ratio():
 
 
 def test_above_rated_power_and_speed_hold():
-    r = dt.simulate_plain(90.0, 1e-2, wind={"v_mean": 16.0, "TI": 0.0}, rotor={"n_rotor0": 24.0})
+    r = dt.simulate_plain(90.0, 2e-3, wind={"v_mean": 16.0, "TI": 0.0}, rotor={"n_rotor0": 24.0})
     last = r["t"] > 60.0
     assert np.all(np.abs(r["P_gen"][last] / 1.5e6 - 1.0) < 1e-3)
     assert np.all(np.abs(r["n_rotor"][last] / 25.0 - 1.0) < 5e-3)
@@ -73,15 +73,32 @@ def test_above_rated_power_and_speed_hold():
 
 
 def test_energy_balance_in_turbulence():
-    r = dt.simulate_plain(300.0, 1e-2, wind={"v_mean": 9.0, "TI": 0.15, "seed": 3}, rotor={"n_rotor0": 19.0})
+    """The rotor's kinetic energy, the shaft's strain energy and damping, the upstream loss, the stage's
+    kinetic energy (rigid, RigidStage) and the generator's power account for the aerodynamic work."""
+    r = dt.simulate_plain(300.0, 2e-3, wind={"v_mean": 9.0, "TI": 0.15, "seed": 3}, rotor={"n_rotor0": 19.0})
     t = r["t"]
     p = dt.check_params(dt.ROTOR_PARAMS, None, "Rotor")
-    wr, wh = r["n_rotor"] * dt.RPM, r["n_in"] / p["ratio_up"] * dt.RPM
-    dke = 0.5 * p["J_rotor"] * (wr[-1] ** 2 - wr[0] ** 2) + 0.5 * p["J_hs"] * (wh[-1] ** 2 - wh[0] ** 2)
+    wr = r["n_rotor"] * dt.RPM
+    dke = 0.5 * p["J_rotor"] * (wr[-1] ** 2 - wr[0] ** 2) + (r["E_stage"][-1] - r["E_stage"][0])
     e_aero = trapezoid(r["P_aero"], t)
-    e_out = trapezoid(r["P_gen"], t) + trapezoid(r["P_loss"], t) + dke
+    e_out = (trapezoid(r["P_gen"], t) + trapezoid(r["P_loss"], t) + trapezoid(r["P_damp"], t) + dke
+             + (r["E_shaft"][-1] - r["E_shaft"][0]))
     assert r["v"].std() > 0.8                       # the run is turbulent
-    assert e_out == pytest.approx(e_aero, rel=2e-3)  # shaft damping is the only loss not counted
+    assert e_out == pytest.approx(e_aero, rel=2e-3)
+
+
+def test_the_rotor_holds_no_gearbox_side_inertia():
+    """The loop is closed through the stage: J_hs is gone (the stage's input.J and load.J hold the upstream
+    stages and the generator rotor), and the rotor reads the stage's speed."""
+    assert "J_hs" not in {p.name for p in dt.ROTOR_PARAMS}
+    with pytest.raises(ParameterError, match=r"Rotor\.J_hs.*input\.J"):
+        dt.Rotor({"J_hs": 2.4e5})
+    st = dt.RigidStage()
+    assert st.J == pytest.approx(73.0 + 40.0 + 16.0 * (0.31 + 30.0))      # ~ the old J_hs / ratio_up^2
+    r = dt.Rotor()
+    r.initialize(11.0)
+    o = r.outputs(11.0, r.n_in0())
+    assert o["T_in"] == pytest.approx(0.97 * o["T_shaft"] / 20.0) and o["P_damp"] == 0.0
 
 
 def test_generator_torque_law_continuous_at_rated():
@@ -164,5 +181,5 @@ def test_the_gear_ratio_belongs_to_the_gear_stage():
     assert dt.Rotor(stage=stage).G == pytest.approx(100.0)
     assert dt.k_optimal(stage=stage) == pytest.approx(dt.k_optimal() * (4.0 / 5.0) ** 3, rel=1e-12)
     assert dt.k_optimal(stage={"gear2.teeth": 20}) == dt.k_optimal(stage=stage)
-    r = dt.simulate_plain(2.0, 1e-2, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": 14.0}, stage=stage)
+    r = dt.simulate_plain(2.0, 1e-3, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": 14.0}, stage=stage)
     assert r["n_filt"][0] == pytest.approx(14.0 * 20.0 * 5.0)

@@ -114,19 +114,31 @@ def test_fmu_units_match_every_ssv(built):
     md = {f: {v.name: v for v in read_model_description(str(built / f)).modelVariables}
           for f in ("HelicalGearStage.fmu", "DrivetrainWind.fmu", "DrivetrainRotor.fmu", "DrivetrainGenerator.fmu")}
     which = {"GearStage": "HelicalGearStage.fmu", "cases": "HelicalGearStage.fmu"}
+    md["HelicalGearStageDrivetrain.fmu"] = {v.name: v for v in read_model_description(
+        str(built / "HelicalGearStageDrivetrain.fmu")).modelVariables}
     dtmap = {"wind.ssv": "DrivetrainWind.fmu", "rotor.ssv": "DrivetrainRotor.fmu",
-             "generator.ssv": "DrivetrainGenerator.fmu", "gearstage.ssv": "HelicalGearStage.fmu"}
+             "generator.ssv": "DrivetrainGenerator.fmu", "gearstage.ssv": "HelicalGearStageDrivetrain.fmu"}
+    # system.ssv (fmpy's parameter_set): Component.variable, the same values as the component bindings
+    comps = {"Drivetrain": {"Wind": "DrivetrainWind.fmu", "Rotor": "DrivetrainRotor.fmu",
+                            "Generator": "DrivetrainGenerator.fmu", "GearStage": "HelicalGearStageDrivetrain.fmu"},
+             "GearStage": {"GearStage": "HelicalGearStage.fmu"}}
     from lxml import etree
     for p in SSP_FILES:
         if p.suffix != ".ssv":
             continue
-        fmu = dtmap[p.name] if p.parent.name == "Drivetrain" else which[p.parent.name]
         for par in etree.parse(str(p)).getroot().iter("{*}Parameter"):
-            v = md[fmu][par.get("name")]
+            name = par.get("name")
+            if p.name == "system.ssv":
+                comp, _, name = name.partition(".")
+                fmu = comps[p.parent.name][comp]
+            else:
+                fmu = dtmap[p.name] if p.parent.name == "Drivetrain" else which[p.parent.name]
+            v = md[fmu][name]
             el = par[0]
             assert etree.QName(el).localname == v.type, (p.name, par.get("name"))
             if v.type == "Real" and el.get("unit") is not None:
                 assert el.get("unit") == v.unit, (p.name, par.get("name"))
+            assert v.causality in ("parameter", "input"), (p.name, par.get("name"))
 
 
 def _ssv(path, values):
@@ -183,8 +195,8 @@ def _libcosim_run(cosim, ssp: Path, steps: int, step: float, names):
 
 @pytest.mark.parametrize("system,names,stop", [
     ("GearStage", ["GearStage.mesh.F", "GearStage.bearing1.F_y", "GearStage.T_out"], 0.03),
-    ("Drivetrain", ["Rotor.n_in", "Rotor.T_in", "GearStage.mesh.F", "GearStage.n_out", "Generator.T_gen",
-                    "Wind.v"], 0.05),
+    ("Drivetrain", ["GearStage.n_in", "Rotor.T_in", "GearStage.mesh.F", "GearStage.n_out", "Generator.T_gen",
+                    "Wind.v", "GearStage.energy.port_work"], 0.05),
 ])
 def test_libcosim_agrees_with_runner(built, cosim, system, names, stop):
     from hgrbs_tools.ssp_runner import run_ssp
@@ -208,11 +220,12 @@ def test_initial_values_are_settled_before_exit_and_the_extra_pass_changes_nothi
     from hgrbs_tools.ssp_runner import SSPRunner
     with SSPRunner(built / "Drivetrain.ssp") as r:
         t, res = r.run(0.002, 1e-3, record=["GearStage.n_out", "GearStage.mesh.F", "Generator.n_filt",
-                                            "Generator.P_gen", "Generator.T_gen", "Rotor.n_in"])
+                                            "Generator.P_gen", "Generator.T_gen", "GearStage.n_in"])
         snap = r.initial_outputs
     assert snap["initialization_mode"] == snap["after_exit"] == snap["after_extra_pass"]
     init = snap["initialization_mode"]
-    assert init["GearStage.n_out"] == pytest.approx(4 * init["Rotor.n_in"], rel=1e-12) and init["Rotor.n_in"] > 0
+    assert init["GearStage.n_out"] == pytest.approx(4 * init["GearStage.n_in"], rel=1e-12) and init["GearStage.n_in"] > 0
+    assert init["GearStage.n_in"] == pytest.approx(20 * init["Rotor.n_rotor"], rel=1e-12)     # n_0 = n_rotor0 * 20
     assert init["GearStage.mesh.F"] > 0
     assert res["Generator.n_filt"][0] == pytest.approx(res["GearStage.n_out"][0], rel=1e-6)
 
@@ -275,12 +288,14 @@ def _steady(tmp_path, v, n_rotor0, pitch0=0.0, TI=0.0, gust=0.0, name="steady.ss
         "Wind.v_mean": (v, "m/s", "Real"), "Wind.TI": (TI, "1", "Real"), "Wind.gust_V": (gust, "m/s", "Real"),
         "Wind.gust_t0": (0.5, "s", "Real"), "Wind.gust_T": (1.5, "s", "Real"),
         "Rotor.n_rotor0": (n_rotor0, "rpm", "Real"), "Rotor.pitch0": (pitch0, "rad", "Real"),
-        "Generator.n_gen0": (n_rotor0 * g, "rpm", "Real")})
+        "Generator.n_gen0": (n_rotor0 * g, "rpm", "Real"), "GearStage.n_0": (n_rotor0 * 20.0, "rpm", "Real")})
 
 
-DT_REC = ["Wind.v", "Rotor.n_rotor", "Rotor.n_in", "Rotor.T_in", "Rotor.T_shaft", "Rotor.tsr", "Rotor.pitch",
-          "Rotor.P_aero", "Rotor.P_loss", "GearStage.T_in", "GearStage.T_out", "GearStage.n_out",
+DT_REC = ["Wind.v", "Rotor.n_rotor", "Rotor.T_in", "Rotor.T_shaft", "Rotor.tsr", "Rotor.pitch",
+          "Rotor.P_aero", "Rotor.P_loss", "Rotor.P_damp", "Rotor.E_shaft", "GearStage.T_in", "GearStage.T_load",
+          "GearStage.n_in", "GearStage.n_out", "GearStage.shaft1.T", "GearStage.shaft2.T", "GearStage.mesh.F",
           "GearStage.bearing1.F_x", "GearStage.bearing1.F_y", "GearStage.bearing3.F_x", "GearStage.bearing3.F_y",
+          "GearStage.energy.port_work", "GearStage.energy.dissipated", "GearStage.energy.ball_pass_work",
           "Generator.T_gen", "Generator.P_gen"]
 
 
@@ -305,17 +320,18 @@ def test_drivetrain_below_rated_settles_at_the_optimal_tip_speed_ratio(below_rat
     assert r["Rotor.pitch"].max() == 0.0
     # connectors start from the FMUs' initial outputs: the start-time record is consistent
     assert r["GearStage.T_in"][0] == r["Rotor.T_in"][0] and r["GearStage.n_out"][0] == pytest.approx(
-        4 * r["Rotor.n_in"][0], rel=1e-12)
+        4 * r["GearStage.n_in"][0], rel=1e-12)
+    assert r["GearStage.T_load"][0] == r["Generator.T_gen"][0]
     assert r["Generator.P_gen"][0] == pytest.approx(r["Generator.T_gen"][0] * r["GearStage.n_out"][0] * dt.RPM,
                                                     rel=1e-12)
-    # the co-simulated rotor follows the plain two-mass model (rigid gear stage, hgrbs.drivetrain)
+    # the co-simulated rotor follows the plain model (the stage one rigid body, hgrbs.drivetrain.RigidStage)
     plain = dt.simulate_plain(25.0, 1e-3, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": n0})
     np.testing.assert_allclose(r["Rotor.n_rotor"], plain["n_rotor"][::5], rtol=2e-4)
     # and so does the power reaching the generator through the gear stage (still 0.7 % short of
     # eta_up * P_aero while the rotor accelerates; steady state: test_drivetrain)
     assert r["Generator.P_gen"][-1] == pytest.approx(plain["P_gen"][-1], rel=1e-3)
     # the generator runs at the gear stage's output speed: ratio z1/z2 = 4 on the rotor's n_in
-    np.testing.assert_allclose(r["GearStage.n_out"][100:].mean(), 4 * r["Rotor.n_in"][100:].mean(), rtol=1e-4)
+    np.testing.assert_allclose(r["GearStage.n_out"][100:].mean(), 4 * r["GearStage.n_in"][100:].mean(), rtol=1e-4)
 
 
 def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_rated, built, tmp_path):
@@ -327,9 +343,11 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
     (t1, r1) = run_ssp(built / "Drivetrain.ssp", 0.05, 1e-3, record=DT_REC)
     np.testing.assert_array_equal(r1["GearStage.T_in"][1:], r1["Rotor.T_in"][:-1])
     np.testing.assert_allclose(r["Rotor.T_in"], 0.97 * r["Rotor.T_shaft"] / 20.0, rtol=1e-12)
-    # the gear stage passes it on: mean T_out = T_in / i (the torque ripple averages out)
+    # the gear stage passes it on: its shaft torques follow the port torques (the chain nearly steady)
     last = t > t[-1] - 1.0
-    assert r["GearStage.T_out"][last].mean() == pytest.approx(r["GearStage.T_in"][last].mean() / 4, rel=5e-3)
+    assert r["GearStage.shaft1.T"][last].mean() == pytest.approx(r["GearStage.T_in"][last].mean(), rel=5e-3)
+    assert r["GearStage.shaft2.T"][last].mean() == pytest.approx(r["GearStage.T_load"][last].mean(), rel=5e-3)
+    assert r["GearStage.T_load"][last].mean() == pytest.approx(r["GearStage.T_in"][last].mean() / 4, rel=5e-3)
     # bearing loads follow the torque: the mean load equals the static load at the mean torque,
     # at 8 m/s and at 11 m/s (about twice the torque)
     (t2, r2) = run_ssp(built / "Drivetrain.ssp", 0.6, 1e-3,
@@ -363,6 +381,9 @@ def test_drivetrain_above_rated_holds_power(built, tmp_path):
 
 
 def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
+    """The aerodynamic work = the generator's + the upstream loss + the shaft's damping and strain energy +
+    the rotor's kinetic energy + the stage's intake (its port work: kinetic and elastic energy, its dampers,
+    less ball-pass work, from the variant's energy outputs)."""
     from hgrbs import drivetrain as dt
     from hgrbs_tools.ssp_runner import run_ssp
     ssv = _steady(tmp_path, 10.0, 8.1 * 10.0 / 35.0 * 30 / math.pi, TI=0.15, gust=4.0)
@@ -370,15 +391,15 @@ def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
     assert np.ptp(r["Wind.v"]) > 3.0
     p = dt.check_params(dt.ROTOR_PARAMS, None, "Rotor")
     wr = r["Rotor.n_rotor"] * dt.RPM
-    wh = r["Rotor.n_in"] / p["ratio_up"] * dt.RPM
-    # kinetic energy of both masses and the shaft's strain energy
-    ke = 0.5 * p["J_rotor"] * wr ** 2 + 0.5 * p["J_hs"] * wh ** 2
-    T_s = r["Rotor.T_shaft"]
-    strain = 0.5 * T_s ** 2 / p["k_shaft"]     # approximate (damping part of T_shaft neglected)
+    ke = 0.5 * p["J_rotor"] * wr ** 2
     e_in = trapezoid(r["Rotor.P_aero"], t)
+    stage = r["GearStage.energy.port_work"][-1] - r["GearStage.energy.port_work"][0]
     e_out = (trapezoid(r["Generator.P_gen"][1:], t[1:]) + trapezoid(r["Rotor.P_loss"], t)
-             + (ke[-1] - ke[0]) + (strain[-1] - strain[0]))
-    assert e_out == pytest.approx(e_in, rel=2e-3)      # measured ~5e-4
+             + trapezoid(r["Rotor.P_damp"], t) + (ke[-1] - ke[0])
+             + (r["Rotor.E_shaft"][-1] - r["Rotor.E_shaft"][0]) + stage)
+    assert e_out == pytest.approx(e_in, rel=2e-3)
+    # the stage's share: its rigid-body kinetic energy moves with the speed, its dampers take a little
+    assert abs(stage) > 0 and r["GearStage.energy.dissipated"][-1] > 0
     # the generator torque reflects the turbulence through the speed, not instantly: it is smooth
     assert np.abs(np.diff(r["Generator.T_gen"])).max() < 0.01 * r["Generator.T_gen"].mean()
 
@@ -413,11 +434,11 @@ BAD = {
                       r"SystemStructure.ssd: malformed XML"),
     "malformed_ssv": (dict(replace={"reference.ssv": lambda d: d.replace(b"</ssv:Parameters>", b"")}),
                       r"reference.ssv: malformed XML"),
-    "invalid_ssd": (dict(replace={"SystemStructure.ssd": lambda d: d.replace(b'kind="input"', b'kind="sideways"', 1)}),
+    "invalid_ssd": (dict(replace={"SystemStructure.ssd": lambda d: d.replace(b'kind="output"', b'kind="sideways"', 1)}),
                     r"not valid against SSP 1.0"),
     "connector_unit": (dict(replace={"SystemStructure.ssd": lambda d: d.replace(b'<ssc:Real unit="N.m"/>',
                                                                              b'<ssc:Real unit="N"/>', 1)}),
-                       r"connector GearStage.T_in has unit 'N', the FMU variable has 'N.m'"),
+                       r"connector GearStage.T_out has unit 'N', the FMU variable has 'N.m'"),
 }
 
 
@@ -459,14 +480,13 @@ def test_ssv_units_are_converted(built, tmp_path):
     assert r["GearStage.n_out"][0] == pytest.approx(2800.0, rel=1e-12)
 
 
-def test_refused_step_is_a_run_error_naming_the_input(built, tmp_path):
-    """The rotor speeds up past the gear stage's n_max: the gear stage refuses the input (fmi2Error)
-    and the runner reports its logged reason; no result file is written."""
+def test_refused_step_is_a_run_error_naming_the_reason(built, tmp_path):
+    """The gear stage's RK4 step above its stability limit (9.4e-5 s): the state stops being finite, the
+    stage refuses the step (fmi2Error) and the runner reports its logged reason; no result file is written."""
     from hgrbs_tools.ssp_runner import SSPRunError, run_ssp
-    ssv = _ssv(tmp_path / "nmax.ssv", {"GearStage.n_max": (486.5, "rpm", "Real")})
+    ssv = _ssv(tmp_path / "h.ssv", {"GearStage.solver.h": (2e-4, "s", "Real")})
     out = tmp_path / "r.csv"
-    with pytest.raises(SSPRunError, match=r"GearStage.*(setReal|doStep) at t = .* input 'n_in' = 486\.50\d* rpm is out of "
-                                          r"range; allowed: finite, in \[0, 486\.5\]"):
+    with pytest.raises(SSPRunError, match=r"GearStage.*doStep at t = .*state stopped being finite"):
         run_ssp(built / "Drivetrain.ssp", 2.0, 1e-3, ssv=[ssv], out=out)
     assert not out.exists()
 
@@ -506,7 +526,7 @@ def test_cli_run_csv_and_netcdf(built, tmp_path, capsys):
 
 # ---- the drivetrain FMUs on their own: FMU state covers the physics, not only the variables -------------
 @pytest.mark.parametrize("fmu,inputs,outputs", [
-    ("DrivetrainRotor.fmu", {"v": 13.0, "T_gen": 6000.0}, ["n_rotor", "T_in", "pitch"]),
+    ("DrivetrainRotor.fmu", {"v": 13.0, "n_in": 480.0}, ["n_rotor", "T_in", "pitch"]),
     ("DrivetrainWind.fmu", {}, ["v"]),
     ("DrivetrainGenerator.fmu", {"n_gen": 2100.0}, ["T_gen", "n_filt"]),
 ])

@@ -354,9 +354,12 @@ class SSPRunner:
             raise SSPRunError(f"component {c.name!r}: {what} failed ({exc}): {msgs}") from None
 
     def run(self, stop: float, step: float, start: float = 0.0, record: list[str] | None = None,
-            record_every: int = 1):
+            record_every: int = 1, zero_first_inputs: bool = False):
         """Run from ``start`` to ``stop`` with communication step ``step``; returns
-        ``(t, {"Component.variable": array})``.  ``record``: names (default: every output connector)."""
+        ``(t, {"Component.variable": array})``.  ``record``: names (default: every output connector).
+        ``zero_first_inputs``: the first step takes every connected input at 0.0, as fmpy's own
+        ``simulate_ssp`` does (it starts every connector at 0.0 and reads no initial output); for comparing
+        with it, the run is otherwise the same."""
         from fmpy import extract
         from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
@@ -484,6 +487,9 @@ class SSPRunner:
             data[k] = [b[i] for b, i in recix]
 
         store(0, start)
+        if zero_first_inputs:
+            for _, _, dst, ib in links:
+                dst[ib] = 0.0
         # the stepping loop calls the FMI functions directly (fmpy raises FMICallException on a status
         # worse than warning); ``cur`` names the component of the call in flight for the error message
         clock = time.perf_counter

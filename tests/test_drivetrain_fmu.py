@@ -1,0 +1,298 @@
+"""The gear stage's drivetrain variant as an FMU (HelicalGearStageDrivetrain.fmu) and ssp/Drivetrain closed
+through it, in the three hosts: the project's runner, fmpy (``fmpy.ssp.simulate_ssp``, fmpy's own master)
+and OSP libcosim (``CosimExecution.from_ssp_file``).
+
+- the model description: no output depends directly on an input (ModelStructure), fmpy validate clean;
+- every FMU of the project accepts a step with all its inputs at 0 (fmpy's first step);
+- state save/restore covers the frame speed and the energy states; bad inputs are refused, named;
+- fmpy's simulate_ssp runs both packages (system.ssv as its parameter_set); the three hosts agree;
+- a 1 % disturbance of the rotor speed decays at 1 ms (the cut at the compliant shaft is stable);
+- hgrbs_fmi loaded once per process from a folder fmpy deleted: the drivetrain FMUs load after it.
+"""
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy", reason="fmpy is not installed: no FMU host")
+pytest.importorskip("pythonfmu", reason="pythonfmu is not installed: the FMUs cannot be built")
+
+ROOT = Path(__file__).resolve().parents[1]
+FMUS = ("HelicalGearStage", "HelicalGearStageDrivetrain", "DrivetrainWind", "DrivetrainRotor", "DrivetrainGenerator")
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu_for_variant_tests", ROOT / "build_fmu.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    d = tmp_path_factory.mktemp("variantbuild")
+    assert mod.main(["--build-dir", str(d)]) == 0
+    return d
+
+
+def _slave(fmu: Path):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(str(fmu))
+    d = extract(str(fmu))
+    s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="x")
+    s.instantiate()
+    return s, md, d, {v.name: v.valueReference for v in md.modelVariables}
+
+
+def _disturbed(tmp_path, J=None):
+    """A 1 % rotor-speed disturbance at 11 m/s steady wind (the stage starts at the undisturbed speed)."""
+    from hgrbs.ssv import write_ssv
+    n_r = 8.1 * 11.0 / 35.0 * 30 / math.pi
+    vals = {"Wind.TI": (0.0, "1", "Real"), "Wind.gust_V": (0.0, "m/s", "Real"),
+            "Rotor.n_rotor0": (1.01 * n_r, "rpm", "Real")}
+    if J is not None:
+        vals["GearStage.input.J"] = (J, "kg.m2", "Real")
+    return write_ssv(tmp_path / "disturbed.ssv", vals, name="disturbed"), vals
+
+
+# ---- the model description ------------------------------------------------------------------------------
+def test_variant_validates_and_declares_no_direct_feedthrough(built):
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+    from lxml import etree
+    from hgrbs.dofs import DRIVETRAIN_OUTPUT_NAMES
+    fmu = built / "HelicalGearStageDrivetrain.fmu"
+    assert validate_fmu(str(fmu)) == []
+    md = read_model_description(str(fmu))
+    assert md.coSimulation.modelIdentifier == "HelicalGearStageDrivetrain"
+    v = {x.name: x for x in md.modelVariables}
+    outs = [x.name for x in md.modelVariables if x.causality == "output"]
+    assert outs == list(DRIVETRAIN_OUTPUT_NAMES)
+    assert [x.name for x in md.modelVariables if x.causality == "input"] == ["T_in", "T_load", "rho_1", "rho_2"]
+    assert float(v["T_load"].start) == pytest.approx(28647.89 / 4, rel=1e-12)
+    assert float(v["n_0"].start) == 500.0 and v["n_0"].unit == "rpm"
+    assert float(v["input.J"].start) == 73.0 and "upstream stages" in v["input.J"].description
+    assert float(v["load.J"].start) == 30.0 and "generator rotor" in v["load.J"].description
+    for gone in ("torque.T_r", "torque.omega", "torque.phi", "n_in"):
+        assert gone not in v or v[gone].causality == "output"
+    with zipfile.ZipFile(fmu) as z:
+        root = etree.fromstring(z.read("modelDescription.xml"))
+    ms = root.find("ModelStructure")
+    assert all(u.get("dependencies") == "" for u in ms.find("Outputs"))
+    init = {int(u.get("index")): u.get("dependencies") for u in ms.find("InitialUnknowns")}
+    idx = {sv.get("name"): i + 1 for i, sv in enumerate(root.find("ModelVariables"))}
+    assert init[idx["n_in"]] == str(idx["n_0"]) and init[idx["energy.port_work"]] == ""
+    # the base FMU keeps its direct feedthrough (T_out = T_in / i): no dependencies attribute
+    with zipfile.ZipFile(built / "HelicalGearStage.fmu") as z:
+        base = etree.fromstring(z.read("modelDescription.xml")).find("ModelStructure")
+    assert all(u.get("dependencies") is None for u in base.find("Outputs"))
+
+
+# ---- every FMU accepts a step with all its inputs at 0 (fmpy's first step) ----------------------------------
+@pytest.mark.parametrize("name", FMUS)
+def test_a_step_with_every_input_at_zero_is_accepted(built, name):
+    s, md, d, vr = _slave(built / f"{name}.fmu")
+    try:
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        ins = [x.valueReference for x in md.modelVariables if x.causality == "input"]
+        if ins:
+            s.setReal(ins, [0.0] * len(ins))
+        for k in range(3):
+            s.doStep(k * 1e-3, 1e-3)                 # raises on a status worse than warning
+        outs = [x.valueReference for x in md.modelVariables if x.causality == "output"]
+        assert np.all(np.isfinite(s.getReal(outs)))
+        s.terminate()
+    finally:
+        s.freeInstance()
+        shutil.rmtree(d, ignore_errors=True)
+
+
+def test_variant_state_restores_the_frame_and_the_energy_states(built):
+    s, md, d, vr = _slave(built / "HelicalGearStageDrivetrain.fmu")
+    try:
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        s.setReal([vr["T_load"]], [5000.0])          # a surplus: the chain accelerates
+        names = ["n_in", "n_out", "mesh.F", "shaft1.T", "energy.port_work", "energy.dissipated"]
+        ovr = [vr[n] for n in names]
+
+        def run(k0, n):
+            out = []
+            for k in range(k0, k0 + n):
+                s.doStep(k * 1e-3, 1e-3)
+                out.append(s.getReal(ovr))
+            return np.array(out)
+
+        run(0, 5)
+        st = s.getFMUstate()
+        blob = s.serializeFMUstate(st)
+        a = run(5, 5)
+        s.setFMUstate(st)
+        b = run(5, 5)
+        s.setFMUstate(s.deSerializeFMUstate(blob))
+        c = run(5, 5)
+        s.freeFMUstate(st)
+        assert np.ptp(a, axis=0).min() > 0 and a[-1, 0] > a[0, 0]       # the state moves, the chain speeds up
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(a, c)
+        s.terminate()
+    finally:
+        s.freeInstance()
+        shutil.rmtree(d, ignore_errors=True)
+
+
+def test_variant_refuses_a_non_finite_torque_naming_it(built):
+    from fmpy import calloc, extract, free, read_model_description
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+    fmu = built / "HelicalGearStageDrivetrain.fmu"
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    msgs = []
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(lambda c, n, st, cat, m: msgs.append(m.decode()))
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    d = extract(str(fmu))
+    s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="x")
+    try:
+        s.instantiate(callbacks=cb, loggingOn=True)
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        s.setReal([vr["T_load"]], [math.nan])
+        with pytest.raises(FMICallException):
+            s.doStep(0.0, 1e-3)
+    finally:
+        s.freeInstance()
+        shutil.rmtree(d, ignore_errors=True)
+    assert any("'T_load' = nan N.m is not finite" in m for m in msgs), msgs
+
+
+# ---- fmpy's own master on both packages --------------------------------------------------------------------
+def _fmpy_parameter_set(ssp: Path, extra: dict | None = None):
+    from fmpy.ssp.ssd import Parameter, read_ssv
+    ps = read_ssv(str(ssp), resource="system.ssv")
+    for k, v in (extra or {}).items():
+        ps.parameters.append(Parameter(name=k, type="Real", value=repr(float(v[0]))))
+    return ps
+
+
+def test_fmpy_simulate_ssp_runs_the_gear_stage_package_and_lags_the_runner_by_one_step(built):
+    from fmpy.ssp.simulation import simulate_ssp
+    from hgrbs_tools.ssp_runner import run_ssp
+    ssp = built / "GearStage.ssp"
+    res = simulate_ssp(str(ssp), stop_time=0.01, step_size=1e-3, parameter_set=_fmpy_parameter_set(ssp))
+    t, r = run_ssp(ssp, 0.01, 1e-3, record=["GearStage.mesh.F", "GearStage.n_out"])
+    assert len(res) == 10
+    # fmpy records at the start of a step what the step produced: its row k is the runner's k + 1
+    for n in ("GearStage.mesh.F", "GearStage.n_out"):
+        np.testing.assert_allclose(res[n], r[n][1:], rtol=1e-12, atol=1e-9 * np.abs(r[n]).max(), err_msg=n)
+    assert res["GearStage.n_out"][0] == pytest.approx(2000.0, rel=1e-3)     # the bindings applied (n_in 500)
+
+
+@pytest.fixture(scope="module")
+def three_hosts(built, tmp_path_factory):
+    """ssp/Drivetrain with a 1 % rotor-speed disturbance, 3 s at 1 ms, in the three hosts."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from hgrbs_tools.ssp_runner import SSPRunner
+    tmp = tmp_path_factory.mktemp("hosts")
+    ssv, vals = _disturbed(tmp)
+    names = ["Rotor.n_rotor", "GearStage.n_in", "Rotor.T_in", "Generator.T_gen", "GearStage.mesh.F"]
+    stop, h = 3.0, 1e-3
+    ssp = built / "Drivetrain.ssp"
+    with SSPRunner(ssp, [ssv]) as r:
+        t, runner = r.run(stop, h, record=names)
+    with SSPRunner(ssp, [ssv]) as r:
+        _, zero = r.run(stop, h, record=names, zero_first_inputs=True)
+    res = simulate_ssp(str(ssp), stop_time=stop, step_size=h, parameter_set=_fmpy_parameter_set(ssp, vals))
+    n_steps = len(t) - 1            # fmpy accumulates its time (t += h): it may take one step more
+    fm = {n: np.asarray(res[n])[:n_steps] for n in names}
+    return t, runner, zero, fm, names, vals
+
+
+def test_three_hosts_agree_on_the_drivetrain(built, three_hosts, cosim):
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    t, runner, zero, fm, names, vals = three_hosts
+    log_output_level(CosimLogLevel.ERROR)
+    ex = cosim(CosimExecution.from_ssp_file(str(built / "Drivetrain.ssp"), step_size=1_000_000))
+    obs = cosim(CosimObserver.create_last_value())
+    ex.add_observer(obs)
+
+    def ref(n):
+        comp, _, var = n.partition(".")
+        i = ex.slave_index_from_instance_name(comp)
+        return i, {v.name.decode(): v.reference for v in ex.slave_variables(i)}[var]
+
+    for k, (v, _u, _t) in vals.items():
+        i, r = ref(k)
+        assert ex.real_initial_value(i, r, v)
+    idx = [ref(n) for n in names]
+    lc = np.empty((len(t) - 1, len(names)))
+    for k in range(len(t) - 1):
+        assert ex.step(1)
+        lc[k] = [obs.last_real_values(i, [r])[0] for i, r in idx]
+    for j, n in enumerate(names):
+        s = np.ptp(runner[n])
+        # libcosim: the same Jacobi algorithm, observed after each step (the runner's samples 1..N)
+        np.testing.assert_allclose(lc[:, j], runner[n][1:], rtol=0, atol=1e-9 * s, err_msg=n)
+        # fmpy: its row k is the runner's k + 1 (one step late in the time stamps), its first step takes
+        # every input at 0 (the runner can do the same), and it propagates no initial value (the stage
+        # starts preloaded by its T_in start value, not the rotor's shaft torque): within 1 % of ptp
+        np.testing.assert_allclose(fm[n], zero[n][1:], rtol=0, atol=2e-2 * s, err_msg=n)
+        print(n, "fmpy vs runner (zero first inputs), of ptp:", np.abs(fm[n] - zero[n][1:]).max() / s,
+              "libcosim vs runner:", np.abs(lc[:, j] - runner[n][1:]).max() / s)
+    # the zero first step is a kick (the rotor sees the stage at rest for 1 ms, the stage no torque) that the
+    # loop damps out: fmpy's shaft torque approaches the runner's; its rotor speed keeps a small offset, which
+    # the slow speed loop (k omega^2 law) removes over tens of seconds
+    e = np.abs(fm["Rotor.T_in"] - runner["Rotor.T_in"][1:])
+    assert e[t[1:] > 2.5].max() < 0.05 * e.max()
+    assert np.abs(fm["Rotor.n_rotor"] - runner["Rotor.n_rotor"][1:]).max() < 1.5e-3 * runner["Rotor.n_rotor"][0]
+
+
+def test_a_one_percent_rotor_speed_disturbance_decays_at_1_ms(three_hosts):
+    t, runner, zero, fm, names, vals = three_hosts
+    for r in (runner, zero, fm):
+        tt = t if len(r["Rotor.n_rotor"]) == len(t) else t[1:]
+        d = r["Rotor.n_rotor"] * 20.0 - r["GearStage.n_in"]        # twist rate of the low-speed shaft
+        first, last = np.ptp(d[(tt > 0) & (tt <= 0.5)]), np.ptp(d[tt > 2.5])
+        assert last < 0.3 * first, (first, last)
+        assert np.all(np.isfinite(r["GearStage.mesh.F"]))
+
+
+# ---- hgrbs_fmi loaded once per process, from a folder fmpy deleted ------------------------------------------
+def test_drivetrain_fmus_load_after_the_gear_stage_in_one_process(built, tmp_path):
+    """fmpy.simulate_fmu extracts HelicalGearStage, runs it and deletes the folder its hgrbs_fmi was imported
+    from; each drivetrain FMU then loads in the same process (its own resources attached), and the variant
+    after a drivetrain component (whose process has not imported hgrbs_fmi.gear_stage yet) too."""
+    env = dict(os.environ, HGRBS_FMU_CACHE=str(tmp_path / "cache"), PYTHONNOUSERSITE="1")
+    script = textwrap.dedent(f"""
+        import sys
+        sys.path[:] = [p for p in sys.path if not p.rstrip("/").endswith("fmu_src")]
+        from fmpy import simulate_fmu
+        for order in (("HelicalGearStage", "DrivetrainWind", "DrivetrainRotor", "DrivetrainGenerator",
+                       "HelicalGearStageDrivetrain"),):
+            for name in order:
+                r = simulate_fmu({str(built)!r} + "/" + name + ".fmu", stop_time=0.003, step_size=1e-3)
+                print(name, len(r), flush=True)
+        print("ALL", flush=True)
+    """)
+    for first in ("HelicalGearStage", "DrivetrainRotor"):
+        code = script if first == "HelicalGearStage" else script.replace(
+            '("HelicalGearStage", "DrivetrainWind"', '("DrivetrainRotor", "HelicalGearStageDrivetrain", "DrivetrainWind"')
+        r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900,
+                           cwd=str(tmp_path))
+        assert r.returncode == 0 and "ALL" in r.stdout, (first, r.stdout[-2000:], r.stderr[-3000:])
