@@ -220,7 +220,7 @@ def test_initial_values_are_settled_before_exit_and_the_extra_pass_changes_nothi
     from hgrbs_tools.ssp_runner import SSPRunner
     with SSPRunner(built / "Drivetrain.ssp") as r:
         t, res = r.run(0.002, 1e-3, record=["GearStage.n_out", "GearStage.mesh.F", "Generator.n_filt",
-                                            "Generator.P_gen", "Generator.T_gen", "GearStage.n_in"])
+                                            "Generator.P_gen", "Generator.T_gen", "GearStage.n_in", "Rotor.n_rotor"])
         snap = r.initial_outputs
     assert snap["initialization_mode"] == snap["after_exit"] == snap["after_extra_pass"]
     init = snap["initialization_mode"]
@@ -356,7 +356,7 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
     for tt, rr in ((t, r), (t2, r2)):
         w = tt > tt[-1] - 0.2
         T = rr["GearStage.T_in"][w].mean()
-        st = m.static_equilibrium(m.inputs(T_in=T, n_in=rr["Rotor.n_in"][w].mean()))
+        st = m.static_equilibrium(m.inputs(T_in=T, n_in=rr["GearStage.n_in"][w].mean()))
         so = m.static_outputs(st)
         for b in ("bearing1", "bearing3"):
             F = math.hypot(rr[f"GearStage.{b}.F_x"][w].mean(), rr[f"GearStage.{b}.F_y"][w].mean())
@@ -369,7 +369,7 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
 def test_drivetrain_above_rated_holds_power(built, tmp_path):
     from hgrbs import drivetrain as dt
     from hgrbs_tools.ssp_runner import run_ssp
-    plain = dt.simulate_plain(90.0, 1e-2, wind={"v_mean": 16.0, "TI": 0.0}, rotor={"n_rotor0": 24.0})
+    plain = dt.simulate_plain(90.0, 2e-3, wind={"v_mean": 16.0, "TI": 0.0}, rotor={"n_rotor0": 24.0})
     pitch = float(plain["pitch"][-1])                       # the pitch that holds rated at 16 m/s
     t, r = run_ssp(built / "Drivetrain.ssp", 1.5, 1e-3, ssv=[_steady(tmp_path, 16.0, 25.0, pitch)], record=DT_REC)
     w = t > 0.2

@@ -31,9 +31,13 @@ CASES = {
     "HelicalGearStage": {"stop": 0.05, "step": 1e-4, "start_values": {},
                          "outputs": ["mesh.F", "mesh.delta", "gear1.y", "gear2.y", "input.theta",
                                      "bearing1.F_y", "bearing3.F_z", "T_out", "n_out"]},
+    # a torque surplus (T_load below T_in / i = 7161.97 N.m): the chain accelerates from n_0 = 500 r/min
+    "HelicalGearStageDrivetrain": {"stop": 0.05, "step": 1e-4, "start_values": {"T_load": 7000.0},
+                                   "outputs": ["n_in", "n_out", "mesh.F", "mesh.DTE", "shaft1.T", "shaft2.T",
+                                               "gear1.y", "bearing1.F_y", "bearing3.F_z", "energy.port_work"]},
     "DrivetrainWind": {"stop": 0.5, "step": 1e-3, "start_values": {}, "outputs": ["v"]},
     "DrivetrainRotor": {"stop": 0.5, "step": 1e-3, "start_values": {},
-                        "outputs": ["n_in", "T_in", "n_rotor", "T_shaft", "T_aero", "tsr", "Cp", "pitch"]},
+                        "outputs": ["T_in", "n_rotor", "T_shaft", "T_aero", "P_damp", "tsr", "Cp", "pitch"]},
     # the input n_gen 1800 rpm against the filter's start 1600 rpm: the filter and the torque move
     "DrivetrainGenerator": {"stop": 0.5, "step": 1e-3, "start_values": {"n_gen": 1800.0},
                             "outputs": ["T_gen", "P_gen", "n_filt"]},
