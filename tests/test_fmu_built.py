@@ -119,7 +119,11 @@ def test_structure_experiment_and_capabilities(md_root):
     # equilibrium): initial = calculated, and InitialUnknowns without a dependencies list (= all knowns)
     assert all(svs[i - 1].get("initial") == "calculated" for i in outputs)
     assert all(u.get("dependencies") is None for u in ms.find("InitialUnknowns"))
-    assert [svs[i - 1].get("name") for i in outputs][:len(OUTPUT_NAMES)] == list(OUTPUT_NAMES)
+    names = [svs[i - 1].get("name") for i in outputs]
+    # the kernel's outputs in their committed order; the ones added later (shaft1.T, shaft2.T, mesh.DTE) are
+    # appended after every committed row (value references are append-only)
+    assert names[:38] == list(OUTPUT_NAMES[:38]) and set(OUTPUT_NAMES) <= set(names)
+    assert names[-3:] == ["shaft1.T", "shaft2.T", "mesh.DTE"]
 
 
 def test_resources_carry_the_physics_and_requirements(fmu):

@@ -116,7 +116,9 @@ def test_gear_stage_kernel_slices_may_be_split(monkeypatch, tmp_path):
     i = next(k for k, v in enumerate(table) if v.name == OUTPUT_NAMES[10])
     shuffled = table[:i] + table[-3:] + table[i:-3]                  # rows pushed into the middle of the outputs
     s2, b = run(shuffled)
-    assert isinstance(s1._out_ix, slice) and not isinstance(s2._out_ix, slice)
+    # the committed order holds the appended outputs (shaft1.T, shaft2.T, mesh.DTE) after the settings: split
+    assert not isinstance(s1._out_ix, slice) and not isinstance(s2._out_ix, slice)
+    assert s1._out_ix.tolist() != s2._out_ix.tolist()
     np.testing.assert_array_equal(a, b)
 
 
