@@ -436,7 +436,7 @@ def _drivetrain(model):
     return getattr(importlib.import_module(model), model)
 
 
-@pytest.mark.parametrize("model,inputs", [("DrivetrainWind", {}), ("DrivetrainRotor", {"v": 13.0, "T_gen": 6e3}),
+@pytest.mark.parametrize("model,inputs", [("DrivetrainWind", {}), ("DrivetrainRotor", {"v": 13.0, "n_in": 480.0}),
                                           ("DrivetrainGenerator", {"n_gen": 2100.0})])
 def test_drivetrain_state_is_tagged_json_and_continues_bit_for_bit(model, inputs):
     import json
