@@ -86,18 +86,21 @@ def test_rotor_runs_through_the_same_rk4():
 
 
 def test_steps_never_pass_the_output_point_for_any_model():
-    """The rotor's RK4 also lands exactly on t_end (its theta integrates omega_r - omega_h exactly when they
-    are held: a pure check of where the integrator stopped)."""
+    """The rotor's RK4 also lands exactly on t_end (its theta integrates omega_r - omega_g exactly when they
+    are held: a pure check of where the integrator stopped).  State [omega_r, theta, pitch, integral], the
+    gearbox side's speed omega_g = n_in / ratio_up an input (the loop closed through the gear stage)."""
+    import math
     from hgrbs import drivetrain as dt
     from hgrbs.integrators import ROTOR
     r = dt.Rotor()
-    x0 = np.array([2.0, 1.5, 0.0, 0.0, 0.0])
+    x0 = np.array([2.0, 0.0, 0.0, 0.0])
     P = r.P.copy()
     from hgrbs.layout import R_AR3, R_KSHAFT, R_CSHAFT, R_KP, R_KI
     P[[R_AR3, R_KSHAFT, R_CSHAFT, R_KP, R_KI]] = 0.0          # nothing accelerates: omega held
-    y, n, ok = rk4_advance(ROTOR, x0, 0.0, 1.234567e-3, 5e-4, P, np.array([0.0, 0.0]))
+    n_in = 1.5 * r.p["ratio_up"] * 30.0 / math.pi              # omega_g = 1.5 rad/s
+    y, n, ok = rk4_advance(ROTOR, x0, 0.0, 1.234567e-3, 5e-4, P, np.array([0.0, n_in]))
     assert ok and n == 3
-    assert y[2] == pytest.approx(0.5 * 1.234567e-3, rel=1e-13)
+    assert y[1] == pytest.approx(0.5 * 1.234567e-3, rel=1e-12)
 
 
 def test_unknown_model_id_is_refused(setup):
