@@ -37,13 +37,14 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from . import escape_log, register_all
+from . import attach, escape_log, register_all
 from .physics import load_hgrbs, mismatch
 from .variables import Var
 
@@ -51,6 +52,16 @@ STATE_FORMAT = "hgrbs_fmi.state/1"
 VR_DIR = Path(__file__).resolve().parent / "value_references"
 SETTABLE = ("parameter", "input")
 
+
+
+# pythonfmu 0.7's C++ side (findClass, at every fmi2Instantiate) releases one reference of the slave script's
+# module dict that it does not own (PyModule_GetDict returns a borrowed one).  A script whose module-level
+# functions hold its globals (many references) hides that for a while; a thin script (its class from
+# hgrbs_fmi) has only the module's own reference, so the second instantiation in a process finds the dict
+# freed ("module has no attribute ''", then a crash).  Every class of the base holds one reference of its
+# module's dict when it is defined (the cushion findClass takes first), and every instance gives the one
+# findClass took back, for good (one list slot an instantiation).
+_PINNED: list = []
 
 
 class SlaveError(Exception):
@@ -75,6 +86,16 @@ def _read_committed_file(p: Path) -> list[dict]:
 # from the first FMU's resources, and hosts delete an FMU's extraction folder when they are done with it,
 # so a later FMU of the same process must not need a file of the first one's folder.
 _COMMITTED = {p.stem: _read_committed_file(p) for p in sorted(VR_DIR.glob("*.csv"))} if VR_DIR.is_dir() else {}
+
+
+def absorb_committed(folder: Path) -> None:
+    """Add the lists of ``folder`` (a later FMU's live ``hgrbs_fmi/value_references``) that this process has
+    not read yet (``hgrbs_fmi.attach``); the lists read first are kept."""
+    folder = Path(folder)
+    if folder.is_dir():
+        for p in sorted(folder.glob("*.csv")):
+            if p.stem not in _COMMITTED:
+                _COMMITTED[p.stem] = _read_committed_file(p)
 
 
 def read_committed(model_id: str) -> list[dict]:
@@ -135,12 +156,22 @@ class Slave(Fmi2Slave):
     author = "hgrbs project"
     version = "0.1.0"
 
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        mod = sys.modules.get(cls.__module__)
+        if mod is not None:
+            _PINNED.append(mod.__dict__)           # the cushion for pythonfmu's findClass (above)
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._error: str | None = None
         self._initialized = False
         self._t = 0.0
         self._stale = 0                            # bit flags of what a read must bring up to date first
+        mod = sys.modules.get(type(self).__module__)
+        if mod is not None:
+            _PINNED.append(mod.__dict__)           # the reference pythonfmu's findClass released (above)
+        attach(self.resources)                     # this FMU's live resources (see hgrbs_fmi.attach)
         hg = load_hgrbs(self.resources)            # before anything else imports hgrbs
         self._hg = hg
         table = list(self.table(hg))
