@@ -74,7 +74,8 @@ def test_variant_validates_and_declares_no_direct_feedthrough(built):
     assert md.coSimulation.modelIdentifier == "HelicalGearStageDrivetrain"
     v = {x.name: x for x in md.modelVariables}
     outs = [x.name for x in md.modelVariables if x.causality == "output"]
-    assert outs == list(DRIVETRAIN_OUTPUT_NAMES)
+    from hgrbs.statistics import STAT_NAMES
+    assert outs == list(DRIVETRAIN_OUTPUT_NAMES) + list(STAT_NAMES)        # then the interval statistics
     assert [x.name for x in md.modelVariables if x.causality == "input"] == ["T_in", "T_load", "rho_1", "rho_2"]
     assert float(v["T_load"].start) == pytest.approx(28647.89 / 4, rel=1e-12)
     assert float(v["n_0"].start) == 500.0 and v["n_0"].unit == "rpm"
@@ -108,7 +109,7 @@ def test_a_step_with_every_input_at_zero_is_accepted(built, name):
             s.setReal(ins, [0.0] * len(ins))
         for k in range(3):
             s.doStep(k * 1e-3, 1e-3)                 # raises on a status worse than warning
-        outs = [x.valueReference for x in md.modelVariables if x.causality == "output"]
+        outs = [x.valueReference for x in md.modelVariables if x.causality == "output" and x.type == "Real"]
         assert np.all(np.isfinite(s.getReal(outs)))
         s.terminate()
     finally:

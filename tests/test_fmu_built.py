@@ -123,7 +123,10 @@ def test_structure_experiment_and_capabilities(md_root):
     # the kernel's outputs in their committed order; the ones added later (shaft1.T, shaft2.T, mesh.DTE) are
     # appended after every committed row (value references are append-only)
     assert names[:38] == list(OUTPUT_NAMES[:38]) and set(OUTPUT_NAMES) <= set(names)
-    assert names[-3:] == ["shaft1.T", "shaft2.T", "mesh.DTE"]
+    from hgrbs.statistics import STAT_NAMES
+    k = names.index("shaft1.T")
+    assert names[k:k + 3] == ["shaft1.T", "shaft2.T", "mesh.DTE"] and k > 38
+    assert names[-len(STAT_NAMES):] == list(STAT_NAMES)             # then the interval statistics
 
 
 def test_resources_carry_the_physics_and_requirements(fmu):
@@ -367,15 +370,31 @@ def test_bad_input_during_the_run(fmu):
         np.testing.assert_array_equal(g.outputs(), last)
 
 
-def test_state_that_stops_being_finite_returns_an_error(fmu):
+def test_a_step_above_the_stability_limit_is_an_error(fmu):
     with GearStageInstance(fmu) as g:
-        g.initialize({"solver.h": 1e-3})          # far above the RK4 stability limit
+        g.initialize({"solver.h": 1e-3})          # far above the RK4 stability limit: refused at the start
+        with pytest.raises(FMICallException) as info:
+            g.step(1e-3)
+        assert info.value.status == FMI2_ERROR
+        assert any("solver.h" in e and "stability limit" in e for e in g.errors()), g.errors()
+        assert np.all(np.isfinite(g.outputs()))
+
+
+def test_a_divergence_returns_an_error_and_keeps_the_outputs_bounded(fmu):
+    from hgrbs.statistics import MAX_DISPLACEMENT
+    with GearStageInstance(fmu) as g:
+        g.initialize()
+        g.run(5e-3, 1e-3)
+        g.set({"T_in": 1e12})                    # a torque no gearbox carries: the state leaves its bounds
         with pytest.raises(FMICallException) as info:
             for _ in range(200):
                 g.step(1e-3)
         assert info.value.status in (FMI2_DISCARD, FMI2_ERROR)
         assert any("finite" in e or "bound" in e for e in g.errors())     # the divergence guard's bound
-        assert np.all(np.isfinite(g.outputs()))
+        out = g.outputs()
+        assert np.all(np.isfinite(out))
+        disp = [i for i, n in enumerate(OUTPUT_NAMES[:22]) if not n.endswith("theta")]
+        assert np.abs(out[disp]).max() <= MAX_DISPLACEMENT
 
 
 def test_percent_in_a_message_reaches_the_host_intact(fmu):

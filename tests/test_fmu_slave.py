@@ -242,18 +242,36 @@ def test_parameter_change_after_initialisation_is_refused():
     assert "gear1.m" in errors(s)[0] and "exitInitializationMode" in errors(s)[0]
 
 
-def test_state_that_stops_being_finite_is_an_error_not_nan():
-    # RK4 above its stability limit (9.4e-5 s for the reference system) diverges
-    s = new_slave({"solver.h": 1e-3})
+@pytest.mark.parametrize("h", [5e-4, 1.5e-4])
+def test_a_step_above_the_stability_limit_is_refused_at_initialization(h):
+    """RK4's limit h_stab = 2.785 / omega_max comes from the linearisation at the start: a solver.h above
+    0.9 h_stab is refused (pythonfmu ignores exitInitializationMode's status: the first doStep reports it)."""
+    s = new_slave({"solver.h": h})
+    assert s.do_step(0.0, 1e-3) is False
+    e = errors(s)[0]
+    assert "solver.h" in e and repr(h) in e and "stability limit" in e and "h_stab" in e, e
+
+
+def test_a_divergence_is_an_error_and_no_output_leaves_the_bounds():
+    """A torque no gearbox carries (1e12 N.m, which the stability check at the start cannot see) drives the
+    state beyond the stated bounds: the step fails naming the bound, the outputs keep the last good values."""
+    from hgrbs.statistics import MAX_DISPLACEMENT
+    s = new_slave()
     vrs = out_vrs(s)
+    for k in range(5):
+        assert s.do_step(k * 1e-3, 1e-3)
+    s.set_real([vr_of(s, "T_in")], [1e12])
     ok = True
-    for k in range(200):
+    for k in range(5, 200):
         ok = s.do_step(k * 1e-3, 1e-3)
         if not ok:
             break
-    assert ok is False, "the unstable run did not fail"
-    assert "finite" in errors(s)[0] or "bound" in errors(s)[0]       # the divergence guard names its bound
-    assert np.all(np.isfinite(s.get_real(vrs)))
+    assert ok is False, "the run did not fail"
+    assert "bound" in errors(s)[0] or "finite" in errors(s)[0], errors(s)
+    out = np.array(s.get_real(vrs))
+    assert np.all(np.isfinite(out))
+    disp = [i for i, n in enumerate(OUTPUT_NAMES[:22]) if not n.endswith("theta")]
+    assert np.abs(out[disp]).max() <= MAX_DISPLACEMENT
     assert s.do_step((k + 1) * 1e-3, 1e-3) is False       # sticky until reset / state restore
 
 

@@ -131,6 +131,15 @@ class GearStageDrivetrain:
         return self.params.frequencies(n)
 
     # ---- stepping ------------------------------------------------------------------------------
+    @property
+    def h_next(self) -> float:
+        """DP5's step memory (the base's: one stepping call for both models)."""
+        return self.base.h_next
+
+    @h_next.setter
+    def h_next(self, h: float) -> None:
+        self.base.h_next = h
+
     def base_inputs(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The base model's input vector [T_in, n_in, rho_1, rho_2] at the input terminal's current speed
         (what the base's step rule and stability limit read)."""

@@ -43,6 +43,14 @@ def _calculated() -> list[Var]:
     ]
 
 
+def _statistics() -> list[Var]:
+    """The interval statistics (hgrbs.statistics.STATISTICS: the one table), outputs of both FMUs.  In
+    initialization mode they are the values of the start state; n_loaded is an Integer."""
+    from hgrbs.statistics import STATISTICS
+    return [Var(s.name, "output", "continuous" if s.type == "Real" else "discrete", s.type, None,
+                s.unit if s.type == "Real" else None, description=s.description) for s in STATISTICS]
+
+
 def module_variables(cls):
     """A script's PEP 562 module ``__getattr__`` giving ``VARIABLES`` (built on first access, after the
     physics package is loaded)."""
@@ -108,6 +116,10 @@ class GearStageSlave(Slave):
         self._f = np.empty(N_DOF)
         self._fb = np.empty(12)
         self._needs[self._out_ix] = _OUT
+        from hgrbs.statistics import N_STAT, STAT_NAMES
+        self._stat_ix = index_of([ix[n] for n in STAT_NAMES])
+        self._needs[self._stat_ix] = _OUT
+        self._stats = np.zeros(N_STAT)            # the statistics of the last communication interval
         if self.BALLPASS:
             self._fbp_ix = [ix[f"bearing{j}.f_ballpass"] for j in range(1, 5)]
             self._needs[self._fbp_ix] = _FBP
@@ -173,6 +185,7 @@ class GearStageSlave(Slave):
             u = self._prepare()
             self._y = self._checked_start(u)
             self._write_outputs(self._t)
+            self._write_initial_statistics(u)
             self._static_ok = True
         except SlaveError as exc:          # exitInitializationMode reports it as an error
             self._warn(f"initialization mode (outputs read): {exc}")
@@ -190,7 +203,7 @@ class GearStageSlave(Slave):
     def _solver_settings(self):
         return self._hg.SolverSettings(method=self.value("solver.method"), h=self.value("solver.h"),
                                        rtol=self.value("solver.rtol"), atol=self.value("solver.atol"),
-                                       hmax=self.value("solver.hmax"))
+                                       hmax=self.value("solver.hmax"), ramp=self.value("solver.ramp"))
 
     def _prepare(self):
         """The model of the current parameters and solver settings (built anew only when they changed)
@@ -227,27 +240,49 @@ class GearStageSlave(Slave):
         current parameters and inputs: the outputs at the start time are that state (already solved if an
         output was read in initialization mode since the last change)."""
         u = self._prepare()
-        self.model.h_next = self.model.solver.h
+        self.model.h_next = self.model.solver.h          # DP5: 0 is an automatic first step
         if not (self._static_ok and not self._stale & _OUT):
             self._y = self._checked_start(u)
+        # RK4's stability limit from the linearisation at the start: a solver.h above 0.9 h_stab is refused
+        # (pythonfmu ignores exitInitializationMode's status: the refusal shows at the first doStep)
+        try:
+            self.check_step(u)
+        except self._hg.ParameterError as exc:
+            raise SlaveError(str(exc)) from None
+        self.model_base.t_start = self._t                # the clean start's ramp begins here
         self._write_outputs(self._t)
+        self._write_initial_statistics(u)
         self._stale = 0
+
+    @property
+    def model_base(self):
+        """The base GearStage of the model (itself, or the variant's): the step rule, ramp and limits."""
+        return getattr(self.model, "base", self.model)
+
+    def check_step(self, u):
+        raise NotImplementedError
+
+    def _write_initial_statistics(self, u):
+        self.model.initial_statistics(self._y, u, self._t, self._stats)
+        self._values[self._stat_ix] = self._stats
 
     def advance(self, t, dt):
         t_end = t + dt
         try:
-            y = self.model.advance(self._y, t, t_end, self._u())
+            y = self.model.advance(self._y, t, t_end, self._u(), self._stats)
         except self._hg.IntegrationError as exc:
             raise SlaveError(f"doStep from t = {t:.9g} s by {dt:.9g} s: {exc}") from None
         except Exception as exc:
             raise SlaveError(f"doStep failed: {type(exc).__name__}: {exc}") from None
         self._y = y
         self._write_outputs(t_end)
+        self._values[self._stat_ix] = self._stats
 
     # ---- FMU state: the base's values plus the state vector and the DP5 step memory --------------------
     def get_state(self):
         return {"y": None if self._y is None else np.asarray(self._y, dtype=float).tolist(),
-                "h_next": None if self.model is None else float(self.model.h_next)}
+                "h_next": None if self.model is None else float(self.model.h_next),
+                "t_start": None if self.model is None else float(self.model_base.t_start)}
 
     def set_state(self, data):
         self._y = None if data["y"] is None else np.array(data["y"], dtype=float)
@@ -263,6 +298,8 @@ class GearStageSlave(Slave):
             self._stale = 0
         if self.model is not None and data["h_next"] is not None:
             self.model.h_next = float(data["h_next"])
+        if self.model is not None and data.get("t_start") is not None:
+            self.model_base.t_start = float(data["t_start"])
 
 
 # ---- HelicalGearStage: speed and torque prescribed ----------------------------------------------------------
@@ -287,7 +324,7 @@ class KinematicStage(GearStageSlave):
                                         "N_b * shaft frequency * cage ratio)"))
         rows += [spec_var(s, "parameter") for s in hg.SPECS if s.causality == "parameter"]
         rows += [spec_var(s, "parameter") for s in hg.params.SETTINGS]
-        return rows + _calculated()
+        return rows + _calculated() + _statistics()
 
     @classmethod
     def output_names(cls, hg):
@@ -318,10 +355,16 @@ class KinematicStage(GearStageSlave):
         if st.residual > 1e-3:
             self._warn(f"static equilibrium residual {st.residual:.3g} (N or N.m) after {st.iterations} "
                        "iterations")
+        self._static = st
         return st.y
 
+    def check_step(self, u):
+        st = getattr(self, "_static", None)
+        self.model.check_step(st if st is not None else self.model.static_equilibrium(u, t=self._t))
+
     def _write_outputs(self, t):
-        self._kernel.outputs_into(t, self._y, self.model.P, self._u(), self._out, self._f, self._fb)
+        P, u = self.model.excitation(t, self._u())       # with a clean start under way: the ramped values
+        self._kernel.outputs_into(t, self._y, P, u, self._out, self._f, self._fb)
         if not self._out_view:
             self._values[self._out_ix] = self._out
 
@@ -430,7 +473,8 @@ class DrivetrainStage(GearStageSlave):
             else:
                 rows.append(spec_var(s, "parameter"))
         rows += [spec_var(s, "parameter") for s in hg.params.SETTINGS if s.name != "n_max"]
-        return rows + _calculated()
+        return rows + _calculated() + [dataclasses.replace(v, depends=(), initial_depends=None)
+                                       for v in _statistics()]
 
     @classmethod
     def output_names(cls, hg):
@@ -458,8 +502,12 @@ class DrivetrainStage(GearStageSlave):
     def start_state(self, u):
         return self.model.start(self.value("n_0"), u, t=self._t)
 
+    def check_step(self, u):
+        self.model.check_step(u, self.value("n_0"))
+
     def _write_outputs(self, t):
-        self._kernel.outputs_drivetrain_into(t, self._y, self.model.P, self._u(), self._out, self._f, self._fb)
+        P, u = self.model_base.excitation(t, self._u())  # with a clean start under way: the ramped values
+        self._kernel.outputs_drivetrain_into(t, self._y, P, u, self._out, self._f, self._fb)
         if not self._out_view:
             self._values[self._out_ix] = self._out
 
