@@ -3,8 +3,8 @@
     .venv/bin/python benchmarks/bench_fmu.py            # full: ~2-4 minutes on one free core
     .venv/bin/python benchmarks/bench_fmu.py --quick    # smaller counts, same figures (smoke test)
 
-1. fmpy ``simulate_fmu``, 2 s of the reference case, all outputs recorded, at a 1 ms and a 0.1 ms
-   communication step: real-time factor (simulated time / wall time; target >= 15 at 1 ms).
+1. fmpy ``simulate_fmu``, 2 s of the reference case at a 1 ms and a 0.1 ms
+   communication step, the 37 outputs of the target: real-time factor (simulated time / wall time; target >= 20 at 1 ms).
 2. Host overhead per doStep with all outputs read: (doStep + getReal of the 38 outputs) minus the
    physics of the same step measured in-process; through the raw FMI calls with preallocated ctypes
    arrays (what a compiled host pays; the FMU's share) and through fmpy's FMU2Slave methods (which add
@@ -44,11 +44,12 @@ def build(tmp: Path) -> tuple[Path, Path]:
     # replaced by pythonfmu's default (one getter call per variable); the committed value references are
     # the gear stage's (MODEL_ID in the script), so the variant's are the same
     text = model_script("HelicalGearStage").read_text()
-    text, n = re.subn(r"\nclass HelicalGearStage\(Slave\):\n",
+    text, n = re.subn(r"\nclass HelicalGearStage\((\w+)\):\n",
                       "\nfrom pythonfmu import Fmi2Slave as _PythonfmuSlave  # noqa: E402\n\n\n"
-                      "class HelicalGearStageDefaultGetter(Slave):\n"
+                      "class HelicalGearStageDefaultGetter(\\1):\n"
                       "    get_real = _PythonfmuSlave.get_real\n", text)
-    assert n == 1, "the gear stage's class line changed: update the variant's edit"
+    text, m = re.subn(r"module_variables\(HelicalGearStage\)", "module_variables(HelicalGearStageDefaultGetter)", text)
+    assert n == 1 and m == 1, "the gear stage's script changed: update the variant's edit"
     script = tmp / "variant" / "HelicalGearStageDefaultGetter.py"
     script.parent.mkdir(parents=True)
     script.write_text(text)
@@ -71,10 +72,13 @@ def bench_simulate_fmu(fmu: Path, t_end: float, step: float) -> dict:
     of REPEATS, as the machine is shared."""
     from fmpy import simulate_fmu
     from hgrbs import OUTPUT_NAMES
+    # the 37 outputs of the speed target: 22 displacements, 12 bearing loads, mesh.F, mesh.delta, T_out
+    names = list(OUTPUT_NAMES[:37])
+    assert names[-1] == "T_out"
     walls = []
     for _ in range(REPEATS):
         t0 = time.perf_counter()
-        r = simulate_fmu(str(fmu), stop_time=t_end, output_interval=step, output=list(OUTPUT_NAMES))
+        r = simulate_fmu(str(fmu), stop_time=t_end, output_interval=step, output=names)
         walls.append(time.perf_counter() - t0)
         assert abs(r["time"][-1] - t_end) < 1e-9 and np.all(np.isfinite(r["mesh.F"]))
     wall = min(walls)
@@ -315,8 +319,8 @@ def main(argv=None) -> int:
               f"init+first doStep {w['init_first_step_s']:.2f} s; process incl. interpreter start "
               f"{w['process_wall_s']:.2f} s); target <= 2 s -> {'OK' if w['total_s'] <= 2 else 'MISSED'}; "
               f"same cache folder across {len(fr['warm']) + 1} extractions: {fr['same_cache_folder']}")
-        from hgrbs_tools.systems import build_drivetrain_fmus
-        dt = build_drivetrain_fmus(Path(tmp) / "drivetrain")
+        from hgrbs_tools.build import build_model
+        dt = {c: build_model(f"Drivetrain{c}", Path(tmp) / "drivetrain") for c in ("Wind", "Rotor", "Generator")}
         out["after_drivetrain"] = ad = bench_after_drivetrain([dt["Wind"], dt["Rotor"], dt["Generator"], fmu])
         print(f"[fresh process, drivetrain FMUs loaded first] gear stage extract+instantiate+first doStep "
               f"{ad['gear_stage_first_step_s']:.2f} s (warm cache; target <= 2 s -> "
@@ -326,8 +330,8 @@ def main(argv=None) -> int:
         for step in (1e-3, 1e-4):
             r = bench_simulate_fmu(fmu, t_end, step)
             out["simulate_fmu"].append(r)
-            tgt = " (target >= 15)" if step == 1e-3 else ""
-            print(f"[simulate_fmu] {t_end:g} s at {step * 1e3:g} ms, all outputs: wall {r['wall_s']:.2f} s, "
+            tgt = " (target >= 20)" if step == 1e-3 else ""
+            print(f"[simulate_fmu] {t_end:g} s at {step * 1e3:g} ms, 37 outputs: wall {r['wall_s']:.2f} s, "
                   f"real-time factor {r['rtf']:.2f}{tgt} (median of {REPEATS}: {r['rtf_median']:.2f})")
         out["python_getters"] = pg = bench_python_getters(n_over)
         print(f"[getReal, Python side, 38 outputs] vectorised {pg['vectorised_us']:.2f} us, pythonfmu default "

@@ -481,12 +481,13 @@ def test_ssv_units_are_converted(built, tmp_path):
 
 
 def test_refused_step_is_a_run_error_naming_the_reason(built, tmp_path):
-    """The gear stage's RK4 step above its stability limit (9.4e-5 s): the state stops being finite, the
-    stage refuses the step (fmi2Error) and the runner reports its logged reason; no result file is written."""
+    """The gear stage's RK4 step above its stability limit (h_stab 9.4e-5 s): the stage refuses it when it
+    leaves initialization, naming solver.h, its value and the limit, and the runner reports that reason; no
+    result file is written."""
     from hgrbs_tools.ssp_runner import SSPRunError, run_ssp
     ssv = _ssv(tmp_path / "h.ssv", {"GearStage.solver.h": (2e-4, "s", "Real")})
     out = tmp_path / "r.csv"
-    with pytest.raises(SSPRunError, match=r"GearStage.*doStep at t = .*state stopped being finite"):
+    with pytest.raises(SSPRunError, match=r"GearStage.*solver\.h' = 0\.0002 s is above the RK4 stability limit"):
         run_ssp(built / "Drivetrain.ssp", 2.0, 1e-3, ssv=[ssv], out=out)
     assert not out.exists()
 
