@@ -154,3 +154,27 @@ def test_eccentricity_lines_scale_with_rho(client, tmp_path):
            for r in (5e-5, 1e-4) for lab in ("f1", "f_t")}
     assert amp[(1e-4, "f1")] / amp[(5e-5, "f1")] == pytest.approx(2.0, rel=0.03)
     assert amp[(1e-4, "f_t")] / amp[(5e-5, "f_t")] == pytest.approx(1.0, rel=0.01)
+
+
+def test_default_frequency_range_follows_the_highest_mesh_frequency():
+    """A fixed 1000 Hz cut f_m off above 600 r/min: the default keeps the highest speed's f_m (+10 %)."""
+    spec = SweepSpec({"n_in": [300.0, 900.0]}, t_end=0.25, t_skip=0.05)
+    f_m = Parameters().frequencies(900.0)["f_m"]
+    assert spec.fmax >= 1.1 * f_m and spec.frequencies()[-1] >= f_m
+    assert SweepSpec({"n_in": [300.0, 900.0]}, t_end=0.25, t_skip=0.05, fmax=800.0).fmax == 800.0
+
+
+def test_cases_hold_the_interval_statistics_of_the_window(client, tmp_path):
+    """Each case stores the interval statistics of (t_skip, t_end] at every internal step: the largest mesh
+    force is at least the largest recorded sample, and the rms lies between the mean and the maximum."""
+    from hgrbs_tools.sweep import STAT_NAMES
+    spec = SweepSpec({"n_in": [500.0]}, t_end=0.25, t_skip=0.05, signals=("mesh.F", "bearing1.F_y"))
+    ds = run_sweep(spec, tmp_path / "st.nc", client=client, progress=False)
+    st = ds["statistics"].sel(n_in=500.0)
+    assert list(ds["statistic"].values) == list(STAT_NAMES)
+    f_max, f_min, f_rms = (float(st.sel(statistic=n)) for n in ("mesh.F_max", "mesh.F_min", "mesh.F_rms"))
+    mean = float(ds["mean"].sel(n_in=500.0, signal="mesh.F"))
+    p2p = float(ds["p2p"].sel(n_in=500.0, signal="mesh.F"))
+    assert f_max - f_min >= p2p * (1 - 1e-9)            # the internal steps see at least the samples' range
+    assert f_min < mean < f_rms < f_max
+    assert float(st.sel(statistic="bearing1.n_loaded")) >= 1

@@ -47,7 +47,8 @@ def cmd_waterfall(args) -> int:
         select[k] = v
     out = args.output or str(Path(args.file).with_suffix("")) + "_" + "_".join(args.signal) + ".png"
     try:
-        waterfall(ds, args.signal, out, dim=args.dim, fmax=args.fmax, select=select,
+        waterfall(ds, args.signal, out, dim=args.dim,
+                  fmax=args.fmax if args.fmax is not None else float(ds.attrs["fmax"]), select=select,
                   side_by_side=args.side_by_side, log=not args.linear)
     except ValueError as exc:
         print(f"hgrbs waterfall: error: {exc}", file=sys.stderr)
@@ -60,8 +61,10 @@ def cmd_campbell(args) -> int:
     from .campbell import BEARING_LINES, campbell
     from hgrbs.params import Parameters
     p = Parameters.from_ssv(args.ssv) if args.ssv else Parameters()
-    c = campbell(_values(args.speeds), p, fmax=args.fmax, progress=not args.no_progress)
-    c.plot(args.output, fmax=args.fmax)
+    speeds = _values(args.speeds)
+    fmax = args.fmax if args.fmax is not None else max(2000.0, 1.1 * p.frequencies(max(speeds))["f_m"])
+    c = campbell(speeds, p, fmax=fmax, progress=not args.no_progress)
+    c.plot(args.output, fmax=fmax)
     print(c.crossings_table(only=None if args.all else BEARING_LINES))
     print(args.output)
     return 0
@@ -121,7 +124,8 @@ def register(sub) -> None:
     ap.add_argument("--t-end", type=float, default=1.5, help="simulated time per case [s] (default 1.5)")
     ap.add_argument("--t-skip", type=float, default=0.5, help="transient left out of the spectra [s] (default 0.5)")
     ap.add_argument("--dt-out", type=float, default=1e-4, help="output interval [s] (default 1e-4)")
-    ap.add_argument("--fmax", type=float, default=1000.0, help="spectra kept up to [Hz] (default 1000)")
+    ap.add_argument("--fmax", type=float, default=None,
+                    help="spectra kept up to [Hz] (default: past the mesh frequency at the highest speed)")
     ap.add_argument("--h", type=float, default=None, help="RK4 step [s] (default: the model's)")
     ap.add_argument("--signals", default=None, help="comma-separated outputs to keep (default: gears, bearings 1 "
                                                     "and 3, mesh.F)")
@@ -136,14 +140,16 @@ def register(sub) -> None:
     ap.add_argument("--dim", default=None, help="swept dimension on the depth axis (default: the only one)")
     ap.add_argument("--select", action="append", default=[], metavar="NAME=VALUE", help="fix another dimension")
     ap.add_argument("--side-by-side", default=None, metavar="NAME", help="one column per value of this dimension")
-    ap.add_argument("--fmax", type=float, default=1000.0)
+    ap.add_argument("--fmax", type=float, default=None, help="highest frequency [Hz] (default: the dataset's)")
     ap.add_argument("--linear", action="store_true", help="linear amplitude axis (default log10, three decades)")
     ap.add_argument("--output", "-o", default=None, help="PNG path (default: next to FILE)")
     ap.set_defaults(func=_run(cmd_waterfall))
 
     ap = sub.add_parser("campbell", help="Campbell diagram and the speeds where excitation lines meet modes")
     ap.add_argument("--speeds", default="300:900:20", help="input speeds [r/min] (default 300:900:20)")
-    ap.add_argument("--fmax", type=float, default=1000.0, help="highest frequency shown and tracked [Hz]")
+    ap.add_argument("--fmax", type=float, default=None,
+                    help="highest frequency shown and tracked [Hz] (default: the highest speed's mesh frequency "
+                         "plus 10 %%, at least 2000)")
     ap.add_argument("--ssv", default=None, help="parameter set (.ssv) instead of the reference values")
     ap.add_argument("--all", action="store_true", help="list crossings of every line, not only f3, f4 and harmonics")
     ap.add_argument("--output", "-o", default="campbell.png")

@@ -27,6 +27,7 @@ from typing import Mapping
 import numpy as np
 
 from hgrbs.dofs import INPUT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS
+from hgrbs.statistics import STATISTICS as _STATISTICS
 from hgrbs.params import NAMES, SPEC, ParameterError, Parameters, check_value
 
 # Names that set several parameters at once (both gears' eccentricity; all four bearings' clearance)
@@ -42,9 +43,12 @@ DEFAULT_SIGNALS: tuple[str, ...] = (
     "bearing3.x", "bearing3.y", "bearing3.z",
     "mesh.F",
     "shaft1.twist", "shaft2.twist", "mesh.DTE",
+    *(f"bearing{j}.F_{c}" for j in range(1, 5) for c in "xyz"),      # the loads a bearing engineer reads
 )
 
-FORMAT_VERSION = 2          # 2: derived signals (shaft twists, DTE) may be swept
+STAT_NAMES = tuple(st.name for st in _STATISTICS)
+STAT_UNITS = tuple(st.unit for st in _STATISTICS)
+FORMAT_VERSION = 3          # 2: derived signals (shaft twists, DTE) may be swept; 3: interval statistics per case
 
 
 def _signal_names() -> tuple[str, ...]:
@@ -84,7 +88,7 @@ class SweepSpec:
     t_end: float = 1.5                           # simulated time of each case [s]
     t_skip: float = 0.5                          # transient left out of every spectrum [s]
     dt_out: float = 1e-4                         # output interval [s]
-    fmax: float = 1000.0                         # spectra kept up to [Hz]
+    fmax: float | None = None                    # spectra kept up to [Hz]; None: past the highest speed's f_m
     signals: tuple[str, ...] = DEFAULT_SIGNALS
     base: dict[str, float] = field(default_factory=dict)   # parameter/input overrides for every case
     h: float | None = None                       # RK4 step (None: the model's default)
@@ -107,6 +111,9 @@ class SweepSpec:
             if s not in names:
                 raise ParameterError("signals", s, "one of the output or derived names " + ", ".join(names),
                                      reason="not an output")
+        self.fmax_auto = self.fmax is None        # the default: a resumed file keeps its own (see _merge_existing)
+        if self.fmax is None:
+            self.fmax = self.default_fmax()
         for name, lo, hi in (("t_skip", 0.0, math.inf), ("dt_out", 1e-6, 1e-2), ("fmax", 0.0, math.inf)):
             v = getattr(self, name)
             if not (math.isfinite(v) and lo <= v <= hi) or (name == "fmax" and v <= 0):
@@ -120,6 +127,17 @@ class SweepSpec:
             SolverSettings(h=self.h)                  # raises ParameterError naming solver.h
         self.base = dict(expand_case(self.base)) if self.base else {}
         Parameters(self.base_params_dict())            # validates the base set (raises ParameterError)
+
+    def default_fmax(self) -> float:
+        """Past the mesh frequency at the highest speed of the sweep (10 % margin, whole 100 Hz), at most
+        the Nyquist frequency of dt_out: a fixed 1000 Hz cut f_m off above 600 r/min."""
+        speeds = self.grid.get("n_in") or [self.base.get("n_in", SPEC["n_in"].default)]
+        z1 = self.base.get("gear1.teeth", SPEC["gear1.teeth"].default)
+        for vals in (self.grid.get("gear1.teeth"),):
+            if vals:
+                z1 = max(vals)
+        f_m = max(float(v) for v in speeds) * float(z1) / 60.0
+        return float(min(100.0 * math.ceil(1.1 * f_m / 100.0), 0.5 / self.dt_out))
 
     def base_params_dict(self) -> dict[str, float]:
         return {k: v for k, v in self.base.items()}
@@ -156,9 +174,16 @@ def run_case(case: dict[str, float], spec_dict: dict) -> dict:
     solver = SolverSettings() if spec_dict["h"] is None else SolverSettings(h=spec_dict["h"])
     model = GearStage(params, solver)
     u = model.inputs(**inputs)
-    res = model.simulate(spec_dict["t_end"], spec_dict["dt_out"], u)
     dt = spec_dict["dt_out"]
-    n_keep = int(round((spec_dict["t_end"] - spec_dict["t_skip"]) / dt)) + 1    # as SweepSpec.frequencies
+    t_skip, t_end = spec_dict["t_skip"], spec_dict["t_end"]
+    # the transient, then the recorded window; the window once more through advance for its interval
+    # statistics (peaks between the output samples: the same internal steps, RK4's grid divides dt_out)
+    y_skip = model.simulate(t_skip, dt, u).y_final if t_skip > 0 else None
+    res = model.simulate(t_end, dt, u, y0=y_skip, t0=t_skip) if y_skip is not None else model.simulate(t_end, dt, u)
+    stats = model.new_statistics()
+    y0 = y_skip if y_skip is not None else model.static_equilibrium(u).y
+    model.advance(y0, t_skip, t_end, u, stats)
+    n_keep = int(round((t_end - t_skip) / dt)) + 1    # as SweepSpec.frequencies
     keep = slice(res.t.size - n_keep, None)
     spectra, p2p, mean, rms = [], [], [], []
     for s in spec_dict["signals"]:
@@ -169,7 +194,7 @@ def run_case(case: dict[str, float], spec_dict: dict) -> dict:
         mean.append(float(np.mean(x)))
         rms.append(float(np.std(x)))
     return {"spectrum": np.array(spectra), "p2p": np.array(p2p), "mean": np.array(mean), "rms": np.array(rms),
-            "wall": time.perf_counter() - t0}
+            "statistics": stats, "wall": time.perf_counter() - t0}
 
 
 # ---- the dataset -----------------------------------------------------------------------------------
@@ -185,11 +210,12 @@ def _empty_dataset(spec: SweepSpec, coords: dict[str, list[float]]):
          "p2p": (dims + ("signal",), np.full(shape + (ns,), np.nan)),
          "mean": (dims + ("signal",), np.full(shape + (ns,), np.nan)),
          "rms": (dims + ("signal",), np.full(shape + (ns,), np.nan)),
+         "statistics": (dims + ("statistic",), np.full(shape + (len(STAT_NAMES),), np.nan)),
          "status": (dims, np.zeros(shape, np.int8)),
          "wall_time": (dims, np.full(shape, np.nan)),
          "error": (dims, np.full(shape, "", dtype=object))},
         coords={**{k: np.array(v, dtype=float) for k, v in coords.items()},
-                "signal": list(spec.signals), "frequency": spec.frequencies()})
+                "signal": list(spec.signals), "frequency": spec.frequencies(), "statistic": list(STAT_NAMES)})
     for k in dims:
         ds[k].attrs.update(units=unit_of(k), long_name=k,
                            description=SPEC[ALIASES.get(k, (k,))[0]].description
@@ -198,6 +224,8 @@ def _empty_dataset(spec: SweepSpec, coords: dict[str, list[float]]):
     ds["spectrum"].attrs.update(long_name="one-sided amplitude spectrum (Hann, amplitude-correct)",
                                 units="unit of the signal (see signal_units)")
     ds["p2p"].attrs.update(long_name="peak-to-peak after t_skip")
+    ds["statistics"].attrs.update(long_name="interval statistics of (t_skip, t_end] at every internal step "
+                                            "(hgrbs.statistics.STATISTICS)", units=",".join(STAT_UNITS))
     ds["status"].attrs.update(long_name="1 done, 0 not computed, -1 failed")
     ds["wall_time"].attrs.update(units="s", long_name="wall time of the case in its worker")
     ds.attrs.update(spec.settings())
@@ -226,6 +254,8 @@ def _merge_existing(spec: SweepSpec, path: Path):
     old = None
     if path.exists():
         old = open_sweep(path)
+        if getattr(spec, "fmax_auto", False) and "fmax" in old.attrs:
+            spec.fmax = float(old.attrs["fmax"])  # a default fmax follows the file being extended
         mine = spec.settings()
         for k, v in mine.items():
             have = old.attrs.get(k)
@@ -246,7 +276,7 @@ def _merge_existing(spec: SweepSpec, path: Path):
         ds_old = old.copy()
         ds_old["error"] = ds_old["error"].astype(object)
         sel = {k: ds_old[k].values for k in spec.dims}
-        for var in ("spectrum", "p2p", "mean", "rms", "status", "wall_time", "error"):
+        for var in ("spectrum", "p2p", "mean", "rms", "statistics", "status", "wall_time", "error"):
             ds[var].loc[sel] = ds_old[var].values
     return ds
 
@@ -309,7 +339,7 @@ def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n
                     log(f"case {_case_str(sel)} failed: {msg}")
                 else:
                     ds["spectrum"].loc[sel] = r["spectrum"]
-                    for var in ("p2p", "mean", "rms"):
+                    for var in ("p2p", "mean", "rms", "statistics"):
                         ds[var].loc[sel] = r[var]
                     ds["wall_time"].loc[sel] = r["wall"]
                     ds["status"].loc[sel] = 1
