@@ -294,3 +294,22 @@ def test_without_a_compiler_the_fmu_is_left_alone(fmus, tmp_path):
     assert install_loader(copy, cc="no-such-compiler-hgrbs", log=lines.append) is False
     assert len(lines) == 1 and "left as pythonfmu built it" in lines[0]
     assert copy.read_bytes() == raw.read_bytes()
+
+
+def test_without_a_c_compiler_the_fmu_keeps_pythonfmus_binary_and_says_so_once(tmp_path, monkeypatch, capsys):
+    """build_fmu.py on a machine without cc/gcc: the FMUs are built as pythonfmu makes them (no loader, no
+    recorded environment), and one line says so for the whole build."""
+    import hgrbs_tools.build as build
+    import hgrbs_tools.native as native
+    monkeypatch.setattr(native, "find_compiler", lambda cc=None: None)
+    monkeypatch.setattr(build, "_SAID_NO_COMPILER", [])
+    a = build.build_model("HelicalGearStage", tmp_path)
+    b = build.build_model("DrivetrainWind", tmp_path)
+    said = [line for line in capsys.readouterr().out.splitlines() if "no C compiler" in line]
+    assert len(said) == 1, said
+    for fmu in (a, b):
+        with zipfile.ZipFile(fmu) as z:
+            names = z.namelist()
+        ident = fmu.stem
+        assert f"binaries/linux64/{ident}.so" in names
+        assert not any(n.endswith(INNER_SUFFIX) or n.endswith(CONFIG_SUFFIX) for n in names)
