@@ -143,15 +143,22 @@ def _accelerations(P, U, f, a, c1, s1, c2, s2):
     gear_block(f, a, X2, TH2, P[P_IM2], P[P_IJ2], U[U_RHO2] * s2, -U[U_RHO2] * c2)
 
 
-@njit(**JIT)
-def rhs_into(t, y, P, U, dy, f, fb):
-    """dy = fun(t, y) with caller-provided scratch arrays f (22) and fb (12)."""
+@njit(**JIT_INLINE)
+def _rhs_body(t, y, P, U, dy, f, fb):
+    """The base model's dy = fun(t, y) into dy; returns the mesh force F of the evaluation."""
     F, delta, T1, c1, s1, c2, s2 = _forces(t, y, P, U, f, fb)
     a = dy[N_DOF:2 * N_DOF]
     _accelerations(P, U, f, a, c1, s1, c2, s2)
     for i in range(N_DOF):
         dy[i] = y[N_DOF + i]
     dy[PHI] = U[U_N_IN] * RPM
+    return F
+
+
+@njit(**JIT)
+def rhs_into(t, y, P, U, dy, f, fb):
+    """dy = fun(t, y) with caller-provided scratch arrays f (22) and fb (12)."""
+    _rhs_body(t, y, P, U, dy, f, fb)
 
 
 @njit(**JIT)
@@ -319,13 +326,7 @@ N_PT = 14
 @njit(**JIT)
 def rhs_mesh_into(t, y, P, U, dy, f, fb):
     """``rhs_into`` that also returns the mesh force F of the evaluation (for the interval statistics)."""
-    F, delta, T1, c1, s1, c2, s2 = _forces(t, y, P, U, f, fb)
-    a = dy[N_DOF:2 * N_DOF]
-    _accelerations(P, U, f, a, c1, s1, c2, s2)
-    for i in range(N_DOF):
-        dy[i] = y[N_DOF + i]
-    dy[PHI] = U[U_N_IN] * RPM
-    return F
+    return _rhs_body(t, y, P, U, dy, f, fb)
 
 
 @njit(**JIT_INLINE)

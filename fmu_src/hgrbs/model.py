@@ -151,6 +151,20 @@ def check_inputs(u, n_max: float = N_MAX) -> None:
         check_value(name, float(v), context)
 
 
+def stiffness_damping(generalized_forces, y0, P, u):
+    """K = -df/dq and C = -df/dqdot at state y0 by central differences of ``generalized_forces(t, y, P, u)``
+    (the base's or the drivetrain variant's kernel function): the linearisation of both models."""
+    K = np.empty((N_DOF, N_DOF))
+    C = np.empty((N_DOF, N_DOF))
+    for k in range(N_DOF):
+        for mat, off, d in ((K, 0, 1e-8 if DOF_NAMES[k].endswith("theta") else 1e-10), (C, N_DOF, 1e-6)):
+            yp, ym = y0.copy(), y0.copy()
+            yp[off + k] += d
+            ym[off + k] -= d
+            mat[:, k] = -(generalized_forces(0.0, yp, P, u) - generalized_forces(0.0, ym, P, u)) / (2 * d)
+    return K, C
+
+
 class GearStage:
     """One stage of the 22-DOF helical gear-rotor-bearing model with its solver."""
 
@@ -257,15 +271,7 @@ class GearStage:
         K = -df/dq (symmetric part), C = -df/dqdot, M the mass matrix; eigh(K, M)."""
         st = static if static is not None else self.static_equilibrium()
         P, u, y0 = st.P, st.u, st.y
-        K = np.empty((N_DOF, N_DOF))
-        C = np.empty((N_DOF, N_DOF))
-        for k in range(N_DOF):
-            for mat, off, d in ((K, 0, 1e-8 if DOF_NAMES[k].endswith("theta") else 1e-10), (C, N_DOF, 1e-6)):
-                yp, ym = y0.copy(), y0.copy()
-                yp[off + k] += d
-                ym[off + k] -= d
-                mat[:, k] = -(kernel.generalized_forces(0.0, yp, P, u)
-                              - kernel.generalized_forces(0.0, ym, P, u)) / (2 * d)
+        K, C = stiffness_damping(kernel.generalized_forces, y0, P, u)
         from .reference import mass_matrix
         M = mass_matrix(self.params, y0, u)
         Ks = 0.5 * (K + K.T)

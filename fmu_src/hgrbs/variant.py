@@ -23,7 +23,7 @@ from . import kernel
 from .dofs import (DOF_NAMES, DRIVETRAIN_INPUT_NAMES, DRIVETRAIN_OUTPUT_NAMES, DRIVETRAIN_OUTPUTS, N_DOF,
                    N_STATE, N_STATE_DRIVETRAIN, OMEGA, PHI, TH1, TH2, TH_D, TH_L, U_RHO1, U_RHO2)
 from .integrators import GEAR_STAGE_DRIVETRAIN
-from .model import GearStage, IntegrationError, Modes, SolverSettings, StaticState  # noqa: F401  (IntegrationError: raised through base.integrate)
+from .model import GearStage, IntegrationError, Modes, SolverSettings, StaticState, stiffness_damping  # noqa: F401  (IntegrationError: raised through base.integrate)
 from .params import Parameters, check_value
 
 RPM = math.pi / 30.0
@@ -217,16 +217,7 @@ class GearStageDrivetrain:
         us = u.copy()
         us[U_RHO1] = us[U_RHO2] = 0.0
         y0 = self.start(n_0, us) if y is None else np.array(y, dtype=float)
-        P = self.base.P_static
-        K = np.empty((N_DOF, N_DOF))
-        C = np.empty((N_DOF, N_DOF))
-        for k in range(N_DOF):
-            for mat, off, d in ((K, 0, 1e-8 if DOF_NAMES[k].endswith("theta") else 1e-10), (C, N_DOF, 1e-6)):
-                yp, ym = y0.copy(), y0.copy()
-                yp[off + k] += d
-                ym[off + k] -= d
-                mat[:, k] = -(kernel.generalized_forces_drivetrain(0.0, yp, P, us)
-                              - kernel.generalized_forces_drivetrain(0.0, ym, P, us)) / (2 * d)
+        K, C = stiffness_damping(kernel.generalized_forces_drivetrain, y0, self.base.P_static, us)
         from .reference import mass_matrix
         M = mass_matrix(self.params, y0, us, variant=True)
         lam, V = scipy.linalg.eigh(0.5 * (K + K.T), M)
