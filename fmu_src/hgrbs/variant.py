@@ -20,7 +20,7 @@ import numpy as np
 import scipy.linalg
 
 from . import kernel
-from .dofs import (DOF_NAMES, DRIVETRAIN_INPUT_NAMES, DRIVETRAIN_OUTPUT_NAMES, DRIVETRAIN_OUTPUTS, N_DOF,
+from .dofs import (DRIVETRAIN_INPUT_NAMES, DRIVETRAIN_OUTPUT_NAMES, DRIVETRAIN_OUTPUTS, N_DOF,
                    N_STATE, N_STATE_DRIVETRAIN, OMEGA, PHI, TH1, TH2, TH_D, TH_L, U_RHO1, U_RHO2)
 from .integrators import GEAR_STAGE_DRIVETRAIN
 from .model import GearStage, IntegrationError, Modes, SolverSettings, StaticState, stiffness_damping  # noqa: F401  (IntegrationError: raised through base.integrate)
