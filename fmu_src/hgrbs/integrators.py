@@ -313,19 +313,23 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
     for k in range(nsteps):
         t = t0 + k * h
         hk = h if k < nsteps - 1 else t_end - t
+        if ramping:
+            # the clean start's factor at the step's middle, held over the step: the stages then call the
+            # right-hand side plainly (a ramp test at every stage made every step ~9 % slower)
+            ramp_into(_ramp_factor(t + 0.5 * hk, ramp_t0, ramp_T), P, U, Pr, Ur)
         for s in range(ns):
             if _stage_state(y, hk, A, K, s, ytmp):
-                _eval(model, t + C[s] * hk, ytmp, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[s], f, fb, False)
+                model_rhs(model, t + C[s] * hk, ytmp, Pr, Ur, K[s], f, fb)
             elif want_stats and s == 0 and k > 0:
                 # the forces at y_k, evaluated anyway: the statistics' sample of the end of step k (length h)
-                F = _eval(model, t, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[s], f, fb, True)
+                F = model_rhs_mesh(model, t, y, Pr, Ur, K[s], f, fb)
                 st, j = _sample(model, y, P, F, fb, cs, pt, s2b)
                 if st != OK:
                     return y, k, st, t, j, sample_deflection(P, pt, j), ntr
                 stats_add(stats, pt, h)
                 wsum += h
             else:
-                _eval(model, t + C[s] * hk, y, P, U, Pr, Ur, ramping, ramp_t0, ramp_T, K[s], f, fb, False)
+                model_rhs(model, t + C[s] * hk, y, Pr, Ur, K[s], f, fb)
         _combine(y, hk, B, K, ynew)
         model_after_step(model, ynew, P)
         st, i, v = model_check(model, ynew)
