@@ -283,6 +283,18 @@ def _s2_bounds(P):
     return b
 
 
+@njit(**JIT_INLINE)
+def _run_scratch(t0, P, U, stats, want_stats, ramp_t0, ramp_T):
+    """What both stepping loops set up besides the state: whether a clean start is under way and the copies of
+    P, U it scales, the statistics' point and cage scratch, the guard's ball bounds; the statistics reset."""
+    ramping = ramp_T > 0.0 and t0 < ramp_t0 + ramp_T
+    Pr = P.copy() if ramping else P
+    Ur = U.copy() if ramping else U
+    if want_stats:
+        stats_reset(stats)
+    return ramping, Pr, Ur, np.empty(N_PT), np.empty(8), _s2_bounds(P)
+
+
 @njit(**JIT)
 def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ramp_t0, ramp_T, trace):
     """THE fixed-step explicit RK loop (tableau A, B, C) from t0 to exactly t_end, the last step shortened,
@@ -299,14 +311,7 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
         raise ValueError("fixed-step RK: the step h must be positive")
     ns = B.shape[0]
     y, ynew, K, ytmp, f, fb = _scratch(y0, ns)
-    ramping = ramp_T > 0.0 and t0 < ramp_t0 + ramp_T
-    Pr = P.copy() if ramping else P
-    Ur = U.copy() if ramping else U
-    pt = np.empty(N_PT)
-    cs = np.empty(8)
-    s2b = _s2_bounds(P)
-    if want_stats:
-        stats_reset(stats)
+    ramping, Pr, Ur, pt, cs, s2b = _run_scratch(t0, P, U, stats, want_stats, ramp_t0, ramp_T)
     wsum = 0.0
     ntr = 0
     nsteps = _step_count(t0, t_end, h)
@@ -466,14 +471,7 @@ def dp5_run(model, y0, t0, t_end, h0, rtol, atol, hmax, P, U, stats, want_stats,
     n = y0.shape[0]
     y, ynew, K, ytmp, f, fb = _scratch(y0, DP5_B.shape[0])
     errv = np.empty(n)
-    ramping = ramp_T > 0.0 and t0 < ramp_t0 + ramp_T
-    Pr = P.copy() if ramping else P
-    Ur = U.copy() if ramping else U
-    pt = np.empty(N_PT)
-    cs = np.empty(8)
-    s2b = _s2_bounds(P)
-    if want_stats:
-        stats_reset(stats)
+    ramping, Pr, Ur, pt, cs, s2b = _run_scratch(t0, P, U, stats, want_stats, ramp_t0, ramp_T)
     wsum = 0.0
     ntr = 0
     t = t0

@@ -168,13 +168,11 @@ def rhs_ref(p: Parameters, t: float, y, u) -> np.ndarray:
     return dy
 
 
-def energy_ref(p: Parameters, t: float, y, u) -> float:
-    """Total mechanical energy for the conservative case (n_in = 0, no damping, no excitation):
-    kinetic energy of the vibration, springs, mesh, Hertz contacts (2/5 K_c delta^2.5), gravity and the
-    potential of the constant end torques."""
-    q, v = y[:N_DOF], y[N_DOF:2 * N_DOF]
-    T = 0.5 * v @ mass_matrix(p, y, u) @ v
-    delta, _ = _mesh(p, t, y, u)
+def potential_ref(p: Parameters, t: float, y, u, variant: bool = False) -> float:
+    """Elastic and gravity potential: springs, mesh 1/2 k_m delta^2, Hertz contacts 2/5 K_c delta^5/2 and the
+    weights (the base's or, with ``variant``, the drivetrain variant's ball and mesh phases)."""
+    q = y[:N_DOF]
+    delta, _ = _mesh(p, t, y, u, variant=variant)
     V = 0.5 * p["mesh.k"] * delta ** 2
     V += 0.5 * p["shaft1.k_t"] * (q[DOF["input.theta"]] - q[DOF["gear1.theta"]]) ** 2
     V += 0.5 * p["shaft2.k_t"] * (q[DOF["gear2.theta"]] - q[DOF["load.theta"]]) ** 2
@@ -184,16 +182,25 @@ def energy_ref(p: Parameters, t: float, y, u) -> float:
             V += 0.5 * p[f"bearing{j}.k_s{c}"] * (q[DOF[f"bearing{j}.{c}"]] - q[DOF[f"gear{gi}.{c}"]]) ** 2
         V += p[f"bearing{j}.m"] * g * q[DOF[f"bearing{j}.y"]]
         b = f"bearing{j}."
-        nb, d_b, a0, g0 = p[b + "N_b"], p[b + "d_b"], p[b + "alpha_0"], p[b + "gamma_0"]
+        d_b, a0, g0 = p[b + "d_b"], p[b + "alpha_0"], p[b + "gamma_0"]
         A0 = (p[b + "f_i"] + p[b + "f_o"] - 1.0) * d_b
         A = A0 if p["clearance_model"] == 0 else A0 + g0
-        phi = ball_angles(p, j, y)
+        phi = ball_angles(p, j, y, variant=variant)
         x, yy, z = (q[DOF[f"bearing{j}.{c}"]] for c in "xyz")
         S = np.hypot(A * math.sin(a0) + p[b + "axial_sense"] * z, A * math.cos(a0) + x * np.cos(phi) + yy * np.sin(phi))
-        d = np.maximum(S - A0 - g0, 0.0)
-        V += 0.4 * p[b + "K_c"] * np.sum(d ** 2.5)
+        V += 0.4 * p[b + "K_c"] * np.sum(np.maximum(S - A0 - g0, 0.0) ** 2.5)
     for gi in (1, 2):
         V += p[f"gear{gi}.m"] * g * q[DOF[f"gear{gi}.y"]]
+    return float(V)
+
+
+def energy_ref(p: Parameters, t: float, y, u) -> float:
+    """Total mechanical energy for the conservative case (n_in = 0, no damping, no excitation):
+    kinetic energy of the vibration, springs, mesh, Hertz contacts (2/5 K_c delta^2.5), gravity and the
+    potential of the constant end torques."""
+    q, v = y[:N_DOF], y[N_DOF:2 * N_DOF]
+    T = 0.5 * v @ mass_matrix(p, y, u) @ v
+    V = potential_ref(p, t, y, u)
     T1 = u[0] + p["torque.T_r"] * math.sin(p["torque.omega"] * t + p["torque.phi"])
     V += -T1 * q[DOF["input.theta"]] + T1 / p.ratio * q[DOF["load.theta"]]
     return float(T + V)
@@ -278,23 +285,5 @@ def energy_drivetrain_ref(p: Parameters, t: float, y, u) -> float:
         vy = v[DOF[f"gear{gi}.y"]] + sgn * rho * W * math.cos(ph)
         T += 0.5 * m * (vx ** 2 + vy ** 2 + v[DOF[f"gear{gi}.z"]] ** 2) + 0.5 * J * W ** 2
     # the potential: the base's, without the end torques' work, at the variant's ball and mesh phases
-    delta, _ = _mesh(p, t, y, u, variant=True)
-    V = 0.5 * p["mesh.k"] * delta ** 2
-    V += 0.5 * p["shaft1.k_t"] * (q[DOF["input.theta"]] - q[DOF["gear1.theta"]]) ** 2
-    V += 0.5 * p["shaft2.k_t"] * (q[DOF["gear2.theta"]] - q[DOF["load.theta"]]) ** 2
-    g = p["g"]
-    for j, gi in _SPANS:
-        for c in "xyz":
-            V += 0.5 * p[f"bearing{j}.k_s{c}"] * (q[DOF[f"bearing{j}.{c}"]] - q[DOF[f"gear{gi}.{c}"]]) ** 2
-        V += p[f"bearing{j}.m"] * g * q[DOF[f"bearing{j}.y"]]
-        b = f"bearing{j}."
-        d_b, a0, g0 = p[b + "d_b"], p[b + "alpha_0"], p[b + "gamma_0"]
-        A0 = (p[b + "f_i"] + p[b + "f_o"] - 1.0) * d_b
-        A = A0 if p["clearance_model"] == 0 else A0 + g0
-        phi = ball_angles(p, j, y, variant=True)
-        x, yy, z = (q[DOF[f"bearing{j}.{c}"]] for c in "xyz")
-        S = np.hypot(A * math.sin(a0) + p[b + "axial_sense"] * z, A * math.cos(a0) + x * np.cos(phi) + yy * np.sin(phi))
-        V += 0.4 * p[b + "K_c"] * np.sum(np.maximum(S - A0 - g0, 0.0) ** 2.5)
-    for gi in (1, 2):
-        V += p[f"gear{gi}.m"] * g * q[DOF[f"gear{gi}.y"]]
+    V = potential_ref(p, t, y, u, variant=True)
     return float(T + V)
