@@ -65,13 +65,15 @@ def bearing_element(y, P, o, ib, ig, c0, s0, g, f, fb, jb):
     f[ig + 2] += sz
 
 
-# the max-reduction over the balls vectorises only with LLVM's no-NaN flag, so this one function (called on
-# accepted, finite states only) is compiled with full fastmath and not inlined at numba's IR level (LLVM
-# inlines it with its own flags)
-JIT_MAXLOOP = dict(cache=True, fastmath=True, error_model="numpy", nogil=True)
+# the most loaded ball's search runs in groups of four balls with four running maxima, one per lane: each
+# lane is a reduction of its own, so the compiler packs the four into one vector without reordering a
+# reduction (which LLVM does for a max only under the no-NaN assumption the kernel does not make).  Written
+# as one loop with one running max and compiled apart with full fastmath, it stayed scalar (a negative-index
+# check per ball, and a call per bearing): 85-100 ns for the four bearings, against 12.5 ns so
+assert NB_MAX % 4 == 0, "bearing_s2_max takes the balls four at a time"
 
 
-@njit(**JIT_MAXLOOP)
+@njit(**JIT_INLINE)
 def bearing_s2_max(P, o, c0, s0, x, y, z):
     """max_k S_k^2 = u^2 + max_k v_k^2 over the balls of the bearing whose block starts at P[o], at
     bearing-mass displacement (x, y, z): the most loaded ball's squared curvature-centre distance.
@@ -85,11 +87,27 @@ def bearing_s2_max(P, o, c0, s0, x, y, z):
     # the projection x cos(phi_k) + y sin(phi_k) with the ball offsets: a = x c0 + y s0, b = y c0 - x s0
     a = x * c0 + y * s0
     b = y * c0 - x * s0
-    vmax2 = 0.0
-    for k in range(NB_MAX):
-        v = aca + a * P[o + B_COS + k] + b * P[o + B_SIN + k]
-        vmax2 = max(vmax2, P[o + B_MASK + k] * v * v)
-    return u * u + vmax2
+    m0 = 0.0
+    m1 = 0.0
+    m2 = 0.0
+    m3 = 0.0
+    for g in range(NB_MAX // 4):
+        k = o + 4 * g
+        v0 = aca + a * P[k + B_COS] + b * P[k + B_SIN]
+        v1 = aca + a * P[k + 1 + B_COS] + b * P[k + 1 + B_SIN]
+        v2 = aca + a * P[k + 2 + B_COS] + b * P[k + 2 + B_SIN]
+        v3 = aca + a * P[k + 3 + B_COS] + b * P[k + 3 + B_SIN]
+        x0 = P[k + B_MASK] * v0 * v0
+        x1 = P[k + 1 + B_MASK] * v1 * v1
+        x2 = P[k + 2 + B_MASK] * v2 * v2
+        x3 = P[k + 3 + B_MASK] * v3 * v3
+        m0 = x0 if x0 > m0 else m0
+        m1 = x1 if x1 > m1 else m1
+        m2 = x2 if x2 > m2 else m2
+        m3 = x3 if x3 > m3 else m3
+    m01 = m0 if m0 > m1 else m1
+    m23 = m2 if m2 > m3 else m3
+    return u * u + (m01 if m01 > m23 else m23)
 
 
 @njit(**JIT_INLINE)

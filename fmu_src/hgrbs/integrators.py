@@ -16,11 +16,11 @@ import math
 import numpy as np
 from numba import njit
 
-from .dofs import N_DOF, TH1, TH2, TH_D, TH_L
-from .kernel import (N_PT, cage_cs, cage_cs_drivetrain, outputs_drivetrain_into, outputs_into, ramp_into, rhs_drivetrain_into,
-                     rhs_into, rhs_mesh_into, sample_deflection, sample_point, shaft1_torque, stats_add,
-                     stats_finish, stats_reset)
-from .layout import B_CAGE, B_OFF, NBP, P_B0, P_RB1
+from .dofs import N_DOF, OMEGA, TH1, TH2, TH_D, TH_L, U_N_IN
+from .kernel import (N_PT, RPM, cage_cs, cage_cs_drivetrain, outputs_drivetrain_into, outputs_into, ramp_into,
+                     rebase, rhs_drivetrain_into, rhs_into, rhs_mesh_into, sample_deflection, sample_point,
+                     shaft1_torque, stats_add, stats_finish, stats_reset)
+from .layout import B_CAGE, B_OFF, NBP, P_B0, P_RATIO, P_RB1, P_Z1
 from .statistics import (BALL_LOAD_BOUND, DISPLACEMENT_BOUND, MAX_CONTACT_DEFLECTION, MAX_DISPLACEMENT,
                          NOT_FINITE, OK, STEP_COLLAPSED, TOO_MANY_STEPS)
 from .numerics import JIT, JIT_INLINE
@@ -306,9 +306,15 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
     state at the end of each of the first m steps.
     Returns (y, n_steps, status, t_fail, i_fail, v_fail, n_trace): status OK, or NOT_FINITE /
     DISPLACEMENT_BOUND (i_fail the state index, v_fail its value) / BALL_LOAD_BOUND (i_fail the bearing,
-    v_fail the contact deflection [m]), t_fail the time of the offending state; y is then meaningless."""
+    v_fail the contact deflection [m]), t_fail the time of the offending state; y is then meaningless.
+
+    Speed (measured, benchmarks/bench_model.py): the model's right-hand side is called straight from this
+    loop body, one call site per model and stage kind.  Behind a dispatch helper (``model_rhs``, inlined
+    or not) the same RK4 step ran ~15 % slower, so the helpers serve the cold paths only."""
     if not h > 0.0:
         raise ValueError("fixed-step RK: the step h must be positive")
+    if want_stats and model == ROTOR:
+        raise ValueError("the rotor model has no interval statistics")
     ns = B.shape[0]
     y, ynew, K, ytmp, f, fb = _scratch(y0, ns)
     ramping, Pr, Ur, pt, cs, s2b = _run_scratch(t0, P, U, stats, want_stats, ramp_t0, ramp_T)
@@ -322,19 +328,31 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
             # the clean start's factor at the step's middle, held over the step: the stages then call the
             # right-hand side plainly (a ramp test at every stage made every step ~9 % slower)
             ramp_into(_ramp_factor(t + 0.5 * hk, ramp_t0, ramp_T), P, U, Pr, Ur)
-        for s in range(ns):
-            if _stage_state(y, hk, A, K, s, ytmp):
-                model_rhs(model, t + C[s] * hk, ytmp, Pr, Ur, K[s], f, fb)
-            elif want_stats and s == 0 and k > 0:
-                # the forces at y_k, evaluated anyway: the statistics' sample of the end of step k (length h)
-                F = model_rhs_mesh(model, t, y, Pr, Ur, K[s], f, fb)
-                st, j = _sample(model, y, P, F, fb, cs, pt, s2b)
-                if st != OK:
-                    return y, k, st, t, j, sample_deflection(P, pt, j), ntr
-                stats_add(stats, pt, h)
-                wsum += h
+        # stage 0 of every explicit tableau (c_0 = 0, A[0, :] = 0): f(t_k, y_k), whose forces are the
+        # statistics' sample of the end of step k - 1 (length h)
+        if model == GEAR_STAGE:
+            F = rhs_mesh_into(t, y, Pr, Ur, K[0], f, fb)
+        elif model == GEAR_STAGE_DRIVETRAIN:
+            rhs_drivetrain_into(t, y, Pr, Ur, K[0], f, fb)
+            F = (shaft1_torque(y, P) - f[TH1]) / P[P_RB1]
+        else:
+            model_rhs(model, t, y, Pr, Ur, K[0], f, fb)
+            F = 0.0
+        if want_stats and k > 0:
+            st, j = _sample(model, y, P, F, fb, cs, pt, s2b)
+            if st != OK:
+                return y, k, st, t, j, sample_deflection(P, pt, j), ntr
+            stats_add(stats, pt, h)
+            wsum += h
+        for s in range(1, ns):
+            src = ytmp if _stage_state(y, hk, A, K, s, ytmp) else y
+            ts = t + C[s] * hk
+            if model == GEAR_STAGE:
+                rhs_into(ts, src, Pr, Ur, K[s], f, fb)
+            elif model == GEAR_STAGE_DRIVETRAIN:
+                rhs_drivetrain_into(ts, src, Pr, Ur, K[s], f, fb)
             else:
-                model_rhs(model, t + C[s] * hk, y, Pr, Ur, K[s], f, fb)
+                model_rhs(model, ts, src, Pr, Ur, K[s], f, fb)
         _combine(y, hk, B, K, ynew)
         model_after_step(model, ynew, P)
         st, i, v = model_check(model, ynew)
@@ -381,6 +399,75 @@ def rk4_run(model, y0, t0, t_end, h, P, U, stats, want_stats, ramp_t0, ramp_T, t
                          ramp_T, trace)
 
 
+# ---- the automatic RK4 step (solver.h = 0): constants and rule (GearStage.step_size, communication_step) --------
+RK4_STABILITY = 2.785     # RK4's stability interval on the negative real axis: h_stab = RK4_STABILITY / omega_max
+STABILITY_MARGIN = 0.9    # a solver.h above STABILITY_MARGIN * h_stab is refused (GearStage.check_step)
+AUTO_MARGIN = 0.6         # the automatic step is at most AUTO_MARGIN * h_stab ...
+STEPS_PER_MESH_PERIOD = 10  # ... and at most T_mesh / STEPS_PER_MESH_PERIOD at the current speed: mesh force
+                          # and bearing-load p-p within 1 % of a quarter-step run (benchmarks/bench_model.py)
+STEPS_PER_MESH_MODE = 6   # ... and at most 1 / (f_mm STEPS_PER_MESH_MODE), f_mm the mode of the largest mesh strain
+                          # energy (2.34 kHz here, limit 7.1e-5 s, inactive; it sets the step of a stiffer mesh:
+                          # mesh.k = 5e10 puts that mode at 7.9 kHz, where 0.6 h_stab = 3.3e-5 s is 4.8 % off)
+H_GRID = 1e-4             # [s] the automatic step divides it (H_GRID / k): the usual communication steps
+                          # (k' * 1e-4 s) are whole numbers of internal steps, so the grid does not move with H
+
+
+@njit(**JIT)
+def auto_step(h_cap, n_in, z1):
+    """The automatic RK4 step H_GRID / k, the largest such value <= min(h_cap, T_mesh / STEPS_PER_MESH_PERIOD),
+    T_mesh = 60 / (n_in z1) the mesh period at input speed n_in [rpm] (none at n_in <= 0); h_cap =
+    min(AUTO_MARGIN h_stab, 1 / (f_mm STEPS_PER_MESH_MODE)), the speed-independent part (GearStage)."""
+    h = h_cap
+    if n_in > 0.0:
+        h = min(h, 60.0 / (n_in * z1) / STEPS_PER_MESH_PERIOD)
+    k = max(1, math.ceil(H_GRID / h - 1e-9))
+    return H_GRID / k
+
+
+@njit(**JIT_INLINE)
+def model_speed(model, y, U):
+    """The input speed [rpm] the automatic step follows: the base's input n_in, the variant's input terminal
+    (frame speed plus theta_d'), not below 0."""
+    if model == GEAR_STAGE_DRIVETRAIN:
+        n = (y[OMEGA] + y[N_DOF + TH_D]) / RPM
+        return n if n > 0.0 else 0.0
+    return U[U_N_IN]
+
+
+@njit(**JIT)
+def rk4_communication_step(model, y, t, t_end, h, h_cap, P, U, out, stats, sbuf, ramp_t0, ramp_T):
+    """One communication step of a 22-DOF stage model IN PLACE, what an FMU's doStep does in one compiled call:
+    RK4 from t to exactly t_end, inputs U held, at the fixed step h (> 0) or the automatic step (h <= 0:
+    ``auto_step(h_cap, ...)`` at the speed of the step's start), guarded, with the interval statistics and the
+    clean-start ramp (``erk_fixed_run``); then the drivetrain variant's frame is rebased (kernel.rebase) and
+    the model's outputs at t_end (with the ramped excitation while a clean start is under way) go to out,
+    the statistics to stats.  sbuf: N_STAT scratch.  On a failure nothing is written: y, out and stats keep
+    the values of t.  Returns (status, t_fail, i_fail, v_fail, n_steps) as ``erk_fixed_run``."""
+    if not h > 0.0:
+        h = auto_step(h_cap, model_speed(model, y, U), P[P_Z1])
+    ynew, n, st, tf, i, v, _ = erk_fixed_run(model, y, t, t_end, h, RK4_A, RK4_B, RK4_C, P, U, sbuf, True,
+                                             ramp_t0, ramp_T, np.empty((0, 1)))
+    if st != OK:
+        return st, tf, i, v, n
+    for k in range(y.shape[0]):
+        y[k] = ynew[k]
+    if model == GEAR_STAGE_DRIVETRAIN:
+        rebase(y, P[P_RATIO])
+    f = np.empty(N_DOF)
+    fb = np.empty(12)
+    r = _ramp_factor(t_end, ramp_t0, ramp_T)
+    if r < 1.0:
+        Pr = P.copy()
+        Ur = U.copy()
+        ramp_into(r, P, U, Pr, Ur)
+        model_outputs(model, t_end, y, Pr, Ur, out, f, fb)
+    else:
+        model_outputs(model, t_end, y, P, U, out, f, fb)
+    for k in range(stats.shape[0]):
+        stats[k] = sbuf[k]
+    return OK, t_end, -1, 0.0, n
+
+
 @njit(**JIT_INLINE)
 def _ramped_outputs(model, t, y, P, U, Pr, Ur, ramp_t0, ramp_T, out, f, fb):
     r = _ramp_factor(t, ramp_t0, ramp_T)
@@ -402,9 +489,18 @@ def rk4_record(model, y0, times, h, P, U, out, ramp_t0=0.0, ramp_T=0.0):
     Pr = P.copy()
     Ur = U.copy()
     _ramped_outputs(model, times[0], y, P, U, Pr, Ur, ramp_t0, ramp_T, out[0], f, fb)
+    nostats = np.empty(0)
+    notrace = np.empty((0, 1))
     for k in range(times.shape[0] - 1):
-        y, n, st, tf, i, v, _ = rk4_run(model, y, times[k], times[k + 1], h, P, U, np.empty(0), False, ramp_t0,
-                                        ramp_T, np.empty((0, 1)))
+        # two call sites of rk4_run, on purpose: LLVM then keeps it a call (a function with one call site is
+        # inlined whatever its size, and re-optimised with the constants of this caller its fast-math
+        # arithmetic may round differently), so a library run executes advance()'s machine code, bit for bit
+        if k == 0:
+            y, n, st, tf, i, v, _ = rk4_run(model, y, times[k], times[k + 1], h, P, U, nostats, False, ramp_t0,
+                                            ramp_T, notrace)
+        else:
+            y, n, st, tf, i, v, _ = rk4_run(model, y, times[k], times[k + 1], h, P, U, nostats, False, ramp_t0,
+                                            ramp_T, notrace)
         if st != OK:
             return y, k, st, tf, i, v
         _ramped_outputs(model, times[k + 1], y, P, U, Pr, Ur, ramp_t0, ramp_T, out[k + 1], f, fb)

@@ -16,8 +16,8 @@ import scipy.optimize
 
 from . import kernel
 from .dofs import (DOF_NAMES, INPUT_NAMES, N_DOF, N_STATE, OUTPUT_NAMES, PHI, TH_D, U_RHO1, U_RHO2)
-from .integrators import GEAR_STAGE, dp5_run, rk4_record, rk4_run
-from .layout import pack
+from .integrators import GEAR_STAGE, GEAR_STAGE_DRIVETRAIN, dp5_run, rk4_record, rk4_run
+from .layout import P_RATIO, pack
 from .params import DEFAULT_H, N_MAX, SETTING, SOLVER_METHODS, ParameterError, Parameters, check_value
 from . import statistics as _st
 from .statistics import N_STAT, STAT_NAMES
@@ -26,17 +26,10 @@ from .statistics import N_STAT, STAT_NAMES
 # ~9.4e-5 s here (fastest mode 4.7 kHz, MODEL.md), GearStage.stability_limit computes it
 METHODS = SOLVER_METHODS          # ("RK4", "DP5"), rules.csv solver.method
 
-# ---- the automatic step (solver.h = 0) -------------------------------------------------------------------
-RK4_STABILITY = 2.785     # RK4's stability interval on the negative real axis: h_stab = RK4_STABILITY / omega_max
-STABILITY_MARGIN = 0.9    # a solver.h above STABILITY_MARGIN * h_stab is refused (check_step)
-AUTO_MARGIN = 0.6         # the automatic step is at most AUTO_MARGIN * h_stab ...
-STEPS_PER_MESH_PERIOD = 10  # ... and at most T_mesh / STEPS_PER_MESH_PERIOD at the current speed: mesh force
-                          # and bearing-load p-p within 1 % of a quarter-step run (benchmarks/bench_model.py)
-STEPS_PER_MESH_MODE = 6   # ... and at most 1 / (f_mm STEPS_PER_MESH_MODE), f_mm the mode of the largest mesh strain
-                          # energy (2.34 kHz here, limit 7.1e-5 s, inactive; it sets the step of a stiffer mesh:
-                          # mesh.k = 5e10 puts that mode at 7.9 kHz, where 0.6 h_stab = 3.3e-5 s is 4.8 % off)
-H_GRID = 1e-4             # [s] the automatic step divides it (H_GRID / k): the usual communication steps
-                          # (k' * 1e-4 s) are whole numbers of internal steps, so the grid does not move with H
+# ---- the automatic step (solver.h = 0): its constants and rule live with the integrators (the compiled
+# communication step applies the rule too); named here as well, where the stability check uses them
+from .integrators import (AUTO_MARGIN, H_GRID, RK4_STABILITY, STABILITY_MARGIN, STEPS_PER_MESH_MODE,  # noqa: E402,F401
+                          STEPS_PER_MESH_PERIOD, auto_step, rk4_communication_step)
 
 
 class IntegrationError(RuntimeError):
@@ -180,6 +173,7 @@ class GearStage:
         self._h_stab = None              # RK4 stability limit [s] (stability_limit), and its fastest mode [Hz]
         self._f_max = None
         self._f_mesh_mode = None
+        self._sbuf = np.empty(N_STAT)    # communication_step's statistics scratch (written only on success)
 
     # ---- inputs and pure functions -------------------------------------------------------------
     def inputs(self, **override) -> np.ndarray:
@@ -328,14 +322,15 @@ class GearStage:
         if h > 0.0:
             return h
         u = self.inputs() if u is None else u
+        return auto_step(self.step_cap(u), float(u[1]), float(self.params["gear1.teeth"]))
+
+    def step_cap(self, u: np.ndarray | None = None) -> float:
+        """The automatic step's speed-independent bound min(AUTO_MARGIN h_stab, 1 / (f_mm STEPS_PER_MESH_MODE))
+        [s] (h_stab and f_mm from the static state of u if not yet known)."""
         if self._h_stab is None:
+            u = self.inputs() if u is None else u
             self.stability_limit(self.static_equilibrium(u, t=self.t_start))
-        h = min(AUTO_MARGIN * self._h_stab, 1.0 / (self._f_mesh_mode * STEPS_PER_MESH_MODE))
-        n_in = float(u[1])
-        if n_in > 0.0:
-            h = min(h, 60.0 / (n_in * self.params["gear1.teeth"]) / STEPS_PER_MESH_PERIOD)
-        k = max(1, math.ceil(H_GRID / h - 1e-9))
-        return H_GRID / k
+        return min(AUTO_MARGIN * self._h_stab, 1.0 / (self._f_mesh_mode * STEPS_PER_MESH_MODE))
 
     # ---- stepping -------------------------------------------------------------------------------
     def new_statistics(self) -> np.ndarray:
@@ -397,6 +392,34 @@ class GearStage:
         if want:
             stats[:] = buf
         return ynew
+
+    def communication_step(self, y: np.ndarray, t: float, t_end: float, u: np.ndarray, out: np.ndarray,
+                           stats: np.ndarray, model: int = GEAR_STAGE) -> None:
+        """One communication step IN PLACE, as an FMU's doStep: y <- the state at t_end, out <- the outputs
+        at t_end (kernel.outputs_into order, the ramped excitation while a clean start is under way), stats
+        <- the interval statistics of (t, t_end].  RK4: one compiled call (integrators.rk4_communication_step,
+        the automatic step chosen inside at the speed of the step's start); DP5: ``integrate`` and the
+        outputs.  Raises IntegrationError and writes nothing when the step fails.  ``model``: the
+        integrators' model id (the drivetrain variant passes its own and is rebased at t_end)."""
+        s = self.solver
+        if s.method == "RK4":
+            t, t_end = float(t), float(t_end)
+            cap = self.step_cap(u) if s.h <= 0.0 else 0.0
+            st, tf, i, v, _ = rk4_communication_step(model, y, t, t_end, s.h, cap, self.P, u, out, stats,
+                                                     self._sbuf, self.t_start, s.ramp)
+            if st != _st.OK:
+                raise _failure(st, t, t_end, tf, i, v, "RK4")
+            return
+        ynew = self.integrate(model, y, t, t_end, u, stats, 0.0)
+        if model == GEAR_STAGE_DRIVETRAIN:
+            kernel.rebase(ynew, self.P[P_RATIO])
+        y[:] = ynew
+        P, uu = self.excitation(t_end, u)
+        f, fb = np.empty(N_DOF), np.empty(12)
+        if model == GEAR_STAGE_DRIVETRAIN:
+            kernel.outputs_drivetrain_into(t_end, y, P, uu, out, f, fb)
+        else:
+            kernel.outputs_into(t_end, y, P, uu, out, f, fb)
 
     def simulate(self, t_end: float, dt_out: float = 1e-4, u: np.ndarray | None = None,
                  y0: np.ndarray | None = None, t0: float = 0.0, progress=None):

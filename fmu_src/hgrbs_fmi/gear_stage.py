@@ -119,7 +119,11 @@ class GearStageSlave(Slave):
         from hgrbs.statistics import N_STAT, STAT_NAMES
         self._stat_ix = index_of([ix[n] for n in STAT_NAMES])
         self._needs[self._stat_ix] = _OUT
-        self._stats = np.zeros(N_STAT)            # the statistics of the last communication interval
+        # the statistics of the last communication interval: a view of the values when their references are
+        # contiguous (doStep's compiled call then writes outputs and statistics straight into the values)
+        self._stat_view = isinstance(self._stat_ix, slice)
+        self._stats = vals[self._stat_ix] if self._stat_view else np.zeros(N_STAT)
+        self._stats[:] = 0.0
         if self.BALLPASS:
             self._fbp_ix = [ix[f"bearing{j}.f_ballpass"] for j in range(1, 5)]
             self._needs[self._fbp_ix] = _FBP
@@ -264,19 +268,22 @@ class GearStageSlave(Slave):
 
     def _write_initial_statistics(self, u):
         self.model.initial_statistics(self._y, u, self._t, self._stats)
-        self._values[self._stat_ix] = self._stats
+        if not self._stat_view:
+            self._values[self._stat_ix] = self._stats
 
     def advance(self, t, dt):
-        t_end = t + dt
+        """The step in one call of the physics package (``communication_step``: state, outputs and statistics
+        in place, nothing written when it fails)."""
         try:
-            y = self.model.advance(self._y, t, t_end, self._u(), self._stats)
+            self.model.communication_step(self._y, t, t + dt, self._u(), self._out, self._stats)
         except self._hg.IntegrationError as exc:
             raise SlaveError(f"doStep from t = {t:.9g} s by {dt:.9g} s: {exc}") from None
         except Exception as exc:
             raise SlaveError(f"doStep failed: {type(exc).__name__}: {exc}") from None
-        self._y = y
-        self._write_outputs(t_end)
-        self._values[self._stat_ix] = self._stats
+        if not self._out_view:
+            self._values[self._out_ix] = self._out
+        if not self._stat_view:
+            self._values[self._stat_ix] = self._stats
 
     # ---- FMU state: the base's values plus the state vector and the DP5 step memory --------------------
     def get_state(self):
