@@ -429,3 +429,43 @@ def ramp_into(r, P, U, Pr, Ur):
     Pr[P_TR] = r * P[P_TR]
     Ur[U_RHO1] = r * U[U_RHO1]
     Ur[U_RHO2] = r * U[U_RHO2]
+
+
+# ---- linearisation by central differences, compiled (the 88 + 44 evaluations of a linearisation cost ~4 ms
+# as calls from Python, one FMU start's largest share after the static solve) --------------------------------
+@njit(**JIT)
+def force_jacobian_fd(y0, P, U, variant, steps, offset):
+    """-df/dy for the N_DOF state entries from ``offset`` (0: the displacements, K = -df/dq; N_DOF: the
+    velocities, C = -df/dq') at state y0 by central differences of the generalised forces of the base
+    (variant KINEMATIC) or of the drivetrain variant (DRIVETRAIN): column k from f(y0 +- steps[k] e_(offset +
+    k)), t = 0."""
+    J = np.empty((N_DOF, N_DOF))
+    for k in range(N_DOF):
+        i = offset + k
+        d = steps[k]
+        yp = y0.copy()
+        ym = y0.copy()
+        yp[i] += d
+        ym[i] -= d
+        if variant == DRIVETRAIN:
+            fp = generalized_forces_drivetrain(0.0, yp, P, U)
+            fm = generalized_forces_drivetrain(0.0, ym, P, U)
+        else:
+            fp = generalized_forces(0.0, yp, P, U)
+            fm = generalized_forces(0.0, ym, P, U)
+        for r in range(N_DOF):
+            J[r, k] = -(fp[r] - fm[r]) / (2 * d)
+    return J
+
+
+@njit(**JIT)
+def mesh_deflection_gradient(y0, P, U, d):
+    """d delta / dq (N_DOF) of the base model at y0 by central differences of step d."""
+    g = np.empty(N_DOF)
+    for k in range(N_DOF):
+        yp = y0.copy()
+        ym = y0.copy()
+        yp[k] += d
+        ym[k] -= d
+        g[k] = (outputs(0.0, yp, P, U)[OUT_MESH_DELTA] - outputs(0.0, ym, P, U)[OUT_MESH_DELTA]) / (2 * d)
+    return g

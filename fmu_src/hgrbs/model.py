@@ -144,18 +144,20 @@ def check_inputs(u, n_max: float = N_MAX) -> None:
         check_value(name, float(v), context)
 
 
-def stiffness_damping(generalized_forces, y0, P, u):
-    """K = -df/dq and C = -df/dqdot at state y0 by central differences of ``generalized_forces(t, y, P, u)``
-    (the base's or the drivetrain variant's kernel function): the linearisation of both models."""
-    K = np.empty((N_DOF, N_DOF))
-    C = np.empty((N_DOF, N_DOF))
-    for k in range(N_DOF):
-        for mat, off, d in ((K, 0, 1e-8 if DOF_NAMES[k].endswith("theta") else 1e-10), (C, N_DOF, 1e-6)):
-            yp, ym = y0.copy(), y0.copy()
-            yp[off + k] += d
-            ym[off + k] -= d
-            mat[:, k] = -(generalized_forces(0.0, yp, P, u) - generalized_forces(0.0, ym, P, u)) / (2 * d)
-    return K, C
+# central-difference steps of the linearisation: 1e-8 rad for the angles, 1e-10 m for the translations, 1e-6 per
+# second for every velocity
+FD_STEPS_Q = np.array([1e-8 if name.endswith("theta") else 1e-10 for name in DOF_NAMES])
+FD_STEPS_V = np.full(N_DOF, 1e-6)
+
+
+def stiffness_damping(variant: int, y0, P, u):
+    """K = -df/dq and C = -df/dqdot at state y0 by central differences of the generalised forces of the
+    base (variant kernel.KINEMATIC) or of the drivetrain variant (kernel.DRIVETRAIN): the linearisation of
+    both models, compiled (kernel.force_jacobian_fd)."""
+    y0 = np.ascontiguousarray(y0, dtype=float)
+    u = np.asarray(u, dtype=float)
+    return (kernel.force_jacobian_fd(y0, P, u, variant, FD_STEPS_Q, 0),
+            kernel.force_jacobian_fd(y0, P, u, variant, FD_STEPS_V, N_DOF))
 
 
 class GearStage:
@@ -214,15 +216,13 @@ class GearStage:
         def resid(x):
             return kernel.generalized_forces(t, state(x), P, us)[free] / fscale
 
-        def jac(x):   # central differences (forces are C1: Hertz delta^1.5)
-            J = np.empty((free.size, free.size))
-            for k in range(free.size):
-                d = 1e-5
-                xp, xm = x.copy(), x.copy()
-                xp[k] += d
-                xm[k] -= d
-                J[:, k] = (resid(xp) - resid(xm)) / (2 * d)
-            return J
+        steps = np.zeros(N_DOF)
+        steps[free] = 1e-5 * scale            # central differences of 1e-5 in x (forces are C1: Hertz delta^1.5)
+        steps[TH_D] = 1.0                     # (pinned: its column is not used)
+
+        def jac(x):   # d resid / dx, compiled (kernel.force_jacobian_fd)
+            K = kernel.force_jacobian_fd(state(x), P, us, kernel.KINEMATIC, steps, 0)
+            return -K[np.ix_(free, free)] * (scale / fscale)[None, :]
 
         # The static state minimises the total potential energy, which is convex here (springs, mesh,
         # Hertz contacts of convex gap functions, linear gravity and torque work).  A trust region on the
@@ -265,7 +265,7 @@ class GearStage:
         K = -df/dq (symmetric part), C = -df/dqdot, M the mass matrix; eigh(K, M)."""
         st = static if static is not None else self.static_equilibrium()
         P, u, y0 = st.P, st.u, st.y
-        K, C = stiffness_damping(kernel.generalized_forces, y0, P, u)
+        K, C = stiffness_damping(kernel.KINEMATIC, y0, P, u)
         from .reference import mass_matrix
         M = mass_matrix(self.params, y0, u)
         Ks = 0.5 * (K + K.T)
@@ -284,15 +284,7 @@ class GearStage:
         self._f_max = f_max
         self._h_stab = RK4_STABILITY / (2 * math.pi * f_max)
         # the mesh mode: the largest share of the mesh's strain energy k_m (g phi)^2 in phi^T K phi
-        y0 = st.y
-        g = np.empty(N_DOF)
-        k_delta = OUTPUT_NAMES.index("mesh.delta")
-        for k in range(N_DOF):
-            d = 1e-8
-            yp, ym = y0.copy(), y0.copy()
-            yp[k] += d
-            ym[k] -= d
-            g[k] = (kernel.outputs(0.0, yp, st.P, st.u)[k_delta] - kernel.outputs(0.0, ym, st.P, st.u)[k_delta]) / (2 * d)
+        g = kernel.mesh_deflection_gradient(st.y, st.P, st.u, 1e-8)
         V = modes.shapes
         lam = (2 * math.pi * modes.frequencies) ** 2
         share = np.where(lam > 0, self.params["mesh.k"] * (g @ V) ** 2 / np.where(lam > 0, lam, 1.0), 0.0)

@@ -227,7 +227,7 @@ class GearStageDrivetrain:
         us = u.copy()
         us[U_RHO1] = us[U_RHO2] = 0.0
         y0 = self.start(n_0, us) if y is None else np.array(y, dtype=float)
-        K, C = stiffness_damping(kernel.generalized_forces_drivetrain, y0, self.base.P_static, us)
+        K, C = stiffness_damping(kernel.DRIVETRAIN, y0, self.base.P_static, us)
         from .reference import mass_matrix
         M = mass_matrix(self.params, y0, us, variant=True)
         lam, V = scipy.linalg.eigh(0.5 * (K + K.T), M)
