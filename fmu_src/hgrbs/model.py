@@ -241,16 +241,34 @@ class GearStage:
             H = -jac(x) * scale[:, None]
             return 0.5 * (H + H.T)
 
-        sol = scipy.optimize.minimize(energy, np.zeros(free.size), jac=grad, hess=hess, method="trust-exact",
-                                      options={"initial_trust_radius": 0.5, "gtol": 1e-10, "maxiter": 500})
-        x = sol.x
-        it = int(sol.nit)
-        for _ in range(maxiter):
-            r = resid(x)
-            if np.max(np.abs(r)) * fscale < tol:
+        def newton(x):
+            """Newton on the force residual to ``tol``: (x, iterations), x None when it does not converge."""
+            for k in range(maxiter):
+                r = resid(x)
+                if np.max(np.abs(r)) * fscale < tol:
+                    return x, k
+                try:
+                    x = x - np.linalg.solve(jac(x), r)
+                except np.linalg.LinAlgError:
+                    return None, k
+                if not np.all(np.isfinite(x)):
+                    return None, k
+            return None, maxiter
+
+        # the trust region to a gradient of 1e-6 (the Hertz contacts settled), Newton from there (quadratic,
+        # ~1e-17 of the state from a trust region run to 1e-10, and ~3 ms quicker at every FMU start); if
+        # Newton does not converge, the trust region goes on to 1e-10 first
+        x, it = np.zeros(free.size), 0
+        for gtol in (1e-6, 1e-10):
+            sol = scipy.optimize.minimize(energy, x, jac=grad, hess=hess, method="trust-exact",
+                                          options={"initial_trust_radius": 0.5, "gtol": gtol, "maxiter": 500})
+            x = sol.x
+            it += int(sol.nit)
+            xn, k = newton(x)
+            it += k
+            if xn is not None:
+                x = xn
                 break
-            x = x - np.linalg.solve(jac(x), r)
-            it += 1
         y = state(x)
         res = float(np.max(np.abs(kernel.generalized_forces(t, y, P, us))))
         return StaticState(y=y, residual=res, iterations=it, P=P, u=us)
