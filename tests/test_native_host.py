@@ -28,6 +28,8 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 
 from hgrbs_tools.native import CONFIG_SUFFIX, INNER_SUFFIX, find_compiler, install_loader  # noqa: E402
+import hgrbs  # noqa: E402
+from hgrbs import OUTPUT_NAMES, GearStage  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 HOST_C = Path(__file__).with_name("c_host") / "fmi2_host.c"
@@ -270,6 +272,53 @@ def test_after_fmi2error_set_fmu_state_and_reset_are_the_ways_out(loader_fmu, md
     finally:
         s.freeInstance()
         shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def test_up_to_date_reals_are_read_directly_and_stale_ones_through_the_slave(loader_fmu, md, vr):
+    """The loader reads up-to-date Reals from the slave's value array (no Python call); a read that needs a
+    refresh first (an output in initialization mode after a parameter changed) goes through the slave and
+    gets the refreshed value.  With debug logging on, fmi2Terminate says how many reads were direct."""
+    msgs = []
+    unzipdir = fmpy.extract(str(loader_fmu))
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="direct")
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                           fmi2CallbackLoggerTYPE)
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(lambda c, n, st, cat, m: msgs.append(m.decode()))
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    s.instantiate(loggingOn=True, callbacks=cb)
+    try:
+        y, n_in = vr["gear1.y"], vr["n_in"]
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.setReal([vr["T_in"]], [0.0])                        # no torque: another start state
+        y_unloaded = s.getReal([y])[0]                        # stale: computed by the slave when read
+        s.setReal([vr["T_in"]], [hgrbs.params.SPEC["T_in"].default])
+        s.setReal([n_in], [N_IN])
+        y_start = s.getReal([y])[0]
+        assert y_start != y_unloaded                          # the refresh happened: not the old value
+        s.exitInitializationMode()
+        got = []
+        for k in range(3):
+            s.doStep(k * H, H)
+            got.append(s.getReal([y, vr["mesh.F"]]))
+        s.terminate()
+    finally:
+        s.freeInstance()
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    m = GearStage()
+    u = m.inputs(n_in=N_IN)
+    st = m.static_equilibrium(u)
+    assert y_start == m.static_outputs(st)[OUTPUT_NAMES.index("gear1.y")]
+    yy = st.y.copy()
+    for k in range(3):
+        yy = m.advance(yy, k * H, (k + 1) * H, u)
+    assert got[-1][0] == m.outputs(3 * H, yy, u)[OUTPUT_NAMES.index("gear1.y")]
+    line = [x for x in msgs if "read the values directly" in x]
+    assert line == ["getReal: 3 of 5 calls read the values directly (the rest through the slave)"], msgs[-5:]
 
 
 # ---- the build step -----------------------------------------------------------------------------------

@@ -164,6 +164,6 @@ def test_statistics_cost_at_most_ten_percent_of_a_step(ref_model, ref_static):
     plain, stats = min(r[0] for r in runs) * 2, min(r[1] for r in runs) * 2
     print(f"RK4 step {plain / 4000 * 1e9:.0f} ns without statistics, {stats / 4000 * 1e9:.0f} ns with "
           f"({(stats / plain - 1) * 100:+.1f} %)")
-    # target 10 %; measured 12-14 % on the shared 2-core machine (ball loops ~half, the rest the sample's
-    # cage angles, the extra end-of-interval evaluation and the folding): the bound (20 %, load from other work) guards against regressions
-    assert stats <= 1.20 * plain
+    # target 10 %, measured 6-7 % (benchmarks/bench_model.py); the bound leaves room for the load of a shared
+    # 2-core machine and guards against a regression such as the scalar ball search (+16 %)
+    assert stats <= 1.12 * plain

@@ -38,6 +38,7 @@ import csv
 import json
 import math
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +63,21 @@ SETTABLE = ("parameter", "input")
 # module's dict when it is defined (the cushion findClass takes first), and every instance gives the one
 # findClass took back, for good (one list slot an instantiation).
 _PINNED: list = []
+
+
+# The loader's direct read (hgrbs_tools/native/loader.c): pythonfmu reads every Real through a Python call;
+# the loader reads the Reals that are up to date from the slave's arrays instead.  A slave registers the
+# addresses of its arrays here, under the constructing thread, and the loader takes them right after
+# pythonfmu's fmi2Instantiate (or fmi2Reset, which constructs a new slave) returned in that thread.  The
+# arrays live as long as the slave and are never replaced (written in place only).
+_DIRECT_READ: dict[int, tuple] = {}
+
+
+def take_direct_read():
+    """(values, is_real, needs, stale, n): addresses of the float64 values, the uint8 Real flags, the int64
+    refresh bits per value reference and the int64 stale word of the slave last constructed in this thread,
+    and the number of value references; None if there is none.  Called by the C loader."""
+    return _DIRECT_READ.pop(threading.get_ident(), None)
 
 
 class SlaveError(Exception):
@@ -167,6 +183,7 @@ class Slave(Fmi2Slave):
         self._error: str | None = None
         self._initialized = False
         self._t = 0.0
+        self._stale_word = np.zeros(1, dtype=np.int64)   # _stale's storage (the loader reads it)
         self._stale = 0                            # bit flags of what a read must bring up to date first
         mod = sys.modules.get(type(self).__module__)
         if mod is not None:
@@ -195,6 +212,17 @@ class Slave(Fmi2Slave):
         warn = mismatch(hg, self.resources)        # an hgrbs the host imported before: used, but said
         if warn is not None:
             self._warn(warn)
+        self._is_real = np.array([t == "Real" for t in self._types], dtype=np.uint8)
+        _DIRECT_READ[threading.get_ident()] = (self._values.ctypes.data, self._is_real.ctypes.data,
+                                               self._needs.ctypes.data, self._stale_word.ctypes.data, n)
+
+    @property
+    def _stale(self) -> int:
+        return int(self._stale_word[0])
+
+    @_stale.setter
+    def _stale(self, bits: int) -> None:
+        self._stale_word[0] = bits
 
     # ---- hooks -----------------------------------------------------------------------------------------
     def table(self, hg) -> list[Var]:

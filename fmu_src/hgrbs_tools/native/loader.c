@@ -15,6 +15,14 @@
  *  - a slave method refusing a value only logs an error (the call returns OK) and a failed do_step
  *    returns fmi2Discard: a call during which the slave logged an error returns fmi2Error here.
  *
+ *  - pythonfmu's fmi2GetReal builds a Python list of the references and calls the slave for every read
+ *    (~3 us for the 38 outputs of a step, more than a fifth of what a host pays per step): Reals that are
+ *    up to date are read here straight from the slave's value array (the slave hands its arrays over
+ *    right after it is constructed: hgrbs_fmi.slave.take_direct_read); a reference that is not a Real,
+ *    or whose value needs a refresh first (the slave's stale bits), goes to pythonfmu as before.
+ *    HGRBS_FMU_DIRECT_READ=0 turns this off; with debug logging on, fmi2Terminate logs how many reads
+ *    were direct.
+ *
  * pythonfmu's binary stays in the FMU as <id>.pythonfmu.so; it is opened RTLD_LOCAL | RTLD_DEEPBIND
  * from this file's folder so its fmi2* names never bind to ours.  Neither it nor libpython is ever
  * closed (an interpreter with numba's threads cannot be finalized safely at dlclose time).
@@ -76,6 +84,13 @@ typedef struct {
     char** categories;                /* the host's categories (NULL/0: all) */
     int logged_error;                 /* the slave logged error/fatal during the current call */
     char* name;
+    /* direct read (see the top): the slave's arrays, NULL when off; valid while its slave lives */
+    const double* d_values;           /* the value of every value reference */
+    const unsigned char* d_real;      /* 1 for a Real */
+    const long long* d_needs;         /* the refresh bits a read of each reference needs */
+    const long long* d_stale;         /* the slave's stale bits: a read needing any of them goes to Python */
+    size_t d_n;
+    unsigned long long n_direct, n_reads;
 } Inst;
 
 /* ---- the inner binary ------------------------------------------------------------------------- */
@@ -104,6 +119,8 @@ PYFN(PyObject_GetAttrString);
 PYFN(PyConfig_InitIsolatedConfig); PYFN(PyConfig_SetBytesString); PYFN(PyConfig_Clear);
 PYFN(Py_InitializeFromConfig); PYFN(PyStatus_Exception); PYFN(PyEval_SaveThread);
 PYFN(PyList_Insert); PYFN(PyUnicode_DecodeFSDefault);
+PYFN(PyObject_CallObject); PYFN(PyTuple_Size); PYFN(PyTuple_GetItem); PYFN(PyLong_AsVoidPtr);
+PYFN(PyLong_AsSsize_t);
 
 static int bind_python(void* h, int with_init)
 {
@@ -111,6 +128,7 @@ static int bind_python(void* h, int with_init)
     B(Py_IsInitialized); B(Py_GetVersion); B(PyGILState_Ensure); B(PyGILState_Release);
     B(PyImport_ImportModule); B(PyErr_Fetch); B(PyErr_NormalizeException); B(PyErr_Clear);
     B(PyObject_Str); B(PyUnicode_AsUTF8); B(Py_DecRef); B(PySys_GetObject); B(PyObject_GetAttrString);
+    B(PyObject_CallObject); B(PyTuple_Size); B(PyTuple_GetItem); B(PyLong_AsVoidPtr); B(PyLong_AsSsize_t);
     if (with_init) {
         B(PyConfig_InitIsolatedConfig); B(PyConfig_SetBytesString); B(PyConfig_Clear);
         B(Py_InitializeFromConfig); B(PyStatus_Exception); B(PyEval_SaveThread);
@@ -435,6 +453,46 @@ static void free_inst(Inst* in)
     free(in);
 }
 
+/* the direct read: take the arrays of the slave pythonfmu has just constructed in this thread (the slave
+ * registers them per thread; see the top).  Anything unexpected leaves the direct read off. */
+static int direct_read_enabled(void)
+{
+    static int v = -1;
+    if (v < 0) {
+        const char* e = getenv("HGRBS_FMU_DIRECT_READ");
+        v = !(e && strcmp(e, "0") == 0);
+    }
+    return v;
+}
+
+static void direct_read_attach(Inst* in)
+{
+    PyGILState_STATE gs;
+    PyObject *mod, *fn, *r;
+    in->d_values = NULL; in->d_real = NULL; in->d_needs = NULL; in->d_stale = NULL; in->d_n = 0;
+    if (!direct_read_enabled() || g_py != PY_READY) return;
+    gs = p_PyGILState_Ensure();
+    mod = p_PyImport_ImportModule("hgrbs_fmi.slave");
+    fn = mod ? p_PyObject_GetAttrString(mod, "take_direct_read") : NULL;
+    r = fn ? p_PyObject_CallObject(fn, NULL) : NULL;
+    if (r && p_PyTuple_Size(r) == 5) {
+        void* v = p_PyLong_AsVoidPtr(p_PyTuple_GetItem(r, 0));
+        void* k = p_PyLong_AsVoidPtr(p_PyTuple_GetItem(r, 1));
+        void* d = p_PyLong_AsVoidPtr(p_PyTuple_GetItem(r, 2));
+        void* st = p_PyLong_AsVoidPtr(p_PyTuple_GetItem(r, 3));
+        Py_ssize_t n = p_PyLong_AsSsize_t(p_PyTuple_GetItem(r, 4));
+        if (v && k && d && st && n > 0) {
+            in->d_values = (const double*)v; in->d_real = (const unsigned char*)k;
+            in->d_needs = (const long long*)d; in->d_stale = (const long long*)st; in->d_n = (size_t)n;
+        }
+    }
+    p_PyErr_Clear();
+    if (r) p_Py_DecRef(r);
+    if (fn) p_Py_DecRef(fn);
+    if (mod) p_Py_DecRef(mod);
+    p_PyGILState_Release(gs);
+}
+
 EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                                      fmi2String fmuResourceLocation, const fmi2CallbackFunctions* functions,
                                      fmi2Boolean visible, fmi2Boolean loggingOn)
@@ -481,6 +539,7 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, 
         free_inst(in);
         return NULL;
     }
+    direct_read_attach(in);     /* same thread, right after the slave's construction */
     return in;
 }
 
@@ -546,28 +605,69 @@ static fmi2Status outcome(Inst* in, fmi2Status s, const char* fname)
         host_log(&(in)->host, (in)->name, fmi2Error, "%s is not provided by pythonfmu's binary", fn); \
         return fmi2Error; } while (0)
 
-#define FORWARD(fname, params, args)                                                   \
-    EXPORT fmi2Status fname params                                                     \
+/* fname: the function defined here (LINKAGE: EXPORT or static), sym: pythonfmu's function it forwards to */
+#define FORWARD_TO(LINKAGE, fname, sym, params, args)                                  \
+    LINKAGE fmi2Status fname params                                                    \
     {                                                                                  \
         Inst* in = (Inst*)c;                                                           \
         static fmi2Status (*f) params; /* the one inner binary of this loader: cached */ \
         fmi2Status rc_;                                                                \
         if (!in) return fmi2Error;                                                     \
-        if (!f) f = (fmi2Status (*) params)inner_sym(#fname);                          \
-        if (!f) MISSING(in, #fname);                                                   \
+        if (!f) f = (fmi2Status (*) params)inner_sym(sym);                             \
+        if (!f) MISSING(in, sym);                                                      \
         in->logged_error = 0;                                                          \
-        rc_ = outcome(in, f args, #fname);                                             \
+        rc_ = outcome(in, f args, sym);                                                \
         in->logged_error = 0;                                                          \
         return rc_;                                                                    \
     }
+#define FORWARD(fname, params, args) FORWARD_TO(EXPORT, fname, #fname, params, args)
 
 FORWARD(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean a, fmi2Real b, fmi2Real d, fmi2Boolean e, fmi2Real g),
         (in->inner, a, b, d, e, g))
 FORWARD(fmi2EnterInitializationMode, (fmi2Component c), (in->inner))
 FORWARD(fmi2ExitInitializationMode, (fmi2Component c), (in->inner))
-FORWARD(fmi2Terminate, (fmi2Component c), (in->inner))
-FORWARD(fmi2Reset, (fmi2Component c), (in->inner))
-FORWARD(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]), (in->inner, vr, n, v))
+FORWARD_TO(static, terminate_inner, "fmi2Terminate", (fmi2Component c), (in->inner))
+FORWARD_TO(static, reset_inner, "fmi2Reset", (fmi2Component c), (in->inner))
+FORWARD_TO(static, get_real_inner, "fmi2GetReal",
+           (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]), (in->inner, vr, n, v))
+
+EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
+{
+    Inst* in = (Inst*)c;
+    if (!in) return fmi2Error;
+    in->n_reads++;
+    if (in->d_values && (vr || n == 0) && (v || n == 0)) {
+        const long long stale = *in->d_stale;
+        size_t i;
+        for (i = 0; i < n; i++) {
+            const fmi2ValueReference r = vr[i];
+            if (r >= in->d_n || !in->d_real[r] || (in->d_needs[r] & stale)) break;
+            v[i] = in->d_values[r];
+        }
+        if (i == n) { in->n_direct++; return fmi2OK; }
+    }
+    return get_real_inner(c, vr, n, v);
+}
+
+EXPORT fmi2Status fmi2Reset(fmi2Component c)
+{
+    Inst* in = (Inst*)c;
+    fmi2Status s;
+    if (!in) return fmi2Error;
+    in->d_values = NULL;            /* pythonfmu constructs a new slave: its arrays, not the old ones */
+    s = reset_inner(c);
+    direct_read_attach(in);
+    return s;
+}
+
+EXPORT fmi2Status fmi2Terminate(fmi2Component c)
+{
+    Inst* in = (Inst*)c;
+    if (in && in->debug_on && in->n_reads)
+        host_log(&in->host, in->name, fmi2OK, "getReal: %llu of %llu calls read the values directly (the rest "
+                 "through the slave)", in->n_direct, in->n_reads);
+    return terminate_inner(c);
+}
 FORWARD(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), (in->inner, vr, n, v))
 FORWARD(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), (in->inner, vr, n, v))
 FORWARD(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]), (in->inner, vr, n, v))
