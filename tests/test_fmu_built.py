@@ -32,7 +32,6 @@ from hgrbs_tools.fmu_host import GearStageInstance, simulate, start_values  # no
 from hgrbs.units import UNITS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-SRC = ROOT / "fmu_src"
 H = 1e-4
 T_END = 0.01
 FMI2_DISCARD, FMI2_ERROR = 2, 3
@@ -407,22 +406,6 @@ def test_percent_in_a_message_reaches_the_host_intact(fmu):
 
 
 # ---- loading: the JIT cache survives new extraction folders ----------------------------------------------
-def test_build_records_the_packaged_physics_content_key(fmu, tmp_path):
-    """The build writes resources/hgrbs.content-key; it is the key the loader would hash from the extracted
-    copy (so reading it instead of hashing at every instantiation changes nothing but the time)."""
-    from hgrbs_fmi import physics
-    with zipfile.ZipFile(fmu) as z:
-        z.extractall(tmp_path)
-    src = tmp_path / "resources" / "hgrbs"
-    recorded = (tmp_path / "resources" / ("hgrbs" + physics.KEY_SUFFIX)).read_text().strip()
-    assert recorded == physics.content_key(src) == physics.content_key(SRC / "hgrbs")
-    physics._KEYS.clear()
-    assert physics._key(src) == recorded
-    (tmp_path / "resources" / ("hgrbs" + physics.KEY_SUFFIX)).write_text("not a key")
-    physics._KEYS.clear()
-    assert physics._key(src) == recorded                  # an unreadable record: hashed instead
-
-
 def test_physics_comes_from_a_stable_cache_folder_in_a_fresh_process(fmu, tmp_path):
     """A process that has not imported hgrbs loads the FMU twice from two extraction folders: both loads
     import the same cached copy of the packaged sources (so numba's cache next to it is reused)."""

@@ -39,39 +39,21 @@ def cache_root() -> Path:
     return Path(base) / "hgrbs-fmu"
 
 
-KEY_SUFFIX = ".content-key"       # the build writes <resources>/hgrbs.content-key: the key of the packaged copy
-
-
-def key_of(files) -> str:
-    """Content key of (relative POSIX path, bytes) pairs: sha256 over the sorted names and bytes."""
+def content_key(src: Path) -> str:
+    """Hash of every file of the package folder ``src`` (names and bytes; ``__pycache__`` left out)."""
     h = hashlib.sha256()
-    for rel, data in sorted(files):
-        h.update(rel.encode())
+    for p in sorted(q for q in Path(src).rglob("*") if q.is_file() and "__pycache__" not in q.parts):
+        h.update(p.relative_to(src).as_posix().encode())
         h.update(b"\0")
-        h.update(data)
+        h.update(p.read_bytes())
         h.update(b"\0")
     return h.hexdigest()[:20]
 
 
-def content_key(src: Path) -> str:
-    """Hash of every file of the package folder ``src`` (names and bytes; ``__pycache__`` left out)."""
-    src = Path(src)
-    return key_of((p.relative_to(src).as_posix(), p.read_bytes())
-                  for p in src.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
-
-
 def _key(src: Path) -> str:
-    """The content key of the package folder src, once per folder and process; for a packaged copy the one
-    its build recorded beside it (``hgrbs.content-key``: every instantiation extracts a new folder, and
-    hashing it again cost ~2 ms of each)."""
     k = str(Path(src).resolve())
     if k not in _KEYS:
-        recorded = Path(src).with_name(Path(src).name + KEY_SUFFIX)
-        try:
-            key = recorded.read_text(encoding="ascii").strip()
-        except OSError:
-            key = ""
-        _KEYS[k] = key if re.fullmatch(r"[0-9a-f]{20}", key) else content_key(src)
+        _KEYS[k] = content_key(src)
     return _KEYS[k]
 
 

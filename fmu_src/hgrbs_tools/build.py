@@ -156,20 +156,13 @@ def build_fmu(script: Path, dest: Path, project_files: list[Path] = [], requirem
         out.parent.mkdir(parents=True, exist_ok=True)
         part = out.with_name(out.name + ".part")
         with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zout:
-            packaged = []          # (path within resources/hgrbs, bytes): the physics copy's content key
             for item in zin.infolist():
                 if item.filename == "modelDescription.xml":
                     zout.writestr("modelDescription.xml", md)
                 elif "__pycache__" in Path(item.filename).parts:
                     continue
                 else:
-                    data = zin.read(item.filename)
-                    zout.writestr(item, data)
-                    if item.filename.startswith("resources/hgrbs/") and not item.is_dir():
-                        packaged.append((item.filename[len("resources/hgrbs/"):], data))
-            if packaged:
-                from hgrbs_fmi.physics import KEY_SUFFIX, key_of
-                zout.writestr("resources/hgrbs" + KEY_SUFFIX, key_of(packaged) + "\n")
+                    zout.writestr(item, zin.read(item.filename))
         part.replace(out)     # atomic: a reader never sees a half-written FMU
     return out
 
