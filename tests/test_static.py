@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hgrbs import GearStage, Parameters
-from hgrbs.dofs import DOF, OUTPUT, OUTPUT_NAMES
+from hgrbs.dofs import DOF, DOF_NAMES as DOF_NAMES_, OUTPUT, OUTPUT_NAMES
 
 # the independent implementation's numbers (a copy of ../shared/spec/reference_static.csv, committed so that a
 # clone without ../shared runs the comparison; test_reference_copy_is_the_shared_one checks the copy)
@@ -81,3 +81,43 @@ def test_static_state_of_other_loads_and_switches():
         m = GearStage(Parameters(ov))
         st = m.static_equilibrium()
         assert st.residual < 1e-6, ov
+
+
+def test_compiled_static_energy_is_the_reference_potential_with_minus_the_forces_as_gradient(ref_model, ref_static):
+    """kernel.static_energy (what the compiled minimisation descends) equals the numpy reference's energy at
+    rest, and its central differences are minus the generalised forces (so its minimum is the equilibrium)."""
+    from hgrbs import kernel
+    from hgrbs.reference import energy_ref
+    P, u = ref_model.P_static, ref_static.u
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        y = ref_static.y.copy()
+        y[:22] *= 1.0 + 0.2 * rng.standard_normal(22)
+        E = kernel.static_energy(0.0, y, P, u)
+        assert E == pytest.approx(energy_ref(ref_model.params_static, 0.0, y, u), rel=1e-12)
+    y = ref_static.y.copy()
+    y[:22] *= 1.05                                     # away from the equilibrium: forces of all sizes
+    f = kernel.generalized_forces(0.0, y, P, u)
+    for k in range(22):
+        d = 1e-8 if DOF_NAMES_[k].endswith("theta") else 1e-10
+        yp, ym = y.copy(), y.copy()
+        yp[k] += d
+        ym[k] -= d
+        dE = (kernel.static_energy(0.0, yp, P, u) - kernel.static_energy(0.0, ym, P, u)) / (2 * d)
+        assert dE == pytest.approx(-f[k], rel=2e-5, abs=1e-3 * np.max(np.abs(f))), DOF_NAMES_[k]
+
+
+@pytest.mark.parametrize("over,inputs", [({}, {}), ({}, {"T_in": 0.0}),
+                                         ({"bearing1.gamma_0": 5e-5, "bearing2.gamma_0": 5e-5}, {}),
+                                         ({"mesh.k": 5e10}, {"T_in": 2e4})])
+def test_compiled_minimisation_finds_the_state_of_the_scipy_trust_region(monkeypatch, over, inputs):
+    """The compiled damped-Newton minimisation (statics.py) and scipy's trust region on the reference energy
+    (the fallback) give the same equilibrium."""
+    from hgrbs import statics
+    m = GearStage(Parameters(over))
+    u = m.inputs(**inputs)
+    fast = m.static_equilibrium(u)
+    monkeypatch.setattr(statics, "minimise_static_energy", lambda x0, *a: (x0, 0, False))   # force the fallback
+    slow = m.static_equilibrium(u)
+    assert fast.residual < 1e-7 and slow.residual < 1e-7
+    np.testing.assert_allclose(fast.y, slow.y, rtol=0, atol=1e-9 * np.max(np.abs(slow.y)))

@@ -65,6 +65,25 @@ def bearing_element(y, P, o, ib, ig, c0, s0, g, f, fb, jb):
     f[ig + 2] += sz
 
 
+@njit(**JIT_INLINE)
+def bearing_potential(P, o, c0, s0, x, y, z):
+    """Hertz potential 2/5 K_c sum_k delta_k^(5/2) of the bearing whose block starts at P[o] (Eq. 18
+    integrated: its gradient is -F_b of ``bearing_load``), arguments as ``bearing_load``."""
+    u = P[o + B_ASA] + P[o + B_SENSE] * z
+    uu = u * u
+    aca = P[o + B_ACA]
+    off = P[o + B_OFF]
+    V = 0.0
+    for k in range(NB_MAX):
+        ck = P[o + B_COS + k]
+        sk = P[o + B_SIN + k]
+        v = aca + x * (c0 * ck - s0 * sk) + y * (s0 * ck + c0 * sk)
+        d = math.sqrt(uu + v * v) - off
+        d = d if d > 0.0 else 0.0
+        V += P[o + B_MASK + k] * d * d * math.sqrt(d)
+    return 0.4 * P[o + B_KC] * V
+
+
 # the most loaded ball's search runs in groups of four balls with four running maxima, one per lane: each
 # lane is a reduction of its own, so the compiler packs the four into one vector without reordering a
 # reduction (which LLVM does for a max only under the no-NaN assumption the kernel does not make).  Written

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .bearing import (ball_deflection_of_s2, ball_load_of_s2, bearing_element, bearing_n_loaded,
+from .bearing import (ball_deflection_of_s2, ball_load_of_s2, bearing_element, bearing_n_loaded, bearing_potential,
                       bearing_s2_max)
 from .dofs import (BEARING_GEAR_X, BEARING_X, DOUT_E_BALL, DOUT_E_DISS, DOUT_E_PORT, DOUT_MESH_DELTA,
                    DOUT_MESH_DTE, DOUT_MESH_F, DOUT_N_IN, DOUT_N_OUT, DOUT_SHAFT1_T, DOUT_SHAFT2_T, E_BALL,
@@ -28,7 +28,7 @@ from .dofs import (BEARING_GEAR_X, BEARING_X, DOUT_E_BALL, DOUT_E_DISS, DOUT_E_P
                    OUT_MESH_DTE, OUT_MESH_F, OUT_N_OUT, OUT_SHAFT1_T, OUT_SHAFT2_T, OUT_T_OUT, PHI, TH1, TH2,
                    TH_D, TH_L, U_N_IN, U_RHO1, U_RHO2, U_T_IN, U_T_LOAD, X1, X2, Y1, Y2, Z1, Z2)
 from .gear import gear_block
-from .layout import (B_C, B_CAGE, B_CSX, B_CSY, B_CSZ, B_IM, NBP, P_CM, P_KM, P_B0, P_CT1, P_CT2, P_ER, P_G, P_IJ1,
+from .layout import (B_C, B_CAGE, B_CSX, B_CSY, B_CSZ, B_IM, B_KSX, B_KSY, B_KSZ, B_M, NBP, P_CM, P_KM, P_B0, P_CT1, P_CT2, P_ER, P_G, P_IJ1,
                      P_IJ2, P_IJD, P_IJL, P_IM1, P_IM2, P_KT1, P_KT2, P_M1, P_M2, P_OMT, P_PHIE, P_PHIT, P_RATIO,
                      P_RB1, P_RB2, P_SPSI, P_CPSI, P_TB, P_TR, P_Z1)
 from .mesh import mesh_deflection
@@ -469,3 +469,30 @@ def mesh_deflection_gradient(y0, P, U, d):
         ym[k] -= d
         g[k] = (outputs(0.0, yp, P, U)[OUT_MESH_DELTA] - outputs(0.0, ym, P, U)[OUT_MESH_DELTA]) / (2 * d)
     return g
+
+
+@njit(**JIT)
+def static_energy(t, y, P, U):
+    """Potential energy of the base model at state y, the velocities left out: mesh 1/2 k_m delta^2, the
+    torsional and shaft-span springs, the Hertz contacts 2/5 K_c delta^(5/2), the weights and the potential
+    of the end torques, -T_1 theta_d + T_1/i theta_L (reference.energy_ref at rest).  Its gradient is minus
+    the generalised forces of the springs and loads (``generalized_forces`` at zero velocity): the static
+    solve minimises it."""
+    f = np.empty(N_DOF)
+    fb = np.empty(12)
+    F, delta, T1, c1, s1, c2, s2 = _forces(t, y, P, U, f, fb)
+    ratio = P[P_RATIO]
+    g = P[P_G]
+    V = 0.5 * P[P_KM] * delta * delta
+    V += 0.5 * P[P_KT1] * (y[TH_D] - y[TH1]) ** 2 + 0.5 * P[P_KT2] * (y[TH2] - y[TH_L]) ** 2
+    V += P[P_M1] * g * y[Y1] + P[P_M2] * g * y[Y2]
+    for j in range(4):
+        o = P_B0 + j * NBP
+        ib = BEARING_X[j]
+        ig = BEARING_GEAR_X[j]
+        V += 0.5 * (P[o + B_KSX] * (y[ib] - y[ig]) ** 2 + P[o + B_KSY] * (y[ib + 1] - y[ig + 1]) ** 2
+                    + P[o + B_KSZ] * (y[ib + 2] - y[ig + 2]) ** 2)
+        V += P[o + B_M] * g * y[ib + 1]
+        cc, sc = cage_cs(y, P, j)
+        V += bearing_potential(P, o, cc, sc, y[ib], y[ib + 1], y[ib + 2])
+    return V - T1 * y[TH_D] + T1 / ratio * y[TH_L]

@@ -14,7 +14,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from . import kernel
+from . import kernel, statics
 from .dofs import (DOF_NAMES, INPUT_NAMES, N_DOF, N_STATE, OUTPUT_NAMES, PHI, TH_D, U_RHO1, U_RHO2)
 from .integrators import GEAR_STAGE, GEAR_STAGE_DRIVETRAIN, dp5_run, rk4_record, rk4_run
 from .layout import P_RATIO, pack
@@ -197,8 +197,9 @@ class GearStage:
     def static_equilibrium(self, u: np.ndarray | None = None, t: float = 0.0, tol: float = 1e-7,
                            maxiter: int = 50) -> StaticState:
         """Equilibrium of the mean loads (T_in, gravity, e_0), with input.theta pinned to 0, zero
-        velocities and every phase 0: Levenberg-Marquardt from rest (the bearings start out of contact,
-        so the Jacobian is singular there), then Newton to a residual below ``tol``."""
+        velocities and every phase 0: the potential energy minimised from rest by Levenberg-damped Newton
+        steps (statics.py, compiled; the bearings start out of contact, so the force Jacobian is singular
+        there), then Newton on the forces to a residual below ``tol``; scipy's trust region is the fallback."""
         u = self.inputs() if u is None else np.asarray(u, dtype=float)
         self.t_start = float(t)
         us = u.copy()
@@ -255,9 +256,18 @@ class GearStage:
                     return None, k
             return None, maxiter
 
-        # the trust region to a gradient of 1e-6 (the Hertz contacts settled), Newton from there (quadratic,
-        # ~1e-17 of the state from a trust region run to 1e-10, and ~3 ms quicker at every FMU start); if
-        # Newton does not converge, the trust region goes on to 1e-10 first
+        # First the compiled damped-Newton minimisation of the energy (statics.py, well under 1 ms) to a
+        # gradient of 1e-6 (the Hertz contacts settled), Newton on the forces from there.  Should either not
+        # converge: scipy's trust region on the energy from rest, to 1e-6 and then, if Newton still does not
+        # converge, to 1e-10 (the former path, ~5 ms).
+        x, it, ok = statics.minimise_static_energy(np.zeros(free.size), free, scale, fscale, float(t), P, us,
+                                                   steps, 1e-6, 200)
+        if ok and np.all(np.isfinite(x)):
+            xn, k = newton(x)
+            if xn is not None:
+                y = state(xn)
+                res = float(np.max(np.abs(kernel.generalized_forces(t, y, P, us))))
+                return StaticState(y=y, residual=res, iterations=it + k, P=P, u=us)
         x, it = np.zeros(free.size), 0
         for gtol in (1e-6, 1e-10):
             sol = scipy.optimize.minimize(energy, x, jac=grad, hess=hess, method="trust-exact",
