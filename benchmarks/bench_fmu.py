@@ -116,7 +116,6 @@ def bench_host_overhead(fmu: Path, n: int) -> dict:
     """Per doStep + getReal(all outputs), through fmpy's FMU2Slave methods and through the raw FMI calls,
     and the physics of that step alone (model.advance + outputs in-process)."""
     import hgrbs
-    from hgrbs import kernel
     from hgrbs_tools.fmu_host import GearStageInstance
     h = 2e-5                                        # exactly one internal RK4 step per doStep
     res = {}
@@ -147,18 +146,20 @@ def bench_host_overhead(fmu: Path, n: int) -> dict:
                     get()
                 best.append((time.perf_counter() - t0) / n)
             res[f"{label}_getReal_38_us"] = min(best) * 1e6
+    from hgrbs.statistics import N_STAT
     model = hgrbs.GearStage()
-    y = model.static_equilibrium().y
+    st = model.static_equilibrium()
+    model.stability_limit(st)
+    y = st.y.copy()
     u = model.inputs()
     out = np.empty(len(hgrbs.OUTPUT_NAMES))
-    f, fb = np.empty(22), np.empty(12)
+    stats = np.empty(N_STAT)
     t = 0.0
     best = []
     for _ in range(REPEATS):
         t0 = time.perf_counter()
         for k in range(n):
-            y = model.advance(y, t, t + h, u)
-            kernel.outputs_into(t + h, y, model.P, u, out, f, fb)
+            model.communication_step(y, t, t + h, u, out, stats)     # what the slave's doStep calls
             t += h
         best.append((time.perf_counter() - t0) / n)
     res["physics_us"] = min(best) * 1e6

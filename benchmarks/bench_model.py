@@ -134,6 +134,23 @@ def bench_realtime():
         t2 = best(lambda: m.simulate(2.0, 1e-4), 2)
         print(f"RK4 h = {h:g} s: one advance call {2.0 / t1:6.1f} x real time; "
               f"simulate() recording every output each 1e-4 s {2.0 / t2:6.1f} x real time")
+    # what the FMU's doStep runs: 2000 communication steps of 1 ms (automatic step, statistics, outputs)
+    from hgrbs.statistics import N_STAT
+    m = GearStage()
+    st = m.static_equilibrium()
+    m.stability_limit(st)
+    u = m.inputs()
+    out = np.empty(len(m.outputs(0.0, st.y, u)))
+    stats = np.empty(N_STAT)
+
+    def comm(n):
+        y = st.y.copy()
+        for k in range(n):
+            m.communication_step(y, k * 1e-3, (k + 1) * 1e-3, u, out, stats)
+    comm(5)
+    t3 = best(lambda: comm(2000), 3)
+    print(f"communication_step (the FMU's doStep), 1 ms, automatic step h = {m.step_size(u):g} s, statistics and "
+          f"outputs: {t3 / 2000 * 1e6:.1f} us per step, {2.0 / t3:6.1f} x real time")
 
 
 def bench_jit():
