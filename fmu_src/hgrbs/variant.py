@@ -24,21 +24,35 @@ from .dofs import (DRIVETRAIN_INPUT_NAMES, DRIVETRAIN_OUTPUT_NAMES, DRIVETRAIN_O
                    N_STATE, N_STATE_DRIVETRAIN, OMEGA, PHI, TH1, TH2, TH_D, TH_L, U_RHO1, U_RHO2)
 from .integrators import GEAR_STAGE_DRIVETRAIN
 from .model import GearStage, IntegrationError, Modes, SolverSettings, StaticState, stiffness_damping  # noqa: F401  (IntegrationError: raised through base.integrate)
-from .params import Parameters, check_value
+from .params import Parameters, check_spec, check_value, load_table
 
 RPM = math.pi / 30.0
 
+# the variant's own values (T_load, n_0): their rules are data (variant_parameters.csv, read by the same code
+# as every table); T_load's default is derived, the load that balances the reference T_in (T_in / i)
+VARIANT_CSV = "variant_parameters.csv"
+
+
+def _variant_spec() -> dict:
+    import dataclasses
+    specs = {s.name: s for s in load_table(VARIANT_CSV)}
+    T_load = specs["T_load"]
+    p = Parameters()
+    specs["T_load"] = dataclasses.replace(T_load, default=float(p["T_in"]) / p.ratio)
+    return specs
+
+
+SPEC = _variant_spec()
+
 
 def check_drivetrain_inputs(u) -> None:
-    """Validate [T_in, T_load, rho_1, rho_2]: T_in and the eccentricities by their rules (rules.csv),
-    T_load finite."""
+    """Validate [T_in, T_load, rho_1, rho_2] by their rules (rules.csv, variant_parameters.csv)."""
     u = np.asarray(u, dtype=float)
     if u.shape != (len(DRIVETRAIN_INPUT_NAMES),):
         raise ValueError(f"drivetrain inputs are {DRIVETRAIN_INPUT_NAMES}, got {u.shape[0]} values")
     for k, name in ((0, "T_in"), (2, "rho_1"), (3, "rho_2")):
         check_value(name, float(u[k]))
-    if not math.isfinite(u[1]):
-        raise ValueError(f"T_load = {u[1]!r} N.m is not finite")
+    check_spec(SPEC["T_load"], float(u[1]))
 
 
 class GearStageDrivetrain:

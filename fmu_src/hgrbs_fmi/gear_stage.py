@@ -414,25 +414,13 @@ _VARIANT_DESCRIPTIONS = {
 
 
 def variant_specs(hg) -> dict:
-    """The rule rows of the variant's own values (T_load, n_0): from the physics package when it has them
-    (hgrbs.params.ALL_SPEC or a variant table), else the one definition here."""
-    have = {}
-    for where in (getattr(hg.params, "ALL_SPEC", {}), getattr(hg.params, "VARIANT_SPEC", {}),
-                  getattr(getattr(hg, "variant", None), "SPEC", {}) or {}):
-        for n in ("T_load", "n_0"):
-            if n in where and n not in have:
-                have[n] = where[n]
-    if len(have) < 2:
-        ratio = hg.Parameters().ratio
-        T_in = hg.params.SPEC["T_in"].default
-        PS, parse = hg.params.ParamSpec, hg.params.parse_range
-        have.setdefault("T_load", PS("T_load", "T_load", T_in / ratio, "N.m", "input",
-                                     _VARIANT_DESCRIPTIONS["T_load"], "variant", "Real",
-                                     parse("(-inf, inf)", "Real"), "model"))
-        have.setdefault("n_0", PS("n_0", "n_0", 500.0, "rpm", "parameter",
-                                  "Speed of the input terminal at the start", "variant", "Real",
-                                  parse("[0, 3000]", "Real"), "model"))
-    return have
+    """The rule rows of the variant's own values (T_load, n_0): the physics package's table
+    (``hgrbs.variant.SPEC``, from variant_parameters.csv)."""
+    import importlib
+    spec = getattr(getattr(hg, "variant", None), "SPEC", None)
+    if spec is None:
+        spec = importlib.import_module("hgrbs.variant").SPEC
+    return {n: spec[n] for n in ("T_load", "n_0")}
 
 
 class DrivetrainStage(GearStageSlave):
@@ -445,7 +433,6 @@ class DrivetrainStage(GearStageSlave):
         from hgrbs.dofs import DRIVETRAIN_OUTPUTS
         spec = hg.params.SPEC
         vs = variant_specs(hg)
-        ratio = hg.Parameters().ratio
 
         def var_of(s, causality, start=None, description=None):
             v = spec_var(s, causality)
@@ -458,8 +445,7 @@ class DrivetrainStage(GearStageSlave):
 
         rows: list[Var] = [
             var_of(spec["T_in"], "input", description=_VARIANT_DESCRIPTIONS["T_in"]),
-            var_of(vs["T_load"], "input", start=spec["T_in"].default / ratio,
-                   description=_VARIANT_DESCRIPTIONS["T_load"]),
+            var_of(vs["T_load"], "input", description=_VARIANT_DESCRIPTIONS["T_load"]),   # start T_in / i
             var_of(spec["rho_1"], "input"),
             var_of(spec["rho_2"], "input"),
         ]
