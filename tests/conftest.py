@@ -67,3 +67,28 @@ def pytest_collection_modifyitems(config, items):
         if tier is None:
             raise pytest.UsageError(f"{mod}.py is in no test tier: add it to TIERS in tests/conftest.py")
         item.add_marker(getattr(pytest.mark, tier))
+
+
+# ---- the end of the test process ----------------------------------------------------------------------------
+# After the last test has run and been reported, the process ends with os._exit(status), skipping the
+# interpreter's teardown.  Why: this process loads dozens of FMUs (every fmpy extraction is a new copy of
+# pythonfmu's binary, never unloaded) and libcosim, and the teardown of that mix aborts now and then with
+# "corrupted double-linked list" (seen once in ~6 full runs, never in a single test file, never in 240 fmpy
+# runs of a script; docs/hosts.md) -- after the results are printed, but with the abort's exit status, which
+# would fail a run whose every test passed.  The status pytest computed is the one returned.
+_EXIT_STATUS = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT_STATUS["status"] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    import os
+    import sys
+    if "status" not in _EXIT_STATUS or os.environ.get("HGRBS_TEST_NORMAL_EXIT"):
+        return                      # not a finished session (e.g. --help), or the teardown asked for
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(_EXIT_STATUS["status"])
