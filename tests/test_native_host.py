@@ -217,21 +217,28 @@ def test_fmpy_validate_is_clean_and_results_equal_pythonfmus(fmus):
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
 
 
-def test_after_fmi2error_set_fmu_state_and_reset_are_the_ways_out(loader_fmu, md, vr):
-    """FMI 2.0: after fmi2Error the host may only get/set/free FMU states, reset or free the instance
-    (and read values for diagnosis).  Both ways out work, and the errors are fmi2Error, not Discard."""
-    msgs = []
-    unzipdir = fmpy.extract(str(loader_fmu))
-    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
-                  instanceName="sm")
+def instance_logging_to(fmu, md, name, msgs, logging_on):
+    """An instantiated FMU2Slave whose log messages go to msgs as (status, category, text); returns (slave,
+    extraction folder, callbacks): the callbacks must stay referenced while the instance lives."""
     from fmpy import calloc, free
     from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
                            fmi2CallbackLoggerTYPE)
+    unzipdir = fmpy.extract(str(fmu))
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName=name)
     cb = fmi2CallbackFunctions()
     cb.logger = fmi2CallbackLoggerTYPE(lambda c, n, st, cat, m: msgs.append((st, cat, m.decode())))
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    s.instantiate(loggingOn=False, callbacks=cb)
+    s.instantiate(loggingOn=logging_on, callbacks=cb)
+    return s, unzipdir, cb
+
+
+def test_after_fmi2error_set_fmu_state_and_reset_are_the_ways_out(loader_fmu, md, vr):
+    """FMI 2.0: after fmi2Error the host may only get/set/free FMU states, reset or free the instance
+    (and read values for diagnosis).  Both ways out work, and the errors are fmi2Error, not Discard."""
+    msgs = []
+    s, unzipdir, cb = instance_logging_to(loader_fmu, md, "sm", msgs, logging_on=False)
     try:
         y, n_in = vr["gear1.y"], vr["n_in"]
         s.setupExperiment(startTime=0.0)
@@ -279,17 +286,7 @@ def test_up_to_date_reals_are_read_directly_and_stale_ones_through_the_slave(loa
     refresh first (an output in initialization mode after a parameter changed) goes through the slave and
     gets the refreshed value.  With debug logging on, fmi2Terminate says how many reads were direct."""
     msgs = []
-    unzipdir = fmpy.extract(str(loader_fmu))
-    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
-                  instanceName="direct")
-    from fmpy import calloc, free
-    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                           fmi2CallbackLoggerTYPE)
-    cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(lambda c, n, st, cat, m: msgs.append(m.decode()))
-    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    s.instantiate(loggingOn=True, callbacks=cb)
+    s, unzipdir, cb = instance_logging_to(loader_fmu, md, "direct", msgs, logging_on=True)
     try:
         y, n_in = vr["gear1.y"], vr["n_in"]
         s.setupExperiment(startTime=0.0)
@@ -317,7 +314,7 @@ def test_up_to_date_reals_are_read_directly_and_stale_ones_through_the_slave(loa
     for k in range(3):
         yy = m.advance(yy, k * H, (k + 1) * H, u)
     assert got[-1][0] == m.outputs(3 * H, yy, u)[OUTPUT_NAMES.index("gear1.y")]
-    line = [x for x in msgs if "read the values directly" in x]
+    line = [m for _, _, m in msgs if "read the values directly" in m]
     assert line == ["getReal: 3 of 5 calls read the values directly (the rest through the slave)"], msgs[-5:]
 
 

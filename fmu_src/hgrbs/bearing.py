@@ -66,19 +66,24 @@ def bearing_element(y, P, o, ib, ig, c0, s0, g, f, fb, jb):
 
 
 @njit(**JIT_INLINE)
+def ball_gap(P, o, k, c0, s0, x, y, uu):
+    """S_k - A0 - gamma_0 of ball k of the bearing whose block starts at P[o] (positive: the contact
+    deflection delta_k, Eqs. 14-16), uu = u^2 of ``bearing_load``; the cold paths' per-ball geometry (the
+    kernel's loop keeps its own, written for the vectoriser)."""
+    ck = P[o + B_COS + k]
+    sk = P[o + B_SIN + k]
+    v = P[o + B_ACA] + x * (c0 * ck - s0 * sk) + y * (s0 * ck + c0 * sk)
+    return math.sqrt(uu + v * v) - P[o + B_OFF]
+
+
+@njit(**JIT_INLINE)
 def bearing_potential(P, o, c0, s0, x, y, z):
     """Hertz potential 2/5 K_c sum_k delta_k^(5/2) of the bearing whose block starts at P[o] (Eq. 18
     integrated: its gradient is -F_b of ``bearing_load``), arguments as ``bearing_load``."""
     u = P[o + B_ASA] + P[o + B_SENSE] * z
-    uu = u * u
-    aca = P[o + B_ACA]
-    off = P[o + B_OFF]
     V = 0.0
     for k in range(NB_MAX):
-        ck = P[o + B_COS + k]
-        sk = P[o + B_SIN + k]
-        v = aca + x * (c0 * ck - s0 * sk) + y * (s0 * ck + c0 * sk)
-        d = math.sqrt(uu + v * v) - off
+        d = ball_gap(P, o, k, c0, s0, x, y, u * u)
         d = d if d > 0.0 else 0.0
         V += P[o + B_MASK + k] * d * d * math.sqrt(d)
     return 0.4 * P[o + B_KC] * V
@@ -147,15 +152,8 @@ def ball_load_of_s2(P, o, s2):
 def bearing_n_loaded(P, o, c0, s0, x, y, z):
     """Number of balls in contact (delta_k > 0, Eq. 18) of the bearing whose block starts at P[o]."""
     u = P[o + B_ASA] + P[o + B_SENSE] * z
-    uu = u * u
-    aca = P[o + B_ACA]
-    off = P[o + B_OFF]
     n = 0
     for k in range(NB_MAX):
-        if P[o + B_MASK + k] != 0.0:
-            ck = P[o + B_COS + k]
-            sk = P[o + B_SIN + k]
-            v = aca + x * (c0 * ck - s0 * sk) + y * (s0 * ck + c0 * sk)
-            if math.sqrt(uu + v * v) - off > 0.0:
-                n += 1
+        if P[o + B_MASK + k] != 0.0 and ball_gap(P, o, k, c0, s0, x, y, u * u) > 0.0:
+            n += 1
     return n
