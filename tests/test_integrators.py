@@ -165,3 +165,37 @@ def test_library_run_equals_stepwise_advance(ref_model, ref_static):
         y = ref_model.advance(y, t[k], t[k + 1], u)
     np.testing.assert_array_equal(res.y_final, y)
     np.testing.assert_array_equal(res.data[-1], ref_model.outputs(t[-1], y, u))
+
+
+@pytest.mark.parametrize("variant", [False, True])
+@pytest.mark.parametrize("solver", [SolverSettings(), SolverSettings(method="DP5"), SolverSettings(ramp=2e-3)])
+def test_the_one_call_communication_step_is_advance_outputs_and_statistics(variant, solver):
+    """communication_step (the FMU's doStep) writes in place exactly what advance, the outputs and the
+    statistics of the same step give, bit for bit, for both models (automatic RK4, DP5, a clean start)."""
+    from hgrbs import GearStageDrivetrain, kernel
+    from hgrbs.statistics import N_STAT
+    if variant:
+        m = GearStageDrivetrain(solver=solver)
+        u = m.inputs()
+        y = m.start(500.0, u)
+        base, outputs = m.base, kernel.outputs_drivetrain_into
+    else:
+        m = GearStage(solver=solver)
+        u = m.inputs()
+        y = m.static_equilibrium(u).y
+        base, outputs = m, kernel.outputs_into
+    n_out = len(m.OUTPUT_NAMES) if variant else len(m.outputs(0.0, y, u))
+    ya, out_a, st_a = y.copy(), np.empty(n_out), np.empty(N_STAT)
+    yb, out_b, st_b = y.copy(), np.empty(n_out), np.empty(N_STAT)
+    h_next = base.h_next
+    for k in range(4):
+        t, t_end = k * 1e-3, (k + 1) * 1e-3
+        m.communication_step(ya, t, t_end, u, out_a, st_a)
+        base.h_next, h_after = h_next, base.h_next          # the same DP5 step memory for the second path
+        yb = m.advance(yb, t, t_end, u, st_b)
+        h_next = base.h_next
+        assert h_next == h_after
+        outputs(t_end, yb, *base.excitation(t_end, u), out_b, np.empty(N_DOF), np.empty(12))
+        np.testing.assert_array_equal(ya, yb)
+        np.testing.assert_array_equal(out_a, out_b)
+        np.testing.assert_array_equal(st_a, st_b)
