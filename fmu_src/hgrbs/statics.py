@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .dofs import N_DOF, N_STATE
+from .dofs import N_STATE
 from .kernel import KINEMATIC, force_jacobian_fd, generalized_forces, static_energy
 from .numerics import JIT
 
@@ -80,16 +80,3 @@ def minimise_static_energy(x0, free, scale, fscale, t, P, U, steps, gtol, maxite
         if not accepted:
             return x, it, False
     return x, maxiter, False
-
-
-@njit(**JIT)
-def free_forces(x, free, scale, fscale, t, P, U):
-    """The scaled force residual generalized_forces(state(x))[free] / fscale (the Newton polish's)."""
-    f = generalized_forces(t, _state(x, free, scale), P, U)
-    r = np.empty(free.shape[0])
-    for i in range(free.shape[0]):
-        r[i] = f[free[i]] / fscale
-    return r
-
-
-_ = N_DOF   # the 22 generalised coordinates come first in the state (dofs.py)
