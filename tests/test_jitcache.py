@@ -1,20 +1,32 @@
-"""numba keys each cache on its own file; the package drops its caches when any compiled source changes."""
+"""numba keys each cache on its own file; the package drops its caches when any of its files changes."""
+import os
+import re
 import shutil
+import subprocess
+import sys
+import textwrap
 
 import pytest
 from pathlib import Path
 
 import hgrbs
-from hgrbs._jitcache import SOURCES, STAMP, invalidate_stale
+from hgrbs._jitcache import STAMP, invalidate_stale, sources
+
+pytestmark = pytest.mark.physics
+
+_PKG = Path(hgrbs.__file__).parent
+_FILES = sorted(p.name for p in sources(_PKG))
 
 
-def test_stale_caches_are_dropped_when_a_compiled_source_changes(tmp_path, monkeypatch):
+def _copy_package(dst: Path) -> Path:
+    pkg = dst / "hgrbs"
+    shutil.copytree(_PKG, pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    return pkg
+
+
+def test_stale_caches_are_dropped_when_a_source_changes(tmp_path, monkeypatch):
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
-    pkg = tmp_path / "pkg"
-    pkg.mkdir()
-    src = Path(hgrbs.__file__).parent
-    for name in SOURCES:
-        shutil.copy2(src / name, pkg / name)
+    pkg = _copy_package(tmp_path)
     cache = pkg / "__pycache__"
     cache.mkdir()
     (cache / "integrators.rk4_advance-1.py311.nbi").write_text("x")
@@ -31,28 +43,93 @@ def test_stale_caches_are_dropped_when_a_compiled_source_changes(tmp_path, monke
     assert not (cache / "kernel.rhs-1.py311.nbi").exists()
 
 
-_PKG = Path(hgrbs.__file__).parent
-_COMPILED = sorted(p.name for p in _PKG.glob("*.py") if "njit" in p.read_text() and p.name != "_jitcache.py")
+def test_every_module_and_table_is_hashed():
+    """The hash covers every module and data table of the package (no hand-kept list to go stale)."""
+    on_disk = sorted(p.name for p in _PKG.iterdir() if p.suffix in (".py", ".csv"))
+    assert _FILES == on_disk
+    assert "statistics.py" in _FILES and "rules.csv" in _FILES
 
 
-def test_every_compiled_module_is_a_source():
-    """Every module of the package that holds compiled code is hashed (the list is complete)."""
-    assert _COMPILED and set(_COMPILED) <= set(SOURCES), set(_COMPILED) - set(SOURCES)
-
-
-@pytest.mark.parametrize("name", sorted(set(_COMPILED) | set(SOURCES)))
-def test_editing_any_source_drops_the_cache(tmp_path, monkeypatch, name):
+@pytest.mark.parametrize("name", _FILES)
+def test_editing_any_file_drops_the_cache(tmp_path, monkeypatch, name):
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
-    pkg = tmp_path / "pkg"
-    pkg.mkdir()
-    for n in SOURCES:
-        shutil.copy2(_PKG / n, pkg / n)
+    pkg = _copy_package(tmp_path)
     cache = pkg / "__pycache__"
     cache.mkdir()
     invalidate_stale(pkg)
     (cache / "kernel.rhs-1.py311.nbi").write_text("x")
     assert not invalidate_stale(pkg)
     with open(pkg / name, "a") as f:
-        f.write("\n# edited\n")
+        f.write("\n# edited\n" if name.endswith(".py") else "\n")
     assert invalidate_stale(pkg)
     assert not (cache / "kernel.rhs-1.py311.nbi").exists()
+
+
+# a module-level float constant: ``NAME = 1.5e-3`` (the compile-time constants a compiled function reads)
+_FLOAT_CONST = re.compile(r"^([A-Z][A-Z0-9_]*) = (-?(?:\d+\.\d*|\d*\.\d+|\d+)(?:[eE][-+]?\d+)?)[ \t]*(#.*)?$", re.M)
+
+
+def _float_constants():
+    """The first float constant of every module that a compiled module imports from (and holds one)."""
+    compiled = [p for p in _PKG.glob("*.py") if "@njit" in p.read_text()]
+    deps = set()
+    for p in compiled:
+        deps.add(p.stem)
+        deps.update(re.findall(r"^from \.(\w+) import", p.read_text(), re.M))
+    out = {}
+    for m in sorted(deps):
+        for name, value, _ in _FLOAT_CONST.findall((_PKG / f"{m}.py").read_text()):
+            if "." in value or "e" in value.lower():
+                out[m] = (name, value)
+                break
+    return out
+
+
+def _run(root: Path, code: str) -> str:
+    env = dict(os.environ, PYTHONPATH=str(root))
+    env.pop("NUMBA_CACHE_DIR", None)
+    r = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env, capture_output=True, text=True,
+                       timeout=300, cwd=root)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return r.stdout.strip()
+
+
+def test_a_changed_constant_is_compiled_in_without_deleting_a_cache(tmp_path):
+    """In a copy of the package: compile (cached on disk), change one compiled-in constant of each module a
+    compiled module depends on, one after the other, and see every new value at the next start, the caches
+    never deleted by hand.  The guard's bound (statistics.MAX_DISPLACEMENT, read by integrators.model_check)
+    is the case that once stayed stale."""
+    consts = _float_constants()
+    assert {"statistics", "numerics"} <= set(consts), consts
+    pkg = _copy_package(tmp_path)
+    probe = ["from numba import njit"]
+    for m, (name, _) in consts.items():
+        probe.append(f"from .{m} import {name} as {m}_{name}")
+    probe.append("@njit(cache=True)\ndef probe():\n    return (" + ", ".join(f"{m}_{n}" for m, (n, _) in consts.items()) + ",)")
+    (pkg / "_probe.py").write_text("\n".join(probe) + "\n")
+    code = """
+        import numpy as np
+        from hgrbs import _probe
+        from hgrbs.dofs import N_STATE, X1
+        from hgrbs.integrators import model_check, GEAR_STAGE
+        y = np.zeros(N_STATE); y[X1] = 3e-3      # gear 1 at 3 mm: beyond 2 mm, inside 5 mm
+        print(repr(_probe.probe()), model_check(GEAR_STAGE, y)[0], len(_probe.probe.stats.cache_hits))
+    """
+    first = _run(tmp_path, code)
+    assert first.split()[-2] != "0", first        # 3 mm is refused with the committed 2 mm bound
+    again = _run(tmp_path, code)
+    assert again.split()[:-1] == first.split()[:-1]
+    assert first.split()[-1] == "0" and again.split()[-1] != "0", (first, again)   # the disk cache is used
+    expected = [float(v) for _, v in consts.values()]
+    for k, (m, (name, value)) in enumerate(consts.items()):
+        new = 5e-3 if (m, name) == ("statistics", "MAX_DISPLACEMENT") else float(value) * 1.5
+        src = (pkg / f"{m}.py").read_text()
+        src = re.sub(rf"^{name} = {re.escape(value)}", f"{name} = {new!r}", src, count=1, flags=re.M)
+        (pkg / f"{m}.py").write_text(src)
+        expected[k] = new
+        out = _run(tmp_path, code)
+        got = eval(out.rsplit(" ", 2)[0])
+        assert list(got) == pytest.approx(expected, rel=1e-15), (m, name, out)
+        assert out.split()[-1] == "0", out        # compiled afresh, not loaded from the stale cache
+        if (m, name) == ("statistics", "MAX_DISPLACEMENT"):
+            assert out.split()[-2] == "0", out    # 3 mm now inside the new 5 mm bound

@@ -1,6 +1,6 @@
 """hgrbs: the helical gear-rotor-bearing system of one wind-turbine gearbox stage (22 DOF, coupled
 lateral-torsional-axial, Hertz angular contact ball bearings), as a Python package; the FMI layer lives
-apart (fmu_src/HelicalGearStage.py) and this package never imports it."""
+apart (fmu_src/hgrbs_fmi/ and the model scripts under fmu_src/models/) and this package never imports it."""
 from ._jitcache import invalidate_stale as _invalidate_stale
 
 _invalidate_stale()      # before the compiled modules load their on-disk caches (see _jitcache.py)

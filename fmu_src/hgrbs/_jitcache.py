@@ -3,8 +3,8 @@
 numba keys a function's cache on its own source file only: the stepping loops in ``integrators.py`` inline
 the right-hand side of ``kernel.py``, so after an edit (or a ``git pull``) that changes ``kernel.py`` alone,
 their cached machine code would still hold the old kernel.  numba has no cross-file invalidation, so this
-module does it: before the compiled modules are imported it hashes the sources they are built from and, when
-the hash differs from the one recorded beside the caches, deletes this package's cache files.
+module does it: before the compiled modules are imported it hashes every module and table of the package and,
+when the hash differs from the one recorded beside the caches, deletes this package's cache files.
 """
 from __future__ import annotations
 
@@ -12,19 +12,27 @@ import hashlib
 import os
 from pathlib import Path
 
-# the modules whose source the compiled functions are built from (code and compile-time constants): every
-# module with an @njit function, and every module whose constants those read (tests/test_jitcache.py checks
-# that each module of the package that mentions njit is listed)
-SOURCES = ("kernel.py", "numerics.py", "mesh.py", "bearing.py", "gear.py", "integrators.py", "layout.py",
-           "dofs.py", "params.py", "rotor.py", "statics.py")
 STAMP = "hgrbs-jit-sources.sha256"
+
+
+def sources(pkg: Path) -> list[Path]:
+    """Every file the compiled code can be built from: all of the package's modules and data tables.
+
+    Compiled functions read compile-time constants from any module they import (the guard's bounds in
+    ``statistics.py``, the indices of ``layout.py`` and ``dofs.py``, ...), and listing the right ones by hand
+    went stale once (``statistics.py`` was missing, so a changed ``MAX_DISPLACEMENT`` stayed compiled in).
+    Hashing the whole package, as the FMU's content key does (``hgrbs_fmi/physics.py``), cannot miss one; an
+    edit of a module with no compiled code costs one recompilation (~25 s), which is the honest price."""
+    return sorted(q for q in Path(pkg).iterdir() if q.is_file() and q.suffix in (".py", ".csv"))
 
 
 def sources_hash(pkg: Path) -> str:
     h = hashlib.sha256()
-    for name in SOURCES:
-        h.update(name.encode())
-        h.update((pkg / name).read_bytes())
+    for p in sources(pkg):
+        h.update(p.name.encode())
+        h.update(b"\0")
+        h.update(p.read_bytes())
+        h.update(b"\0")
     return h.hexdigest()
 
 
