@@ -504,3 +504,57 @@ def test_sticky_error_is_cleared_by_restoring_a_state():
     assert s.do_step(0.0, H_COMM) is True
     s._set_fmu_state({"format": "something else"})             # not raised, logged
     assert "not a state of this FMU" in errors(s)[-1]
+
+
+# ---- one set of defaults for the library and the FMU (variant_parameters.csv) ---------------------------
+def _variant_slave(values=None, init=True):
+    cls = _drivetrain("HelicalGearStageDrivetrain")
+    s = cls(instance_name="v", resources=str(FMU_SRC))
+    for k, val in (values or {}).items():
+        s.set_real([s.vr(k)], [val])
+    if init:
+        s.setup_experiment(0.0)
+        s.enter_initialization_mode()
+        s.exit_initialization_mode()
+    return s
+
+
+def test_variant_defaults_are_the_librarys():
+    """input.J, n_0 and T_load start from the same rows (variant_parameters.csv) in the library and the FMU."""
+    from hgrbs import GearStageDrivetrain
+    from hgrbs.variant import N_0, SPEC
+    m = GearStageDrivetrain()
+    s = _variant_slave(init=False)
+    assert m.params["input.J"] == SPEC["input.J"].default == s.value("input.J") == 73.0
+    assert m.params["input.J"] != hgrbs.Parameters()["input.J"]          # the base keeps its own 2 kg.m2
+    assert s.value("n_0") == N_0 == SPEC["n_0"].default
+    assert s.value("T_load") == pytest.approx(m.inputs()[1], rel=1e-15)
+    # a dict is taken over the variant's defaults, a Parameters object as it is
+    assert GearStageDrivetrain({"mesh.e_r": 0.0}).params["input.J"] == 73.0
+    assert GearStageDrivetrain(hgrbs.Parameters({"input.J": 5.0})).params["input.J"] == 5.0
+
+
+def test_variant_t_load_follows_the_t_in_the_host_sets_as_the_library():
+    from hgrbs import GearStageDrivetrain
+    T_in = 2.0e5
+    s = _variant_slave({"T_in": T_in})
+    assert s.value("T_load") == pytest.approx(GearStageDrivetrain().inputs(T_in=T_in)[1], rel=1e-15)
+    same = _variant_slave({"T_in": T_in, "T_load": s.value("T_load")})   # the same, set by the host
+    outs = [i for i, v in enumerate(s._table) if v.causality == "output"]
+    for k in range(5):
+        assert s.do_step(k * 1e-3, 1e-3) and same.do_step(k * 1e-3, 1e-3), errors(s)
+    assert s.get_real(outs) == same.get_real(outs)
+    # a T_load the host sets is kept, even when it equals the start value
+    start = s._table[s.vr("T_load")].start
+    s2 = _variant_slave({"T_in": T_in, "T_load": start})
+    assert s2.value("T_load") == start
+
+
+def test_an_open_lower_bound_is_declared_as_the_smallest_accepted_value():
+    """input.J's rule is (0, inf): the model description's min is the smallest double above 0, and the FMU
+    accepts it (min = 0 was declared, and 0 refused)."""
+    for s in (new_slave(init=False), _variant_slave(init=False)):
+        v = s._table[s.vr("input.J")]
+        assert v.min == math.nextafter(0.0, 1.0)
+        s.set_real([s.vr("input.J")], [v.min])
+        assert errors(s) == [] and s.value("input.J") == v.min

@@ -12,8 +12,6 @@ from pathlib import Path
 import hgrbs
 from hgrbs._jitcache import STAMP, invalidate_stale, sources
 
-pytestmark = pytest.mark.physics
-
 _PKG = Path(hgrbs.__file__).parent
 _FILES = sorted(p.name for p in sources(_PKG))
 

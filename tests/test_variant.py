@@ -232,7 +232,7 @@ def test_linearised_modes_are_the_base_models(dt):
     mv = dt.linearize(500.0)
     mb = dt.base.linearize(dt.static_equilibrium(dt.inputs()[0], 500.0))
     assert mv.frequencies[0] < 1e-3 and mb.frequencies[0] < 1e-3
-    assert mv.frequencies[1] > 50.0
+    assert mv.frequencies[1] > 10.0      # an elastic mode (the train torsion: ~43 Hz with input.J = 73 kg.m2)
     np.testing.assert_allclose(mv.frequencies[1:], mb.frequencies[1:], rtol=2e-3)
     # the two mass matrices are the same (rho = 0): no inertia moved or added
     np.testing.assert_allclose(mv.M, mb.M, rtol=1e-14)

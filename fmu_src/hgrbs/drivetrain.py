@@ -266,12 +266,13 @@ class RigidStage:
     stage's parameters (``input_J``: the drivetrain variant's default, the upstream stages referred to the
     stage input), i = z1/z2; exact update for the torques held over a step."""
 
-    INPUT_J = 73.0
-
-    def __init__(self, stage: Parameters | dict | None = None, n_0: float = 500.0, input_J: float | None = None):
-        p = stage if isinstance(stage, Parameters) else Parameters(stage or {})
+    def __init__(self, stage: Parameters | dict | None = None, n_0: float | None = None,
+                 input_J: float | None = None):
+        from .variant import N_0, parameters          # the variant's defaults (variant_parameters.csv)
+        p = parameters(stage)
+        n_0 = N_0 if n_0 is None else float(n_0)
         self.i = p.ratio
-        jd = self.INPUT_J if input_J is None else float(input_J)
+        jd = p["input.J"] if input_J is None else float(input_J)
         self.J = jd + p["gear1.J"] + self.i ** 2 * (p["gear2.J"] + p["load.J"])
         self.w = n_0 * RPM
 

@@ -28,9 +28,13 @@ from .params import Parameters, check_spec, check_value, load_table
 
 RPM = math.pi / 30.0
 
-# the variant's own values (T_load, n_0): their rules are data (variant_parameters.csv, read by the same code
-# as every table); T_load's default is derived, the load that balances the reference T_in (T_in / i)
+# the variant's own values and defaults (T_load, n_0, input.J): their rules are data (variant_parameters.csv,
+# read by the same code as every table), the one source of the library's and the FMU's defaults.  T_load's
+# default is derived: the load that balances T_in (T_in / i), for the reference T_in in the table and for the
+# T_in of a run wherever T_load is not given (GearStageDrivetrain.inputs; the FMU at exitInitializationMode)
 VARIANT_CSV = "variant_parameters.csv"
+# the parameters.csv rows whose default the variant replaces (their rule stays rules.csv's)
+OVERRIDDEN = ("input.J",)
 
 
 def _variant_spec() -> dict:
@@ -43,6 +47,20 @@ def _variant_spec() -> dict:
 
 
 SPEC = _variant_spec()
+N_0 = float(SPEC["n_0"].default)                      # [rpm] the input terminal's speed at the start
+
+
+def parameters(values=None, **kw) -> Parameters:
+    """The variant's parameters: parameters.csv's defaults with the variant's own (input.J = 73 kg.m2),
+    then ``values``.  A ``Parameters`` object is taken as it is (it already holds every value)."""
+    if isinstance(values, Parameters) and not kw:
+        return values
+    base = {n: SPEC[n].default for n in OVERRIDDEN}
+    return Parameters({**base, **dict(values or {}), **kw})
+
+
+def _n0(n_0) -> float:
+    return N_0 if n_0 is None else float(n_0)
 
 
 def check_drivetrain_inputs(u) -> None:
@@ -64,8 +82,10 @@ class GearStageDrivetrain:
     OUTPUT_NAMES = DRIVETRAIN_OUTPUT_NAMES
     N_STATE = N_STATE_DRIVETRAIN
 
-    def __init__(self, params: Parameters | None = None, solver: SolverSettings | None = None):
-        self.base = GearStage(params, solver)
+    def __init__(self, params: Parameters | dict | None = None, solver: SolverSettings | None = None):
+        """``params``: a ``Parameters`` taken as it is, or a dict of values over the variant's defaults
+        (``parameters``: input.J = 73 kg.m2, the FMU's default too)."""
+        self.base = GearStage(parameters(params), solver)
         self.params = self.base.params
         self.solver = self.base.solver
         self.P = self.base.P                 # the same packed parameters as the base (T_r is not read)
@@ -89,16 +109,17 @@ class GearStageDrivetrain:
         return p["input.J"] + p["gear1.J"] + i * i * (p["gear2.J"] + p["load.J"])
 
     # ---- start ---------------------------------------------------------------------------------
-    def static_equilibrium(self, T_in: float, n_0: float = 500.0) -> StaticState:
+    def static_equilibrium(self, T_in: float, n_0: float | None = None) -> StaticState:
         """The base model's static equilibrium at T_in (theta_d pinned, the output terminal loaded by T_in/i,
         rho = 0, mean loads only), cached per (T_in, n_0)."""
-        key = (float(T_in), float(n_0))
+        n_0 = _n0(n_0)
+        key = (float(T_in), n_0)
         if key not in self._static:
             ub = self.base.inputs(T_in=float(T_in), n_in=float(n_0), rho_1=0.0, rho_2=0.0)
             self._static[key] = self.base.static_equilibrium(ub)
         return self._static[key]
 
-    def start(self, n_0: float, u: np.ndarray, t: float = 0.0) -> np.ndarray:
+    def start(self, n_0: float | None, u: np.ndarray, t: float = 0.0) -> np.ndarray:
         """Initial state: the base static equilibrium at u's T_in (theta as there: theta_d = 0), the chain
         turning at n_0 [rpm] (Omega), theta' = 0, energy states 0.  The frame angle Phi = -theta_1 puts gear 1's
         absolute angle at 0, so the balls of bearings 1-2 sit where the base's static state has them (the
@@ -111,7 +132,7 @@ class GearStageDrivetrain:
         y = np.zeros(N_STATE_DRIVETRAIN)
         y[:N_STATE] = st.y
         y[PHI] = -st.y[TH1]
-        y[OMEGA] = float(n_0) * RPM
+        y[OMEGA] = _n0(n_0) * RPM
         return y
 
     # ---- pure functions ------------------------------------------------------------------------
@@ -165,7 +186,7 @@ class GearStageDrivetrain:
         speed of the input terminal (GearStage.step_size)."""
         return self.base.step_size(self.base_inputs(y, u))
 
-    def check_step(self, u: np.ndarray | None = None, n_0: float = 500.0) -> float:
+    def check_step(self, u: np.ndarray | None = None, n_0: float | None = None) -> float:
         """exitInitializationMode's check (GearStage.check_step) at the static state of the start."""
         u = self.inputs() if u is None else np.asarray(u, dtype=float)
         return self.base.check_step(self.static_equilibrium(float(u[0]), n_0))
@@ -203,7 +224,7 @@ class GearStageDrivetrain:
         self.base.communication_step(y, t, t_end, u, out, stats, GEAR_STAGE_DRIVETRAIN)
 
     def simulate(self, t_end: float, dt_out: float = 1e-4, u: np.ndarray | None = None, u_of_t=None,
-                 n_0: float = 500.0, frame_every: float | None = None, y0: np.ndarray | None = None,
+                 n_0: float | None = None, frame_every: float | None = None, y0: np.ndarray | None = None,
                  t0: float = 0.0):
         """Run from ``start(n_0, u)`` (or y0), inputs u held or ``u_of_t(t)`` sampled at the start of each
         output interval (held over it, as a master would), outputs at every dt_out.  The frame is rebased
@@ -232,7 +253,7 @@ class GearStageDrivetrain:
         return Result(times, out, DRIVETRAIN_OUTPUT_NAMES, self.params, u, y_final=y)
 
     # ---- linearisation --------------------------------------------------------------------------
-    def linearize(self, n_0: float = 500.0, u: np.ndarray | None = None, y: np.ndarray | None = None) -> Modes:
+    def linearize(self, n_0: float | None = None, u: np.ndarray | None = None, y: np.ndarray | None = None) -> Modes:
         """Natural frequencies and mode shapes of the variant at its start state (or y): K = -df/dq
         (symmetric part), C = -df/dqdot of the variant's own generalised forces (excitation phases following
         the absolute angles, mean loads: T_r = e_r = 0, rho = 0), M its mass matrix; eigh(K, M).  The chain

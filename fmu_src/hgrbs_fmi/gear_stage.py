@@ -218,6 +218,8 @@ class GearStageSlave(Slave):
             params = self.model_params()
         except hg.ParameterError as exc:
             raise SlaveError(str(exc)) from None
+        if not self._initialized:
+            self.derive_inputs(params)
         for i in range(len(self._table)):
             if self._table[i].causality == "input":
                 try:
@@ -232,6 +234,10 @@ class GearStageSlave(Slave):
                 raise SlaveError(str(exc)) from None
         self._update_calculated(params)
         return self._u().copy()
+
+    def derive_inputs(self, params) -> None:
+        """Initialization mode: inputs whose default derives from other values and that the host has not
+        set take it (the drivetrain variant's T_load = T_in / i)."""
 
     def _checked_start(self, u):
         y = np.asarray(self.start_state(u), dtype=float)
@@ -400,27 +406,24 @@ class KinematicStage(GearStageSlave):
 # the variant leaves the torque fluctuation out (T_in is the host shaft's torque, MODEL.md)
 VARIANT_DROPPED = ("torque.T_r", "torque.omega", "torque.phi")
 VARIANT_INPUTS = ("T_in", "T_load", "rho_1", "rho_2")
-VARIANT_J_D = 73.0          # kg.m2: the upstream stages referred to the stage input (MODEL.md's linear check)
 
 _VARIANT_DESCRIPTIONS = {
     "T_in": "Torque the host's shaft applies at the input terminal (no internal fluctuation)",
-    "T_load": "Torque the load (generator) applies against the output terminal's rotation; start T_in/i",
-    "input.J": ("Rotational inertia at the input terminal: what turns rigidly with the input terminal on the "
-                "stage's side of the host's compliant shaft (the upstream stages referred to the stage input, "
-                "73 kg.m2 by default); the host must not count it again"),
+    "T_load": ("Torque the load (generator) applies against the output terminal's rotation; unless the host "
+               "sets it before exitInitializationMode it is T_in/i there (the start value is the reference T_in/i)"),
     "load.J": ("Rotational inertia at the output terminal: the generator rotor (30 kg.m2); the host's generator "
                "model must not count it again"),
 }
 
 
 def variant_specs(hg) -> dict:
-    """The rule rows of the variant's own values (T_load, n_0): the physics package's table
-    (``hgrbs.variant.SPEC``, from variant_parameters.csv)."""
+    """The rule rows of the variant's own values and defaults (T_load, n_0, input.J): the physics package's
+    table (``hgrbs.variant.SPEC``, from variant_parameters.csv), the library's defaults too."""
     import importlib
     spec = getattr(getattr(hg, "variant", None), "SPEC", None)
     if spec is None:
         spec = importlib.import_module("hgrbs.variant").SPEC
-    return {n: spec[n] for n in ("T_load", "n_0")}
+    return dict(spec)
 
 
 class DrivetrainStage(GearStageSlave):
@@ -459,8 +462,8 @@ class DrivetrainStage(GearStageSlave):
         for s in hg.SPECS:
             if s.causality != "parameter" or s.name in VARIANT_DROPPED:
                 continue
-            if s.name == "input.J":
-                rows.append(var_of(s, "parameter", start=VARIANT_J_D, description=_VARIANT_DESCRIPTIONS[s.name]))
+            if s.name in vs:                         # the variant's default and description (input.J)
+                rows.append(var_of(s, "parameter", start=vs[s.name].default, description=vs[s.name].description))
             elif s.name == "load.J":
                 rows.append(var_of(s, "parameter", description=_VARIANT_DESCRIPTIONS[s.name]))
             else:
@@ -491,6 +494,12 @@ class DrivetrainStage(GearStageSlave):
 
     def make_model(self, params, solver):
         return _variant_class(self._hg)(params, solver)
+
+    def derive_inputs(self, params) -> None:
+        # T_load balances T_in unless the host set it, as the library's GearStageDrivetrain.inputs()
+        i = self._index["T_load"]
+        if i not in self._host_set:
+            self._values[i] = self.value("T_in") / params.ratio
 
     def start_state(self, u):
         return self.model.start(self.value("n_0"), u, t=self._t)

@@ -182,6 +182,7 @@ class Slave(Fmi2Slave):
         super().__init__(**kwargs)
         self._error: str | None = None
         self._initialized = False
+        self._host_set: set[int] = set()         # value references the host has set (a derived default yields)
         self._t = 0.0
         self._stale_word = np.zeros(1, dtype=np.int64)   # _stale's storage (the loader reads it)
         self._stale = 0                            # bit flags of what a read must bring up to date first
@@ -331,6 +332,7 @@ class Slave(Fmi2Slave):
         except Exception as exc:          # ValueError from the check; anything else is a bug, never fatal
             self._fail(str(exc) if isinstance(exc, ValueError) else f"set '{v.name}' failed: {exc!r}")
             return
+        self._host_set.add(i)
         if v.type == "String":
             old = self._strings[i]
             self._strings[i] = x
@@ -484,6 +486,7 @@ class Slave(Fmi2Slave):
                 "t": self._t,
                 "initialized": self._initialized,
                 "error": self._error,
+                "host_set": sorted(self._host_set),
                 "component": self.get_state(),
             }
         except Exception as exc:
@@ -504,6 +507,7 @@ class Slave(Fmi2Slave):
             self._t = float(state["t"])
             self._initialized = bool(state["initialized"])
             self._error = state["error"]               # the restored state's error (None clears it)
+            self._host_set = set(int(i) for i in state.get("host_set", ()))
             self.set_state(state["component"])
         except Exception as exc:
             self._fail(f"setFMUstate failed: {type(exc).__name__}: {exc}")
@@ -534,8 +538,13 @@ def spec_var(spec, causality: str | None = None, description: str | None = None)
     if r.allowed is not None:
         lo, hi = min(r.allowed), max(r.allowed)
     else:
-        lo = None if r.lo_ref or r.lo == -math.inf else r.lo
-        hi = None if r.hi_ref or r.hi == math.inf else r.hi
+        # FMI's min/max are inclusive: an open end is declared as the nearest double inside it (0 open ->
+        # 5e-324), so that min is the smallest value the FMU accepts (a host that sets min is not refused)
+        # (an Integer's open end: the next integer inside)
+        up = (lambda x: math.floor(x) + 1) if spec.kind == "Integer" else (lambda x: math.nextafter(x, math.inf))
+        down = (lambda x: math.ceil(x) - 1) if spec.kind == "Integer" else (lambda x: math.nextafter(x, -math.inf))
+        lo = None if r.lo_ref or r.lo == -math.inf else (up(r.lo) if r.lo_open else r.lo)
+        hi = None if r.hi_ref or r.hi == math.inf else (down(r.hi) if r.hi_open else r.hi)
     if spec.kind == "Integer":
         return Var(spec.name, causality, variability, "Integer", int(spec.default), None,
                    None if lo is None else int(lo), None if hi is None else int(hi), description or spec.description)
