@@ -2,7 +2,8 @@
 
 Every model folder of ``fmu_src/models/`` becomes an FMU (``hgrbs_tools.build.MODELS``), each carrying the
 physics package ``hgrbs``, the slave glue ``hgrbs_fmi`` and its own slave script; then the SSP systems of
-``ssp/`` are packed with them (``hgrbs_tools.systems``).
+``ssp/`` are packed with them (``hgrbs_tools.systems``); then every FMU runs once through fmpy in a fresh
+process, so that the first use on this machine does not wait for numba's compile (``--no-warm`` skips it).
 """
 from __future__ import annotations
 
@@ -17,11 +18,13 @@ if str(SRC) not in sys.path:
 
 
 def main(argv=None) -> int:
-    from hgrbs_tools.build import build_all
+    from hgrbs_tools.build import build_all, warm
     from hgrbs_tools.systems import build_systems
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--build-dir", type=Path, default=ROOT / "build", help="output folder (default: build/)")
+    ap.add_argument("--no-warm", action="store_true",
+                    help="do not run each FMU once to compile its physics into this machine's cache")
     args = ap.parse_args(argv)
     build_dir = args.build_dir.resolve()
     fmus = build_all(build_dir)
@@ -29,6 +32,8 @@ def main(argv=None) -> int:
         print(path)
     for path in build_systems(build_dir, fmus):
         print(path)
+    if not args.no_warm:
+        warm(fmus)
     return 0
 
 

@@ -37,7 +37,7 @@ def built(tmp_path_factory):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     d = tmp_path_factory.mktemp("variantbuild")
-    assert mod.main(["--build-dir", str(d)]) == 0
+    assert mod.main(["--build-dir", str(d), "--no-warm"]) == 0
     return d
 
 

@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from _compare import assert_ulps  # noqa: E402
+
 fmpy = pytest.importorskip("fmpy", reason="fmpy is not installed: no FMU host to run the built FMU")
 pytest.importorskip("pythonfmu", reason="pythonfmu is not installed: the FMU cannot be built")
 
@@ -216,7 +218,7 @@ def test_outputs_in_initialization_mode_through_fmpy(fmu):
     m = GearStage()
     for got, u in ((during, m.inputs(n_in=700.0, T_in=14000.0)),
                    (during2, m.inputs(n_in=700.0, T_in=11000.0, rho_1=5e-5))):
-        np.testing.assert_array_equal(got, m.outputs(0.0, m.static_equilibrium(u).y, u))
+        assert_ulps(got, hgrbs.kernel.outputs(0.0, m.static_equilibrium(u).y, *m.excitation(0.0, u)))  # clean start
     np.testing.assert_array_equal(after, during2)
     i = OUTPUT_NAMES.index("mesh.F")
     assert during2[i] < during[i]                       # the lower torque moved the static state

@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from _compare import assert_ulps  # noqa: E402
+
 pytest.importorskip("pythonfmu", reason="pythonfmu is not installed: the FMU slave cannot be loaded")
 
 from pythonfmu.enums import Fmi2Status  # noqa: E402
@@ -97,8 +99,12 @@ def test_registered_value_references_follow_the_table():
 def test_outputs_at_start_are_the_static_equilibrium(ref_model, ref_static):
     s = new_slave()
     got = np.array(s.get_real(out_vrs(s)))
-    want = ref_model.outputs(0.0, ref_static.y, ref_model.inputs())
-    np.testing.assert_array_equal(got, want)
+    from hgrbs import kernel
+    # the clean start (solver.ramp, on by default): the excitations are 0 at the start time
+    want = kernel.outputs(0.0, ref_static.y, *ref_model.excitation(0.0, ref_model.inputs()))
+    assert got[OUTPUT_NAMES.index("mesh.F")] != ref_model.outputs(0.0, ref_static.y, ref_model.inputs())[
+        OUTPUT_NAMES.index("mesh.F")]
+    assert_ulps(got, want)
     assert errors(s) == []
 
 
@@ -140,7 +146,7 @@ def test_inputs_between_steps_take_effect_on_the_next_step_phase_continuously():
     s.do_step(t1, H_COMM)
     model = GearStage()
     y2 = model.advance(y1, t1, t1 + H_COMM, model.inputs(n_in=650.0))
-    np.testing.assert_array_equal(s._y, y2)
+    assert_ulps(s._y, y2)                                 # doStep's one compiled call and advance
     assert s._y[hgrbs.dofs.PHI] > y1[hgrbs.dofs.PHI]      # phase continues from where it was
 
 
@@ -358,8 +364,8 @@ def test_outputs_in_initialization_mode_are_the_static_equilibrium_of_the_values
     p = hgrbs.Parameters({"gear1.m": 420.0, "gear1.teeth": 90})
     m = GearStage(p)
     u = m.inputs(n_in=700.0, T_in=15000.0)
-    want = m.outputs(0.0, m.static_equilibrium(u).y, u)
-    np.testing.assert_array_equal(got, want)
+    want = hgrbs.kernel.outputs(0.0, m.static_equilibrium(u).y, *m.excitation(0.0, u))    # the clean start
+    assert_ulps(got, want)
     assert got[ix["n_out"]] == pytest.approx(700.0 * p.ratio, rel=1e-12) and p.ratio != hgrbs.Parameters().ratio
     assert got[ix["n_out"]] != 0.0 and got[ix["mesh.F"]] > 0.0
     assert len(count_static) == 2                         # the slave's solve, and this test's own
@@ -558,3 +564,23 @@ def test_an_open_lower_bound_is_declared_as_the_smallest_accepted_value():
         assert v.min == math.nextafter(0.0, 1.0)
         s.set_real([s.vr("input.J")], [v.min])
         assert errors(s) == [] and s.value("input.J") == v.min
+
+
+def test_the_first_compile_is_announced_once_per_cache():
+    """A slave whose model has not run from this copy of hgrbs says so at instantiation (a warning, which
+    hosts show in their default mode), with what happens and how long; its first doStep leaves the marker,
+    and the next instance is silent."""
+    from hgrbs_fmi.physics import warm_marker
+    for cls in (Slave, _drivetrain("HelicalGearStageDrivetrain")):
+        marker = warm_marker(hgrbs, cls.__name__)
+        marker.unlink(missing_ok=True)
+        s = cls(instance_name="cold", resources=str(FMU_SRC))
+        said = [m.msg for m in s.log_queue if m.status == Fmi2Status.warning and "first use" in m.msg]
+        assert len(said) == 1 and "compiles" in said[0] and "once" in said[0] and "min" in said[0], said
+        s.setup_experiment(0.0)
+        s.enter_initialization_mode()
+        s.exit_initialization_mode()
+        assert not marker.exists()
+        assert s.do_step(0.0, 1e-3) and marker.exists()
+        again = cls(instance_name="warm", resources=str(FMU_SRC))
+        assert not [m for m in again.log_queue if "first use" in m.msg]

@@ -138,10 +138,10 @@ def test_dp5_automatic_first_step(ref_model, ref_static):
 
 def test_the_clean_start_removes_the_ring_down():
     """With solver.ramp = 0.3 s the 87 Hz torsion mode starts without its ring-down: the torsional p-p of
-    the first 0.2 s stays far below the default start's; after the ramp the excitations are all on."""
+    the first 0.2 s stays far below that of a start without the ramp; after the ramp the excitations are all on."""
     T = 0.3
     ramped = GearStage(solver=SolverSettings(ramp=T)).simulate(0.6, 1e-4)
-    plain = GearStage().simulate(0.6, 1e-4)
+    plain = GearStage(solver=SolverSettings(ramp=0.0)).simulate(0.6, 1e-4)
     tw = OUTPUT["gear1.theta"]
     first = slice(0, 2000)
     assert np.ptp(ramped.data[first, tw]) < 0.5 * np.ptp(plain.data[first, tw])
@@ -149,3 +149,48 @@ def test_the_clean_start_removes_the_ring_down():
     assert F[0] == pytest.approx(ramped["mesh.F"][1], rel=1e-4)        # no ripple at the start
     late = slice(-1000, None)
     assert np.ptp(F[late]) == pytest.approx(np.ptp(plain["mesh.F"][late]), rel=0.2)
+
+
+# ---- a static overload is refused at the start, naming the load ------------------------------------------
+def test_a_static_overload_is_refused_naming_the_load():
+    """20x the reference torque: the static state is beyond MAX_DISPLACEMENT (what the first step reported
+    as a diverging integration); check_step refuses it as T_in, with the bound and the ratio to the
+    reference.  The reference load passes."""
+    from hgrbs import GearStageDrivetrain
+    T_ref = Parameters()["T_in"]
+    m = GearStage()
+    st = m.static_equilibrium(m.inputs(T_in=20 * T_ref))
+    assert np.max(np.abs(np.delete(st.y[:N_DOF], [0, 7, 17, 21]))) > MAX_DISPLACEMENT     # it is beyond
+    with pytest.raises(ParameterError) as ei:
+        m.check_step(st)
+    msg = str(ei.value)
+    print("\n" + msg)
+    assert ei.value.name == "T_in" and ei.value.value == pytest.approx(20 * T_ref)
+    assert "static overload" in msg and "MAX_DISPLACEMENT" in msg and "20x the reference" in msg, msg
+    dt = GearStageDrivetrain()
+    with pytest.raises(ParameterError, match="T_in"):
+        dt.check_step(dt.inputs(T_in=20 * T_ref))
+    m.check_step(m.static_equilibrium())                      # the reference passes
+
+
+def test_a_divergence_names_the_likely_causes_in_order():
+    """The message of a diverging step names what to look at, most likely first: for the drivetrain
+    variant the host's coupling and input.J before the step and the inputs; for the stage alone the step."""
+    from hgrbs import GearStageDrivetrain
+    from hgrbs.model import CAUSES, GEAR_STAGE_DRIVETRAIN
+    dt = GearStageDrivetrain(solver=SolverSettings(h=5e-4, ramp=0.0))      # unstable, no initialization check
+    u = dt.inputs()
+    y = dt.start(None, u)
+    with pytest.raises(IntegrationError) as ei:
+        for k in range(1000):
+            y = dt.advance(y, k * 1e-3, (k + 1) * 1e-3, u)
+    msg = str(ei.value)
+    assert CAUSES[GEAR_STAGE_DRIVETRAIN] in msg
+    order = [msg.index(w) for w in ("coupling", "input.J", "solver.h", "T_load")]
+    assert order == sorted(order), msg
+    m = GearStage(solver=SolverSettings(h=5e-4, ramp=0.0))
+    y = m.static_equilibrium().y.copy()
+    with pytest.raises(IntegrationError) as ei:
+        for k in range(1000):
+            y = m.advance(y, k * 1e-3, (k + 1) * 1e-3)
+    assert CAUSES[GEAR_STAGE] in str(ei.value) and "coupling" not in str(ei.value)

@@ -30,6 +30,7 @@ def test_stale_caches_are_dropped_when_a_source_changes(tmp_path, monkeypatch):
     (cache / "integrators.rk4_advance-1.py311.nbi").write_text("x")
     (cache / "integrators.rk4_advance-1.py311.1.nbc").write_text("x")
     (cache / "model.cpython-311.pyc").write_text("x")
+    (cache / "HelicalGearStage.warm").write_text("x")            # hgrbs_fmi's first-compile marker
     assert invalidate_stale(pkg)                  # no stamp yet: caches of unknown origin go
     assert sorted(p.name for p in cache.iterdir()) == sorted([STAMP, "model.cpython-311.pyc"])
     (cache / "kernel.rhs-1.py311.nbi").write_text("x")

@@ -103,7 +103,7 @@ def built(tmp_path_factory):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     d = tmp_path_factory.mktemp("sspbuild")
-    assert mod.main(["--build-dir", str(d)]) == 0
+    assert mod.main(["--build-dir", str(d), "--no-warm"]) == 0
     for f in ("HelicalGearStage.fmu", "GearStage.ssp", "Drivetrain.ssp"):
         assert (d / f).exists()
     return d

@@ -1,11 +1,12 @@
 """Interval statistics (hgrbs.statistics): what the integrators compute at every internal step of a
 communication interval equals the statistics of the same run recorded at every internal step, for RK4 (fixed
-and automatic step) and DP5; their table; their cost."""
+and automatic step) and DP5; their table (their cost: benchmarks/bench_model.py, side by side)."""
 import math
-import time
 
 import numpy as np
 import pytest
+
+from _compare import assert_ulps
 
 from hgrbs import GearStage, Parameters, SolverSettings
 from hgrbs.dofs import BEARING_X, DOF, N_DOF, OUTPUT
@@ -68,8 +69,8 @@ def _compare(stats, ref):
 
 @pytest.fixture(scope="module")
 def start():
-    """A state 2 ms into a run with eccentricities (all excitations on), and its inputs."""
-    m = GearStage(Parameters({"rho_1": 1e-4, "rho_2": 5e-5}))
+    """A state 2 ms into a run with eccentricities (all excitations on: no clean-start ramp), and its inputs."""
+    m = GearStage(Parameters({"rho_1": 1e-4, "rho_2": 5e-5}), SolverSettings(ramp=0.0))
     u = m.inputs()
     st = m.static_equilibrium(u)
     y = m.advance(st.y, 0.0, 2e-3, u)
@@ -79,7 +80,7 @@ def start():
 @pytest.mark.parametrize("h", [2e-5, 0.0], ids=["rk4-fixed", "rk4-auto"])
 def test_rk4_statistics_equal_the_record_of_every_internal_step(start, h):
     u, y0 = start
-    m = GearStage(Parameters({"rho_1": 1e-4, "rho_2": 5e-5}), SolverSettings(h=h))
+    m = GearStage(Parameters({"rho_1": 1e-4, "rho_2": 5e-5}), SolverSettings(h=h, ramp=0.0))
     t0 = 2e-3
     stats = m.new_statistics()
     y1 = m.advance(y0, t0, t0 + H_COMM, u, stats=stats)
@@ -88,7 +89,7 @@ def test_rk4_statistics_equal_the_record_of_every_internal_step(start, h):
     y2, n, st, *_, ntr = rk4_run(GEAR_STAGE, y0, t0, t0 + H_COMM, hk, m.P, u, np.empty(N_STAT), True, 0.0, 0.0,
                                  trace)
     assert st == 0 and ntr == n == round(H_COMM / hk)
-    np.testing.assert_array_equal(y1, y2)                # the statistics do not change the run
+    assert_ulps(y1, y2)                                  # the statistics do not change the run
     _compare(stats, recorded_statistics(m, u, t0, trace[:ntr]))
     assert stats[STAT["mesh.F_min"]] < stats[STAT["mesh.F_rms"]] < stats[STAT["mesh.F_max"]]
     assert y1[-1] == pytest.approx(y0[-1] + 500 * math.pi / 30 * H_COMM, rel=1e-12)
@@ -96,7 +97,7 @@ def test_rk4_statistics_equal_the_record_of_every_internal_step(start, h):
 
 def test_dp5_statistics_equal_the_record_of_every_accepted_step(start):
     u, y0 = start
-    m = GearStage(Parameters({"rho_1": 1e-4, "rho_2": 5e-5}), SolverSettings(method="DP5", h=0.0))
+    m = GearStage(Parameters({"rho_1": 1e-4, "rho_2": 5e-5}), SolverSettings(method="DP5", h=0.0, ramp=0.0))
     t0 = 2e-3
     stats = m.new_statistics()
     y1 = m.advance(y0, t0, t0 + H_COMM, u, stats=stats)
@@ -104,7 +105,7 @@ def test_dp5_statistics_equal_the_record_of_every_accepted_step(start):
     y2, h, nacc, nrej, st, *_, ntr = dp5_run(GEAR_STAGE, y0, t0, t0 + H_COMM, 0.0, m.solver.rtol, m.solver.atol,
                                              m.solver.hmax, m.P, u, np.empty(N_STAT), True, 0.0, 0.0, trace)
     assert st == 0 and ntr == nacc > 5
-    np.testing.assert_array_equal(y1, y2)
+    assert_ulps(y1, y2)
     _compare(stats, recorded_statistics(m, u, t0, trace[:ntr]))
 
 
@@ -114,13 +115,14 @@ def test_statistics_with_the_ramp_and_without_stats_give_the_same_run(start):
     s = m.new_statistics()
     a = m.advance(y0, 2e-3, 3e-3, u, stats=s)
     b = m.advance(y0, 2e-3, 3e-3, u)
-    np.testing.assert_array_equal(a, b)
+    assert_ulps(a, b)
 
 
 def test_initial_statistics_are_the_static_values(ref_model, ref_static):
     u = ref_model.inputs()
     s = ref_model.initial_statistics(ref_static.y, u)
-    out = ref_model.outputs(0.0, ref_static.y, u)
+    from hgrbs import kernel
+    out = kernel.outputs(0.0, ref_static.y, *ref_model.excitation(0.0, u))     # the clean start's excitation
     F = out[OUTPUT["mesh.F"]]
     assert s[STAT["mesh.F_max"]] == s[STAT["mesh.F_min"]] == pytest.approx(F, rel=1e-14)
     assert s[STAT["mesh.F_rms"]] == pytest.approx(abs(F), rel=1e-14)
@@ -145,25 +147,43 @@ def test_the_table_is_the_single_source():
     assert STATISTICS[STAT["bearing3.Q_max"]].unit == "N"
 
 
-def test_statistics_cost_at_most_ten_percent_of_a_step(ref_model, ref_static):
-    u = ref_model.inputs()
-    P = ref_model.P
-    y = ref_static.y
-    s = np.empty(N_STAT)
-    tr = np.empty((0, 1))
-    for want in (False, True):
-        rk4_run(GEAR_STAGE, y, 0.0, 1e-3, 5e-5, P, u, s, want, 0.0, 0.0, tr)
+# ---- a clean start by default ------------------------------------------------------------------------------
+def _mesh_force_extremes(variant: bool, ramp: float | None, T: float = 1.5):
+    """mesh.F_max of every 1 ms interval of a default run (the FMU's step), and the static mesh force."""
+    from hgrbs import GearStageDrivetrain
+    solver = SolverSettings() if ramp is None else SolverSettings(ramp=ramp)
+    m = GearStageDrivetrain(solver=solver) if variant else GearStage(solver=solver)
+    u = m.inputs()
+    y = m.start(None, u) if variant else m.static_equilibrium(u).y.copy()
+    out = np.zeros(len(m.OUTPUT_NAMES if variant else OUTPUT))
+    st = m.new_statistics()
+    m.initial_statistics(y, u, 0.0, st)
+    F_start = st[STAT["mesh.F_max"]]
+    n = int(round(T / H_COMM))
+    fmax = np.empty(n)
+    for k in range(n):
+        m.communication_step(y, k * H_COMM, (k + 1) * H_COMM, u, out, st)
+        fmax[k] = st[STAT["mesh.F_max"]]
+    base = m.base if variant else m
+    F_static = base.static_outputs(base.static_equilibrium(base.inputs(rho_1=0.0, rho_2=0.0)))[OUTPUT["mesh.F"]]
+    return F_start, F_static, fmax, m.solver.ramp
 
-    def once(want):
-        t = time.perf_counter()
-        rk4_run(GEAR_STAGE, y, 0.0, 0.1, 5e-5, P, u, s, want, 0.0, 0.0, tr)
-        return time.perf_counter() - t
 
-    # side by side, interleaved (a shared machine): the best of 15 runs of 2000 steps each
-    runs = [(once(False), once(True)) for _ in range(15)]
-    plain, stats = min(r[0] for r in runs) * 2, min(r[1] for r in runs) * 2
-    print(f"RK4 step {plain / 4000 * 1e9:.0f} ns without statistics, {stats / 4000 * 1e9:.0f} ns with "
-          f"({(stats / plain - 1) * 100:+.1f} %)")
-    # target 10 %, measured 6-7 % (benchmarks/bench_model.py); the bound leaves room for the load of a shared
-    # 2-core machine and guards against a regression such as the scalar ball search (+16 %)
-    assert stats <= 1.12 * plain
+@pytest.mark.parametrize("variant", [False, True], ids=["base", "drivetrain"])
+def test_a_default_run_starts_clean(variant):
+    """The default solver.ramp (0.2 s) ramps the excitations in: the first interval is the static state and
+    the first 0.5 s hold no extreme above the steady maximum (1.0-1.5 s) by more than 0.5 %; the same run
+    without the ramp starts at another mesh force and exceeds it by more than 4 %."""
+    F_start, F_static, fmax, ramp = _mesh_force_extremes(variant, None)
+    assert ramp == pytest.approx(0.2)
+    steady = fmax[1000:].max()
+    print(f"\n{'drivetrain' if variant else 'base'}: start {F_start:.1f} N (static {F_static:.1f}), first 0.5 s max "
+          f"{fmax[:500].max():.1f}, steady max {steady:.1f} ({fmax[:500].max() / steady - 1:+.2%})")
+    assert F_start == pytest.approx(F_static, rel=1e-9)
+    assert fmax[0] == pytest.approx(F_static, rel=1e-3)
+    assert fmax[:500].max() < 1.005 * steady
+    F0_off, _, fmax_off, _ = _mesh_force_extremes(variant, 0.0)
+    print(f"  without the ramp: start {F0_off:.1f} N, first 0.5 s max {fmax_off[:500].max():.1f} "
+          f"({fmax_off[:500].max() / fmax_off[1000:].max() - 1:+.2%} over its steady max)")
+    assert abs(F0_off / F_static - 1.0) > 0.02
+    assert fmax_off[:500].max() > 1.04 * fmax_off[1000:].max()

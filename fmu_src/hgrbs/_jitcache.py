@@ -51,7 +51,7 @@ def invalidate_stale(pkg: Path | None = None) -> bool:
         cache.mkdir(exist_ok=True)
         removed = False
         for f in cache.iterdir():
-            if f.suffix in (".nbi", ".nbc"):
+            if f.suffix in (".nbi", ".nbc", ".warm"):      # .warm: hgrbs_fmi's first-compile markers
                 f.unlink()
                 removed = True
         stamp.write_text(digest + "\n")

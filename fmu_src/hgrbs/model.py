@@ -16,7 +16,7 @@ import scipy.optimize
 
 from . import kernel, statics
 from .dofs import (DOF_NAMES, INPUT_NAMES, N_DOF, N_STATE, OUTPUT_NAMES, PHI, TH_D, U_RHO1, U_RHO2)
-from .integrators import GEAR_STAGE, GEAR_STAGE_DRIVETRAIN, dp5_run, rk4_record, rk4_run
+from .integrators import GEAR_STAGE, GEAR_STAGE_DRIVETRAIN, dp5_run, model_check, rk4_record, rk4_run
 from .layout import P_RATIO, pack
 from .params import DEFAULT_H, N_MAX, SETTING, SOLVER_METHODS, ParameterError, Parameters, check_value
 from . import statistics as _st
@@ -51,7 +51,20 @@ def _state_name(i: int) -> str:
     return "Phi (input-shaft phase)" if i == PHI else f"state[{i}]"
 
 
-def _failure(status, t0, t_end, tf, i, v, method) -> IntegrationError:
+# what to look at when a step fails, most likely first (a static overload is refused at initialization,
+# GearStage.check_static): the stage alone / the drivetrain variant, whose input terminal a host couples
+CAUSES = {
+    GEAR_STAGE: "likely causes, in order: the step (solver.h: 0 picks it from the stability limit), then the "
+                "inputs (a T_in or n_in beyond what the stage carries, or jumping between steps)",
+    GEAR_STAGE_DRIVETRAIN: "likely causes, in order: the host's coupling at the input terminal (a shaft damper fed a "
+                           "lagging or just-read n_in with a small input.J: see docs/coupling.md for the stable "
+                           "recipes and the input.J limits per communication step), then the step (solver.h, and "
+                           "the host's communication step), then the inputs (T_in, T_load beyond what the stage "
+                           "carries)",
+}
+
+
+def _failure(status, t0, t_end, tf, i, v, method, model=GEAR_STAGE) -> IntegrationError:
     keep = f"the step from t = {t0:.9g} s to {t_end:.9g} s is not taken (state and outputs keep t = {t0:.9g} s)"
     if status == _st.NOT_FINITE:
         name = _state_name(i)
@@ -74,7 +87,7 @@ def _failure(status, t0, t_end, tf, i, v, method) -> IntegrationError:
                "call (check solver.rtol/atol)")
     else:
         name, msg = None, f"{method}: unknown failure {status} at t = {tf:.9g} s"
-    return IntegrationError(f"{msg}; {keep}; check the inputs and solver.h", status, tf, name, v)
+    return IntegrationError(f"{msg}; {keep}; {CAUSES[model]}", status, tf, name, v)
 
 
 @dataclass
@@ -319,10 +332,42 @@ class GearStage:
         self._f_mesh_mode = float(modes.frequencies[int(np.argmax(share))])
         return self._h_stab
 
+    def check_static(self, static: StaticState) -> None:
+        """Refuse a static state outside the divergence guard's bounds (statistics.MAX_DISPLACEMENT of every
+        translational DOF, MAX_CONTACT_DEFLECTION of every ball): a static overload, which the first step
+        would otherwise report as a diverging integration.  A ParameterError naming T_in, its value, the
+        bound and how far the reference T_in lies."""
+        y = static.y
+        status, i, v = model_check(GEAR_STAGE, y)
+        what = None
+        if status == _st.NOT_FINITE:
+            what = f"{_state_name(i)} is not finite"
+        elif status == _st.DISPLACEMENT_BOUND:
+            what = (f"{_state_name(i)} at {v * 1e3:.4g} mm, beyond MAX_DISPLACEMENT = "
+                    f"{_st.MAX_DISPLACEMENT * 1e3:g} mm")
+        else:
+            st = self.initial_statistics(y, static.u, 0.0)
+            for j in range(4):
+                q = st[_st.STAT[f"bearing{j + 1}.Q_max"]]
+                d = (q / self.params[f"bearing{j + 1}.K_c"]) ** (2.0 / 3.0)
+                if d > _st.MAX_CONTACT_DEFLECTION:
+                    what = (f"a ball of bearing{j + 1} deflected by {d * 1e3:.4g} mm (Q = {q:.4g} N), beyond "
+                            f"MAX_CONTACT_DEFLECTION = {_st.MAX_CONTACT_DEFLECTION * 1e3:g} mm")
+                    break
+        if what is not None:
+            T_in, T_ref = float(static.u[0]), float(Parameters()["T_in"])
+            raise ParameterError("T_in", T_in, "a load whose static state stays inside the divergence guard's "
+                                 "bounds", "a static overload", unit="N.m", causality="input",
+                                 note=f"(its static state puts {what}; T_in is {T_in / T_ref:.3g}x the reference "
+                                      f"{T_ref:.6g} N.m)")
+
     def check_step(self, static: StaticState | None = None) -> float:
-        """The check for exitInitializationMode: computes the stability limit (``stability_limit``) and, for
-        RK4 with a fixed step, refuses a ``solver.h`` above STABILITY_MARGIN * h_stab with a ParameterError
-        naming solver.h, its value and the limit.  Returns h_stab."""
+        """The check for exitInitializationMode: refuses a static overload (``check_static``), computes the
+        stability limit (``stability_limit``) and, for RK4 with a fixed step, refuses a ``solver.h`` above
+        STABILITY_MARGIN * h_stab with a ParameterError naming solver.h, its value and the limit.  Returns
+        h_stab."""
+        static = static if static is not None else self.static_equilibrium()
+        self.check_static(static)
         hs = self.stability_limit(static)
         h = self.solver.h
         if self.solver.method == "RK4" and h > STABILITY_MARGIN * hs:
@@ -408,7 +453,7 @@ class GearStage:
             if st == _st.OK:
                 self.h_next = hn
         if st != _st.OK:
-            raise _failure(st, t, t_end, tf, i, v, s.method)
+            raise _failure(st, t, t_end, tf, i, v, s.method, model)
         if want:
             stats[:] = buf
         return ynew
@@ -428,7 +473,7 @@ class GearStage:
             st, tf, i, v, _ = rk4_communication_step(model, y, t, t_end, s.h, cap, self.P, u, out, stats,
                                                      self._sbuf, self.t_start, s.ramp)
             if st != _st.OK:
-                raise _failure(st, t, t_end, tf, i, v, "RK4")
+                raise _failure(st, t, t_end, tf, i, v, "RK4", model)
             return
         ynew = self.integrate(model, y, t, t_end, u, stats, 0.0)
         if model == GEAR_STAGE_DRIVETRAIN:

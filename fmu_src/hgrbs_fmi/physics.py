@@ -136,3 +136,40 @@ def load_hgrbs(resources_dir):
     finally:
         sys.path.remove(where)
     return hg
+
+
+# ---- the first compile, announced ---------------------------------------------------------------------------
+# numba compiles the physics at its first use in a folder (~30 s for the gear stage, 1-2 min for the drivetrain
+# variant on one core of this project's machine), then loads it from disk in < 1 s.  A slave whose model has
+# not run from this copy of hgrbs yet says so when it is instantiated (a warning: hosts show it in their default
+# mode, before the wait in exitInitializationMode and the first steps); its first successful doStep leaves a
+# marker beside numba's cache files, which hgrbs._jitcache drops together with them.
+WARM_SUFFIX = ".warm"
+
+
+def warm_marker(hg, model_id: str) -> Path:
+    return Path(hg.__file__).resolve().parent / "__pycache__" / f"{model_id}{WARM_SUFFIX}"
+
+
+def is_warm(hg, model_id: str) -> bool:
+    try:
+        return warm_marker(hg, model_id).exists()
+    except OSError:
+        return False
+
+
+def mark_warm(hg, model_id: str) -> None:
+    try:
+        m = warm_marker(hg, model_id)
+        m.parent.mkdir(exist_ok=True)
+        m.write_text(time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()) + "\n")
+    except OSError:
+        pass                                        # a read-only folder: the announcement repeats, nothing else
+
+
+def first_compile_message(hg, model_id: str) -> str:
+    where = Path(hg.__file__).resolve().parent
+    return (f"{model_id}: first use of its compiled physics from {where} on this machine: numba compiles it "
+            "now, once (about 30 s for HelicalGearStage and 1-2 min for HelicalGearStageDrivetrain on one core), "
+            "so exitInitializationMode and the first steps wait for it; later instantiations load it from "
+            "disk in under 1 s. build_fmu.py warms it on the machine that builds the FMUs.")

@@ -46,7 +46,7 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from . import attach, escape_log, register_all
-from .physics import load_hgrbs, mismatch
+from .physics import first_compile_message, is_warm, load_hgrbs, mark_warm, mismatch
 from .variables import Var
 
 STATE_FORMAT = "hgrbs_fmi.state/1"
@@ -213,6 +213,9 @@ class Slave(Fmi2Slave):
         warn = mismatch(hg, self.resources)        # an hgrbs the host imported before: used, but said
         if warn is not None:
             self._warn(warn)
+        self._warm = is_warm(hg, self.model_id)
+        if not self._warm:
+            self._warn(first_compile_message(hg, self.model_id))
         self._is_real = np.array([t == "Real" for t in self._types], dtype=np.uint8)
         _DIRECT_READ[threading.get_ident()] = (self._values.ctypes.data, self._is_real.ctypes.data,
                                                self._needs.ctypes.data, self._stale_word.ctypes.data, n)
@@ -253,6 +256,11 @@ class Slave(Fmi2Slave):
     # ---- small helpers for subclasses --------------------------------------------------------------------
     def vr(self, name: str) -> int:
         return self._index[name]
+
+    @property
+    def model_id(self) -> str:
+        """The FMU's model identifier (the slave class's name, as pythonfmu builds it)."""
+        return type(self).__name__
 
     def value(self, name: str):
         i = self._index[name]
@@ -469,6 +477,9 @@ class Slave(Fmi2Slave):
         except Exception as exc:           # never escape (fatal)
             return self._fail(f"doStep at t = {current_time:.9g} s: {type(exc).__name__}: {exc}")
         self._t = current_time + step_size
+        if not self._warm:
+            mark_warm(self._hg, self.model_id)
+            self._warm = True
         return True
 
     def terminate(self):

@@ -283,3 +283,28 @@ def finish_model_description(xml: bytes, table: list[Var], experiment: dict | No
         for v in sorted(init, key=lambda v: idx[v.name]):
             unknown(ie, v, v.initial_depends)
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+
+
+# ---- the JIT cache warmed on the building machine ------------------------------------------------------------
+WARM_RUN = {"stop_time": 0.05, "output_interval": 1e-3}   # enough for every compiled function a doStep calls
+
+
+def warm(fmus: dict[str, Path], timeout: float = 900.0) -> None:
+    """Run every built FMU once through fmpy, each in a fresh process (as a user's first run would), so that
+    numba's cache of the physics the FMUs carry (hgrbs_fmi.physics: one copy per content key under
+    ~/.cache/hgrbs-fmu) is compiled on the machine that built them.  A run that fails is a BuildError with
+    its output: an FMU that does not run is not built."""
+    import subprocess
+    import sys
+    import time
+    code = ("import sys; from fmpy import simulate_fmu; "
+            f"simulate_fmu(sys.argv[1], stop_time={WARM_RUN['stop_time']!r}, "
+            f"output_interval={WARM_RUN['output_interval']!r}, logger=lambda *a: None)")
+    for model_id, path in fmus.items():
+        t0 = time.perf_counter()
+        r = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=timeout)
+        if r.returncode != 0:
+            raise BuildError(f"{model_id}: the warm-up run of {path} failed (exit {r.returncode}):\n"
+                             f"{r.stdout[-2000:]}{r.stderr[-4000:]}")
+        print(f"warm: {model_id} ran {WARM_RUN['stop_time']:g} s in {time.perf_counter() - t0:.1f} s "
+              "(its compiled physics is cached on this machine)", flush=True)

@@ -28,11 +28,12 @@ RTOL = 1e-6          # of each column's peak-to-peak (its largest |value| when t
 
 # model identifier -> the case: stop time, communication step, outputs, start values
 CASES = {
-    "HelicalGearStage": {"stop": 0.05, "step": 1e-4, "start_values": {},
+    # the clean start off (solver.ramp = 0): 50 ms with the excitations at full strength from the first instant
+    "HelicalGearStage": {"stop": 0.05, "step": 1e-4, "start_values": {"solver.ramp": 0.0},
                          "outputs": ["mesh.F", "mesh.delta", "gear1.y", "gear2.y", "input.theta",
                                      "bearing1.F_y", "bearing3.F_z", "T_out", "n_out"]},
     # a torque surplus (T_load below T_in / i = 7161.97 N.m): the chain accelerates from n_0 = 500 r/min
-    "HelicalGearStageDrivetrain": {"stop": 0.05, "step": 1e-4, "start_values": {"T_load": 7000.0},
+    "HelicalGearStageDrivetrain": {"stop": 0.05, "step": 1e-4, "start_values": {"T_load": 7000.0, "solver.ramp": 0.0},
                                    "outputs": ["n_in", "n_out", "mesh.F", "mesh.DTE", "shaft1.T", "shaft2.T",
                                                "gear1.y", "bearing1.F_y", "bearing3.F_z", "energy.port_work"]},
     "DrivetrainWind": {"stop": 0.5, "step": 1e-3, "start_values": {}, "outputs": ["v"]},
