@@ -1,5 +1,5 @@
 """The gear stage's drivetrain variant as an FMU (HelicalGearStageDrivetrain.fmu) and ssp/Drivetrain closed
-through it, in the three hosts: the project's runner, fmpy (``fmpy.ssp.simulate_ssp``, fmpy's own master)
+through it, in the three hosts: the project's runner, fmpy (``fmpy.ssp.simulation.simulate_ssp``, fmpy's own master)
 and OSP libcosim (``CosimExecution.from_ssp_file``).
 
 - the model description: no output depends directly on an input (ModelStructure), fmpy validate clean;

@@ -492,6 +492,23 @@ def test_refused_step_is_a_run_error_naming_the_reason(built, tmp_path):
     assert not out.exists()
 
 
+def test_a_failure_during_the_run_writes_what_was_recorded(built, tmp_path):
+    """An unstable coupling (input.J = 2 kg.m2 at the rotor's compliant shaft, 1 ms: docs/ssp.md) diverges
+    after a few hundred steps: the runner's error names the component and the likely causes (the coupling
+    first), and the result file holds every sample up to the last completed step, finite, for inspection."""
+    from hgrbs_tools.ssp_runner import SSPRunError, run_ssp
+    ssv = _ssv(tmp_path / "j.ssv", {"GearStage.input.J": (2.0, "kg.m2", "Real")})
+    out = tmp_path / "grow.csv"
+    with pytest.raises(SSPRunError) as ei:
+        run_ssp(built / "Drivetrain.ssp", 5.0, 1e-3, ssv=[ssv], out=out)
+    msg = str(ei.value)
+    assert "GearStage" in msg and "coupling" in msg and f"written to {out}" in msg, msg
+    data = np.genfromtxt(out, delimiter=",", names=True)
+    t_fail = float(msg.split("results up to t = ")[1].split(" s")[0])
+    assert len(data) > 10 and data["time_s"][-1] == pytest.approx(t_fail, abs=1e-9), msg
+    assert np.all(np.isfinite(data.view((float, len(data.dtype.names)))))
+
+
 def test_refused_parameter_is_a_run_error(built, tmp_path):
     from hgrbs_tools.ssp_runner import SSPRunError, run_ssp
     ssv = _ssv(tmp_path / "neg.ssv", {"Rotor.J_rotor": (-1.0, "kg.m2", "Real")})

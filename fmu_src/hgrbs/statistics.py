@@ -78,14 +78,15 @@ assert all(STAT_NAMES[S_B0 + S_NB * j + k] == f"bearing{j + 1}.{b}" for j in ran
 # ---- the divergence guard's physical bounds ----------------------------------------------------------------
 MAX_DISPLACEMENT = 2e-3
 """[m] Largest |q| of any translational DOF (bearing masses and gear centres, x, y, z) the guarded
-integration accepts.  The static deflections are 50-300 um and the bearing clearance 60 um (MODEL.md); 2 mm is
-~7x the largest static displacement and would mean a Hertz contact deflection of the order of millimetres,
+integration accepts.  The static deflections are 49-282 um at the reference state (gear2.y the largest) and the
+bearing clearance 60 um (MODEL.md); 2 mm is ~7x the largest static displacement and would mean a Hertz contact deflection of the order of millimetres,
 far outside the model's validity.  A state beyond it ends the step with IntegrationError."""
 
 MAX_CONTACT_DEFLECTION = 5e-4
 """[m] Largest ball contact deflection delta_k = S_k - A0 - gamma_0 (Eqs. 14-18) accepted when the statistics
-are computed, i.e. a ball-load bound Q_k <= K_c (5e-4)^1.5 per bearing: ~10x the static contact deflection
-of the most loaded ball (20-50 um here), hence a ball load ~30x the static one.  (Without statistics the
+are computed, i.e. a ball-load bound Q_k <= K_c (5e-4)^1.5 per bearing: ~5x the static contact deflection
+of the most loaded ball (78-103 um at the reference state, bearings 1-4), hence a ball load ~11x the static
+one.  A static state beyond either bound is refused at initialization (GearStage.check_static).  (Without statistics the
 displacement bound holds the contact deflection below ~sqrt(3) MAX_DISPLACEMENT.)"""
 
 # status codes of the guarded loops (integrators.py): what ended a step early

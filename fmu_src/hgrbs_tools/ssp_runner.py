@@ -45,7 +45,13 @@ class SSPError(ValueError):
 
 
 class SSPRunError(RuntimeError):
-    """An FMU failed during the run (carries the FMU's logged messages)."""
+    """An FMU failed during the run (carries the FMU's logged messages).  ``partial``: ``(t, {name: array})``
+    of what was recorded up to the last completed communication point (None before the first one), so that
+    the growth before a failure can be inspected (``run_ssp`` writes it to ``out``)."""
+
+    def __init__(self, message, partial=None):
+        super().__init__(message)
+        self.partial = partial
 
 
 # ---- package checks ----------------------------------------------------------------------------------
@@ -482,9 +488,12 @@ class SSPRunner:
         t_out = np.empty(n_rec)
         data = np.empty((n_rec, len(rec)))
 
+        stored = [0]
+
         def store(k, t):
             t_out[k] = t
             data[k] = [b[i] for b, i in recix]
+            stored[0] = k + 1
 
         store(0, start)
         if zero_first_inputs:
@@ -510,7 +519,9 @@ class SSPRunner:
 
         def failed(c, what, st):
             msgs = "; ".join(c.messages[-5:]) or "no message logged"
-            return SSPRunError(f"component {c.name!r}: {what} returned {status_names.get(st, st)}: {msgs}")
+            n = stored[0]
+            partial = (t_out[:n].copy(), {r: data[:n, j].copy() for j, r in enumerate(record)})
+            return SSPRunError(f"component {c.name!r}: {what} returned {status_names.get(st, st)}: {msgs}", partial)
 
         t = start
         for k in range(1, n_steps + 1):
@@ -551,11 +562,24 @@ def run_ssp(ssp, stop: float, step: float, ssv=(), record=None, out=None, start:
     if out is not None and not out.parent.is_dir():
         raise SSPError(f"--out {out}: folder {out.parent} does not exist")
     with SSPRunner(ssp, ssv) as r:
-        t, res = r.run(stop, step, start, record, record_every)
-        units = {n: _fmu_unit(r.by_name[n.partition('.')[0]].variables[n.partition('.')[2]]) or "1" for n in res}
+        try:
+            t, res = r.run(stop, step, start, record, record_every)
+        except SSPRunError as exc:
+            # what was recorded before the failure is written, and the message says so
+            if out is not None and exc.partial is not None and len(exc.partial[0]) > 1:
+                t, res = exc.partial
+                write_result(out, t, res, _units(r, res), Path(ssp).name)
+                raise SSPRunError(f"{exc}; the results up to t = {t[-1]:.9g} s ({len(t)} samples) are "
+                                  f"written to {out}", exc.partial) from None
+            raise
+        units = _units(r, res)
     if out is not None:
         write_result(out, t, res, units, Path(ssp).name)
     return t, res
+
+
+def _units(r: SSPRunner, res: dict) -> dict:
+    return {n: _fmu_unit(r.by_name[n.partition('.')[0]].variables[n.partition('.')[2]]) or "1" for n in res}
 
 
 def write_result(path: Path, t, res: dict, units: dict, source: str = ""):
