@@ -131,3 +131,25 @@ def test_built_fmu_reproduces_its_committed_reference(built, model):
     assert dev[worst] <= references.RTOL, (
         f"{model}: {worst} deviates {dev[worst]:.3g} of its peak-to-peak from fmu_src/models/{model}/"
         "reference.csv; if the change is intended: python -m hgrbs_tools.references, then commit the CSVs")
+
+
+# ---- the shipped READMEs cannot go stale -------------------------------------------------------------------
+@pytest.mark.parametrize("model_id", IDS)
+def test_readme_states_what_the_code_has(model_id):
+    """The generated part (every variable, the default experiment, the reference case) equals what the code
+    gives, and every variable-like dotted name in the prose is a variable of the model."""
+    from hgrbs_tools import readmes
+    assert readmes.check(model_id) == []
+
+
+def test_a_stale_readme_is_caught(tmp_path, monkeypatch):
+    from hgrbs_tools import readmes
+    p = tmp_path / "README.md"
+    text = readmes.readme_path("HelicalGearStage").read_text()
+    monkeypatch.setattr(readmes, "readme_path", lambda m: p)
+    p.write_text(text.replace("| solver.ramp |", "| solver.ramp |").replace("0.2 |", "0.3 |", 1))
+    assert any("differs from the code" in e for e in readmes.check("HelicalGearStage"))
+    p.write_text(text.replace("## Limits", "## Limits\n\n- `solver.rampp` and `bearingJ.F_x/F_q`\n", 1))
+    bad = readmes.check("HelicalGearStage")
+    assert any("`solver.rampp`" in e for e in bad) and any("`bearingJ.F_x/F_q`" in e for e in bad), bad
+    assert not any("differs" in e for e in bad)
