@@ -98,7 +98,8 @@ def test_every_parameters_csv_name_is_present_with_its_start_value_unit_and_type
         assert start == s.default, s.name
         if s.kind == "Real":
             assert el.get("unit") == s.unit, s.name
-    for name, lo, hi in (("rho_1", 0.0, 1e-3), ("gear1.m", 0.0, None), ("bearing1.N_b", 3, 16)):
+    # gear1.m's rule is (0, inf): the declared min is the smallest double above 0 (FMI's min is inclusive)
+    for name, lo, hi in (("rho_1", 0.0, 1e-3), ("gear1.m", 5e-324, None), ("bearing1.N_b", 3, 16)):
         el = svs[name][0]
         assert float(el.get("min")) == lo and (hi is None or float(el.get("max")) == hi), name
     for name in ("solver.method", "solver.h", "solver.rtol", "solver.atol", "n_max"):

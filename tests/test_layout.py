@@ -138,8 +138,13 @@ def test_fmus_carry_only_physics_glue_and_their_own_script(built):
             names = z.namelist()
         res = [n[len("resources/"):] for n in names if n.startswith("resources/") and not n.endswith("/")]
         top = {r.split("/")[0] for r in res}
-        # pythonfmu embeds its own runtime package; requirements.txt and slavemodule.txt are its too
-        assert top == shipped | {f"{model_id}.py", "pythonfmu", "requirements.txt", "slavemodule.txt"}, (model_id, top)
+        # pythonfmu embeds its own runtime package; requirements.txt and slavemodule.txt are its too; the
+        # model's own committed value references ship beside its script
+        assert top == shipped | {f"{model_id}.py", "value_references.csv", "pythonfmu", "requirements.txt",
+                                 "slavemodule.txt"}, (model_id, top)
+        with zipfile.ZipFile(fmu) as z:
+            assert z.read("resources/value_references.csv") == (
+                SRC / "models" / model_id / "value_references.csv").read_bytes()
         docs = {n[len("documentation/"):] for n in names if n.startswith("documentation/") and not n.endswith("/")}
         assert docs == {"README.md", "model.md", "hosts.md"}, (model_id, docs)   # the model's readme, the docs
         with zipfile.ZipFile(fmu) as z:

@@ -1,6 +1,6 @@
 """Every model folder (fmu_src/models/<Id>/): stable value references and the committed reference result.
 
-- value references are append-only: every row of ``hgrbs_fmi/value_references/<Id>.csv`` keeps its number
+- value references are append-only: every row of the model folder's ``value_references.csv`` keeps its number
   and causality in the slave's table and in the BUILT model description; new variables come after them;
 - each BUILT FMU (built once per session) reproduces its committed ``reference.csv`` within
   ``hgrbs_tools.references.RTOL`` of each column's peak-to-peak: the gate that catches physics regressions
@@ -15,7 +15,7 @@ pytest.importorskip("fmpy", reason="fmpy is not installed: no FMU host to run th
 pytest.importorskip("pythonfmu", reason="pythonfmu is not installed: the FMUs cannot be built")
 
 from hgrbs_fmi import Var  # noqa: E402
-from hgrbs_fmi import slave as base  # noqa: E402
+from hgrbs_fmi import value_references as base  # noqa: E402
 from hgrbs_tools import references  # noqa: E402
 from hgrbs_tools.build import MODELS, load_variables, model_dir, model_script  # noqa: E402
 
@@ -34,8 +34,11 @@ def built(tmp_path_factory):
 # ---- the folders -------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("model", IDS)
 def test_model_folder_holds_script_readme_reference_and_committed_references(model):
+    """One folder a model: the script, model.json (experiment, reference case), the committed value
+    references, the README and the reference result; the build finds the folder."""
     d = model_dir(model)
-    assert model_script(model).is_file()
+    assert model_script(model).is_file() and (d / "model.json").is_file()
+    assert base.committed_path(model) == d / "value_references.csv"
     readme = (d / "README.md").read_text(encoding="utf-8")
     assert model in readme and "numpy" in readme and "reference.csv" in readme
     assert references.reference_path(model).is_file()
@@ -71,7 +74,7 @@ def test_committed_value_references_are_kept_by_the_built_model_description(buil
 
 
 def test_a_new_row_is_appended_whatever_its_place_in_the_table(tmp_path, monkeypatch):
-    monkeypatch.setattr(base, "VR_DIR", tmp_path)
+    monkeypatch.setitem(base._FOLDERS, "Toy", tmp_path)
     rows = [Var("a", "input", start=0.0, unit="1"), Var("b", "output", unit="1"), Var("c", "output", unit="1")]
     base.write_committed("Toy", rows)
     grown = rows[:1] + [Var("new", "output", unit="1")] + rows[1:]      # e.g. a kernel output added mid-list

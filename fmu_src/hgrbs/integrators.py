@@ -492,15 +492,10 @@ def rk4_record(model, y0, times, h, P, U, out, ramp_t0=0.0, ramp_T=0.0):
     nostats = np.empty(0)
     notrace = np.empty((0, 1))
     for k in range(times.shape[0] - 1):
-        # two call sites of rk4_run, on purpose: LLVM then keeps it a call (a function with one call site is
-        # inlined whatever its size, and re-optimised with the constants of this caller its fast-math
-        # arithmetic may round differently), so a library run executes advance()'s machine code, bit for bit
-        if k == 0:
-            y, n, st, tf, i, v, _ = rk4_run(model, y, times[k], times[k + 1], h, P, U, nostats, False, ramp_t0,
-                                            ramp_T, notrace)
-        else:
-            y, n, st, tf, i, v, _ = rk4_run(model, y, times[k], times[k + 1], h, P, U, nostats, False, ramp_t0,
-                                            ramp_T, notrace)
+        # the same stepping as advance(); inlined here, its fast-math arithmetic may round differently by an
+        # ulp (tests compare the two paths within tests/_compare.py's ULPS, not bit for bit)
+        y, n, st, tf, i, v, _ = rk4_run(model, y, times[k], times[k + 1], h, P, U, nostats, False, ramp_t0,
+                                        ramp_T, notrace)
         if st != OK:
             return y, k, st, tf, i, v
         _ramped_outputs(model, times[k + 1], y, P, U, Pr, Ur, ramp_t0, ramp_T, out[k + 1], f, fb)

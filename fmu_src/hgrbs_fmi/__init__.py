@@ -1,9 +1,10 @@
 """hgrbs_fmi: the FMI layer shared by this project's pythonfmu slaves.
 
 - ``Var`` (variables.py): the module-level metadata table every slave script declares as ``VARIABLES``;
-- ``slave.Slave``: the one slave base every FMU's script subclasses (``slave.DrivetrainSlave`` for the
-  drivetrain components); ``slave.committed_order``: a table in its committed value-reference order
-  (``value_references/<Id>.csv``, append-only);
+- ``start(__file__)``: the one start-up call of every model script;
+- ``slave.Slave``: the one slave base every FMU's script subclasses (``components.DrivetrainSlave`` for the
+  drivetrain components); ``value_references.committed_order``: a table in its committed value-reference
+  order (the model folder's ``value_references.csv``, append-only);
 - ``register_all(slave, VARIABLES, getter, setter)``: the one registration loop (the base runs it);
 - ``physics.load_hgrbs(resources_dir)``: where every slave's physics package comes from (a stable per-user
   copy of the packaged ``hgrbs``, so numba's cache survives extraction folders; one ``hgrbs`` per process);
@@ -15,17 +16,16 @@ Python keeps ONE ``hgrbs_fmi`` per process, imported from the first FMU's resour
 an FMU's extraction folder when they are done with it (fmpy's ``simulate_fmu`` does).  :func:`attach` (called
 by every script at import and by the slave base for every instance, with the FMU's own resources folder)
 points the package at the live folder, so a submodule first imported by a later FMU (``gear_stage`` for the
-drivetrain variant after a drivetrain component, say) and the committed value-reference lists are found there.
+drivetrain variant after a drivetrain component, say) is found there.
 """
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 from .variables import Var
 
-__all__ = ["Var", "register_all", "escape_log", "attach"]
+__all__ = ["Var", "register_all", "escape_log", "attach", "start"]
 
 
 def attach(resources_dir) -> None:
@@ -41,11 +41,21 @@ def attach(resources_dir) -> None:
         here = str(d)
         path = [p for p in __path__ if p != here and os.path.isdir(p)]
         __path__[:] = [here] + path
-        slave = sys.modules.get(__name__ + ".slave")
-        if slave is not None:
-            slave.absorb_committed(d / "value_references")
     except Exception:
         pass
+
+
+def start(script):
+    """The one start-up call of every model script (``hg = hgrbs_fmi.start(__file__)``, before anything
+    imports ``hgrbs``): this FMU's live resources first on the package path (``attach``), the model's committed
+    value references registered from the script's folder (``value_references``), and the physics package
+    loaded from there (``physics.load_hgrbs``); returns ``hgrbs``."""
+    folder = Path(script).resolve().parent
+    attach(folder)
+    from .value_references import register_folder
+    register_folder(Path(script).stem, folder)
+    from .physics import load_hgrbs
+    return load_hgrbs(folder)
 
 
 def escape_log(msg: str) -> str:

@@ -28,7 +28,8 @@ import numpy as np
 
 from . import Var
 from .physics import load_hgrbs
-from .slave import Slave, SlaveError, committed_order, index_of, spec_var
+from .slave import Slave, SlaveError, index_of, spec_var
+from .value_references import committed_order
 
 _OUT, _FBP, _CALC = 1, 2, 4          # what a read needs up to date: outputs, ball-pass, calculated
 _ALL = _OUT | _FBP | _CALC

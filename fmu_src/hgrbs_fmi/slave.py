@@ -2,9 +2,11 @@
 
 A slave script (``fmu_src/models/<Id>/<Id>.py``) declares
 
-- ``VARIABLES = committed_order("<Id>", rows)``: its ``Var`` rows, ordered so that every value reference
-  committed in ``hgrbs_fmi/value_references/<Id>.csv`` keeps its number and new rows come after (the
-  value reference of a row is its index in the table: pythonfmu numbers variables in registration order);
+- ``hg = hgrbs_fmi.start(__file__)`` first: the one start-up call (this FMU's live resources, its committed
+  value references, the physics package);
+- ``VARIABLES = committed_order("<Id>", rows)`` (``hgrbs_fmi.value_references``): its ``Var`` rows, ordered
+  so that every value reference committed in the model folder's ``value_references.csv`` keeps its number and
+  new rows come after (the value reference of a row is its index in the table);
 - a subclass of :class:`Slave` (or of :class:`DrivetrainSlave` for a ``hgrbs.drivetrain`` component) with
   ``VARIABLES = VARIABLES`` and the component's hooks:
 
@@ -34,12 +36,10 @@ What the base does, once for every FMU:
 """
 from __future__ import annotations
 
-import csv
 import json
 import math
 import sys
 import threading
-from pathlib import Path
 
 import numpy as np
 from pythonfmu import Fmi2Slave
@@ -50,7 +50,6 @@ from .physics import first_compile_message, is_warm, load_hgrbs, mark_warm, mism
 from .variables import Var
 
 STATE_FORMAT = "hgrbs_fmi.state/1"
-VR_DIR = Path(__file__).resolve().parent / "value_references"
 SETTABLE = ("parameter", "input")
 
 
@@ -82,78 +81,6 @@ def take_direct_read():
 
 class SlaveError(Exception):
     """A failure to report to the host with exactly this message (no exception type added)."""
-
-
-# ---- value references: committed order first, then new rows ------------------------------------------------
-def committed_path(model_id: str) -> Path:
-    return VR_DIR / f"{model_id}.csv"
-
-
-def _read_committed_file(p: Path) -> list[dict]:
-    with p.open(newline="", encoding="utf-8") as f:
-        rows = [{"name": r["name"], "valueReference": int(r["valueReference"]), "causality": r["causality"]}
-                for r in csv.DictReader(f)]
-    if [r["valueReference"] for r in rows] != list(range(len(rows))):
-        raise ValueError(f"{p.name}: value references must be 0, 1, 2, ... in file order")
-    return rows
-
-
-# Every list is read once, when this module is imported: Python keeps one hgrbs_fmi per process, imported
-# from the first FMU's resources, and hosts delete an FMU's extraction folder when they are done with it,
-# so a later FMU of the same process must not need a file of the first one's folder.
-_COMMITTED = {p.stem: _read_committed_file(p) for p in sorted(VR_DIR.glob("*.csv"))} if VR_DIR.is_dir() else {}
-
-
-def absorb_committed(folder: Path) -> None:
-    """Add the lists of ``folder`` (a later FMU's live ``hgrbs_fmi/value_references``) that this process has
-    not read yet (``hgrbs_fmi.attach``); the lists read first are kept."""
-    folder = Path(folder)
-    if folder.is_dir():
-        for p in sorted(folder.glob("*.csv")):
-            if p.stem not in _COMMITTED:
-                _COMMITTED[p.stem] = _read_committed_file(p)
-
-
-def read_committed(model_id: str) -> list[dict]:
-    """Rows (name, valueReference, causality) of the committed list; [] when there is none yet."""
-    p = committed_path(model_id)
-    if p.is_file():          # the file, when present: a regeneration in this process sees its own edits
-        return _read_committed_file(p)
-    return list(_COMMITTED.get(model_id, []))
-
-
-def committed_order(model_id: str, rows) -> list[Var]:
-    """``rows`` reordered: the committed names at their committed value references, then every other row in
-    table order.  A committed name missing from ``rows`` is an error (value references are append-only: a
-    variable is never removed, its number never reused)."""
-    rows = list(rows)
-    by_name = {v.name: v for v in rows}
-    committed = read_committed(model_id)
-    missing = [r["name"] for r in committed if r["name"] not in by_name]
-    if missing:
-        raise ValueError(f"{model_id}: committed variables {missing} are not in the table; value references "
-                         f"are append-only ({committed_path(model_id).name})")
-    names = {r["name"] for r in committed}
-    return [by_name[r["name"]] for r in committed] + [v for v in rows if v.name not in names]
-
-
-def write_committed(model_id: str, table, path: Path | None = None, renumber: bool = False) -> Path:
-    """Append the rows of ``table`` not yet committed (the committed ones must lead the table, unchanged).
-    ``renumber``: write the table's order as it is, for a deliberate interface change of a component (its
-    own reviewed commit); never for the gear stage FMUs, whose references hosts and SSP files hold."""
-    committed = [] if renumber else read_committed(model_id)
-    for r, v in zip(committed, table):
-        if r["name"] != v.name:
-            raise ValueError(f"{model_id}: {v.name!r} sits at committed value reference {r['valueReference']} "
-                             f"of {r['name']!r}")
-    p = Path(path) if path is not None else committed_path(model_id)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    with p.open("w", newline="", encoding="utf-8") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(["name", "valueReference", "causality"])
-        for i, v in enumerate(table):
-            w.writerow([v.name, i, v.causality])
-    return p
 
 
 def index_of(vrs):
@@ -561,120 +488,3 @@ def spec_var(spec, causality: str | None = None, description: str | None = None)
                    None if lo is None else int(lo), None if hi is None else int(hi), description or spec.description)
     return Var(spec.name, causality, variability, "Real", float(spec.default), spec.unit, lo, hi,
                description or spec.description)
-
-
-def variables(inputs, outputs, params) -> list[Var]:
-    """Rows of a drivetrain component: ``inputs`` (name, unit, start, description), ``outputs`` (name, unit,
-    description), ``params`` its rule rows (hgrbs.drivetrain tables)."""
-    rows = [Var(n, "input", "continuous", "Real", float(s), u, description=d) for n, u, s, d in inputs]
-    rows += [Var(n, "output", "continuous", "Real", None, u, description=d) for n, u, d in outputs]
-    return rows + [spec_var(p, "parameter") for p in params]
-
-
-_OUT = 1
-
-
-class DrivetrainSlave(Slave):
-    """A slave over one ``hgrbs.drivetrain`` class.  Subclasses set ``VARIABLES``, ``PARAMS`` (the
-    component's DTParam table), ``COMPONENT`` (its name in messages) and implement ``make(params)``,
-    ``start(obj, inputs)``, ``step(obj, t, dt, inputs)``, ``outputs(obj, inputs) -> dict`` and the state
-    adapters ``physics_state(obj) -> JSON-able`` / ``restore_physics(obj, data)``.
-
-    The physics object is built at exitInitializationMode from the parameters set before.  In initialization
-    mode the outputs follow the values set (a throw-away object, built when an output is read after a
-    change), so a master that iterates initial values starts its loop consistent.  After it, an input set
-    between steps reaches the direct-feedthrough outputs on the next read."""
-
-    PARAMS: tuple = ()
-    COMPONENT = "component"
-
-    def setup(self):
-        t = self._table
-        self._specs = {p.name: p for p in self.PARAMS}
-        self._in = [i for i, v in enumerate(t) if v.causality == "input"]
-        self._outs = [i for i, v in enumerate(t) if v.causality == "output"]
-        self._params = [i for i, v in enumerate(t) if v.causality == "parameter"]
-        self._needs[self._outs] = _OUT
-        self._obj = None
-        self._stale = _OUT
-
-    def spec_of(self, name):
-        return self._specs.get(name)
-
-    def _param_dict(self):
-        return {self._table[i].name: self.value(self._table[i].name) for i in self._params}
-
-    def _input_dict(self):
-        return {self._table[i].name: float(self._values[i]) for i in self._in}
-
-    def _write(self, out: dict):
-        for i in self._outs:
-            self._values[i] = float(out[self._table[i].name])
-
-    def _new_object(self):
-        hg = self._hg
-        try:
-            params = hg.drivetrain.check_params(self.PARAMS, self._param_dict(), self.COMPONENT)
-            return self.make(params)
-        except hg.ParameterError as exc:
-            raise SlaveError(str(exc)) from None
-
-    def changed(self, i):
-        self._stale |= _OUT           # outputs follow inputs (feedthrough) and, before init, parameters
-
-    def refresh(self, need):
-        self._stale &= ~_OUT
-        inp = self._input_dict()
-        if self._initialized:
-            self._write(self.outputs(self._obj, inp))
-            return
-        try:                          # initialization mode: a throw-away object of the current values
-            obj = self._new_object()
-            self.start(obj, inp)
-            self._write(self.outputs(obj, inp))
-        except Exception:
-            pass                      # an invalid value is reported when the host leaves initialization
-
-    def initialize(self):
-        self._obj = self._new_object()
-        inp = self._input_dict()
-        self.start(self._obj, inp)
-        self._write(self.outputs(self._obj, inp))
-        self._stale &= ~_OUT
-
-    def advance(self, t, dt):
-        inp = self._input_dict()
-        self.step(self._obj, float(t), float(dt), inp)
-        self._write(self.outputs(self._obj, inp))
-        self._stale &= ~_OUT
-
-    def get_state(self):
-        return None if self._obj is None else self.physics_state(self._obj)
-
-    def set_state(self, data):
-        self._stale = 0
-        if data is None:
-            self._obj = None
-            self._stale = _OUT
-            return
-        self._obj = self._new_object()            # from the restored parameters, then its state
-        self.restore_physics(self._obj, data)
-
-    # ---- the component ----------------------------------------------------------------------------------
-    def make(self, params):
-        raise NotImplementedError
-
-    def start(self, obj, inputs):
-        pass
-
-    def step(self, obj, t, dt, inputs):
-        raise NotImplementedError
-
-    def outputs(self, obj, inputs) -> dict:
-        raise NotImplementedError
-
-    def physics_state(self, obj):
-        raise NotImplementedError
-
-    def restore_physics(self, obj, data) -> None:
-        raise NotImplementedError

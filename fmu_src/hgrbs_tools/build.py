@@ -8,7 +8,9 @@ DefaultExperiment, ModelStructure/InitialUnknowns, the state capability flags) a
 re-zipped (a zip member cannot be replaced in place), so that ``fmpy validate`` is clean.
 
 One folder a model, as Reference-FMUs keeps them: ``fmu_src/models/<id>/`` holds the slave script
-``<id>.py``, a ``README.md`` and the committed reference result.  Every FMU carries the same two packages
+``<id>.py``, ``model.json`` (its default experiment and reference case), its committed value references
+``value_references.csv`` (append-only; it ships beside the script), a ``README.md`` and the committed reference
+result ``reference.csv``; the build finds the folders.  Every FMU carries the same two packages
 (``SHIPPED``: the physics ``hgrbs`` and the slave glue ``hgrbs_fmi``), its own script, a requirements.txt and a
 ``documentation/`` folder (the model's README and ``docs/model.md``).
 
@@ -23,6 +25,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
+from hgrbs_fmi.value_references import VR_FILE
 from hgrbs_fmi.variables import Var
 
 FMI_ORDER = ("ModelExchange", "CoSimulation", "UnitDefinitions", "TypeDefinitions", "LogCategories",
@@ -39,14 +42,22 @@ MODELS_DIR = SRC / "models"
 SHIPPED = (SRC / "hgrbs", SRC / "hgrbs_fmi")         # what every FMU carries besides its own slave script
 REQUIREMENTS = ("numpy>=1.26", "scipy>=1.11", "numba>=0.59")
 DOCS = (ROOT / "docs" / "model.md", ROOT / "docs" / "hosts.md")    # copied into each FMU's documentation/
-# model identifier -> DefaultExperiment
-MODELS = {
-    "HelicalGearStage": {"startTime": 0.0, "stopTime": 2.0, "stepSize": 1e-4},
-    "HelicalGearStageDrivetrain": {"startTime": 0.0, "stopTime": 2.0, "stepSize": 1e-4},
-    "DrivetrainWind": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
-    "DrivetrainRotor": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
-    "DrivetrainGenerator": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
-}
+
+
+def _find_models() -> dict[str, dict]:
+    """One folder a model: every ``fmu_src/models/<Id>/`` with its slave script ``<Id>.py`` and ``model.json``
+    (the default experiment and the reference case); model identifier -> its ``model.json``."""
+    import json
+    out = {}
+    for d in sorted(p for p in MODELS_DIR.iterdir() if p.is_dir()):
+        if (d / f"{d.name}.py").is_file() and (d / "model.json").is_file():
+            out[d.name] = json.loads((d / "model.json").read_text(encoding="utf-8"))
+    return out
+
+
+MODEL_FILES = _find_models()
+# model identifier -> DefaultExperiment (models/<Id>/model.json "experiment")
+MODELS = {m: dict(f["experiment"]) for m, f in MODEL_FILES.items()}
 
 
 class BuildError(RuntimeError):
@@ -72,7 +83,9 @@ def build_model(model_id: str, build_dir: Path, loader: bool = True) -> Path:
         for f in (model_dir(model_id) / "README.md", *DOCS):
             if f.exists():
                 (doc / ("README.md" if f.parent == model_dir(model_id) else f.name)).write_bytes(f.read_bytes())
-        fmu = build_fmu(model_script(model_id), Path(build_dir) / f"{model_id}.fmu", project_files=list(SHIPPED),
+        # the model's own committed value references ship beside its script (resources/value_references.csv)
+        own = [model_dir(model_id) / VR_FILE]
+        fmu = build_fmu(model_script(model_id), Path(build_dir) / f"{model_id}.fmu", project_files=[*SHIPPED, *own],
                         requirements=list(REQUIREMENTS), experiment=MODELS[model_id], documentation=doc)
     if loader:
         from hgrbs_tools.native import find_compiler, install_loader

@@ -40,12 +40,13 @@ def register(sub) -> None:
 
 def _overrides(items):
     from hgrbs.params import SPEC, Parameters
+    from .assignments import parse_number
     out = {}
     for it in items:
-        name, _, value = it.partition("=")
+        name, value = parse_number(it)
         if name not in SPEC:
             raise SystemExit(f"hgrbs run: --set {it!r}: '{name}' is not a parameter or input of the gear stage")
-        out[name] = float(value)
+        out[name] = value
     Parameters(out)     # validates: a bad value is reported with its range
     return out
 

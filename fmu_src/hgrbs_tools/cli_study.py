@@ -13,22 +13,18 @@ def _values(text):
     return parse_values(text)
 
 
-def _set(text):
-    if "=" not in text:
-        raise ParameterError("--set", text, "NAME=VALUE", reason="not understood")
-    k, v = text.split("=", 1)
-    return k.strip(), float(v)
+def _set(text, option="--set"):
+    from .assignments import parse_number
+    return parse_number(text, option)
 
 
 def cmd_sweep(args) -> int:
     from .sweep import SweepSpec, run_sweep
     grid = {}
     for item in args.param:
-        if "=" not in item:
-            raise ParameterError("--param", item, "NAME=VALUES, e.g. n_in=300:900:20 or rho=5e-5,1e-4",
-                                 reason="not understood")
-        k, v = item.split("=", 1)
-        grid[k.strip()] = _values(v)
+        from .assignments import split_assignment
+        k, v = split_assignment(item, "--param", "NAME=VALUES, e.g. n_in=300:900:20 or rho=5e-5,1e-4")
+        grid[k] = _values(v)
     spec = SweepSpec(grid, t_end=args.t_end, t_skip=args.t_skip, dt_out=args.dt_out, fmax=args.fmax,
                      signals=tuple(args.signals.split(",")) if args.signals else SweepSpec.__dataclass_fields__[
                          "signals"].default, base=dict(_set(s) for s in args.set), h=args.h)
@@ -43,7 +39,7 @@ def cmd_waterfall(args) -> int:
     ds = open_sweep(args.file)
     select = {}
     for s in args.select:
-        k, v = _set(s)
+        k, v = _set(s, "--select")
         select[k] = v
     out = args.output or str(Path(args.file).with_suffix("")) + "_" + "_".join(args.signal) + ".png"
     try:

@@ -33,6 +33,38 @@ class FMUHostError(RuntimeError):
         super().__init__(message + detail)
 
 
+# ---- the host's logger: one helper for every fmpy-driven host of the project -------------------------------
+STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
+
+
+def status_label(status: int) -> str:
+    """fmi2Status -> "ok", "warning", ..., the number itself if out of range."""
+    return STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
+
+
+def _text(b) -> str:
+    return b.decode("utf-8", "replace") if isinstance(b, bytes) else ("" if b is None else str(b))
+
+
+def fmi2_callbacks(log: Callable[[str, str, str], None]):
+    """fmi2CallbackFunctions whose logger calls ``log(instance, label, message)`` (``status_label``; the
+    printf-style message formatted by fmpy's C proxy).  Keep the returned object alive as long as the
+    instance: the FMU holds pointers into it."""
+    from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+    from fmpy.logging import addLoggerProxy
+
+    def _log(env, instance, status, category, message):
+        log(_text(instance), status_label(status), _text(message))
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(_log)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(ctypes.byref(cb))
+    return cb
+
+
 # ---- input time series ---------------------------------------------------------------------------------
 _PREFIX = {"k": 1e3, "M": 1e6, "m": 1e-3, "u": 1e-6, "\u00b5": 1e-6, "G": 1e9}
 
@@ -126,38 +158,7 @@ def variables(fmu: Path | str) -> dict:
 
 
 # ---- start values ------------------------------------------------------------------------------------
-def parse_set(items: list[str] | None, fmu_vars: Mapping | None = None) -> dict:
-    """``["n_in=700", "solver.method=DP5"]`` -> {name: typed value}; names are checked against the FMU."""
-    out = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ValueError(f"--set {item!r}: expected NAME=VALUE")
-        name, raw = (s.strip() for s in item.split("=", 1))
-        kind = None
-        if fmu_vars is not None:
-            if name not in fmu_vars:
-                raise ParameterError(name, raw, "a variable of the FMU (inputs and parameters)",
-                                     reason="not a variable of the FMU")
-            kind = fmu_vars[name].type
-        if kind == "String":
-            out[name] = raw
-        elif kind == "Integer":
-            try:
-                x = float(raw)
-            except ValueError:
-                raise ParameterError(name, raw, "an integer", reason="not a number") from None
-            if x != int(x):
-                raise ParameterError(name, raw, "an integer", reason="not an integer")
-            out[name] = int(x)
-        else:
-            try:
-                out[name] = float(raw)
-            except ValueError:
-                if kind is None:
-                    out[name] = raw
-                else:
-                    raise ParameterError(name, raw, "a number", reason="not a number") from None
-    return out
+from .assignments import parse_set  # noqa: E402,F401  (NAME=VALUE items: the one parser)
 
 
 def start_values(params: Parameters | None = None, ssv: Path | str | None = None,
@@ -221,11 +222,8 @@ def simulate(fmu: Path | str | None = None, stop: float = 2.0, step: float = 1e-
     show = progress if progress is not None else n_steps > 2000
     bar = None
     messages: list[tuple[str, str]] = []
-    levels = ["ok", "warning", "discard", "error", "fatal", "pending"]
-
     def log(env, instance, status, category, message):
-        lvl = levels[status] if 0 <= status < len(levels) else str(status)
-        text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+        lvl, text = status_label(status), _text(message)
         messages.append((lvl, text))
         if logger is not None:
             logger(lvl, text)
@@ -280,14 +278,9 @@ class GearStageInstance:
     g.initialize(start_values); g.step(1e-4); g.outputs()``.  FMI calls that fail raise
     fmpy's FMICallException (its ``status`` is the FMI status); ``self.log`` holds the messages."""
 
-    LEVELS = ["ok", "warning", "discard", "error", "fatal", "pending"]
-
     def __init__(self, fmu: Path | str, instance_name: str = "gear_stage", unzip_dir: Path | str | None = None):
         from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-        from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
-        from fmpy.fmi2 import calloc, free
-        from fmpy.logging import addLoggerProxy
+        from fmpy.fmi2 import FMU2Slave
 
         self.fmu = Path(fmu)
         self.md = read_model_description(str(self.fmu))
@@ -297,15 +290,7 @@ class GearStageInstance:
         self.unzip_dir = extract(str(self.fmu), unzipdir=None if unzip_dir is None else str(unzip_dir))
         self.log: list[tuple[str, str]] = []
 
-        def _log(env, instance, status, category, message):
-            lvl = self.LEVELS[status] if 0 <= status < len(self.LEVELS) else str(status)
-            self.log.append((lvl, message.decode("utf-8", "replace")))
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(_log)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(cb))      # fmpy's C proxy formats the printf-style message
+        cb = fmi2_callbacks(lambda instance, lvl, msg: self.log.append((lvl, msg)))
         self._callbacks = cb
         self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip_dir,
                                modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance_name)

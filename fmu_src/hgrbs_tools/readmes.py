@@ -57,7 +57,7 @@ def generated(model_id: str) -> str:
     """The generated part of the README of ``model_id`` (after MARKER)."""
     from hgrbs_tools.build import MODELS, load_variables, model_script
     from hgrbs_tools.references import CASES, RTOL
-    from hgrbs_fmi.slave import committed_path
+    from hgrbs_fmi.value_references import committed_path
 
     table = load_variables(model_script(model_id))
     lines = [MARKER, "", "## Variables", "",

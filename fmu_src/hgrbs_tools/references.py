@@ -4,7 +4,7 @@
     python -m hgrbs_tools.references --check         # run and compare with the committed CSVs (exit 1 if off)
     python -m hgrbs_tools.references --fmu-dir build --models HelicalGearStage     # prebuilt FMUs, one model
 
-Each model has one case (``CASES``): the defaults (plus the listed start values), a fixed communication step,
+Each model has one case (``CASES``, from its folder's ``model.json``): the defaults (plus the listed start values), a fixed communication step,
 a few outputs, run through fmpy's ``simulate_fmu`` on the BUILT FMU.  The CSV holds ``time`` and the outputs
 at every communication point, each float written with ``repr`` (shortest round-trip, full precision).
 ``tests/test_models.py`` gates every built FMU against its CSV at ``RTOL`` of each column's peak-to-peak
@@ -15,34 +15,19 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from hgrbs_tools.build import MODELS, build_model, model_dir
+from hgrbs_tools.build import MODEL_FILES, MODELS, build_model, model_dir
 
 RTOL = 1e-6          # of each column's peak-to-peak (its largest |value| when the column is constant)
 
-# model identifier -> the case: stop time, communication step, outputs, start values
-CASES = {
-    # the clean start off (solver.ramp = 0): 50 ms with the excitations at full strength from the first instant
-    "HelicalGearStage": {"stop": 0.05, "step": 1e-4, "start_values": {"solver.ramp": 0.0},
-                         "outputs": ["mesh.F", "mesh.delta", "gear1.y", "gear2.y", "input.theta",
-                                     "bearing1.F_y", "bearing3.F_z", "T_out", "n_out"]},
-    # a torque surplus (T_load below T_in / i = 7161.97 N.m): the chain accelerates from n_0 = 500 r/min
-    "HelicalGearStageDrivetrain": {"stop": 0.05, "step": 1e-4, "start_values": {"T_load": 7000.0, "solver.ramp": 0.0},
-                                   "outputs": ["n_in", "n_out", "mesh.F", "mesh.DTE", "shaft1.T", "shaft2.T",
-                                               "gear1.y", "bearing1.F_y", "bearing3.F_z", "energy.port_work"]},
-    "DrivetrainWind": {"stop": 0.5, "step": 1e-3, "start_values": {}, "outputs": ["v"]},
-    "DrivetrainRotor": {"stop": 0.5, "step": 1e-3, "start_values": {},
-                        "outputs": ["T_in", "n_rotor", "T_shaft", "T_aero", "P_damp", "tsr", "Cp", "pitch"]},
-    # the input n_gen 1800 rpm against the filter's start 1600 rpm: the filter and the torque move
-    "DrivetrainGenerator": {"stop": 0.5, "step": 1e-3, "start_values": {"n_gen": 1800.0},
-                            "outputs": ["T_gen", "P_gen", "n_filt"]},
-}
+# model identifier -> the case (models/<Id>/model.json "reference": why, stop time, communication step,
+# start values, outputs)
+CASES = {m: dict(f["reference"]) for m, f in MODEL_FILES.items() if "reference" in f}
 
 
 class ReferenceError(RuntimeError):

@@ -25,7 +25,6 @@ elsewhere is the requested output (CSV, or netCDF through xarray), after a succe
 """
 from __future__ import annotations
 
-import ctypes
 import math
 import os
 import shutil
@@ -329,27 +328,13 @@ class SSPRunner:
 
     # ---- running -------------------------------------------------------------------------------------
     def _logger(self):
-        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-        from fmpy import calloc, free
-        labels = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
+        from .fmu_host import fmi2_callbacks
 
-        def log(component, instance, status, category, message):
-            c = self.by_name.get(instance.decode("utf-8", "replace"))
-            msg = f"[{labels[status] if 0 <= status < 6 else status}] {message.decode('utf-8', 'replace')}"
+        def log(instance, label, message):
+            c = self.by_name.get(instance)
             if c is not None:
-                c.messages.append(msg)
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(log)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:
-            from fmpy.logging import addLoggerProxy
-            addLoggerProxy(ctypes.byref(cb))     # formats the printf-style varargs
-        except Exception:
-            pass
-        return cb
+                c.messages.append(f"[{label.upper()}] {message}")
+        return fmi2_callbacks(log)
 
     def _call(self, c: Component, what: str, fn, *args):
         from fmpy.fmi1 import FMICallException

@@ -1,22 +1,16 @@
 """pythonfmu slave: the generator with its torque controller (hgrbs.drivetrain.Generator): k omega^2 below
 rated speed, constant power above, on the low-pass filtered speed.  Input ``n_gen`` [rpm] (the gear
 stage's n_out); outputs ``T_gen`` [N.m], ``P_gen`` [W], ``n_filt`` [rpm]."""
-from pathlib import Path
-
 import hgrbs_fmi
 
-# this FMU's live resources first (the hgrbs_fmi of the process may come from a deleted extraction folder)
-hgrbs_fmi.attach(Path(__file__).resolve().parent)
-
-from hgrbs_fmi.physics import load_hgrbs  # noqa: E402
-
-# before anything imports hgrbs: this module is the first load of an FMU's script, from its resources
-# folder (the script's own folder); later loads in the process reuse sys.modules (hgrbs_fmi.physics)
-load_hgrbs(Path(__file__).resolve().parent)
+# the one start-up call, before anything imports hgrbs: this FMU's live resources (the hgrbs_fmi of the
+# process may come from a deleted extraction folder), its committed value references, the physics
+hgrbs_fmi.start(__file__)
 
 from hgrbs.drivetrain import GENERATOR_PARAMS, Generator  # noqa: E402
 
-from hgrbs_fmi.slave import DrivetrainSlave, committed_order, variables  # noqa: E402
+from hgrbs_fmi.components import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.value_references import committed_order  # noqa: E402
 
 VARIABLES = committed_order("DrivetrainGenerator", variables(
     inputs=[("n_gen", "rpm", 1600.0, "Generator shaft speed (the gear stage's output speed n_out)")],

@@ -3,24 +3,18 @@
 side of the shaft, through the upstream ratio); outputs the gear stage's input torque ``T_in`` and the rotor's
 own signals (speed, aerodynamic torque and power, shaft torque, losses, tip-speed ratio, Cp, pitch).  It holds
 no gearbox-side inertia: the gear stage (HelicalGearStageDrivetrain) does."""
-from pathlib import Path
-
 import numpy as np
 
 import hgrbs_fmi
 
-# this FMU's live resources first (the hgrbs_fmi of the process may come from a deleted extraction folder)
-hgrbs_fmi.attach(Path(__file__).resolve().parent)
-
-from hgrbs_fmi.physics import load_hgrbs  # noqa: E402
-
-# before anything imports hgrbs: this module is the first load of an FMU's script, from its resources
-# folder (the script's own folder); later loads in the process reuse sys.modules (hgrbs_fmi.physics)
-load_hgrbs(Path(__file__).resolve().parent)
+# the one start-up call, before anything imports hgrbs: this FMU's live resources (the hgrbs_fmi of the
+# process may come from a deleted extraction folder), its committed value references, the physics
+hgrbs_fmi.start(__file__)
 
 from hgrbs.drivetrain import ROTOR_PARAMS, Rotor  # noqa: E402
 
-from hgrbs_fmi.slave import DrivetrainSlave, committed_order, variables  # noqa: E402
+from hgrbs_fmi.components import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.value_references import committed_order  # noqa: E402
 
 _DESC = {
     "T_in": "Gear stage input torque: low-speed shaft torque times eta_up / ratio_up",

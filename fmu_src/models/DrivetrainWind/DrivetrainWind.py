@@ -1,21 +1,15 @@
 """pythonfmu slave: the wind source of the drivetrain (hgrbs.drivetrain.Wind): hub-height wind speed,
 mean plus seeded turbulence plus an IEC extreme operating gust.  No inputs; output ``v`` [m/s]."""
-from pathlib import Path
-
 import hgrbs_fmi
 
-# this FMU's live resources first (the hgrbs_fmi of the process may come from a deleted extraction folder)
-hgrbs_fmi.attach(Path(__file__).resolve().parent)
-
-from hgrbs_fmi.physics import load_hgrbs  # noqa: E402
-
-# before anything imports hgrbs: this module is the first load of an FMU's script, from its resources
-# folder (the script's own folder); later loads in the process reuse sys.modules (hgrbs_fmi.physics)
-load_hgrbs(Path(__file__).resolve().parent)
+# the one start-up call, before anything imports hgrbs: this FMU's live resources (the hgrbs_fmi of the
+# process may come from a deleted extraction folder), its committed value references, the physics
+hgrbs_fmi.start(__file__)
 
 from hgrbs.drivetrain import WIND_PARAMS, Wind  # noqa: E402
 
-from hgrbs_fmi.slave import DrivetrainSlave, committed_order, variables  # noqa: E402
+from hgrbs_fmi.components import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.value_references import committed_order  # noqa: E402
 
 VARIABLES = committed_order("DrivetrainWind", variables(
     inputs=[],

@@ -3,15 +3,14 @@
 ``hgrbs_fmi.gear_stage.KinematicStage`` (shared with HelicalGearStageDrivetrain through
 ``GearStageSlave``), on the project's slave base ``hgrbs_fmi.slave.Slave``.  ``VARIABLES`` is built on
 first access (PEP 562) after the physics package is loaded, in the committed value-reference order
-(``hgrbs_fmi/value_references/HelicalGearStage.csv``)."""
+(``value_references.csv`` beside this script)."""
 from __future__ import annotations
-
-from pathlib import Path
 
 import hgrbs_fmi
 
-# this FMU's live resources first (the hgrbs_fmi of the process may come from a deleted extraction folder)
-hgrbs_fmi.attach(Path(__file__).resolve().parent)
+# the one start-up call, before anything imports hgrbs: this FMU's live resources (the hgrbs_fmi of the
+# process may come from a deleted extraction folder), its committed value references, the physics
+hgrbs_fmi.start(__file__)
 
 from hgrbs_fmi.gear_stage import KinematicStage, module_variables  # noqa: E402
 

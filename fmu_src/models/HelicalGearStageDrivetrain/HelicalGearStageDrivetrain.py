@@ -5,12 +5,11 @@ gear-stage slave logic is ``hgrbs_fmi.gear_stage.DrivetrainStage`` (shared with 
 ``GearStageSlave``), on the project's slave base ``hgrbs_fmi.slave.Slave``."""
 from __future__ import annotations
 
-from pathlib import Path
-
 import hgrbs_fmi
 
-# this FMU's live resources first (the hgrbs_fmi of the process may come from a deleted extraction folder)
-hgrbs_fmi.attach(Path(__file__).resolve().parent)
+# the one start-up call, before anything imports hgrbs: this FMU's live resources (the hgrbs_fmi of the
+# process may come from a deleted extraction folder), its committed value references, the physics
+hgrbs_fmi.start(__file__)
 
 from hgrbs_fmi.gear_stage import DrivetrainStage, module_variables  # noqa: E402
 
