@@ -201,3 +201,29 @@ def test_order_map_and_cuts_recover_known_orders_through_a_ramp():
     assert np.all(om.orders[np.argmax(om.amplitude, axis=1)] == pytest.approx(1.0))
     with pytest.raises(ValueError, match="revs_per_window"):
         order_map(t, x, n, revs_per_window=1e6)
+
+
+def test_find_lines_applies_the_one_presence_rule_and_the_crossing_guard():
+    """find_lines (hgrbs run, the report, the figures): a line 50 dB under the largest is not present; a line
+    with a torque-intermodulation line |f_t - k f3| within 2 bins of it is not present either (the reading is
+    theirs as much as its own)."""
+    from hgrbs.analysis import PRESENCE_RULE, crossing_line, find_lines
+    p = Parameters()
+    n_in = 500.0
+    fr = p.frequencies(n_in)
+    t = np.arange(0.0, 2.5, 1e-4)
+    x = (1e-5 * np.sin(2 * np.pi * fr["f2"] * t) + 1.2e-7 * np.sin(2 * np.pi * fr["f1"] * t)
+         + 3e-8 * np.sin(2 * np.pi * fr["f3"] * t))
+    got = {ln.label: ln for ln in find_lines(t, x, p, n_in, 0.5, unlabelled=0)}
+    assert got["f2"].present and got["f1"].present and got["f1"].level_db == pytest.approx(-38.4, abs=0.3)
+    assert not got["f3"].present and got["f3"].level_db < -40
+    assert "20 dB" in PRESENCE_RULE and "40 dB" in PRESENCE_RULE
+    # at ~400 r/min |f_t - 4 f3| passes f1 (the 10x "spike" of the speed maps)
+    n_x = min(np.arange(380.0, 420.0, 0.5),
+              key=lambda n: abs(abs(p.frequencies(n)["f_t"] - 4 * p.frequencies(n)["f3"]) - p.frequencies(n)["f1"]))
+    from hgrbs.analysis import base_frequencies
+    assert crossing_line(base_frequencies(p, n_x), p.frequencies(n_x)["f1"], 0.5) == "|f_t-4f3|"
+    fr = p.frequencies(n_x)
+    x = 1e-5 * np.sin(2 * np.pi * fr["f2"] * t) + 1e-6 * np.sin(2 * np.pi * fr["f1"] * t)
+    f1 = {ln.label: ln for ln in find_lines(t, x, p, n_x, 0.5, unlabelled=0)}["f1"]
+    assert f1.crossed == "|f_t-4f3|" and not f1.present

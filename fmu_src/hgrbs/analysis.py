@@ -186,6 +186,9 @@ class Line:
     floor: float         # local spectrum floor (median around it, line bins excluded)
     ratio: float         # amplitude / floor
     present: bool        # a local maximum within 0.3 bin of f_expected, ratio >= threshold, not a sidelobe
+    #                      (after ``apply_presence``: present by ``PRESENCE_RULE``)
+    level_db: float = float("nan")   # dB re the signal's largest present line (set by ``apply_presence``)
+    crossed: str = ""                # an ``INTERFERERS`` line within 2 bins (set by ``apply_presence``)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -210,9 +213,14 @@ def identify_lines(t: np.ndarray, x: np.ndarray, params, n_in: float | None = No
     ts, xs = skip_transient(t, x, t_skip)
     dt = float(ts[1] - ts[0])
     f, a = amplitude_spectrum(xs, dt, window=window)
-    df = float(f[1] - f[0])
     base = base_frequencies(params, n_in)
     read = hann_line if window == "hann" else (lambda f_, a_, f0_, hw: line_amplitude(f_, a_, f0_, hw))
+    lines = _lines_of_spectrum(f, a, base, fmax, threshold, read, unlabelled, natural)
+    return [ln for ln in lines if ln.present] if only_present else lines
+
+
+def _lines_of_spectrum(f, a, base, fmax, threshold, read, unlabelled, natural) -> list[Line]:
+    df = float(f[1] - f[0])
     taken: list[float] = []
     lines: list[Line] = []
     for label, f0 in candidate_lines(base, min(fmax, f[-1] - 3 * df)):
@@ -261,7 +269,9 @@ def identify_lines(t: np.ndarray, x: np.ndarray, params, n_in: float | None = No
             taken.append(float(f[k]))
             found += 1
     lines.sort(key=lambda ln: ln.f_found)
-    return [ln for ln in lines if ln.present] if only_present else lines
+    return lines
+
+
 
 
 def _is_sidelobe(f0: float, amp: float, strong, df: float) -> bool:
@@ -275,12 +285,15 @@ def _is_sidelobe(f0: float, amp: float, strong, df: float) -> bool:
 
 
 def lines_table(lines: list[Line], scale: float = 1.0, unit: str = "") -> str:
-    """A small text table of identified lines (amplitudes times ``scale``, labelled ``unit``)."""
+    """A small text table of identified lines (amplitudes times ``scale``, labelled ``unit``); with lines
+    from ``find_lines`` the level re the largest line and ``present`` are ``PRESENCE_RULE``'s."""
     rows = [f"{'line':<9} {'f_expected [Hz]':>15} {'f_found [Hz]':>12} {'amplitude [' + unit + ']':>16} "
-            f"{'/floor':>8} present"]
+            f"{'/floor [dB]':>11} {'re top [dB]':>11} present"]
     for ln in lines:
+        fl = 20 * np.log10(ln.ratio) if ln.ratio > 0 else float("-inf")
         rows.append(f"{ln.label:<9} {ln.f_expected:>15.2f} {ln.f_found:>12.2f} {ln.amplitude * scale:>16.4g} "
-                    f"{ln.ratio:>8.1f} {'yes' if ln.present else 'no'}")
+                    f"{fl:>11.1f} {ln.level_db:>11.1f} {'yes' if ln.present else 'no'}"
+                    + (f" (crossed by {ln.crossed})" if ln.crossed else ""))
     return "\n".join(rows)
 
 
@@ -321,10 +334,20 @@ def signal_unit(res, name: str) -> str:
     return DERIVED[name][0] if name in DERIVED and name not in res.names else res.unit(name)
 
 
-# ---- relative presence: a line that matters ---------------------------------------------------------
+# ---- the presence rule: the one definition ``hgrbs run``, the report and the figures use -------------
 
 FLOOR_DB = 20.0       # a line stands at least this far above its local floor ...
 WITHIN_DB = 40.0      # ... and at most this far below the largest line of the same signal
+PRESENCE_RULE = (f"a line is present when its peak is a local maximum within 0.3 bin of its expected frequency, "
+                 f"stands at least {FLOOR_DB:g} dB over its local floor and at most {WITHIN_DB:g} dB below the "
+                 f"largest present line of the same signal, and no moving torque-intermodulation line "
+                 f"(|f_t - k f3|, |f_t - k f4|) lies within 2 bins of it")
+
+# the intermodulation lines of the torque fluctuation with the ball passes: they sweep through 0 Hz as the
+# speed changes (the V-shaped traces of the speed maps) and, where they pass another line, a reading at that
+# line's frequency is theirs as much as its own
+INTERFERERS: tuple[tuple[str, dict], ...] = tuple(
+    (f"|f_t-{'' if k == 1 else k}{b}|", {"f_t": 1, b: -k}) for b in ("f3", "f4") for k in (1, 2, 3, 4))
 
 
 def db(x, ref):
@@ -334,15 +357,65 @@ def db(x, ref):
 
 
 def relevant_lines(lines: list[Line], floor_db: float = FLOOR_DB, within_db: float = WITHIN_DB) -> list[Line]:
-    """The lines that count as present in the report's sense: a local maximum at the expected frequency
+    """The lines that are present by ``PRESENCE_RULE``: a local maximum at the expected frequency
     (``Line.present`` from ``identify_lines``) standing ``floor_db`` above the local floor AND within
-    ``within_db`` of the largest present line of the signal.  A purely floor-relative rule lets a line 1e-4
+    ``within_db`` of the largest such line of the signal.  A purely floor-relative rule lets a line 1e-4
     of the main one count (the floor of a noise-free simulation is numerical, 8-10 decades down)."""
-    pres = [ln for ln in lines if ln.present]
+    pres = [ln for ln in lines if ln.present and not ln.crossed]
     if not pres:
         return []
     top = max(ln.amplitude for ln in pres)
     return [ln for ln in pres if ln.ratio >= 10 ** (floor_db / 20) and ln.amplitude >= top * 10 ** (-within_db / 20)]
+
+
+def crossing_line(base: dict[str, float], f0: float, df: float, bins: float = 2.0) -> str:
+    """The label of an ``INTERFERERS`` line within ``bins`` bins of f0 (absolute frequency), '' if none."""
+    for lab, combo in INTERFERERS:
+        fi = abs(sum(base[k] * m for k, m in combo.items()))
+        if abs(fi - f0) <= 1e-9 * max(1.0, f0):      # the line is that intermodulation line itself
+            continue
+        if abs(fi - f0) < bins * df:
+            return lab
+    return ""
+
+
+def apply_presence(lines: list[Line], base: dict[str, float], df: float, floor_db: float = FLOOR_DB,
+                   within_db: float = WITHIN_DB) -> list[Line]:
+    """Set ``present`` of every line by ``PRESENCE_RULE`` (and ``crossed``, ``level_db``) in place; returns
+    the lines.  ``level_db`` is the level re the largest present line (nan when none is present)."""
+    for ln in lines:
+        if not ln.label.startswith(("peak", "fn=")):
+            ln.crossed = crossing_line(base, ln.f_expected, df)
+    keep = {id(ln) for ln in relevant_lines(lines, floor_db, within_db)}
+    pres = [ln for ln in lines if id(ln) in keep]
+    top = max((ln.amplitude for ln in pres), default=float("nan"))
+    for ln in lines:
+        ln.present = id(ln) in keep
+        ln.level_db = float(20 * np.log10(max(ln.amplitude, 1e-300) / top)) if top == top else float("nan")
+    return lines
+
+
+def find_lines(t: np.ndarray, x: np.ndarray, params, n_in: float | None = None, t_skip: float = 0.5,
+               fmax: float = 1000.0, unlabelled: int = 3, natural=None, floor_db: float = FLOOR_DB,
+               within_db: float = WITHIN_DB) -> list[Line]:
+    """The lines of a response with ``present`` by ``PRESENCE_RULE``: the one call for every reader."""
+    ts, xs = skip_transient(t, x, t_skip)
+    f, a = amplitude_spectrum(xs, float(ts[1] - ts[0]))
+    return find_lines_in_spectrum(f, a, params, n_in, fmax, unlabelled, natural, floor_db, within_db)
+
+
+def find_lines_in_spectrum(f: np.ndarray, a: np.ndarray, params, n_in: float | None = None,
+                           fmax: float = 1000.0, unlabelled: int = 3, natural=None, floor_db: float = FLOOR_DB,
+                           within_db: float = WITHIN_DB) -> list[Line]:
+    """``find_lines`` on a Hann amplitude spectrum (e.g. a sweep dataset's)."""
+    base = base_frequencies(params, n_in)
+    lines = _lines_of_spectrum(f, a, base, fmax, 10 ** (floor_db / 20), hann_line, unlabelled, natural)
+    return apply_presence(lines, base, float(f[1] - f[0]), floor_db, within_db)
+
+
+def line_reading(lines: list[Line], label: str) -> Line | None:
+    """The named line of ``lines`` (None when the label was not looked for)."""
+    return next((ln for ln in lines if ln.label == label), None)
 
 
 # ---- order tracking ---------------------------------------------------------------------------------

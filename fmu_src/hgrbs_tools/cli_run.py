@@ -52,7 +52,7 @@ def _overrides(items):
 
 def run(args) -> int:
     from hgrbs import GearStage, Parameters
-    from hgrbs.analysis import identify_lines, lines_table
+    from hgrbs.analysis import PRESENCE_RULE, find_lines, lines_table
     from hgrbs_tools.plotting import plot_spectra, plot_waveforms
 
     out = Path(args.out)
@@ -105,14 +105,14 @@ def run(args) -> int:
               "", "## Excitation frequencies [Hz]",
               ", ".join(f"{k} = {v:.2f}" for k, v in freqs.items() if not k.startswith("bearing")),
               "", f"torsional rigid-body drift of load.theta over the analysed window: {drift:.3e} rad",
-              "", "## Spectral lines (after the transient; the paper's named lines, present = a local maximum >= 5 x "
-              "its local floor)"]
+              "", "## Spectral lines (after the transient; the paper's named lines)", "",
+              f"Present: {PRESENCE_RULE} (`hgrbs.analysis.PRESENCE_RULE`, the rule of docs/reproduction.md)."]
     summary = {"host": host, "wall_s": wall, "realtime_factor": args.stop / wall, "static_residual_N": st.residual,
                "static": so, "natural_frequencies_Hz": modes.frequencies.tolist(), "excitation_Hz": freqs,
                "load_theta_drift_rad": drift, "lines": {}}
     for sig in LINE_SIGNALS:
-        found = [ln for ln in identify_lines(res.t, res[sig], params, t_skip=args.skip, fmax=1000.0,
-                                             unlabelled=0) if ln.label in PRIMARY]
+        found = [ln for ln in find_lines(res.t, res[sig], params, t_skip=args.skip, fmax=1000.0,
+                                         unlabelled=0) if ln.label in PRIMARY]
         scale, unit = (1e6, "um") if res.unit(sig) == "m" else (1.0, res.unit(sig))
         report += ["", f"### {sig}", "```", lines_table(found, scale, unit), "```"]
         summary["lines"][sig] = [ln.as_dict() for ln in found]

@@ -72,7 +72,7 @@ def write_results(res, out: Path) -> Path:
 
 
 def cmd_simulate(args) -> int:
-    from hgrbs.analysis import identify_lines, lines_table
+    from hgrbs.analysis import PRESENCE_RULE, find_lines, lines_table
     from .fmu_host import (FMUHostError, _plain, ensure_fmu, parse_set, read_input_series, simulate, start_values,
                            variables)
     from hgrbs.params import ParameterError
@@ -133,9 +133,9 @@ def cmd_simulate(args) -> int:
     print("excitation frequencies [Hz]: " + ", ".join(f"{k} = {fr[k]:.2f}"
                                                        for k in ("f1", "f2", "f3", "f4", "f_t", "f_m")))
     for sig in signals:
-        found = identify_lines(res.t, res[sig], res.params, n_in=n_in, t_skip=t_skip, fmax=args.fmax,
-                               only_present=True)
+        found = [ln for ln in find_lines(res.t, res[sig], res.params, n_in=n_in, t_skip=t_skip, fmax=args.fmax)
+                 if ln.present]
         scale, unit = display(res.unit(sig))
-        print(f"\nspectral lines of {sig} (t > {t_skip:g} s, up to {args.fmax:g} Hz):")
+        print(f"\nspectral lines of {sig} (t > {t_skip:g} s, up to {args.fmax:g} Hz; present: {PRESENCE_RULE}):")
         print(lines_table(found, scale=scale, unit=unit) if found else "  none above the threshold")
     return 0
