@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hgrbs.params import ParameterError, Parameters
-from hgrbs_tools.plotting import _plt, save_png
+from hgrbs_tools.plotting import _plt  # noqa: F401
 
 # excitation lines: label -> (base, harmonic); frequencies proportional to speed except f_t
 EXCITATIONS: tuple[tuple[str, str, int], ...] = (
@@ -100,102 +100,96 @@ class Campbell:
 
     def plot(self, path, fmax: float | None = None, labels=None, title: str = "", fmin: float = 4.0):
         """The diagram on a log frequency axis from ``fmin`` to ``fmax`` (default: the highest speed's
-        mesh frequency + 10 %, at least 2 kHz, so every f_m crossing shows).  Mode labels sit in the right
-        margin and excitation labels at the line ends, spread so that none collide; the legend is below the
-        axes.  Crossings: open circles, bearing-line crossings red."""
-        from hgrbs_tools.plotting import spread
-        plt = _plt()
+        mesh frequency + 10 %, at least 2 kHz, so every f_m crossing shows), 17 cm wide (the journal
+        standard of ``plotting.save_figure``; no title: the caption is the report's).  Mode labels sit in
+        the right margin, spread so that none collide; each excitation line is labelled on the line itself,
+        inside the axes.  Crossings: open circles, bearing-line crossings filled."""
+        from hgrbs_tools.figures import LINE_COLORS
+        from hgrbs_tools.plotting import journal_figure, line_symbol, plain_ticks, save_figure, spread, symbol
         if fmax is None:
             fmax = max(2000.0, 1.1 * float(self.excitation("f_m", np.array([self.speeds[-1]]))[0]))
         labels = [e[0] for e in EXCITATIONS] if labels is None else list(labels)
-        fig, ax = plt.subplots(figsize=(12, 8.5))
+        H = 13.0
+        fig, ax = journal_figure(H)
         lf0, lf1 = math.log10(fmin), math.log10(fmax)
-        gap = 0.026 * (lf1 - lf0)             # label height in log10 units (9 pt on an 8.5 in figure)
-        right = []                            # (log10 f wished, text, colour) of labels in the right margin
+        gap = 0.038 * (lf1 - lf0)             # an 8 pt label's height in log10 units on this axis
+        right = []
         for j in range(self.natural.shape[1]):
             fj = self.natural[:, j]
             if np.nanmin(fj) <= fmax:
-                ax.plot(self.speeds, fj, color="k", lw=1.1)
-                right.append((math.log10(fj[-1]), f"{fj[-1]:.1f} Hz  ({', '.join(self.dofs[j][:2])})"
+                ax.plot(self.speeds, fj, color="k", lw=0.8)
+                right.append((math.log10(fj[-1]), f"{fj[-1]:.1f} Hz ({', '.join(symbol(d) for d in self.dofs[j][:2])})"
                               if self.dofs else f"{fj[-1]:.1f} Hz", "k"))
         nn = np.linspace(self.speeds[0], self.speeds[-1], 300)
-        colors = {"f1": "C0", "f2": "C1", "f3": "C2", "f4": "C3", "f_t": "C4", "f_m": "C5"}
-        top = []                              # (speed where the line leaves through the top, text, colour)
-        left = []                             # (log10 f at the lowest speed, text, colour): the line's start
-        for lab in labels:
+        placed = []
+        for q, lab in enumerate(labels):
             base = next(e[1] for e in EXCITATIONS if e[0] == lab)
+            col = LINE_COLORS.get(base, "0.3")
             e = self.excitation(lab, nn)
             if e.min() > fmax:
                 continue
-            ax.plot(nn, e, color=colors[base], lw=1.0, ls="-" if lab == base else "--")
-            if e[0] < fmin:
+            ax.plot(nn, e, color=col, lw=0.8, ls="-" if lab == base else "--")
+            inside = np.nonzero((e >= fmin * 1.15) & (e <= fmax / 1.15))[0]
+            if inside.size == 0:
                 continue
-            left.append((math.log10(e[0]), lab, colors[base]))
-            if e[-1] > fmax:
-                top.append((float(np.interp(fmax, e, nn)), lab, colors[base]))
+            # the label on the line, at a fraction of its visible run that differs from line to line
+            for frac in (0.85, 0.6, 0.35, 0.15, 0.95):
+                k = inside[int(frac * (inside.size - 1))]
+                xy = (nn[k], e[k])
+                if all(abs(xy[0] - x2) > 0.09 * (nn[-1] - nn[0]) or abs(math.log10(xy[1] / y2)) > gap
+                       for x2, y2 in placed):
+                    break
+            placed.append(xy)
+            ax.text(xy[0], xy[1], line_symbol(lab), color=col, fontsize=8, ha="center", va="center",
+                    bbox=dict(boxstyle="square,pad=0.08", fc="white", ec="none", alpha=0.9), zorder=4)
         cr = [c for c in self.crossings if c.excitation in labels and fmin <= c.frequency <= fmax]
         bear = [c for c in cr if c.excitation in BEARING_LINES]
         other = [c for c in cr if c.excitation not in BEARING_LINES]
         if other:
-            ax.plot([c.n_in for c in other], [c.frequency for c in other], "o", mfc="none", mec="0.3", ms=6,
-                    label="an excitation line meets a mode")
+            ax.plot([c.n_in for c in other], [c.frequency for c in other], "o", mfc="none", mec="0.3", ms=4,
+                    mew=0.7, label="an excitation line meets a mode")
         if bear:
-            ax.plot([c.n_in for c in bear], [c.frequency for c in bear], "o", color="C3", ms=6,
-                    label="a bearing ball-pass line (f3, f4 and harmonics) meets a mode")
+            ax.plot([c.n_in for c in bear], [c.frequency for c in bear], "o", color="#D55E00", ms=4,
+                    label="a ball-pass line ($f_3$, $f_4$, harmonics) meets a mode")
         ax.set_xlim(self.speeds[0], self.speeds[-1])
         ax.set_yscale("log")
         ax.set_ylim(fmin, fmax)
-        ticks = [v for v in (5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000) if fmin <= v <= fmax]
-        ax.set_yticks(ticks, [f"{v:g}" for v in ticks])
-        ax.yaxis.set_minor_formatter(plt.NullFormatter())
-        # right-margin labels: spread in log10 f, joined to their line ends by leaders
+        plain_ticks(ax, "y")
         if right:
             pos = spread([r[0] for r in right], gap, lf0 + gap / 2, lf1 - gap / 2)
             for (want, text, col), y in zip(right, pos):
                 ax.annotate(text, xy=(1.0, 10 ** want), xycoords=("axes fraction", "data"),
-                            xytext=(1.03, 10 ** y), textcoords=("axes fraction", "data"), fontsize=8.5,
-                            color=col, va="center", ha="left",
-                            arrowprops=dict(arrowstyle="-", color=col, lw=0.5, shrinkA=0, shrinkB=0))
-        if left:
-            pos = spread([r[0] for r in left], gap, lf0 + gap / 2, lf1 - gap / 2)
-            for (want, text, col), y in zip(left, pos):
-                ax.annotate(text, xy=(0.0, 10 ** want), xycoords=("axes fraction", "data"),
-                            xytext=(-0.07, 10 ** y), textcoords=("axes fraction", "data"), fontsize=9,
-                            color=col, va="center", ha="right",
-                            arrowprops=dict(arrowstyle="-", color=col, lw=0.5, shrinkA=0, shrinkB=0))
-        if top:
-            span = self.speeds[-1] - self.speeds[0]
-            pos = spread([t[0] for t in top], 0.045 * span)
-            for (want, text, col), x in zip(top, pos):
-                ax.annotate(text, xy=(want, fmax), xycoords="data", xytext=(x, 10 ** (lf1 + 0.02 * (lf1 - lf0))),
-                            textcoords="data", fontsize=9, color=col, ha="center", va="bottom",
-                            annotation_clip=False,
-                            arrowprops=dict(arrowstyle="-", color=col, lw=0.5, shrinkA=0, shrinkB=0))
-        ax.set_xlabel("input speed n_in [r/min]", fontsize=11)
-        ax.set_ylabel("frequency [Hz]", fontsize=11, labelpad=52)
-        ax.tick_params(labelsize=10)
-        ax.set_title(title or "Campbell diagram: modes of the linearisation (black), excitation lines "
-                     "(solid: f1 f2 f3 f4 f_t f_m, dashed: harmonics)", fontsize=11, pad=26)
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=9, frameon=False)
-        fig.subplots_adjust(left=0.13, right=0.7, top=0.9, bottom=0.13)
-        save_png(fig, path, dpi=110)
+                            xytext=(1.03, 10 ** y), textcoords=("axes fraction", "data"), fontsize=8,
+                            color=col, va="center", ha="left", annotation_clip=False,
+                            arrowprops=dict(arrowstyle="-", color=col, lw=0.4, shrinkA=0, shrinkB=0))
+        ax.set_xlabel(f"{symbol('n_in')} [r/min]")
+        ax.set_ylabel("frequency [Hz]")
+        ax.grid(alpha=0.3, which="major", lw=0.4)
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=2, frameon=False)
+        fig.subplots_adjust(left=0.08, right=0.66, top=0.98, bottom=0.15)
+        save_figure(fig, path)
+        import matplotlib.pyplot as plt
         plt.close(fig)
         return path
 
 
-def natural_frequencies(params: Parameters, n_in: float, fmax: float = math.inf):
-    """(frequencies [Hz] of the flexible modes, their indices, dominant DOFs) at one speed."""
+def natural_frequencies(params: Parameters, n_in: float, fmax: float = math.inf, T_in: float | None = None):
+    """(frequencies [Hz] of the flexible modes, their indices, dominant DOFs) at one speed, linearised at
+    the static state under ``T_in`` [N.m] (default: the parameters' input torque)."""
     from hgrbs.model import GearStage
     m = GearStage(params)
-    modes = m.linearize(m.static_equilibrium(m.inputs(n_in=float(n_in))))
+    u = m.inputs(n_in=float(n_in)) if T_in is None else m.inputs(n_in=float(n_in), T_in=float(T_in))
+    modes = m.linearize(m.static_equilibrium(u))
     idx = np.nonzero((modes.frequencies > 1.0) & (modes.frequencies <= fmax))[0]
     return modes.frequencies[idx], idx, [modes.dominant_dofs(int(k)) for k in idx]
 
 
 def campbell(speeds, params: Parameters | None = None, fmax: float = 2500.0, labels=None,
-             progress: bool = False) -> Campbell:
+             progress: bool = False, torque=None) -> Campbell:
     """Linearise at every speed of ``speeds`` [rpm] and find the crossings of the excitation lines.
+
+    ``torque``: a function n_in [r/min] -> input torque [N.m] giving the operating point at each speed (e.g.
+    a run-up's load law: the bearings' contact stiffness follows the load); default the parameters' T_in.
 
     Modes are tracked by their rank in frequency (no veering analysis: with nearly constant natural
     frequencies the ranks do not swap).  ``fmax`` [Hz] limits the modes kept (the rigid-body mode is
@@ -210,7 +204,7 @@ def campbell(speeds, params: Parameters | None = None, fmax: float = 2500.0, lab
         from tqdm import tqdm
         it = tqdm(speeds, desc="campbell", unit="speed")
     for n in it:
-        fr, idx, d = natural_frequencies(params, n)
+        fr, idx, d = natural_frequencies(params, n, T_in=None if torque is None else torque(float(n)))
         if idx0 is None:
             idx0 = idx
         rows.append(fr[:idx0.size] if fr.size >= idx0.size else np.r_[fr, np.full(idx0.size - fr.size, np.nan)])

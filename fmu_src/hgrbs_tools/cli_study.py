@@ -71,7 +71,7 @@ def cmd_campbell(args) -> int:
 
 
 def cmd_figures(args) -> int:
-    from .figures import make_all
+    from .study import make_all
     from .runup import SIGNALS, make as make_runup
     runup = None
     if not args.no_runup:             # the run-up study first: the report quotes its numbers
@@ -157,10 +157,11 @@ def register(sub) -> None:
     ap.set_defaults(func=_run(cmd_campbell))
 
     ap = sub.add_parser("runup", help="run-up of the drivetrain variant 300 -> 900 r/min with order tracking",
-                        description="The drivetrain variant driven by a constant torque surplus over a generator "
-                                    "torque law (k n^2 to rated torque at 500 r/min, rated power above); order "
-                                    "maps and order cuts of mesh.F, bearing3.F_z and mesh.DTE with the Campbell "
-                                    "crossings marked; numbers in OUTPUT/runup.json.")
+                        description="The drivetrain variant driven by a constant torque surplus over a smooth "
+                                    "generator torque law (k n^2 at low speed, rated power at high speed); order "
+                                    "maps and order cuts of mesh.F, bearing3.F_z, mesh.DTE, bearing3.x and gear2.z "
+                                    "with the crossings of the Campbell diagram linearised along the run's "
+                                    "operating points marked; numbers in OUTPUT/runup.json.")
     ap.add_argument("output", help="folder for the PNGs and runup.json")
     ap.add_argument("--t-ramp", type=float, default=20.0, help="duration of the ramp [s] (default 20)")
     ap.add_argument("--ssv", default=None, help="parameter set (.ssv) instead of the reference values")
