@@ -17,7 +17,7 @@ FIGS = ["fig05_500rpm_gear1", "fig06_500rpm_gear2", "fig07_500rpm_torsion", "fig
         "fig16_map_eccentricity_lateral", "fig17_map_eccentricity_torsion", "fig16_lines_eccentricity",
         "fig18_map_clearance_lateral", "fig18_map_clearance_lateral_cm1", "fig19_map_clearance_torsion",
         "fig18_lines_clearance", "campbell", "runup_order_map_mesh_F", "runup_order_map_bearing3_F_z",
-        "runup_order_map_mesh_DTE"]
+        "runup_order_map_mesh_DTE", "runup_order_map_bearing3_x", "runup_order_map_gear2_z"]
 DOCS = __import__("pathlib").Path(__file__).resolve().parents[1] / "docs"
 
 
@@ -36,15 +36,17 @@ def test_figures_are_produced(figure_set):
     for name in FIGS:
         p = figure_set / f"{name}.png"
         assert p.exists(), name
-        assert 5_000 < p.stat().st_size < 400_000, name
+        assert 5_000 < p.stat().st_size < 800_000, name
         with Image.open(p) as im:
             assert im.format == "PNG" and im.size[0] >= 1000 and im.size[1] > 400, name
+    # the standard, as the figure objects had it when they were drawn (save_figure refuses a smaller font)
+    _check_journal_standard(figure_set, FIGS)
     numbers = json.loads((figure_set / "numbers.json").read_text())
     assert numbers["speed_sweep"]["cases"] == 3 and numbers["clearance_sweep"]["cases"] == 4
     assert {"500", "700", "500_rho100", "500_Tr0", "700_Tr0", "500_beta0", "500_cm1"} <= set(numbers["runs"])
     assert "f_m" in numbers["runs"]["500"]["shaft1.twist"]["lines"]
     assert set(numbers["claims"]) == {str(k) for k in range(1, 37)}
-    assert all(c["our"] and c["verdict"] for c in numbers["claims"].values())
+    assert all(c["our"] and c["verdict"] and c["signals"] and c["rule"] for c in numbers["claims"].values())
     report = (figure_set / "report.md").read_text()
     assert "{{" not in report and numbers["claims"]["2"]["verdict"] in report
     assert (figure_set / "campbell_crossings.txt").read_text().count("\n") > 3
@@ -133,7 +135,7 @@ def test_committed_report_is_the_template_rendered_with_the_committed_numbers():
     """Every number the report quotes comes from numbers.json: docs/reproduction.md must be exactly
     docs/figures/reproduction.template.md rendered with docs/figures/numbers.json (regenerate both with
     `hgrbs figures docs/figures --report docs/reproduction.md`)."""
-    from hgrbs_tools.figures import render_report
+    from hgrbs_tools.claims import render_report
     numbers = json.loads((DOCS / "figures" / "numbers.json").read_text(encoding="utf-8"))
     template = (DOCS / "figures" / "reproduction.template.md").read_text(encoding="utf-8")
     assert render_report(template, numbers) == (DOCS / "reproduction.md").read_text(encoding="utf-8")
@@ -144,7 +146,39 @@ def test_committed_report_is_the_template_rendered_with_the_committed_numbers():
         render_report("{{claims/nope}}", numbers)
 
 
-def test_committed_figures_are_readable():
-    for name in FIGS:
-        with Image.open(DOCS / "figures" / f"{name}.png") as im:
-            assert im.size[0] >= 1000, name
+def _check_journal_standard(folder, names):
+    """Every figure's printed width (17 or 8.5 cm) and resolution (>= 300 dpi) read back from the PNG, and its
+    smallest text (>= 8 pt at that size) from the manifest written when the figure objects were drawn."""
+    from hgrbs_tools.plotting import MANIFEST
+    man = json.loads((folder / MANIFEST).read_text())
+    for name in names:
+        with Image.open(folder / f"{name}.png") as im:
+            dpi = im.info.get("dpi")
+            assert dpi is not None, f"{name}: no resolution recorded in the PNG"
+            assert min(dpi) >= 299.5, (name, dpi)
+            w_cm, h_cm = im.size[0] / dpi[0] * 2.54, im.size[1] / dpi[1] * 2.54
+        assert min(abs(w_cm - 17.0), abs(w_cm - 8.5)) < 0.1, (name, w_cm)
+        m = man[f"{name}.png"]
+        assert m["width_cm"] == pytest.approx(w_cm, abs=0.05) and m["height_cm"] == pytest.approx(h_cm, abs=0.05)
+        assert m["min_font_pt"] >= 8.0 and m["texts"] > 10, (name, m)
+
+
+def test_committed_figures_meet_the_journal_standard():
+    _check_journal_standard(DOCS / "figures", FIGS)
+    # no stale figure: every committed PNG is one of the set and is shown in the report
+    report = (DOCS / "reproduction.md").read_text(encoding="utf-8")
+    for p in (DOCS / "figures").glob("*.png"):
+        assert p.stem in FIGS, f"{p.name} is not part of the figure set (stale?)"
+        assert f"figures/{p.name}" in report, f"{p.name} is not shown in docs/reproduction.md"
+
+
+def test_save_figure_refuses_a_small_font_or_a_free_width(tmp_path):
+    from hgrbs_tools.plotting import journal_figure, save_figure
+    fig, ax = journal_figure(6.0)
+    ax.text(0.5, 0.5, "tiny", fontsize=6)
+    with pytest.raises(ValueError, match="6 pt"):
+        save_figure(fig, tmp_path / "a.png")
+    fig, ax = journal_figure(6.0)
+    fig.set_figwidth(5.0)
+    with pytest.raises(ValueError, match="width"):
+        save_figure(fig, tmp_path / "b.png")

@@ -29,9 +29,17 @@ def test_speed_follows_the_ramp_of_the_surplus(short_runup):
     assert np.allclose(res["T_load"][1:], T_load[:-1], rtol=0.05)       # set from the previous host step
 
 
-def test_load_law_is_continuous_at_rated():
-    T = load_torque(2000.0, 7161.97, 2000.0, 7161.97 * 2000.0 * RPM)
-    assert load_torque(2000.0 * (1 + 1e-9), 7161.97, 2000.0, 7161.97 * 2000.0 * RPM) == pytest.approx(T, rel=1e-8)
+def test_load_law_is_smooth_with_the_two_laws_as_asymptotes():
+    """k n^2 well below rated speed, rated power well above, and no corner between (the former switch left a
+    stripe across the order maps): the slope changes continuously."""
+    T_r, n_r = 7161.97, 2000.0
+    P = T_r * n_r * RPM
+    n = np.linspace(200.0, 6000.0, 2000)
+    T = np.array([load_torque(v, T_r, n_r, P) for v in n])
+    assert load_torque(0.2 * n_r, T_r, n_r, P) == pytest.approx(T_r * 0.04, rel=1e-3)
+    assert load_torque(3.0 * n_r, T_r, n_r, P) == pytest.approx(P / (3.0 * n_r * RPM), rel=1e-3)
+    slope = np.diff(T) / np.diff(n)
+    assert np.max(np.abs(np.diff(slope))) < 0.02 * np.max(np.abs(slope))
 
 
 def test_order_map_finds_the_mesh_order(short_runup):
