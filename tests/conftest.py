@@ -55,7 +55,8 @@ TIERS = {
                 "test_guards"),
     "slave": ("test_fmu_slave",),
     "fmu": ("test_fmu_built", "test_ssp", "test_native_host", "test_models", "test_drivetrain_fmu"),
-    "studies": ("test_analysis", "test_sweep", "test_campbell", "test_figures_cli", "test_cli_run", "test_runup"),
+    "studies": ("test_analysis", "test_sweep", "test_campbell", "test_figures_cli", "test_cli_run", "test_runup",
+                "test_claims"),
 }
 _TIER_OF = {mod: tier for tier, mods in TIERS.items() for mod in mods}
 

@@ -10,10 +10,20 @@ def test_run_library_writes_figures_and_summary(tmp_path):
     assert summary["static_residual_N"] < 1e-6
     assert abs(summary["natural_frequencies_Hz"][1] - 86.66) < 0.1
     found = {ln["label"] for ln in summary["lines"]["gear1.theta"] if ln["present"]}
-    assert {"f1", "f2", "f_t"} <= found
+    assert {"f1", "f_t"} <= found
+    # at this short record's 2 Hz resolution |f_t - f4| (35.8 Hz) lies within 2 bins of f2 (33.3 Hz): the
+    # presence rule does not count a reading it cannot separate
+    f2 = next(ln for ln in summary["lines"]["gear1.theta"] if ln["label"] == "f2")
+    assert f2["present"] or f2["crossed"] == "|f_t-f4|"
     pngs = sorted(p.name for p in tmp_path.glob("*.png"))
     assert len(pngs) == 10 and all((tmp_path / p).stat().st_size > 10_000 for p in pngs)
-    assert (tmp_path / "summary.md").read_text().startswith("# Reference case")
+    md = (tmp_path / "summary.md").read_text()
+    assert md.startswith("# Reference case")
+    # the one presence rule (the report's and the figures'), not "5 x the local floor"
+    from hgrbs.analysis import PRESENCE_RULE
+    assert PRESENCE_RULE in md and "5 x" not in md
+    assert all(ln["present"] == (ln["ratio"] >= 10 and ln["level_db"] >= -40 and not ln["crossed"])
+               or not ln["present"] for sig in summary["lines"].values() for ln in sig)
 
 
 def test_bad_input_is_a_named_error_not_a_traceback(tmp_path, capsys):

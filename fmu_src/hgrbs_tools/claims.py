@@ -41,7 +41,9 @@ def fmt(v, unit=None, sig=3):
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "n/a"
     scale, du = fine_display(unit) if unit else (1.0, "")
-    s = np.format_float_positional(float(v * scale), precision=sig, fractional=False, trim="-")
+    x = float(v * scale)
+    s = f"{x:.{sig}g}" if x != 0 and abs(x) < 1e-3 else np.format_float_positional(x, precision=sig,
+                                                                                   fractional=False, trim="-")
     return s + (f" {du}" if du else "")
 
 
@@ -128,8 +130,9 @@ class Readings:
 
     def ratio_text(self, run_b, run_a, s, lab, names=("a", "b")) -> str:
         """'×1.99' when the line is present in both runs, else which run lacks it."""
-        miss = [f"{nm} ({self.level(r, s, lab):+.0f} dB)" for r, nm in ((run_a, names[0]), (run_b, names[1]))
-                if not self.present(r, s, lab)]
+        miss = [f"{nm} ({self.level(r, s, lab):+.0f} dB)" if math.isfinite(self.level(r, s, lab))
+                else f"{nm} (no line present in the signal)"
+                for r, nm in ((run_a, names[0]), (run_b, names[1])) if not self.present(r, s, lab)]
         if miss:
             return f"absent at {', '.join(miss)}"
         return f"×{self.ratio(run_b, run_a, s, lab):.2f}"
@@ -356,6 +359,12 @@ def _r14(G, P):
 
 # 15-19, 32, 33: the speed sweep (Figs. 11-12)
 
+def _at(t: str) -> float:
+    """The location X of a trend text 'peaks at X ...' / 'dips to a minimum at X ...'."""
+    m = re.search(r"\bat (-?[0-9.]+)", t)
+    return float(m.group(1)) if m else float("nan")
+
+
 def _trend_or_absent(G, sweep, key, unit="r/min"):
     """The trend of a sweep curve, read from its present points only: when the line is present at both ends
     and at >= 75 % of the points (the absent ones named and left out), else no trend."""
@@ -372,7 +381,7 @@ def _trend_or_absent(G, sweep, key, unit="r/min"):
       "trend of the f_m line over the 31 speeds (present at every speed)", "a minimum in 600-700 r/min in >= 4 of 6")
 def _r15(G, P):
     tr = {s: _trend_or_absent(G, "speed", f"{s}@f_m") for s in GEARS}
-    ok = sum(t.startswith("dips") and 600 <= float(t.split()[-2]) <= 700 for t in tr.values())
+    ok = sum(t.startswith("dips") and 600 <= _at(t) <= 700 for t in tr.values())
     return ("f_m line: " + "; ".join(f"{s} {t}" for s, t in tr.items()),
             "confirmed" if ok >= 4 else "differs in trend (not only in location): the f_m line follows the mesh "
             "excitation e_r ω² and the bearing-mass modes it crosses (Campbell table), not a dip at 650 r/min")
@@ -398,7 +407,7 @@ def _r17(G, P):
     if "no trend" in t:
         return t, "not read: the line is below the presence rule"
     return (f"gear1.y f2 {fmt(c.y[0], 'm')} ({c.x[0]:g}) -> {fmt(c.y[-1], 'm')} ({c.x[-1]:g}): {t}",
-            "confirmed" if t.startswith("peaks") and abs(float(t.split()[-2]) - 500) <= 60 else "differs (as row 16)")
+            "confirmed" if t.startswith("peaks") and abs(_at(t) - 500) <= 60 else "differs (as row 16)")
 
 
 @rule(18, "Fig. 11: the bearing variable-stiffness frequency shows no obvious change with speed",
@@ -436,7 +445,7 @@ def _r19(G, P):
     our = (f"gear2.theta f2 (the paper's absolute angle θ2): {t_th}; shaft2.twist f2: {t_tw}; the load's "
            f"antiresonance √(k_t2/J_l)/2π = {f_ar:.1f} Hz puts f2 on it at n_in = {n_ar:.0f} r/min")
     if t_th.startswith("dips"):
-        nmin = float(t_th.split()[-2])
+        nmin = _at(t_th)
         v = (f"shape confirmed in gear2.theta, minimum at {nmin:g} instead of 600 r/min"
              + ("" if abs(nmin - 600) <= 60 else " (location differs)"))
     else:
@@ -471,8 +480,13 @@ def _r32(G, P):
       "trend of f1 over speed", "a peak in shaft1.twist")
 def _r33(G, P):
     t = {s: _trend_or_absent(G, "speed", f"{s}@f1") for s in ("shaft1.twist", "shaft2.twist", "mesh.DTE")}
-    return ("; ".join(f"{s} f1 {v}" for s, v in t.items()) + f" (paper: peak at n2 = 2400, n_in = {2400 / P.ratio:g})",
-            "confirmed" if t["shaft1.twist"].startswith("peaks") else "differs")
+    our = "; ".join(f"{s} f1 {v}" for s, v in t.items()) + f" (paper: peak at n2 = 2400, n_in = {2400 / P.ratio:g})"
+    read = {s: v for s, v in t.items() if "no trend" not in v}
+    if any(v.startswith("peaks") and abs(_at(v) - 2400 / P.ratio) <= 60 for v in read.values()):
+        return our, "confirmed in " + ", ".join(s for s, v in read.items() if v.startswith("peaks"))
+    return our, ("differs where read (" + ", ".join(f"{s} {v.split(' (')[0]}" for s, v in read.items()) + ")"
+                 if read else "not read") + "; " + ", ".join(s for s in t if s not in read) + \
+        ": f1 below the presence rule, no trend read"
 
 
 # 20-24, 34, 35: eccentricity (Figs. 13-17)
@@ -528,8 +542,8 @@ def _r22(G, P):
             if lab in ("f_t", "f_m") and t.startswith("×"):
                 up.append(G.ratio("500_rho100", "500", s, lab) > 1.3)
         txt.append(f"{s}: " + ", ".join(parts))
-    return "; ".join(txt), ("confirmed for f1, f2 (linear in ρ)" if up and all(up) else
-                            "rotational lines double (by construction); f_t and f_m unchanged: differs")
+    return "; ".join(txt), ("confirmed" if up and all(up) else "the rotational lines f1, f2 double where present "
+                            "(by construction: linear in ρ); f_t and f_m unchanged: differs")
 
 
 @rule(23, "Figs. 16-17: the lines do not rise monotonically with eccentricity; in x the rotational lines are "

@@ -37,7 +37,7 @@ ORDER_LINES = ("f1", "f2", "f3", "f4", "f_t", "f_m")
 LINE_COLORS = {"f1": "#0072B2", "f2": "#E69F00", "f3": "#009E73", "f4": "#D55E00", "f_t": "#CC79A7",
                "f_m": "#56B4E9", "2f1": "#332288", "2f2": "#882255", "3f2": "#999933", "f2-f1": "#44AA99",
                "f2+f1": "#117733", "2f_m": "#56B4E9", "p-p": "#000000"}
-MOVING_COLOR = "#DDCC77"
+MOVING_COLOR = "#999933"
 BAR_LINES = ("f1", "f2", "2f1", "2f2", "3f2", "f2-f1", "f2+f1", "f3", "f4", "f_t", "f_m")
 RANGE_DB = 60.0         # amplitude axes span this far below the largest line
 HEAD_DB = 48.0          # room above the largest line for the label levels
@@ -340,7 +340,7 @@ def log_rows(f, L, fmin, fmax, rows: int = 220):
     return fe, out
 
 
-MOVING = ("|f_t-f4|", "|f_t-3f3|", "|f_t-4f3|")     # the V-shaped traces of the speed maps
+MOVING = ("|f_t-4f3|", "|f_t-f4|", "|f_t-3f3|", "|f_t-2f3|")   # the V-shaped traces of the speed maps
 
 
 def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_by_side: str | None = None,
@@ -396,12 +396,12 @@ def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_b
                 ax.plot(nn, fl, color=MOVING_COLOR, lw=0.5, ls=(0, (3, 2)))
                 k = int(np.argmin(fl))
                 if ax is axes.flat[0] and 0.05 < (nn[k] - nn[0]) / (nn[-1] - nn[0]) < 0.95:
-                    ax.annotate(line_symbol(lab), (nn[k], fmin), xytext=(nn[k], fmin * (1.25, 2.3, 1.25)[q % 3]),
-                                textcoords="data", ha="center", va="bottom", fontsize=8, color="#7a6a10",
+                    ax.annotate(line_symbol(lab), (nn[k], fmin), xytext=(nn[k], fmin * (1.2, 2.4, 1.2, 2.4)[q % 4]),
+                                textcoords="data", ha="center", va="bottom", fontsize=8, color="#666622",
                                 bbox=dict(boxstyle="square,pad=0.05", fc="white", ec="none", alpha=0.8),
-                                arrowprops=dict(arrowstyle="-", lw=0.4, color="#7a6a10"))
+                                arrowprops=dict(arrowstyle="-", lw=0.4, color="#666622"))
         ok = [e for e in ends if math.log10(fmin) <= e[0] <= math.log10(fmax)]
-        if ok and (ax in axes[:, -1] or len(panels) <= ncols):
+        if ok and ax in axes[:, -1]:
             lf0, lf1 = math.log10(fmin), math.log10(fmax)
             pos = spread([e[0] for e in ok], 0.085 * (lf1 - lf0), lf0, lf1)
             for (want, text, col), y in zip(ok, pos):

@@ -248,7 +248,8 @@ def steady_state_check(N: dict, window: float = 30.0) -> dict:
            "run-up | largest near it [r/min] (× cut median) | why |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         tab.append(f"| {r['signal']} | {r['order']} | {r['steady_rpm']:g}"
-                   + (f" ({r['steady_strength']:.0f}× median)" if r['steady_strength'] == r['steady_strength'] else "")
+                   + (f" ({r['steady_strength']:.0f}× median)" if r['steady_strength'] == r['steady_strength']
+                      else " (fine scan)")
                    + f" | {r['crossing_ref'] if r['crossing_ref'] is not None else '—'} | "
                    f"{r['crossing_run'] if r['crossing_run'] is not None else '—'} | "
                    f"{'found' if r['found'] else 'not found'} | {r['runup_rpm']:.0f} ({r['runup_over_median']:.1f}×) | "

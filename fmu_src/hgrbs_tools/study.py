@@ -234,9 +234,9 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
     sp, sp1, ec, cl = ds["speed"], ds["speed_cm1"], ds["eccentricity"], ds["clearance"]
     for fig_no, d, dim, signals, extra in (
             (11, sp, "n_in", LATERAL_ALL, {}),
-            (12, sp, "n_in", TORSION_MAP, {}),
+            (12, sp, "n_in", TORSION_MAP, {"ncols": 2, "panel_cm": 5.2}),
             (16, ec, "rho", LATERAL_ALL, {}),
-            (17, ec, "rho", TORSION_MAP, {}),
+            (17, ec, "rho", TORSION_MAP, {"ncols": 2, "panel_cm": 5.2}),
             (18, cl, "gamma_0", LATERAL_ALL, {"select": {"clearance_model": 0}}),
             (19, cl, "gamma_0", TORSION, {"side_by_side": "clearance_model", "ncols": 2})):
         tag = {11: "speed", 12: "speed", 16: "eccentricity", 17: "eccentricity", 18: "clearance", 19: "clearance"}[fig_no]
