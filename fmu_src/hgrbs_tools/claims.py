@@ -643,23 +643,26 @@ def _r25(G, P):
         for s in _CL_SIGNALS:
             y = G.curve("clearance", f"cm{cm}:{s}@p-p").values()
             pp[s] = y.max() / y.min()
-        ln, skipped = {}, 0
+        ln, ln_gap, skipped = {}, {}, 0
         for s in _CL_SIGNALS:
             for lab in ("f1", "f2", "f3", "f4", "f_t", "f_m", "2f1"):
                 c = G.curve("clearance", f"cm{cm}:{s}@{lab}")
                 if c.all_present:
                     y = c.values()
                     ln[f"{_short(s)} {lab}"] = y.max() / y.min()
+                    ln_gap[f"{_short(s)} {lab}"] = y[c.x > 0].max() / y[c.x > 0].min()
                 else:
                     skipped += 1
         wp = sorted(pp.items(), key=lambda kv: -kv[1])[:3]
         wl = sorted(ln.items(), key=lambda kv: -kv[1])[:3]
         parts.append(f"cm {cm}: p-p max/min, largest: " + ", ".join(f"{_short(k)} ×{v:.2f}" for k, v in wp)
                      + f"; lines present at every γ0 ({len(ln)}; {skipped} absent somewhere, not read), largest: "
-                     + ", ".join(f"{k} ×{v:.2f}" for k, v in wl))
+                     + ", ".join(f"{k} ×{v:.3g}" for k, v in wl)
+                     + "; over γ0 > 0 only (a gap at all), largest: "
+                     + ", ".join(f"{k} ×{v:.3g}" for k, v in sorted(ln_gap.items(), key=lambda kv: -kv[1])[:3]))
         sens = max(list(pp.values()) + list(ln.values()))
         verd.append(f"cm {cm}: " + ("confirmed (nothing changes by ×1.5 or more)" if sens < 1.5 else
-                                    f"differs: up to ×{sens:.2f} (clearance changes the bearing stiffness)"))
+                                    f"differs: up to ×{sens:.3g} (clearance changes the bearing stiffness)"))
     return "; ".join(parts), "; ".join(verd)
 
 

@@ -78,16 +78,17 @@ def _spectrum_axis(ax, f, a, scale, lines, fmin, fmax, top, range_db=RANGE_DB, m
     sel = sorted(sorted(sel, key=lambda ln: -ln.amplitude)[:max_labels], key=lambda ln: ln.f_found)
     tr = blended_transform_factory(ax.transData, ax.transAxes)
     for ln in sel:
-        x = (ln.f_found - fmin) / (fmax - fmin)
+        x0 = (ln.f_found - fmin) / (fmax - fmin)
         text = line_symbol(ln.label)
         hw = (0.5 * 8 * (len(text.replace("$", "").replace("_", "")) + 1)) / 2 / axw_pt
+        x = float(np.clip(x0, hw, 1 - hw))          # the label inside the panel, its leader to the peak
         for k, lev in enumerate(levels):
-            if all(abs(x - x2) > hw + hw2 for x2, hw2 in placed[k]) and hw < x < 1 - hw * 0.3:
+            if all(abs(x - x2) > hw + hw2 for x2, hw2 in placed[k]):
                 placed[k].append((x, hw))
                 col = _color(ln.label) if ln.label in LINE_COLORS else "0.3"
                 ax.plot([ln.f_found], [ln.amplitude * scale], "v", ms=2.5, color=col, zorder=3)
                 ax.annotate(text, xy=(ln.f_found, ln.amplitude * scale), xycoords="data",
-                            xytext=(ln.f_found, lev), textcoords=tr, fontsize=8, color=col,
+                            xytext=(fmin + x * (fmax - fmin), lev), textcoords=tr, fontsize=8, color=col,
                             ha="center", va="bottom",
                             arrowprops=dict(arrowstyle="-", lw=0.4, color=col, ls=":", shrinkA=1, shrinkB=2))
                 break
@@ -499,8 +500,8 @@ def line_curves(items, dim, x, xunit, path, curves: dict, tops: dict, set_tags=(
         if sname:
             handles.append(Line2D([], [], color="k", ls=ls, lw=0.9, label=sname))
     if marks:
-        handles.append(Line2D([], [], color="0.4", ls=":", lw=0.8, label="the paper's extremum"))
-    nc = 5
+        handles.append(Line2D([], [], color="0.4", ls=":", lw=0.8, label="paper's extremum"))
+    nc = 4
     fig.legend(handles=handles, loc="lower center", ncol=nc, frameon=False,
                bbox_to_anchor=(0.5, 0.0), handlelength=1.8, columnspacing=1.0)
     fig.subplots_adjust(left=0.08, right=0.99, top=1 - 0.2 / H, bottom=(1.0 + 0.42 * math.ceil(len(handles) / nc)) / H,
@@ -519,7 +520,7 @@ def excitation_orders(params) -> dict[str, float]:
 
 
 def order_map_figure(om, path, params, signal: str, unit: str, campbell=None, orders: dict | None = None,
-                     range_db: float = RANGE_DB, omin: float = 0.5, marks: dict | None = None):
+                     range_db: float = 80.0, omin: float = 0.5, marks: dict | None = None):
     """Left: the order map (input speed against order, log, dB re its largest, ``log_rows``), the
     excitation orders marked at both edges and labelled, the natural frequencies as the curves
     order = 60 f_n / n (dotted) and the crossings of ``campbell`` (the one linearised along the run's
@@ -553,7 +554,7 @@ def order_map_figure(om, path, params, signal: str, unit: str, campbell=None, or
         cr = [c for c in campbell.crossings if c.excitation in orders and se[0] <= c.n_in <= se[-1]]
         axm.plot([c.n_in for c in cr], [orders[c.excitation] for c in cr], "o", mfc="none", mec="#D55E00", ms=5,
                  mew=0.9, label="crossing (Campbell along the run)")
-        axm.legend(loc="lower right", framealpha=0.85, frameon=True)
+        axm.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), frameon=False, borderaxespad=0.2)
     axm.set_xlim(se[0], se[-1])
     axm.set_xlabel(f"{symbol('n_in')} [r/min]")
     axm.set_ylabel("order of the input shaft")

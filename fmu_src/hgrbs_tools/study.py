@@ -298,7 +298,8 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
     if runup is not None:
         numbers["runup"] = runup
 
-    (out / "numbers.json").write_text(json.dumps(rounded(numbers), indent=1, ensure_ascii=False))   # kept if claims fail
+    numbers = rounded(numbers)      # the claims read what numbers.json holds, so a reader can recompute them
+    (out / "numbers.json").write_text(json.dumps(numbers, indent=1, ensure_ascii=False))   # kept if claims fail
     numbers["claims"] = claims(numbers, p0)
     from hgrbs_tools.claims import rules_table
     numbers["rules_table"] = rules_table()
