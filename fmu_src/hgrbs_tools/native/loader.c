@@ -23,6 +23,17 @@
  *    HGRBS_FMU_DIRECT_READ=0 turns this off; with debug logging on, fmi2Terminate logs how many reads
  *    were direct.
  *
+ *  - pythonfmu 0.7's binary corrupts the heap at process exit (the "corrupted double-linked list" abort,
+ *    docs/hosts.md): its global std::shared_ptr<PyState> is destroyed by exit()'s C++ static destructors,
+ *    then its __attribute__((destructor)) onLibraryUnload, run later by _dl_fini, assigns nullptr to the
+ *    destroyed shared_ptr, whose pointer still names the freed control block: a `lock xadd -1` into a
+ *    freed 128-byte block (valgrind: "Invalid read of size 4 at finalizePythonInterpreter ... 8 bytes
+ *    inside a block of size 128 free'd ... by __run_exit_handlers").  The PyState only starts (and at
+ *    unload finalizes) an interpreter pythonfmu started itself, which it never does here (ensure_python
+ *    comes first) and no instance holds it, so right after pythonfmu's fmi2Instantiate returns, and no
+ *    other is in flight, the loader calls pythonfmu's own finalizePythonInterpreter(): the shared_ptr is
+ *    empty when the process exits, and neither destructor touches freed memory.
+ *
  * pythonfmu's binary stays in the FMU as <id>.pythonfmu.so; it is opened RTLD_LOCAL | RTLD_DEEPBIND
  * from this file's folder so its fmi2* names never bind to ours.  Neither it nor libpython is ever
  * closed (an interpreter with numba's threads cannot be finalized safely at dlclose time).
@@ -99,6 +110,8 @@ static void* g_inner_lib = NULL;
 static char g_inner_error[MSG_MAX];
 static char g_dir[2048];              /* folder of this file */
 static char g_stem[2048];             /* this file's path without ".so" */
+
+static int g_instantiating = 0;       /* pythonfmu fmi2Instantiate calls in flight (under g_lock) */
 
 static void* inner_sym(const char* name) { return g_inner_lib ? dlsym(g_inner_lib, name) : NULL; }
 
@@ -437,6 +450,17 @@ static int check_requirements(const char* resources, char* msg, size_t n)
     return ok;
 }
 
+/* Empty pythonfmu's global shared_ptr<PyState> (see the top): called with g_lock held and no pythonfmu
+ * fmi2Instantiate in flight, so pythonfmu's createInstance, the only other user of that pointer, cannot
+ * run meanwhile.  The PyState's thread has already ended (Python was running before pythonfmu was
+ * called, so the thread only checked that): the join in its destructor returns at once, and no GIL is
+ * needed.  The next fmi2Instantiate makes a new PyState the same way. */
+static void release_pythonfmu_state(void)
+{
+    void (*fin)(void) = (void (*)(void))inner_sym("finalizePythonInterpreter");
+    if (fin && p_Py_IsInitialized && p_Py_IsInitialized()) fin();
+}
+
 /* ---- FMI functions ---------------------------------------------------------------------------- */
 EXPORT const char* fmi2GetTypesPlatform(void) { return "default"; }
 EXPORT const char* fmi2GetVersion(void) { return "2.0"; }
@@ -532,7 +556,13 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, 
     in->mine.componentEnvironment = in;
     in->debug_on = loggingOn ? 1 : 0;
     in->name = strdup(name);
+    pthread_mutex_lock(&g_lock);
+    g_instantiating++;
+    pthread_mutex_unlock(&g_lock);
     in->inner = inst(name, fmuType, fmuGUID, fmuResourceLocation, &in->mine, visible, fmi2True);
+    pthread_mutex_lock(&g_lock);
+    if (--g_instantiating == 0) release_pythonfmu_state();
+    pthread_mutex_unlock(&g_lock);
     if (!in->inner) {
         if (!in->logged_error)
             host_log(functions, name, fmi2Error, "pythonfmu's fmi2Instantiate failed without a message");
