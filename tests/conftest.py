@@ -29,9 +29,10 @@ def ref_static(ref_model):
 
 @pytest.fixture
 def cosim():
-    """libcosim executions, deleted deterministically at teardown (pass or fail): an execution still
-    alive at interpreter exit aborts the process about 1 run in 10 (libcosim's teardown of a Python-based
-    FMU, "corrupted double-linked list").  ``cosim(obj)`` registers an execution/observer, returns it."""
+    """libcosim executions, deleted deterministically at teardown (pass or fail), so that each test's FMU
+    instances are freed by the test that made them.  (The abort at exit once blamed on executions left
+    alive was pythonfmu's binary, fixed in the C loader: docs/hosts.md, tests/test_exit.py.)
+    ``cosim(obj)`` registers an execution/observer, returns it."""
     pytest.importorskip("libcosimpy", reason="libcosimpy (OSP libcosim) is not installed: second host missing")
     import gc
     alive = []
@@ -54,7 +55,8 @@ TIERS = {
                 "test_response", "test_drivetrain", "test_jitcache", "test_layout", "test_variant", "test_statistics",
                 "test_guards"),
     "slave": ("test_fmu_slave",),
-    "fmu": ("test_fmu_built", "test_ssp", "test_native_host", "test_models", "test_drivetrain_fmu"),
+    "fmu": ("test_fmu_built", "test_ssp", "test_native_host", "test_models", "test_drivetrain_fmu",
+            "test_exit"),
     "studies": ("test_analysis", "test_sweep", "test_campbell", "test_figures_cli", "test_cli_run", "test_runup"),
 }
 _TIER_OF = {mod: tier for tier, mods in TIERS.items() for mod in mods}
@@ -67,28 +69,3 @@ def pytest_collection_modifyitems(config, items):
         if tier is None:
             raise pytest.UsageError(f"{mod}.py is in no test tier: add it to TIERS in tests/conftest.py")
         item.add_marker(getattr(pytest.mark, tier))
-
-
-# ---- the end of the test process ----------------------------------------------------------------------------
-# After the last test has run and been reported, the process ends with os._exit(status), skipping the
-# interpreter's teardown.  Why: this process loads dozens of FMUs (every fmpy extraction is a new copy of
-# pythonfmu's binary, never unloaded) and libcosim, and the teardown of that mix aborts now and then with
-# "corrupted double-linked list" (seen once in ~6 full runs, never in a single test file, never in 240 fmpy
-# runs of a script; docs/hosts.md) -- after the results are printed, but with the abort's exit status, which
-# would fail a run whose every test passed.  The status pytest computed is the one returned.
-_EXIT_STATUS = {}
-
-
-def pytest_sessionfinish(session, exitstatus):
-    _EXIT_STATUS["status"] = int(exitstatus)
-
-
-@pytest.hookimpl(trylast=True)
-def pytest_unconfigure(config):
-    import os
-    import sys
-    if "status" not in _EXIT_STATUS or os.environ.get("HGRBS_TEST_NORMAL_EXIT"):
-        return                      # not a finished session (e.g. --help), or the teardown asked for
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(_EXIT_STATUS["status"])
