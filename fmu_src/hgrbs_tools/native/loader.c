@@ -452,9 +452,9 @@ static int check_requirements(const char* resources, char* msg, size_t n)
 
 /* Empty pythonfmu's global shared_ptr<PyState> (see the top): called with g_lock held and no pythonfmu
  * fmi2Instantiate in flight, so pythonfmu's createInstance, the only other user of that pointer, cannot
- * run meanwhile.  The PyState's thread has already ended (Python was running before pythonfmu was
- * called, so the thread only checked that): the join in its destructor returns at once, and no GIL is
- * needed.  The next fmi2Instantiate makes a new PyState the same way. */
+ * run meanwhile.  The PyState's thread has done its only work (Python was running before pythonfmu
+ * was called, so the thread only checked that, and returns): the join in its destructor waits for
+ * nothing else, and no GIL is needed.  The next fmi2Instantiate makes a new PyState the same way. */
 static void release_pythonfmu_state(void)
 {
     void (*fin)(void) = (void (*)(void))inner_sym("finalizePythonInterpreter");
