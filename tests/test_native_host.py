@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from _compare import assert_ulps  # noqa: E402
+
 fmpy = pytest.importorskip("fmpy", reason="fmpy is not installed: no FMU host to compare with")
 pytest.importorskip("pythonfmu", reason="pythonfmu is not installed: the FMU cannot be built")
 
@@ -141,8 +143,11 @@ def test_c_host_runs_the_fmu_and_matches_fmpy(host, unzipped, md, vr, loader_fmu
     np.testing.assert_allclose(rows[:, 0], ref["time"][1:], rtol=0, atol=1e-15)
     for j, name in enumerate(OUTPUTS, start=1):
         want = ref[name][1:]
-        ptp = float(np.ptp(want)) or 1.0
-        assert np.max(np.abs(rows[:, j] - want)) <= 1e-12 * ptp, name
+        # two processes: the fast-math kernel's vectorised reductions may start at another array alignment and
+        # round differently, and the dynamics carry that on (mesh.F: 4e-9 N of 75 kN after 20 steps, seen); so
+        # 1e-12 of the signal's scale, its peak-to-peak or (within the clean start's small ripple) its size
+        scale = max(float(np.ptp(want)), float(np.max(np.abs(want)))) or 1.0
+        assert np.max(np.abs(rows[:, j] - want)) <= 1e-12 * scale, name
     print(f"C host: {N_STEPS} steps, wall {wall:.2f} s (process start, libpython, imports, numba cache)")
 
 
@@ -313,9 +318,85 @@ def test_up_to_date_reals_are_read_directly_and_stale_ones_through_the_slave(loa
     yy = st.y.copy()
     for k in range(3):
         yy = m.advance(yy, k * H, (k + 1) * H, u)
-    assert got[-1][0] == m.outputs(3 * H, yy, u)[OUTPUT_NAMES.index("gear1.y")]
+    assert_ulps(got[-1][0], m.outputs(3 * H, yy, u)[OUTPUT_NAMES.index("gear1.y")])   # another compiled path
     line = [m for _, _, m in msgs if "read the values directly" in m]
     assert line == ["getReal: 3 of 5 calls read the values directly (the rest through the slave)"], msgs[-5:]
+
+
+def _slave_values(s) -> list[float]:
+    """The slave's own value array, as its FMU state holds it (serialized JSON: hgrbs_fmi.slave)."""
+    import json
+    state = s.getFMUstate()
+    blob = s.serializeFMUstate(state)
+    s.freeFMUstate(state)
+    return json.loads(bytes(blob).decode("utf-8"))["values"]
+
+
+def test_direct_reads_follow_the_slave_after_state_restore_reset_and_reinitialisation(loader_fmu, md, vr):
+    """The loader reads the slave's arrays through a reference it holds (hgrbs_fmi.direct_read): after
+    fmi2SetFMUstate, after fmi2Reset (a new slave, new arrays) and after a new initialisation the Reals it
+    reads directly are the slave's own values (its serialized FMU state), bit for bit, and the reads were
+    direct (fmi2Terminate's count)."""
+    msgs = []
+    s, unzipdir, cb = instance_logging_to(loader_fmu, md, "dr", msgs, logging_on=True)
+    outs = [vr[n] for n in OUTPUT_NAMES]
+    reads = 0
+
+    def check():
+        nonlocal reads
+        got = s.getReal(outs)
+        s.getReal(outs)                                       # the second read of the same state: direct
+        reads += 2
+        own = _slave_values(s)
+        assert list(got) == [own[r] for r in outs]
+
+    def start():
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.setReal([vr["n_in"]], [N_IN])
+        s.exitInitializationMode()
+
+    try:
+        start()
+        for k in range(3):
+            s.doStep(k * H, H)
+        check()
+        state = s.getFMUstate()
+        for k in range(3, 6):
+            s.doStep(k * H, H)
+        s.setFMUstate(state)                                  # values written in place
+        check()
+        s.doStep(3 * H, H)
+        check()
+        s.freeFMUstate(state)
+        s.reset()                                             # a new slave: the loader takes its arrays
+        start()
+        s.doStep(0.0, H)
+        check()
+        s.terminate()
+    finally:
+        s.freeInstance()
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    line = [m for _, _, m in msgs if "read the values directly" in m]
+    assert len(line) == 1, msgs[-5:]
+    direct = int(line[0].split("getReal: ")[1].split(" of ")[0])
+    assert direct >= reads // 2, line                          # at least every second read was direct
+
+
+def test_the_arrays_the_loader_reads_are_never_rebound():
+    """The slave base binds its four direct-read arrays once, in Slave.__init__, and writes them in place
+    only: no other assignment to them anywhere in the slave glue or the model scripts."""
+    import re
+    root = Path(hgrbs.__file__).resolve().parents[1]
+    pat = re.compile(r"self\.(_values|_is_real|_needs|_stale_word)\s*=[^=]")
+    found = []
+    for f in [*(root / "hgrbs_fmi").glob("*.py"), *(root / "models").glob("*/*.py")]:
+        for i, line in enumerate(f.read_text().splitlines(), 1):
+            if pat.search(line):
+                found.append((f.name, i, line.strip()))
+    assert sorted(n for _, _, n in [(a, b, c.split("=")[0].strip()) for a, b, c in found]) == [
+        "self._is_real", "self._needs", "self._stale_word", "self._values"], found
+    assert {f for f, _, _ in found} == {"slave.py"}
 
 
 # ---- the build step -----------------------------------------------------------------------------------

@@ -39,13 +39,12 @@ from __future__ import annotations
 import json
 import math
 import sys
-import threading
 
 import numpy as np
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from . import attach, escape_log, register_all
+from . import attach, direct_read, escape_log, register_all
 from .physics import first_compile_message, is_warm, load_hgrbs, mark_warm, mismatch
 from .variables import Var
 
@@ -62,21 +61,6 @@ SETTABLE = ("parameter", "input")
 # module's dict when it is defined (the cushion findClass takes first), and every instance gives the one
 # findClass took back, for good (one list slot an instantiation).
 _PINNED: list = []
-
-
-# The loader's direct read (hgrbs_tools/native/loader.c): pythonfmu reads every Real through a Python call;
-# the loader reads the Reals that are up to date from the slave's arrays instead.  A slave registers the
-# addresses of its arrays here, under the constructing thread, and the loader takes them right after
-# pythonfmu's fmi2Instantiate (or fmi2Reset, which constructs a new slave) returned in that thread.  The
-# arrays live as long as the slave and are never replaced (written in place only).
-_DIRECT_READ: dict[int, tuple] = {}
-
-
-def take_direct_read():
-    """(values, is_real, needs, stale, n): addresses of the float64 values, the uint8 Real flags, the int64
-    refresh bits per value reference and the int64 stale word of the slave last constructed in this thread,
-    and the number of value references; None if there is none.  Called by the C loader."""
-    return _DIRECT_READ.pop(threading.get_ident(), None)
 
 
 class SlaveError(Exception):
@@ -106,6 +90,7 @@ class Slave(Fmi2Slave):
             _PINNED.append(mod.__dict__)           # the cushion for pythonfmu's findClass (above)
 
     def __init__(self, **kwargs):
+        direct_read.forget()                      # nothing an earlier construction offered is taken for this one
         super().__init__(**kwargs)
         self._error: str | None = None
         self._initialized = False
@@ -144,8 +129,8 @@ class Slave(Fmi2Slave):
         if not self._warm:
             self._warn(first_compile_message(hg, self.model_id))
         self._is_real = np.array([t == "Real" for t in self._types], dtype=np.uint8)
-        _DIRECT_READ[threading.get_ident()] = (self._values.ctypes.data, self._is_real.ctypes.data,
-                                               self._needs.ctypes.data, self._stale_word.ctypes.data, n)
+        # the loader's direct read (hgrbs_fmi.direct_read): these four arrays are never rebound, only written
+        direct_read.offer(self._values, self._is_real, self._needs, self._stale_word)
 
     @property
     def _stale(self) -> int:

@@ -18,7 +18,8 @@
  *  - pythonfmu's fmi2GetReal builds a Python list of the references and calls the slave for every read
  *    (~3 us for the 38 outputs of a step, more than a fifth of what a host pays per step): Reals that are
  *    up to date are read here straight from the slave's value array (the slave hands its arrays over
- *    right after it is constructed: hgrbs_fmi.slave.take_direct_read); a reference that is not a Real,
+ *    right after it is constructed: hgrbs_fmi.direct_read.take, holding a reference to the arrays while it
+ *    reads them); a reference that is not a Real,
  *    or whose value needs a refresh first (the slave's stale bits), goes to pythonfmu as before.
  *    HGRBS_FMU_DIRECT_READ=0 turns this off; with debug logging on, fmi2Terminate logs how many reads
  *    were direct.
@@ -101,6 +102,8 @@ typedef struct {
     const long long* d_needs;         /* the refresh bits a read of each reference needs */
     const long long* d_stale;         /* the slave's stale bits: a read needing any of them goes to Python */
     size_t d_n;
+    PyObject* d_owner;                /* a reference to the tuple holding those arrays, kept while they are read:
+                                         they cannot be freed under the loader (released at reset and free) */
     unsigned long long n_direct, n_reads;
 } Inst;
 
@@ -489,17 +492,33 @@ static int direct_read_enabled(void)
     return v;
 }
 
+/* the direct read off, and the reference to the slave's arrays given back (under the GIL) */
+static void direct_read_release(Inst* in)
+{
+    PyObject* owner = in->d_owner;
+    in->d_values = NULL; in->d_real = NULL; in->d_needs = NULL; in->d_stale = NULL; in->d_n = 0;
+    in->d_owner = NULL;
+    if (owner && g_py == PY_READY && p_Py_IsInitialized && p_Py_IsInitialized()) {
+        PyGILState_STATE gs = p_PyGILState_Ensure();
+        p_Py_DecRef(owner);
+        p_PyGILState_Release(gs);
+    }
+}
+
+/* The slave registers (values, is_real, needs, stale, n, arrays): four addresses, the count and the tuple of
+ * the four numpy arrays themselves.  The loader keeps its reference to that tuple (r) for as long as it reads
+ * the addresses, so the arrays live at least as long as their reads, whatever the slave does. */
 static void direct_read_attach(Inst* in)
 {
     PyGILState_STATE gs;
     PyObject *mod, *fn, *r;
-    in->d_values = NULL; in->d_real = NULL; in->d_needs = NULL; in->d_stale = NULL; in->d_n = 0;
+    direct_read_release(in);
     if (!direct_read_enabled() || g_py != PY_READY) return;
     gs = p_PyGILState_Ensure();
-    mod = p_PyImport_ImportModule("hgrbs_fmi.slave");
-    fn = mod ? p_PyObject_GetAttrString(mod, "take_direct_read") : NULL;
+    mod = p_PyImport_ImportModule("hgrbs_fmi.direct_read");
+    fn = mod ? p_PyObject_GetAttrString(mod, "take") : NULL;
     r = fn ? p_PyObject_CallObject(fn, NULL) : NULL;
-    if (r && p_PyTuple_Size(r) == 5) {
+    if (r && p_PyTuple_Size(r) == 6) {
         void* v = p_PyLong_AsVoidPtr(p_PyTuple_GetItem(r, 0));
         void* k = p_PyLong_AsVoidPtr(p_PyTuple_GetItem(r, 1));
         void* d = p_PyLong_AsVoidPtr(p_PyTuple_GetItem(r, 2));
@@ -508,6 +527,8 @@ static void direct_read_attach(Inst* in)
         if (v && k && d && st && n > 0) {
             in->d_values = (const double*)v; in->d_real = (const unsigned char*)k;
             in->d_needs = (const long long*)d; in->d_stale = (const long long*)st; in->d_n = (size_t)n;
+            in->d_owner = r;          /* kept: released by direct_read_release */
+            r = NULL;
         }
     }
     p_PyErr_Clear();
@@ -579,6 +600,7 @@ EXPORT void fmi2FreeInstance(fmi2Component c)
     void (*f)(fmi2Component);
     if (!in) return;
     f = (void (*)(fmi2Component))inner_sym("fmi2FreeInstance");
+    direct_read_release(in);
     if (f && in->inner) f(in->inner);
     free_inst(in);
 }
@@ -684,7 +706,7 @@ EXPORT fmi2Status fmi2Reset(fmi2Component c)
     Inst* in = (Inst*)c;
     fmi2Status s;
     if (!in) return fmi2Error;
-    in->d_values = NULL;            /* pythonfmu constructs a new slave: its arrays, not the old ones */
+    direct_read_release(in);        /* pythonfmu constructs a new slave: its arrays, not the old ones */
     s = reset_inner(c);
     direct_read_attach(in);
     return s;
