@@ -75,7 +75,13 @@ def test_variant_validates_and_declares_no_direct_feedthrough(built):
     v = {x.name: x for x in md.modelVariables}
     outs = [x.name for x in md.modelVariables if x.causality == "output"]
     from hgrbs.statistics import STAT_NAMES
-    assert outs == list(DRIVETRAIN_OUTPUT_NAMES) + list(STAT_NAMES)        # then the interval statistics
+    # the outputs of the first release, the interval statistics, then the ports appended after them (value
+    # references are append-only: hgrbs_fmi/value_references)
+    ports = ("omega_in", "omega_out", "phi_in", "phi_out", "omega_in_mean", "omega_out_mean")
+    first = [n for n in DRIVETRAIN_OUTPUT_NAMES if n not in ports]
+    assert outs == first + list(STAT_NAMES) + list(ports)
+    for n, unit in zip(ports, ("rad/s", "rad/s", "rad", "rad", "rad/s", "rad/s")):
+        assert v[n].unit == unit, n
     assert [x.name for x in md.modelVariables if x.causality == "input"] == ["T_in", "T_load", "rho_1", "rho_2"]
     assert float(v["T_load"].start) == pytest.approx(28647.89 / 4, rel=1e-12)
     assert float(v["n_0"].start) == 500.0 and v["n_0"].unit == "rpm"

@@ -209,7 +209,8 @@ def test_response_does_not_depend_on_how_the_frame_follows(dt):
     b = dt.simulate(T, 1e-4, u_of_t=_history, n_0=500.0)
     c = dt.simulate(T, 1e-3, u_of_t=_history, n_0=500.0, frame_every=math.inf)
     assert a.y_final[OMEGA] != c.y_final[OMEGA]      # the frames did differ
-    names = [n for n in DRIVETRAIN_OUTPUT_NAMES if n not in TORSION]
+    # the interval means are means over each output interval (1e-3 vs 1e-4 s): not the same quantity
+    names = [n for n in DRIVETRAIN_OUTPUT_NAMES if n not in TORSION and not n.endswith("_mean")]
     for other, step in ((b, 10), (c, 1)):
         for n in names:
             x, z = a[n], other[n][::step]

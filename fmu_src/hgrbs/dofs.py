@@ -134,6 +134,21 @@ DRIVETRAIN_OUTPUTS: tuple[Output, ...] = (
     Output("energy.ball_pass_work", "J", "Work of ball passage since the start, int sum dV_bearing/dphi_k phi_k' dt "
                                          "(port_work + ball_pass_work = change of kinetic and elastic energy + "
                                          "dissipated)"),
+    # the ports a drivetrain host couples to (docs/coupling.md): speeds in SI, the terminals' absolute angles
+    # (integrated by the model's own state, phi = r Phi + theta), and the interval-mean speeds, so that a host's
+    # shaft spring twists by the angle difference and its damper takes the mean speed (energy-consistent)
+    Output("omega_in", "rad/s", "Absolute speed of the input terminal (n_in in SI)"),
+    Output("omega_out", "rad/s", "Absolute speed of the output terminal (n_out in SI)"),
+    Output("phi_in", "rad", "Absolute angle of the input terminal, Phi + theta_d: the model's own integral of "
+                            "omega_in (continuous, never wrapped; at the start -theta_1 of the static state)"),
+    Output("phi_out", "rad", "Absolute angle of the output terminal, (z1/z2) Phi + theta_l: the model's own "
+                             "integral of omega_out (continuous, never wrapped)"),
+    Output("omega_in_mean", "rad/s", "Mean speed of the input terminal over the last communication interval, "
+                                     "(phi_in(t) - phi_in(t - H)) / H; at the start and after H = 0 the "
+                                     "speed at the point"),
+    Output("omega_out_mean", "rad/s", "Mean speed of the output terminal over the last communication interval, "
+                                      "(phi_out(t) - phi_out(t - H)) / H; at the start and after H = 0 the "
+                                      "speed at the point"),
 )
 del _BASE_DT
 DRIVETRAIN_OUTPUT_NAMES: tuple[str, ...] = tuple(r[0] for r in DRIVETRAIN_OUTPUTS)
@@ -151,4 +166,10 @@ DOUT_N_IN = DRIVETRAIN_OUTPUT["n_in"]
 DOUT_E_PORT = DRIVETRAIN_OUTPUT["energy.port_work"]
 DOUT_E_DISS = DRIVETRAIN_OUTPUT["energy.dissipated"]
 DOUT_E_BALL = DRIVETRAIN_OUTPUT["energy.ball_pass_work"]
+DOUT_OMEGA_IN = DRIVETRAIN_OUTPUT["omega_in"]
+DOUT_OMEGA_OUT = DRIVETRAIN_OUTPUT["omega_out"]
+DOUT_PHI_IN = DRIVETRAIN_OUTPUT["phi_in"]
+DOUT_PHI_OUT = DRIVETRAIN_OUTPUT["phi_out"]
+DOUT_OMEGA_IN_MEAN = DRIVETRAIN_OUTPUT["omega_in_mean"]
+DOUT_OMEGA_OUT_MEAN = DRIVETRAIN_OUTPUT["omega_out_mean"]
 assert DRIVETRAIN_OUTPUT_NAMES[:N_DOF + 12] == OUTPUT_NAMES[:N_DOF + 12]

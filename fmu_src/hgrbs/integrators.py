@@ -17,8 +17,8 @@ import numpy as np
 from numba import njit
 
 from .dofs import N_DOF, OMEGA, TH1, TH2, TH_D, TH_L, U_N_IN
-from .kernel import (N_PT, RPM, cage_cs, cage_cs_drivetrain, outputs_drivetrain_into, outputs_into, ramp_into,
-                     rebase, rhs_drivetrain_into, rhs_into, rhs_mesh_into, sample_deflection, sample_point,
+from .kernel import (N_PT, RPM, cage_cs, cage_cs_drivetrain, interval_means_into, outputs_drivetrain_into,
+                     outputs_into, ramp_into, rebase, terminal_angle_in, terminal_angle_out, rhs_drivetrain_into, rhs_into, rhs_mesh_into, sample_deflection, sample_point,
                      shaft1_torque, stats_add, stats_finish, stats_reset)
 from .layout import B_CAGE, B_OFF, NBP, P_B0, P_RATIO, P_RB1, P_Z1
 from .statistics import (BALL_LOAD_BOUND, DISPLACEMENT_BOUND, MAX_CONTACT_DEFLECTION, MAX_DISPLACEMENT,
@@ -440,8 +440,9 @@ def rk4_communication_step(model, y, t, t_end, h, h_cap, P, U, out, stats, sbuf,
     RK4 from t to exactly t_end, inputs U held, at the fixed step h (> 0) or the automatic step (h <= 0:
     ``auto_step(h_cap, ...)`` at the speed of the step's start), guarded, with the interval statistics and the
     clean-start ramp (``erk_fixed_run``); then the drivetrain variant's frame is rebased (kernel.rebase) and
-    the model's outputs at t_end (with the ramped excitation while a clean start is under way) go to out,
-    the statistics to stats.  sbuf: N_STAT scratch.  On a failure nothing is written: y, out and stats keep
+    the model's outputs at t_end (with the ramped excitation while a clean start is under way) go to out
+    (the variant's interval-mean terminal speeds over (t, t_end]: kernel.interval_means_into), the statistics
+    to stats.  sbuf: N_STAT scratch.  On a failure nothing is written: y, out and stats keep
     the values of t.  Returns (status, t_fail, i_fail, v_fail, n_steps) as ``erk_fixed_run``."""
     if not h > 0.0:
         h = auto_step(h_cap, model_speed(model, y, U), P[P_Z1])
@@ -449,6 +450,8 @@ def rk4_communication_step(model, y, t, t_end, h, h_cap, P, U, out, stats, sbuf,
                                              ramp_t0, ramp_T, np.empty((0, 1)))
     if st != OK:
         return st, tf, i, v, n
+    phi_in0 = terminal_angle_in(y)              # the variant's terminal angles at the step's start
+    phi_out0 = terminal_angle_out(y, P[P_RATIO])
     for k in range(y.shape[0]):
         y[k] = ynew[k]
     if model == GEAR_STAGE_DRIVETRAIN:
@@ -463,6 +466,8 @@ def rk4_communication_step(model, y, t, t_end, h, h_cap, P, U, out, stats, sbuf,
         model_outputs(model, t_end, y, Pr, Ur, out, f, fb)
     else:
         model_outputs(model, t_end, y, P, U, out, f, fb)
+    if model == GEAR_STAGE_DRIVETRAIN:
+        interval_means_into(phi_in0, phi_out0, y, t_end - t, P[P_RATIO], out)
     for k in range(stats.shape[0]):
         stats[k] = sbuf[k]
     return OK, t_end, -1, 0.0, n

@@ -23,7 +23,8 @@ from numba import njit
 from .bearing import (ball_deflection_of_s2, ball_load_of_s2, bearing_element, bearing_n_loaded, bearing_potential,
                       bearing_s2_max)
 from .dofs import (BEARING_GEAR_X, BEARING_X, DOUT_E_BALL, DOUT_E_DISS, DOUT_E_PORT, DOUT_MESH_DELTA,
-                   DOUT_MESH_DTE, DOUT_MESH_F, DOUT_N_IN, DOUT_N_OUT, DOUT_SHAFT1_T, DOUT_SHAFT2_T, E_BALL,
+                   DOUT_MESH_DTE, DOUT_MESH_F, DOUT_N_IN, DOUT_N_OUT, DOUT_OMEGA_IN, DOUT_OMEGA_IN_MEAN,
+                   DOUT_OMEGA_OUT, DOUT_OMEGA_OUT_MEAN, DOUT_PHI_IN, DOUT_PHI_OUT, DOUT_SHAFT1_T, DOUT_SHAFT2_T, E_BALL,
                    E_DISS, E_PORT, N_DOF, N_OUTPUT, N_OUTPUT_DRIVETRAIN, OMEGA, OUT_FB, OUT_MESH_DELTA,
                    OUT_MESH_DTE, OUT_MESH_F, OUT_N_OUT, OUT_SHAFT1_T, OUT_SHAFT2_T, OUT_T_OUT, PHI, TH1, TH2,
                    TH_D, TH_L, U_N_IN, U_RHO1, U_RHO2, U_T_IN, U_T_LOAD, X1, X2, Y1, Y2, Z1, Z2)
@@ -292,6 +293,37 @@ def outputs_drivetrain_into(t, y, P, U, out, f, fb):
     out[DOUT_E_PORT] = y[E_PORT]
     out[DOUT_E_DISS] = y[E_DISS]
     out[DOUT_E_BALL] = y[E_BALL]
+    w_in = y[OMEGA] + y[N_DOF + TH_D]
+    w_out = P[P_RATIO] * y[OMEGA] + y[N_DOF + TH_L]
+    out[DOUT_OMEGA_IN] = w_in
+    out[DOUT_OMEGA_OUT] = w_out
+    out[DOUT_PHI_IN] = terminal_angle_in(y)
+    out[DOUT_PHI_OUT] = terminal_angle_out(y, P[P_RATIO])
+    out[DOUT_OMEGA_IN_MEAN] = w_in          # the value at the point (H = 0); interval_means_into after a step
+    out[DOUT_OMEGA_OUT_MEAN] = w_out
+
+
+@njit(**JIT_INLINE)
+def terminal_angle_in(y):
+    """Absolute angle of the variant's input terminal, Phi + theta_d [rad]."""
+    return y[PHI] + y[TH_D]
+
+
+@njit(**JIT_INLINE)
+def terminal_angle_out(y, ratio):
+    """Absolute angle of the variant's output terminal, (z1/z2) Phi + theta_l [rad]."""
+    return ratio * y[PHI] + y[TH_L]
+
+
+@njit(**JIT)
+def interval_means_into(phi_in0, phi_out0, y1, H, ratio, out):
+    """The interval-mean terminal speeds of a communication step of length H > 0 that started at the terminal
+    angles phi_in0, phi_out0 and ended at state y1 (the same angle expressions as the outputs phi_in, phi_out:
+    mean * H is their increment to rounding) into out (DRIVETRAIN_OUTPUTS order); H <= 0 leaves the point
+    values that outputs_drivetrain_into wrote."""
+    if H > 0.0:
+        out[DOUT_OMEGA_IN_MEAN] = (terminal_angle_in(y1) - phi_in0) / H
+        out[DOUT_OMEGA_OUT_MEAN] = (terminal_angle_out(y1, ratio) - phi_out0) / H
 
 
 @njit(**JIT)

@@ -431,13 +431,16 @@ class GearStage:
                 raise _failure(st, t, t_end, tf, i, v, "RK4")
             return
         ynew = self.integrate(model, y, t, t_end, u, stats, 0.0)
+        ratio = self.P[P_RATIO]
+        phi0 = (kernel.terminal_angle_in(y), kernel.terminal_angle_out(y, ratio))
         if model == GEAR_STAGE_DRIVETRAIN:
-            kernel.rebase(ynew, self.P[P_RATIO])
+            kernel.rebase(ynew, ratio)
         y[:] = ynew
         P, uu = self.excitation(t_end, u)
         f, fb = np.empty(N_DOF), np.empty(12)
         if model == GEAR_STAGE_DRIVETRAIN:
             kernel.outputs_drivetrain_into(t_end, y, P, uu, out, f, fb)
+            kernel.interval_means_into(phi0[0], phi0[1], y, float(t_end) - float(t), ratio, out)
         else:
             kernel.outputs_into(t_end, y, P, uu, out, f, fb)
 

@@ -206,7 +206,8 @@ class GearStageDrivetrain:
                  n_0: float = 500.0, frame_every: float | None = None, y0: np.ndarray | None = None,
                  t0: float = 0.0):
         """Run from ``start(n_0, u)`` (or y0), inputs u held or ``u_of_t(t)`` sampled at the start of each
-        output interval (held over it, as a master would), outputs at every dt_out.  The frame is rebased
+        output interval (held over it, as a master would), outputs at every dt_out (the interval-mean speeds
+        over each output interval, as the FMU's over each communication step).  The frame is rebased
         every ``frame_every`` seconds (None: at every output point; math.inf: never)."""
         from .results import Result
         u = self.inputs() if u is None else np.asarray(u, dtype=float)
@@ -223,12 +224,14 @@ class GearStageDrivetrain:
         uk = u0
         for k in range(n):
             uk = np.asarray(u_of_t(times[k]), dtype=float) if u_of_t is not None else u
+            phi0 = kernel.terminal_angle_in(y), kernel.terminal_angle_out(y, self.ratio)
             y = self.integrate(y, times[k], times[k + 1], uk)
             if times[k + 1] >= next_rebase - 1e-9 * dt_out:
                 kernel.rebase(y, self.ratio)
                 while next_rebase <= times[k + 1] + 1e-9 * dt_out:
                     next_rebase += every
             kernel.outputs_drivetrain_into(times[k + 1], y, self.P, uk, out[k + 1], f, fb)
+            kernel.interval_means_into(phi0[0], phi0[1], y, times[k + 1] - times[k], self.ratio, out[k + 1])
         return Result(times, out, DRIVETRAIN_OUTPUT_NAMES, self.params, u, y_final=y)
 
     # ---- linearisation --------------------------------------------------------------------------

@@ -451,7 +451,9 @@ class DrivetrainStage(GearStageSlave):
         ]
         # no output depends directly on an input (the state carries every one: no algebraic loop for a
         # master); at the start n_in = n_0 and n_out = n_0 z1/z2 whatever the inputs, the energies are 0
-        start_deps = {"n_in": ("n_0",), "n_out": ("n_0", "gear1.teeth", "gear2.teeth")}
+        out_deps = ("n_0", "gear1.teeth", "gear2.teeth")
+        start_deps = {"n_in": ("n_0",), "n_out": out_deps, "omega_in": ("n_0",), "omega_out": out_deps,
+                      "omega_in_mean": ("n_0",), "omega_out_mean": out_deps}
         rows += [Var(o[0], "output", "continuous", "Real", None, o[1], description=o[2], depends=(),
                      initial_depends=(() if o[0].startswith("energy.") else start_deps.get(o[0])))
                  for o in DRIVETRAIN_OUTPUTS]

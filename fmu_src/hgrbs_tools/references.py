@@ -34,7 +34,9 @@ CASES = {
     # a torque surplus (T_load below T_in / i = 7161.97 N.m): the chain accelerates from n_0 = 500 r/min
     "HelicalGearStageDrivetrain": {"stop": 0.05, "step": 1e-4, "start_values": {"T_load": 7000.0},
                                    "outputs": ["n_in", "n_out", "mesh.F", "mesh.DTE", "shaft1.T", "shaft2.T",
-                                               "gear1.y", "bearing1.F_y", "bearing3.F_z", "energy.port_work"]},
+                                               "gear1.y", "bearing1.F_y", "bearing3.F_z", "energy.port_work",
+                                               "omega_in", "omega_out", "phi_in", "phi_out", "omega_in_mean",
+                                               "omega_out_mean"]},
     "DrivetrainWind": {"stop": 0.5, "step": 1e-3, "start_values": {}, "outputs": ["v"]},
     "DrivetrainRotor": {"stop": 0.5, "step": 1e-3, "start_values": {},
                         "outputs": ["T_in", "n_rotor", "T_shaft", "T_aero", "P_damp", "tsr", "Cp", "pitch"]},
