@@ -93,7 +93,7 @@ def test_steps_never_pass_the_output_point_for_any_model():
     from hgrbs import drivetrain as dt
     from hgrbs.integrators import ROTOR
     r = dt.Rotor()
-    x0 = np.array([2.0, 0.0, 0.0, 0.0])
+    x0 = np.array([2.0, 0.0, 0.0, 0.0, 0.0])
     P = r.P.copy()
     from hgrbs.layout import R_AR3, R_KSHAFT, R_CSHAFT, R_KP, R_KI
     P[[R_AR3, R_KSHAFT, R_CSHAFT, R_KP, R_KI]] = 0.0          # nothing accelerates: omega held
@@ -171,7 +171,8 @@ def test_library_run_equals_stepwise_advance(ref_model, ref_static):
 @pytest.mark.parametrize("solver", [SolverSettings(), SolverSettings(method="DP5"), SolverSettings(ramp=2e-3)])
 def test_the_one_call_communication_step_is_advance_outputs_and_statistics(variant, solver):
     """communication_step (the FMU's doStep) writes in place exactly what advance, the outputs and the
-    statistics of the same step give, bit for bit, for both models (automatic RK4, DP5, a clean start)."""
+    statistics of the same step give, bit for bit, for both models (automatic RK4, DP5, a clean start); the
+    variant's interval-mean speeds are the terminal angles' increments over the step / H."""
     from hgrbs import GearStageDrivetrain, kernel
     from hgrbs.statistics import N_STAT
     if variant:
@@ -192,10 +193,13 @@ def test_the_one_call_communication_step_is_advance_outputs_and_statistics(varia
         t, t_end = k * 1e-3, (k + 1) * 1e-3
         m.communication_step(ya, t, t_end, u, out_a, st_a)
         base.h_next, h_after = h_next, base.h_next          # the same DP5 step memory for the second path
+        phi0 = kernel.terminal_angle_in(yb), kernel.terminal_angle_out(yb, base.params.ratio)
         yb = m.advance(yb, t, t_end, u, st_b)
         h_next = base.h_next
         assert h_next == h_after
         outputs(t_end, yb, *base.excitation(t_end, u), out_b, np.empty(N_DOF), np.empty(12))
+        if variant:                     # the interval-mean speeds over the step (phi_in, phi_out increments / H)
+            kernel.interval_means_into(*phi0, yb, t_end - t, base.params.ratio, out_b)
         np.testing.assert_array_equal(ya, yb)
         np.testing.assert_array_equal(out_a, out_b)
         np.testing.assert_array_equal(st_a, st_b)

@@ -48,7 +48,7 @@ import numpy as np
 from .integrators import ROTOR, rk4_advance
 from .layout import pack_rotor
 from .params import ParameterError, ParamSpec, Parameters, check_spec, load_table
-from .rotor import CP_C, _cp, rotor_rhs_into  # noqa: F401  (CP_C: public here as before)
+from .rotor import CP_C, N_ROTOR_STATE, X_ANGLE, _cp, rotor_rhs_into  # noqa: F401  (CP_C: public here as before)
 
 RPM = math.pi / 30.0   # rad/s per rpm
 
@@ -180,12 +180,23 @@ class Wind:
 
 
 # ---- rotor, low-speed shaft, upstream stages and pitch ---------------------------------------------------
+SPEED_COUPLING, ANGLE_COUPLING = 0, 1       # Rotor's shaft_coupling (docs/coupling.md)
+
+
 class Rotor:
     """Rotor inertia, compliant low-speed shaft and upstream stages, with the pitch controller; the gearbox
     side of the shaft is the gear stage's input terminal (its speed an input, the shaft torque an output).
 
-    State ``x = [omega_r, theta, pitch, integral of the speed error]``.  Inputs held over a communication
-    step: wind speed ``v`` [m/s], the gear stage's input speed ``n_in`` [rpm]."""
+    State ``x = [omega_r, theta, pitch, integral of the speed error, rotor angle]``.  Inputs held over a
+    communication step: wind speed ``v`` [m/s] and the gear stage's input terminal, by ``shaft_coupling``:
+
+    - 0 (speed): its speed ``n_in`` [rpm]: the twist theta integrates omega_r - n_in / ratio_up (the speed
+      sampled at the step's start, held), the damper takes the same speed;
+    - 1 (angle): its angle ``phi_in`` [rad] and interval-mean speed ``omega_in_mean`` [rad/s]
+      (HelicalGearStageDrivetrain's ports): at each step's start the twist is the angle difference
+      theta = rotor angle - phi_in / ratio_up, within the step the gearbox side moves on at the mean speed, the
+      damper takes it.  The twist never drifts from the angle difference of the two models' states, so the
+      work the shaft hands over is the work the stage receives (docs/coupling.md)."""
 
     def __init__(self, params: dict | None = None, stage: Parameters | dict | None = None):
         self.p = p = check_params(ROTOR_PARAMS, params, "Rotor")
@@ -193,7 +204,9 @@ class Rotor:
         self.w_rated = p["n_rated"] * RPM
         self.area_r3 = 0.5 * p["rho_air"] * math.pi * p["R"] ** 3
         self.P = pack_rotor(p)
-        self.x = np.zeros(4)
+        self.coupling = int(p["shaft_coupling"])
+        self.x = np.zeros(N_ROTOR_STATE)
+        self._stepped_phi = math.nan        # the phi_in the last step started from (angle coupling)
 
     def aero_torque(self, omega_r: float, v: float, pitch: float) -> tuple[float, float, float]:
         """(T_aero [N.m], tsr, Cp) at rotor speed omega_r [rad/s], wind v [m/s]."""
@@ -208,27 +221,67 @@ class Rotor:
         (the stage's n_0)."""
         return self.p["n_rotor0"] * self.p["ratio_up"]
 
-    def initialize(self, v: float) -> np.ndarray:
+    def start_speed_mismatch(self, n_in: float) -> str | None:
+        """The check of the start (n_in_tol): None when the gear stage's input speed n_in [rpm] at the first
+        step is within n_in_tol of n_rotor0 * ratio_up, else the warning to log.  A stage started at another
+        speed (its n_0 forgotten) meets the rotor with a shaft twisting at the speed difference: the shaft
+        torque swings (docs/coupling.md measures it)."""
+        want = self.n_in0()
+        tol = self.p["n_in_tol"]
+        if abs(n_in - want) <= tol * max(abs(want), 1e-12):
+            return None
+        return (f"the gear stage's input speed at the first step, n_in = {n_in:.6g} rpm, differs from the "
+                f"rotor's n_rotor0 * ratio_up = {want:.6g} rpm by more than n_in_tol = {tol:g} (relative): set "
+                f"the stage's n_0 to {want:.6g} rpm, or the shaft torque swings while the shaft's twist takes "
+                "up the speed difference (docs/coupling.md)")
+
+    def initialize(self, v: float, phi_in: float = 0.0) -> np.ndarray:
         """Start at n_rotor0 and pitch0, with the shaft twisted to carry the aerodynamic torque at wind v
-        and the pitch controller's integrator preloaded so that it holds pitch0 at zero speed error."""
+        and the pitch controller's integrator preloaded so that it holds pitch0 at zero speed error; the
+        rotor angle counted so that the angle coupling's twist (rotor angle - phi_in / ratio_up) starts at
+        that twist with the stage's terminal angle phi_in [rad] at the start."""
         p = self.p
         w0 = p["n_rotor0"] * RPM
         b0 = min(p["pitch0"], p["pitch_max"])
         T_a, _, _ = self.aero_torque(w0, v, b0)
-        self.x = np.array([w0, T_a / p["k_shaft"], b0, b0 / p["Ki"] if p["Ki"] > 0 else 0.0])
+        th0 = T_a / p["k_shaft"]
+        self.x = np.array([w0, th0, b0, b0 / p["Ki"] if p["Ki"] > 0 else 0.0,
+                           th0 + float(phi_in) / p["ratio_up"]])
+        self._stepped_phi = math.nan
         return self.x
 
     def rhs(self, x, v: float, n_in: float) -> np.ndarray:
-        """Time derivative of the state ``x`` at wind ``v`` and the stage's input speed ``n_in`` [rpm]."""
-        dx = np.empty(4)
+        """Time derivative of the state ``x`` at wind ``v`` and the gearbox side's speed ``n_in`` [rpm]."""
+        dx = np.empty(N_ROTOR_STATE)
         rotor_rhs_into(0.0, np.asarray(x, dtype=float), self.P, np.array([float(v), float(n_in)]), dx)
         return dx
 
-    def advance(self, t: float, dt: float, v: float, n_in: float) -> np.ndarray:
-        """RK4 over [t, t + dt] in equal sub-steps no longer than ``h``; inputs held."""
+    def gearbox_speed(self, n_in: float, omega_in_mean: float | None = None) -> float:
+        """The stage's input speed [rpm] the shaft's gearbox side turns at over a step (times 1 / ratio_up):
+        n_in (speed coupling) or the interval-mean speed (angle coupling)."""
+        if self.coupling == ANGLE_COUPLING:
+            return float(omega_in_mean) / RPM
+        return float(n_in)
+
+    def twist(self, phi_in: float | None = None) -> float:
+        """The shaft's twist [rad]: the state theta (speed coupling); with the angle coupling rotor angle -
+        phi_in / ratio_up, except for the phi_in the last step started from (no newer angle read since): then
+        the state theta, the twist with the gearbox side moved on at the mean speed over the step."""
+        if self.coupling == ANGLE_COUPLING and float(phi_in) != self._stepped_phi:
+            return float(self.x[X_ANGLE] - float(phi_in) / self.p["ratio_up"])
+        return float(self.x[1])
+
+    def advance(self, t: float, dt: float, v: float, n_in: float, phi_in: float | None = None,
+                omega_in_mean: float | None = None) -> np.ndarray:
+        """RK4 over [t, t + dt] in equal sub-steps no longer than ``h``; inputs held (the angle coupling's
+        twist taken from the angles first, the gearbox side moving at omega_in_mean over the step)."""
         n = max(1, int(math.ceil(dt / self.p["h"] - 1e-9)))       # equal sub-steps, none longer than h
+        if self.coupling == ANGLE_COUPLING:
+            self._stepped_phi = math.nan
+            self.x[1] = self.twist(phi_in)
+            self._stepped_phi = float(phi_in)
         x, _, ok = rk4_advance(ROTOR, self.x, 0.0, float(dt), float(dt) / n, self.P,
-                               np.array([float(v), float(n_in)]))
+                               np.array([float(v), self.gearbox_speed(n_in, omega_in_mean)]))
         if not ok:
             raise FloatingPointError(f"rotor state stopped being finite at t = {t + dt:.6g} s")
         self.x = x
@@ -239,10 +292,14 @@ class Rotor:
     OUTPUT_UNITS = {"T_in": "N.m", "n_rotor": "rpm", "T_aero": "N.m", "T_shaft": "N.m", "P_aero": "W",
                     "P_loss": "W", "P_damp": "W", "E_shaft": "J", "tsr": "1", "Cp": "1", "pitch": "rad"}
 
-    def outputs(self, v: float, n_in: float) -> dict[str, float]:
+    def outputs(self, v: float, n_in: float, phi_in: float | None = None,
+                omega_in_mean: float | None = None) -> dict[str, float]:
+        """The outputs at the current state with the inputs given (the shaft torque follows them at once: the
+        twist of the angle coupling, the damper of both)."""
         p = self.p
-        wr, th, beta, _ = self.x
-        wg = n_in * RPM / p["ratio_up"]
+        wr, _, beta, _, _ = self.x
+        th = self.twist(phi_in)
+        wg = self.gearbox_speed(n_in, omega_in_mean) * RPM / p["ratio_up"]
         T_a, lam, c = self.aero_torque(wr, v, beta)
         T_s = p["k_shaft"] * th + p["c_shaft"] * (wr - wg)
         return {
@@ -274,12 +331,18 @@ class RigidStage:
         jd = self.INPUT_J if input_J is None else float(input_J)
         self.J = jd + p["gear1.J"] + self.i ** 2 * (p["gear2.J"] + p["load.J"])
         self.w = n_0 * RPM
+        self.phi = 0.0                  # the input terminal's angle [rad]
+        self.w_mean = self.w            # its mean speed over the last step [rad/s]
 
     def advance(self, dt: float, T_in: float, T_load: float):
-        self.w += dt * (T_in - self.i * T_load) / self.J
+        a = (T_in - self.i * T_load) / self.J
+        self.w_mean = self.w + 0.5 * dt * a if dt > 0 else self.w
+        self.phi += dt * self.w_mean
+        self.w += dt * a
 
     def outputs(self) -> dict[str, float]:
-        return {"n_in": self.w / RPM, "n_out": self.i * self.w / RPM}
+        return {"n_in": self.w / RPM, "n_out": self.i * self.w / RPM, "phi_in": self.phi,
+                "omega_in_mean": self.w_mean}
 
     def kinetic_energy(self) -> float:
         return 0.5 * self.J * self.w ** 2
@@ -323,12 +386,13 @@ def simulate_plain(t_end: float, dt: float = 1e-3, wind: dict | None = None, rot
     Gn = Generator({"k_opt": k_optimal(rotor, stage), "n_gen0": Rt.p["n_rotor0"] * Rt.G, **(generator or {})})
     St = RigidStage(stage, Rt.n_in0(), input_J)
     v = W.speed(0.0)
-    Rt.initialize(v)
+    Rt.initialize(v, St.phi)
     so = St.outputs()
-    ro = Rt.outputs(v, so["n_in"])
+    ro = Rt.outputs(v, so["n_in"], so["phi_in"], so["omega_in_mean"])
     go = Gn.outputs(so["n_out"])
     n = int(round(t_end / dt))
-    rec = {k: np.empty(n + 1) for k in ("t", "v", *Rotor.OUTPUTS, *Generator.OUTPUTS, "n_in", "n_out", "E_stage")}
+    rec = {k: np.empty(n + 1) for k in ("t", "v", *Rotor.OUTPUTS, *Generator.OUTPUTS, "n_in", "n_out", "phi_in",
+                                     "omega_in_mean", "E_stage")}
 
     def store(k, t):
         rec["t"][k], rec["v"][k] = t, v
@@ -339,12 +403,12 @@ def simulate_plain(t_end: float, dt: float = 1e-3, wind: dict | None = None, rot
     store(0, 0.0)
     for k in range(n):
         t = k * dt
-        Rt.advance(t, dt, v, so["n_in"])
+        Rt.advance(t, dt, v, so["n_in"], so["phi_in"], so["omega_in_mean"])
         Gn.advance(dt, so["n_out"])
         St.advance(dt, ro["T_in"], go["T_gen"])
         v = W.speed(t + dt)
         so = St.outputs()
-        ro = Rt.outputs(v, so["n_in"])
+        ro = Rt.outputs(v, so["n_in"], so["phi_in"], so["omega_in_mean"])
         go = Gn.outputs(so["n_out"])
         store(k + 1, t + dt)
     return rec

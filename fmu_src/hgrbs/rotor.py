@@ -3,7 +3,10 @@ low-speed shaft and the PI pitch controller, stepped by the package's one RK4 (i
 The gearbox side of the shaft is the gear stage's input terminal: its speed is an input (the stage's n_in
 through the upstream ratio), the shaft torque an output (drivetrain.Rotor.outputs).
 
-State ``x = [omega_r, theta, pitch, integral of the speed error]``, inputs ``U = [v, n_in]`` (n_in in rpm),
+State ``x = [omega_r, theta, pitch, integral of the speed error, rotor angle]`` (the rotor angle, the integral
+of omega_r, is counted from theta_0 + phi_in(0) / ratio_up, so that the shaft's twist is rotor angle - phi_in /
+ratio_up with the gear stage's terminal angle phi_in: the angle coupling of drivetrain.Rotor), inputs
+``U = [v, n_in]`` (n_in in rpm: the speed the gearbox side turns at over the step, ratio_up times it),
 parameters packed by ``layout.pack_rotor`` (slots R_*).
 """
 from __future__ import annotations
@@ -16,7 +19,8 @@ from .layout import (R_AR3, R_CSHAFT, R_IJROT, R_IPITCHTAU, R_KI, R_KP, R_KSHAFT
                      R_RADIUS, R_RPM_LSS, R_WRATED)
 from .numerics import JIT
 
-N_ROTOR_STATE = 4
+N_ROTOR_STATE = 5
+X_ANGLE = 4
 U_V, U_N_IN = 0, 1
 X_PITCH = 2
 
@@ -55,6 +59,7 @@ def rotor_rhs_into(t, x, P, U, dx):
     dx[1] = wr - wg
     dx[2] = min(max((cmd - beta) * P[R_IPITCHTAU], -P[R_PITCHRATE]), P[R_PITCHRATE])
     dx[3] = 0.0 if sat else e          # conditional integration (anti-windup)
+    dx[4] = wr                         # the rotor angle (the angle coupling's twist reference)
 
 
 @njit(**JIT)

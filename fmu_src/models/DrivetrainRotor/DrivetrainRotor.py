@@ -39,7 +39,12 @@ _DESC = {
 VARIABLES = committed_order("DrivetrainRotor", variables(
     inputs=[("v", "m/s", 11.0, "Hub-height wind speed"),
             ("n_in", "rpm", 400.0, "Gear stage input speed (its output n_in); the gearbox side of the "
-                                   "low-speed shaft turns at n_in / ratio_up")],
+                                   "low-speed shaft turns at n_in / ratio_up (shaft_coupling 0)"),
+            ("phi_in", "rad", 0.0, "Gear stage input terminal angle (its output phi_in): the shaft twists by "
+                                   "rotor angle - phi_in / ratio_up (shaft_coupling 1)"),
+            ("omega_in_mean", "rad/s", 400.0 * 3.141592653589793 / 30.0,
+             "Gear stage input terminal's mean speed over the last communication interval (its output "
+             "omega_in_mean): the shaft damper's gearbox-side speed times ratio_up (shaft_coupling 1)")],
     outputs=[(n, Rotor.OUTPUT_UNITS[n], _DESC[n]) for n in Rotor.OUTPUTS],
     params=ROTOR_PARAMS))
 
@@ -55,17 +60,37 @@ class DrivetrainRotor(DrivetrainSlave):
         return Rotor(params)
 
     def start(self, obj, inputs):
-        obj.initialize(inputs["v"])
+        obj.initialize(inputs["v"], inputs["phi_in"])
+        self._start_checked = False
 
     def step(self, obj, t, dt, inputs):
-        obj.advance(t, dt, inputs["v"], inputs["n_in"])
+        self._check_start(obj, inputs)
+        obj.advance(t, dt, inputs["v"], inputs["n_in"], inputs["phi_in"], inputs["omega_in_mean"])
+
+    def _check_start(self, obj, inputs):
+        """At the first doStep: the stage's input speed against n_rotor0 * ratio_up (n_in_tol), a warning
+        when they differ (the stage's n_0 forgotten).  A speed of exactly 0 is a host that starts every
+        connector at 0 (fmpy's simulate_ssp) and propagates nothing: the check waits for the next step."""
+        if getattr(self, "_start_checked", True):
+            return
+        n = obj.gearbox_speed(inputs["n_in"], inputs["omega_in_mean"])
+        if n == 0.0 and obj.n_in0() != 0.0:
+            return
+        self._start_checked = True
+        msg = obj.start_speed_mismatch(n)
+        if msg is not None:
+            self._warn(msg)
 
     def outputs(self, obj, inputs):
-        return obj.outputs(inputs["v"], inputs["n_in"])
+        return obj.outputs(inputs["v"], inputs["n_in"], inputs["phi_in"], inputs["omega_in_mean"])
 
-    # the FMU state as JSON-able data: the 4 states; the rest of the object follows from the parameters
+    # the FMU state as JSON-able data: the 5 states, the angle the last step started from and whether the
+    # start was checked; the rest of the object follows from the parameters
     def physics_state(self, obj):
-        return {"x": obj.x.tolist()}
+        return {"x": obj.x.tolist(), "stepped_phi": obj._stepped_phi,
+                "start_checked": bool(getattr(self, "_start_checked", True))}
 
     def restore_physics(self, obj, data):
         obj.x = np.array(data["x"], dtype=float)
+        obj._stepped_phi = float(data.get("stepped_phi", float("nan")))
+        self._start_checked = bool(data.get("start_checked", True))
