@@ -107,3 +107,14 @@ def test_rotor_torque_follows_a_new_angle_at_once():
     s.set_real([s.vr("phi_in")], [w * 1e-3 + 1e-4])              # it moved 0.1 mrad further
     T_new = s.get_real([s.vr("T_shaft")])[0]
     assert T_new == pytest.approx(T_end - s.value("k_shaft") * 1e-4 / s.value("ratio_up"), rel=1e-9)
+
+
+def test_rotor_refuses_a_state_of_another_length():
+    """The rotor's state has 5 entries (the angle coupling's rotor angle): a 4-entry state (an older version)
+    is refused with a message, never handed to the compiled step."""
+    s = _rotor({})
+    st = s._get_fmu_state()
+    st["component"]["x"] = st["component"]["x"][:4]
+    s._set_fmu_state(st)
+    msgs = [m.msg for m in s.log_queue if m.status >= Fmi2Status.discard]
+    assert msgs and "5" in msgs[-1] and "another version" in msgs[-1]

@@ -91,6 +91,10 @@ class DrivetrainRotor(DrivetrainSlave):
                 "start_checked": bool(getattr(self, "_start_checked", True))}
 
     def restore_physics(self, obj, data):
-        obj.x = np.array(data["x"], dtype=float)
+        x = np.array(data["x"], dtype=float)
+        if x.shape != obj.x.shape:          # the compiled step indexes all 5 states: never a shorter vector
+            raise ValueError(f"the rotor state has {x.size} entries, this FMU's has {obj.x.size} (a state of "
+                             "another version)")
+        obj.x = x
         obj._stepped_phi = float(data.get("stepped_phi", float("nan")))
         self._start_checked = bool(data.get("start_checked", True))
