@@ -1,0 +1,192 @@
+"""``hgrbs life``: from recorded runs or a design-load-case netCDF to the stage's lifetime (docs/life.md).
+
+    hgrbs life run_v05.nc run_v08.nc run_v11.nc          # recorded runs with a 'wind_speed' attribute
+    hgrbs life a.nc b.nc --wind 6,12 --class II           # wind speeds given, IEC class II
+    hgrbs life dlc.nc --out build/life                    # a DLC netCDF (case x time, 'wind_speed' over case)
+    hgrbs life --steady 4,6,8,10,12,16,20,24 --out build/life   # record steady cases first, then the life
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+FIG_WIDTH_IN = 17 / 2.54        # 17 cm: the printed width the text sizes are chosen for
+FONT_PT = 8.5                   # >= 8 pt at 17 cm
+DPI = 300
+
+
+def register(sub) -> None:
+    ap = sub.add_parser("life", help="bearing and gear life over a set of load cases (ISO 281, ISO 6336, "
+                                     "IEC 61400-1 wind distribution)", description=__doc__.split("\n\n")[0])
+    ap.add_argument("files", nargs="*", type=Path, help="recorded runs (.nc, .csv) or a DLC netCDF")
+    ap.add_argument("--wind", default=None, help="wind speed of each file [m/s], comma separated")
+    ap.add_argument("--class", dest="turbine_class", default="II", help="IEC 61400-1 class I, II, III (default II)")
+    ap.add_argument("--weibull", default=None, metavar="K,C", help="Weibull shape and scale [m/s] instead of the class")
+    ap.add_argument("--availability", type=float, default=None, help="availability (default 0.97)")
+    ap.add_argument("--years", type=float, default=None, help="design life [years] (default 20)")
+    ap.add_argument("--t-skip", type=float, default=0.1, help="start-up transient left out of every case [s]")
+    ap.add_argument("--steady", default=None, metavar="V,...",
+                    help="first record steady cases at these wind speeds (library model, --duration each)")
+    ap.add_argument("--duration", type=float, default=1.0, help="length of each steady case [s] (default 1)")
+    ap.add_argument("--out", type=Path, default=Path("build/life"), help="output folder (default build/life)")
+    ap.add_argument("--no-plots", action="store_true")
+    ap.set_defaults(func=cmd_life)
+
+
+def _floats(text, name):
+    from hgrbs.life import LifeInputError
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise LifeInputError(name, text, "comma-separated numbers") from None
+
+
+def cmd_life(args) -> int:
+    from hgrbs.life import LifeInputError
+    from . import lifetime as L
+    try:
+        files = list(args.files)
+        if args.steady:
+            speeds = _floats(args.steady, "--steady")
+            print(f"recording {len(speeds)} steady cases of {args.duration:g} s in {args.out / 'cases'}")
+            files += L.record_steady_cases(speeds, args.out / "cases", duration=args.duration)
+        if not files:
+            raise LifeInputError("FILE", None, "at least one recorded run or DLC netCDF (or --steady)")
+        wind = _floats(args.wind, "--wind") if args.wind else None
+        if args.weibull:
+            kc = _floats(args.weibull, "--weibull")
+            if len(kc) != 2:
+                raise LifeInputError("--weibull", args.weibull, "K,C")
+            k, C = kc
+            L.weibull_cdf(1.0, k, C)          # refuses k <= 0, C <= 0 naming them
+        else:
+            k, C = L.class_weibull(args.turbine_class)
+        cases = L.read_cases(files, wind, t_skip=args.t_skip)
+        lt = L.lifetime(cases, k, C, availability=args.availability or L.AVAILABILITY,
+                        years=args.years or L.DESIGN_YEARS)
+    except (LifeInputError, FileNotFoundError, ValueError) as exc:
+        print(f"hgrbs life: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    text = L.format_table(lt)
+    dels = _del_table(lt)
+    (out / "life.md").write_text(text + "\n\n" + dels + "\n")
+    (out / "life.json").write_text(json.dumps(_jsonable(lt), indent=1))
+    print(text)
+    print()
+    print(dels)
+    if not args.no_plots:
+        figs = life_figures(lt, out)
+        print("figures " + " ".join(str(f) for f in figs))
+    return 0
+
+
+def _del_table(lt) -> str:
+    from .lifetime import DEL_EXPONENTS
+    lines = ["1 Hz damage-equivalent loads per case (rainflow, ASTM E1049-85), exponents "
+             + ", ".join(f"m = {m:g}" for m in DEL_EXPONENTS) + " [N or N.m]", "",
+             "| case | v [m/s] | channel | " + " | ".join(f"DEL m={m:g}" for m in DEL_EXPONENTS) + " |",
+             "| --- | --- | --- |" + " --- |" * len(DEL_EXPONENTS)]
+    for c, pc in zip(lt.cases, lt.per_case):
+        for ch, d in pc["DEL"].items():
+            if ch in ("shaft1.T", "mesh.F", "bearing3.F_r"):
+                lines.append(f"| {c.name} | {c.wind_speed:g} | {ch} | "
+                             + " | ".join(f"{d[m]:.4g}" for m in DEL_EXPONENTS) + " |")
+    return "\n".join(lines)
+
+
+def _jsonable(lt):
+    def clean(x):
+        if isinstance(x, dict):
+            return {str(k): clean(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple, np.ndarray)):
+            return [clean(v) for v in x]
+        if isinstance(x, (np.floating, float)):
+            return float(x) if math.isfinite(x) else str(x)
+        if isinstance(x, np.integer):
+            return int(x)
+        return x
+    return clean({"table": lt.table, "cases": [{"name": c.name, "wind_speed": c.wind_speed, "hours": h}
+                                               for c, h in zip(lt.cases, lt.hours)],
+                  "per_case": lt.per_case, "weibull": {"k": lt.k, "C": lt.C}, "availability": lt.availability,
+                  "years": lt.years})
+
+
+def _plt():
+    from .plotting import _plt as base
+    plt = base()
+    plt.rcParams.update({"font.size": FONT_PT, "axes.titlesize": FONT_PT + 0.5, "axes.labelsize": FONT_PT,
+                         "xtick.labelsize": FONT_PT, "ytick.labelsize": FONT_PT, "legend.fontsize": FONT_PT})
+    return plt
+
+
+def life_figures(lt, out: Path) -> list[Path]:
+    """Damage contribution per wind-speed bin, the load duration distribution of the input torque, the
+    rainflow matrix of the input torque; 17 cm wide, >= 8 pt, 300 dpi (recorded in the PNG)."""
+    from .lifetime import load_duration, rainflow_matrix_cycles
+    plt = _plt()
+    paths = []
+    # 1. damage per wind-speed bin
+    speeds = lt.speeds
+    series = [(f"bearing{j} (ISO 281)", lt.table[f"bearing{j}"]["per_case"]) for j in range(1, 5)]
+    series += [("gear2 root", lt.table["gear2"]["per_case_F"]), ("gear2 flank", lt.table["gear2"]["per_case_H"])]
+    fig, ax = plt.subplots(figsize=(FIG_WIDTH_IN, 3.4), layout="constrained")
+    w = 0.8 / len(series)
+    for s, (name, per_case) in enumerate(series):
+        per_bin = np.array([sum(d for c, d in zip(lt.cases, per_case) if c.wind_speed == v) for v in speeds])
+        tot = per_bin.sum()
+        ax.bar(np.arange(len(speeds)) + (s - len(series) / 2 + 0.5) * w, 100 * per_bin / tot if tot > 0 else per_bin,
+               w, label=name)
+    ax.set_xticks(np.arange(len(speeds)), [f"{v:g}" for v in speeds])
+    ax.set_xlabel("wind speed bin [m/s]")
+    ax.set_ylabel("share of lifetime damage [%]")
+    ax.set_title(f"Damage per wind-speed bin (Weibull k = {lt.k:g}, C = {lt.C:.2f} m/s, {lt.years:g} years)")
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=3, frameon=False)
+    ax.grid(axis="y", alpha=0.3)
+    paths.append(out / "life_damage_per_bin.png")
+    fig.savefig(paths[-1], dpi=DPI)
+    plt.close(fig)
+    # 2. load duration distribution of the input torque
+    edges, hours, revs = load_duration(lt.cases, lt.hours)
+    mid = 0.5 * (edges[1:] + edges[:-1]) / 1e3
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(FIG_WIDTH_IN, 2.8), layout="constrained")
+    a1.bar(mid, hours, width=np.diff(edges) / 1e3, color="C0")
+    a1.set_xlabel("input-shaft torque shaft1.T [kN m]")
+    a1.set_ylabel("hours over the design life [h]")
+    a1.set_title("Load duration distribution: time")
+    a2.bar(mid, revs, width=np.diff(edges) / 1e3, color="C1")
+    a2.set_yscale("log")
+    a2.set_xlabel("input-shaft torque shaft1.T [kN m]")
+    a2.set_ylabel("input-shaft revolutions")
+    a2.set_title("Load duration distribution: revolutions")
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    paths.append(out / "life_load_duration.png")
+    fig.savefig(paths[-1], dpi=DPI)
+    plt.close(fig)
+    # 3. rainflow matrix of the input torque, lifetime-weighted counts
+    cyc = []
+    for c, h in zip(lt.cases, lt.hours):
+        cy = rainflow_matrix_cycles(c.signals["shaft1.T"])
+        cy[:, 2] *= h * 3600.0 / (c.t[-1] - c.t[0])
+        cyc.append(cy)
+    cy = np.concatenate(cyc)
+    fig, ax = plt.subplots(figsize=(FIG_WIDTH_IN, 3.4), layout="constrained")
+    if cy.size:
+        H, xe, ye = np.histogram2d(cy[:, 1] / 1e3, cy[:, 0] / 1e3, bins=(40, 40), weights=cy[:, 2])
+        H = np.ma.masked_where(H <= 0, H)
+        from matplotlib.colors import LogNorm
+        im = ax.pcolormesh(xe, ye, H.T, norm=LogNorm(), cmap="viridis")
+        fig.colorbar(im, ax=ax, label="cycles over the design life")
+    ax.set_xlabel("cycle mean of shaft1.T [kN m]")
+    ax.set_ylabel("cycle range of shaft1.T [kN m]")
+    ax.set_title("Rainflow matrix of the input torque (ASTM E1049-85)")
+    paths.append(out / "life_rainflow_matrix.png")
+    fig.savefig(paths[-1], dpi=DPI)
+    plt.close(fig)
+    return paths
