@@ -16,7 +16,7 @@ from pathlib import Path
 # module with an @njit function, and every module whose constants those read (tests/test_jitcache.py checks
 # that each module of the package that mentions njit is listed)
 SOURCES = ("kernel.py", "numerics.py", "mesh.py", "bearing.py", "gear.py", "integrators.py", "layout.py",
-           "dofs.py", "params.py", "rotor.py", "statics.py")
+           "dofs.py", "params.py", "rotor.py", "statics.py", "life_online.py")
 STAMP = "hgrbs-jit-sources.sha256"
 
 

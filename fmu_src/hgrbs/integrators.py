@@ -25,6 +25,10 @@ from .statistics import (BALL_LOAD_BOUND, DISPLACEMENT_BOUND, MAX_CONTACT_DEFLEC
                          NOT_FINITE, OK, STEP_COLLAPSED, TOO_MANY_STEPS)
 from .numerics import JIT, JIT_INLINE
 from .rotor import rotor_after_step, rotor_rhs_into
+from .life_online import life_add
+from .dofs import N_OUTPUT, N_OUTPUT_DRIVETRAIN
+
+N_OUT_MAX = max(N_OUTPUT, N_OUTPUT_DRIVETRAIN)
 
 # ---- models ---------------------------------------------------------------------------------------
 GEAR_STAGE = 0        # the 22-DOF gear stage (kernel.py): U = [T_in, n_in, rho_1, rho_2], P = layout.pack
@@ -434,21 +438,58 @@ def model_speed(model, y, U):
     return U[U_N_IN]
 
 
+@njit(**JIT_INLINE)
+def _life_over_trace(model, trace, ntr, t0, P, U, ramp_t0, ramp_T, LP, lacc):
+    """Damage sums over the states at the end of the internal steps in trace[:ntr] (life_online.life_add):
+    the outputs of each state with the excitation of its instant, the cage angles, the input speed."""
+    out = np.empty(N_OUT_MAX)
+    f = np.empty(N_DOF)
+    fb = np.empty(12)
+    cs = np.empty(8)
+    Pr = P.copy()
+    Ur = U.copy()
+    for j in range(4):
+        lacc[13 + j] = 0.0
+    tp = t0
+    for k in range(ntr):
+        tk = trace[k, 0]
+        yk = trace[k, 1:]
+        _ramped_outputs(model, tk, yk, P, U, Pr, Ur, ramp_t0, ramp_T, out, f, fb)
+        model_cage_cs(model, yk, P, cs)
+        life_add(LP, P, out, yk, cs, model_speed(model, yk, U) / 60.0, tk - tp, lacc)
+        tp = tk
+    lacc[17] = tp - t0
+
+
 @njit(**JIT)
 def rk4_communication_step(model, y, t, t_end, h, h_cap, P, U, out, stats, sbuf, ramp_t0, ramp_T):
+    """``rk4_communication_step_life`` without the damage sums."""
+    return rk4_communication_step_life(model, y, t, t_end, h, h_cap, P, U, out, stats, sbuf, ramp_t0, ramp_T,
+                                       np.empty(0), np.empty(0))
+
+
+@njit(**JIT)
+def rk4_communication_step_life(model, y, t, t_end, h, h_cap, P, U, out, stats, sbuf, ramp_t0, ramp_T, LP, lacc):
     """One communication step of a 22-DOF stage model IN PLACE, what an FMU's doStep does in one compiled call:
     RK4 from t to exactly t_end, inputs U held, at the fixed step h (> 0) or the automatic step (h <= 0:
     ``auto_step(h_cap, ...)`` at the speed of the step's start), guarded, with the interval statistics and the
     clean-start ramp (``erk_fixed_run``); then the drivetrain variant's frame is rebased (kernel.rebase) and
     the model's outputs at t_end (with the ramped excitation while a clean start is under way) go to out,
-    the statistics to stats.  sbuf: N_STAT scratch.  On a failure nothing is written: y, out and stats keep
-    the values of t.  Returns (status, t_fail, i_fail, v_fail, n_steps) as ``erk_fixed_run``."""
+    the statistics to stats.  sbuf: N_STAT scratch.  With LP (life_online.pack_life, length > 0) the damage
+    sums lacc (life_online.N_LACC, since the start) take the state at the end of every internal step (the
+    loop's trace), its outputs with the excitation of that instant, weighted by the step's length.  On a
+    failure nothing is written: y, out, stats and lacc keep the values of t.  Returns (status, t_fail,
+    i_fail, v_fail, n_steps) as ``erk_fixed_run``."""
     if not h > 0.0:
         h = auto_step(h_cap, model_speed(model, y, U), P[P_Z1])
-    ynew, n, st, tf, i, v, _ = erk_fixed_run(model, y, t, t_end, h, RK4_A, RK4_B, RK4_C, P, U, sbuf, True,
-                                             ramp_t0, ramp_T, np.empty((0, 1)))
+    want_life = LP.shape[0] > 0
+    trace = np.empty((_step_count(t, t_end, h) if want_life else 0, y.shape[0] + 1))
+    ynew, n, st, tf, i, v, ntr = erk_fixed_run(model, y, t, t_end, h, RK4_A, RK4_B, RK4_C, P, U, sbuf, True,
+                                               ramp_t0, ramp_T, trace)
     if st != OK:
         return st, tf, i, v, n
+    if want_life:
+        _life_over_trace(model, trace, ntr, t, P, U, ramp_t0, ramp_T, LP, lacc)
     for k in range(y.shape[0]):
         y[k] = ynew[k]
     if model == GEAR_STAGE_DRIVETRAIN:

@@ -29,7 +29,7 @@ METHODS = SOLVER_METHODS          # ("RK4", "DP5"), rules.csv solver.method
 # ---- the automatic step (solver.h = 0): its constants and rule live with the integrators (the compiled
 # communication step applies the rule too); named here as well, where the stability check uses them
 from .integrators import (AUTO_MARGIN, H_GRID, RK4_STABILITY, STABILITY_MARGIN, STEPS_PER_MESH_MODE,  # noqa: E402,F401
-                          STEPS_PER_MESH_PERIOD, auto_step, rk4_communication_step)
+                          STEPS_PER_MESH_PERIOD, auto_step, rk4_communication_step, rk4_communication_step_life)
 
 
 class IntegrationError(RuntimeError):
@@ -413,23 +413,38 @@ class GearStage:
             stats[:] = buf
         return ynew
 
+    @property
+    def life_pack(self) -> np.ndarray:
+        """The packed constants of the online damage sums (life_online.pack_life), built on first use."""
+        if getattr(self, "_life_pack", None) is None:
+            from .life_online import pack_life
+            self._life_pack = pack_life(self.params)
+        return self._life_pack
+
     def communication_step(self, y: np.ndarray, t: float, t_end: float, u: np.ndarray, out: np.ndarray,
-                           stats: np.ndarray, model: int = GEAR_STAGE) -> None:
+                           stats: np.ndarray, model: int = GEAR_STAGE, life: np.ndarray | None = None) -> bool:
         """One communication step IN PLACE, as an FMU's doStep: y <- the state at t_end, out <- the outputs
         at t_end (kernel.outputs_into order, the ramped excitation while a clean start is under way), stats
         <- the interval statistics of (t, t_end].  RK4: one compiled call (integrators.rk4_communication_step,
         the automatic step chosen inside at the speed of the step's start); DP5: ``integrate`` and the
         outputs.  Raises IntegrationError and writes nothing when the step fails.  ``model``: the
-        integrators' model id (the drivetrain variant passes its own and is rebased at t_end)."""
+        integrators' model id (the drivetrain variant passes its own and is rebased at t_end).  ``life``
+        (life_online.N_LACC): the damage sums since the start, carried on at every internal step (RK4 only:
+        returns False, leaving them alone, for DP5)."""
         s = self.solver
         if s.method == "RK4":
             t, t_end = float(t), float(t_end)
             cap = self.step_cap(u) if s.h <= 0.0 else 0.0
-            st, tf, i, v, _ = rk4_communication_step(model, y, t, t_end, s.h, cap, self.P, u, out, stats,
-                                                     self._sbuf, self.t_start, s.ramp)
+            if life is None:
+                st, tf, i, v, _ = rk4_communication_step(model, y, t, t_end, s.h, cap, self.P, u, out, stats,
+                                                         self._sbuf, self.t_start, s.ramp)
+            else:
+                st, tf, i, v, _ = rk4_communication_step_life(model, y, t, t_end, s.h, cap, self.P, u, out,
+                                                              stats, self._sbuf, self.t_start, s.ramp,
+                                                              self.life_pack, life)
             if st != _st.OK:
                 raise _failure(st, t, t_end, tf, i, v, "RK4")
-            return
+            return True
         ynew = self.integrate(model, y, t, t_end, u, stats, 0.0)
         if model == GEAR_STAGE_DRIVETRAIN:
             kernel.rebase(ynew, self.P[P_RATIO])
@@ -440,6 +455,7 @@ class GearStage:
             kernel.outputs_drivetrain_into(t_end, y, P, uu, out, f, fb)
         else:
             kernel.outputs_into(t_end, y, P, uu, out, f, fb)
+        return life is None
 
     def simulate(self, t_end: float, dt_out: float = 1e-4, u: np.ndarray | None = None,
                  y0: np.ndarray | None = None, t0: float = 0.0, progress=None):

@@ -193,14 +193,14 @@ class GearStageDrivetrain:
         return ynew
 
     def communication_step(self, y: np.ndarray, t: float, t_end: float, u: np.ndarray, out: np.ndarray,
-                           stats: np.ndarray) -> None:
+                           stats: np.ndarray, life: np.ndarray | None = None) -> bool:
         """One communication step IN PLACE, as the FMU's doStep: ``advance`` (rebased at t_end), the outputs
         at t_end (kernel.outputs_drivetrain_into order) into out and the interval statistics into stats, in
         one compiled call for RK4 (GearStage.communication_step).  Raises IntegrationError, writing nothing,
         when the step fails."""
         if self.base.solver.h <= 0.0 and self.base._h_stab is None:
             self.base.step_cap(self.base_inputs(y, u))
-        self.base.communication_step(y, t, t_end, u, out, stats, GEAR_STAGE_DRIVETRAIN)
+        return self.base.communication_step(y, t, t_end, u, out, stats, GEAR_STAGE_DRIVETRAIN, life)
 
     def simulate(self, t_end: float, dt_out: float = 1e-4, u: np.ndarray | None = None, u_of_t=None,
                  n_0: float = 500.0, frame_every: float | None = None, y0: np.ndarray | None = None,

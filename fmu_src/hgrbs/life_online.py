@@ -1,0 +1,194 @@
+"""The damage of ``life.py`` integrated online, at every internal step of the FMU's compiled communication
+step (integrators.rk4_communication_step): ONE table of the outputs, the packed constants (``pack_life``)
+and the compiled rate of every damage sum at one state (``life_rates``).  The formulas are those of
+``life.py`` term by term (tests/test_life_online.py: online = ``life.history_damage`` of the same run
+recorded at every internal step, to 1e-9).
+
+Accumulator vector (``N_LACC`` floats, part of the FMU state)::
+
+    0-3   bearingJ.damage        ISO 281 Miner sum of L10 since the start
+    4-7   bearingJ.damage_balls  the same from every ball's load (Lundberg-Palmgren ring lives)
+    8-9   gearK.damage_F         ISO 6336 root, one tooth of gear K
+    10-11 gearK.damage_H         ISO 6336 flank, one tooth of gear K
+    12    mesh.reversals         internal steps that ended with a negative mesh deflection (the back flank)
+    13-16 the ISO 281 damage of each bearing in the last communication interval
+    17    that interval's length [s]      (bearingJ.L10h = length / 3600 / damage of the interval)
+
+Each sum takes the state at the end of every internal step, weighted by that step's length (the interval
+statistics' rule): sum_k h_k * rate(y_k), rate = revolutions per second times the life consumed per
+revolution at y_k.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .dofs import BEARING_X, OUT_FB, OUT_MESH_DELTA, OUT_MESH_F
+from .layout import B_ACA, B_ASA, B_COS, B_KC, B_MASK, B_OFF, B_SENSE, B_SIN, NBP, P_B0
+from .numerics import JIT, JIT_INLINE
+from .params import NB_MAX
+
+
+class LifeOutput(NamedTuple):
+    name: str
+    unit: str
+    description: str
+    type: str
+
+
+LIFE_OUTPUTS: tuple[LifeOutput, ...] = (
+    *(o for j in range(1, 5) for o in (
+        LifeOutput(f"bearing{j}.damage", "1", f"ISO 281 Palmgren-Miner sum of bearing {j} since the start, "
+                   "sum revolutions P^3 / (1e6 C^3), P = X F_r + Y F_a (1 = the basic rating life L10 consumed)",
+                   "Real"),
+        LifeOutput(f"bearing{j}.damage_balls", "1", f"Miner sum of bearing {j} since the start from every ball's "
+                   "load (Lundberg-Palmgren ring lives, ISO/TS 16281's idea; 1 = L10 consumed)", "Real"),
+        LifeOutput(f"bearing{j}.L10h", "h", f"ISO 281 basic rating life of bearing {j} at the last communication "
+                   "interval's equivalent load and speed (interval length / its damage; 1e12 when the "
+                   "bearing did not turn or carried nothing)", "Real"),
+    )),
+    *(o for k in (1, 2) for o in (
+        LifeOutput(f"gear{k}.damage_F", "1", f"ISO 6336-3/-6 root damage of one tooth of gear {k} since the "
+                   "start (Miner, 18CrNiMo7-6 MQ, K_v = 1 with the dynamic mesh force)", "Real"),
+        LifeOutput(f"gear{k}.damage_H", "1", f"ISO 6336-2/-6 flank damage of one tooth of gear {k} since the "
+                   "start", "Real"),
+    )),
+    LifeOutput("mesh.reversals", "1", "Internal steps since the start that ended with a negative mesh "
+               "deflection (torque reversal: the model has no back flank; logged once as a warning)", "Integer"),
+)
+LIFE_NAMES = tuple(o.name for o in LIFE_OUTPUTS)
+N_LIFE = len(LIFE_OUTPUTS)
+N_LACC = 18
+L10H_CAP = 1e12
+
+# packed constants
+NLB = 8                          # per bearing
+(LB_INVC3, LB_E, LB_X, LB_Y, LB_KI, LB_KO, LB_DD, LB_Z) = range(NLB)
+LG = 4 * NLB                     # gear block
+(LG_COSAT, LG_AH, LG_AF1, LG_AF2, LG_SHREF, LG_SFREF, LG_PH, LG_PF, LG_NHREF, LG_NFREF, LG_RATIO) = range(11)
+N_LP = LG + 11
+
+
+def pack_life(p) -> np.ndarray:
+    """The constants of ``life_rates`` from Parameters p (life.py's functions and values)."""
+    from . import life
+    LP = np.zeros(N_LP)
+    for j in range(4):
+        g = life.BearingGeometry.of(p, j)
+        o = j * NLB
+        LP[o + LB_INVC3] = 1.0 / (1e6 * g.C ** 3)
+        LP[o + LB_E], LP[o + LB_X], LP[o + LB_Y] = g.e, g.X, g.Y
+        # raceway capacity Q_c = K (1 -+ gamma)^1.39 / (1 +- gamma)^(1/3), gamma = (D/d_m) cos(a): K of
+        # life.raceway_capacity with (gamma / cos a)^0.3 = (D/d_m)^0.3
+        d = g.D_w * 1e3
+        dpow = d ** 1.8 if g.D_w <= life.D_W_LARGE else 3.647 * d ** 1.4
+        for slot, f in ((LB_KI, g.f_i), (LB_KO, g.f_o)):
+            LP[o + slot] = (life.B_M_BALL * 98.1 * (2 * f / (2 * f - 1)) ** 0.41 * (g.D_w / g.D_pw) ** 0.3 * dpow
+                            * g.Z ** (-1 / 3))
+        LP[o + LB_DD] = g.D_w / g.D_pw
+        LP[o + LB_Z] = g.Z
+    gf = life.gear_factors(p)
+    m = gf["material"]
+    LP[LG + LG_COSAT] = math.cos(gf["alpha_t"])
+    LP[LG + LG_AH] = float(life.contact_stress(1.0, gf, 0))        # sigma_H = A_H sqrt(F_t) (both gears)
+    LP[LG + LG_AF1] = float(life.root_stress(1.0, gf, 0))          # sigma_F = A_F,k F_t
+    LP[LG + LG_AF2] = float(life.root_stress(1.0, gf, 1))
+    LP[LG + LG_SHREF] = life.flank_reference_stress(gf)
+    LP[LG + LG_SFREF] = life.root_reference_stress(gf)
+    LP[LG + LG_PH], LP[LG + LG_PF] = m.p_H, m.p_F
+    LP[LG + LG_NHREF], LP[LG + LG_NFREF] = m.N_H_ref, m.N_F_ref
+    LP[LG + LG_RATIO] = gf["z"][0] / gf["z"][1]
+    return LP
+
+
+@njit(**JIT_INLINE)
+def ball_rate(P, LP, j, c0, s0, x, y, z):
+    """Life consumed per revolution (1/L, L in 10^6 revolutions, divided by 10^6) of bearing j from every
+    ball's load at its loaded angle (life.ring_life_rates at one state)."""
+    o = P_B0 + j * NBP
+    ol = j * NLB
+    u = P[o + B_ASA] + P[o + B_SENSE] * z
+    uu = u * u
+    ri = 0.0
+    ro = 0.0
+    ki = LP[ol + LB_KI]
+    ko = LP[ol + LB_KO]
+    dd = LP[ol + LB_DD]
+    for k in range(NB_MAX):
+        if P[o + B_MASK + k] == 0.0:
+            continue
+        ck = P[o + B_COS + k]
+        sk = P[o + B_SIN + k]
+        v = P[o + B_ACA] + x * (c0 * ck - s0 * sk) + y * (s0 * ck + c0 * sk)
+        S = math.sqrt(uu + v * v)
+        d = S - P[o + B_OFF]
+        if d <= 0.0:
+            continue
+        Q = P[o + B_KC] * d * math.sqrt(d)
+        g = dd * (v / S)
+        qci = ki * (1.0 - g) ** 1.39 / (1.0 + g) ** (1.0 / 3.0)
+        qco = ko * (1.0 + g) ** 1.39 / (1.0 - g) ** (1.0 / 3.0)
+        ri += (Q / qci) ** 3
+        ro += (Q / qco) ** (10.0 / 3.0)
+    Z = LP[ol + LB_Z]
+    ri = ri / Z
+    ro = (ro / Z) ** 0.9
+    return (ri ** (10.0 / 9.0) + ro ** (10.0 / 9.0)) ** 0.9 / 1e6
+
+
+@njit(**JIT_INLINE)
+def life_add(LP, P, out, y, cs, rps, h, acc):
+    """Fold one state into the damage sums: out the model's outputs at y (bearing loads, mesh force and
+    deflection), cs the cage cos/sin of the four bearings, rps the input shaft's revolutions per second,
+    h the length of the internal step that ended at y."""
+    ratio = LP[LG + LG_RATIO]
+    for j in range(4):
+        o = j * NLB
+        fx = out[OUT_FB + 3 * j]
+        fy = out[OUT_FB + 3 * j + 1]
+        fr = math.sqrt(fx * fx + fy * fy)
+        fa = abs(out[OUT_FB + 3 * j + 2])
+        Pe = LP[o + LB_X] * fr + LP[o + LB_Y] * fa if fa > LP[o + LB_E] * fr else fr
+        n = rps if j < 2 else rps * ratio
+        dD = h * n * (Pe * Pe * Pe) * LP[o + LB_INVC3]
+        acc[j] += dD
+        acc[13 + j] += dD
+        ib = BEARING_X[j]
+        acc[4 + j] += h * n * ball_rate(P, LP, j, cs[2 * j], cs[2 * j + 1], y[ib], y[ib + 1], y[ib + 2])
+    F = out[OUT_MESH_F]
+    Ft = (F if F > 0.0 else 0.0) * LP[LG + LG_COSAT]
+    sH = LP[LG + LG_AH] * math.sqrt(Ft)
+    gH = (sH / LP[LG + LG_SHREF]) ** LP[LG + LG_PH] / LP[LG + LG_NHREF]
+    acc[10] += h * rps * gH
+    acc[11] += h * rps * ratio * gH
+    pF = LP[LG + LG_PF]
+    acc[8] += h * rps * (LP[LG + LG_AF1] * Ft / LP[LG + LG_SFREF]) ** pF / LP[LG + LG_NFREF]
+    acc[9] += h * rps * ratio * (LP[LG + LG_AF2] * Ft / LP[LG + LG_SFREF]) ** pF / LP[LG + LG_NFREF]
+    if out[OUT_MESH_DELTA] < 0.0:
+        acc[12] += 1.0
+
+
+@njit(**JIT)
+def life_outputs_into(acc, vals):
+    """The LIFE_OUTPUTS values from the accumulators (order of the table)."""
+    H = acc[17]
+    for j in range(4):
+        vals[3 * j] = acc[j]
+        vals[3 * j + 1] = acc[4 + j]
+        d = acc[13 + j]
+        l10h = H / 3600.0 / d if d > 0.0 else L10H_CAP
+        vals[3 * j + 2] = l10h if l10h < L10H_CAP else L10H_CAP
+    vals[12] = acc[8]
+    vals[13] = acc[10]
+    vals[14] = acc[9]
+    vals[15] = acc[11]
+    vals[16] = acc[12]
+
+
+def life_outputs(acc) -> dict:
+    vals = np.empty(N_LIFE)
+    life_outputs_into(np.asarray(acc, float), vals)
+    return dict(zip(LIFE_NAMES, vals.tolist()))

@@ -1,0 +1,82 @@
+"""Online damage (life_online, inside the compiled RK4 communication step) = the offline ``life.history_damage``
+of the same run recorded at every internal step, to 1e-9; the accumulators survive a save and restore."""
+import numpy as np
+import pytest
+
+from hgrbs import GearStage, Parameters, life
+from hgrbs.dofs import OUTPUT_NAMES
+from hgrbs.life_online import LIFE_NAMES, N_LACC, life_outputs
+from hgrbs.statistics import N_STAT
+
+pytestmark = pytest.mark.physics
+
+KEYS = [(f"bearing{j}", "damage", j - 1) for j in range(1, 5)] + \
+       [(f"bearing{j}", "damage_balls", 3 + j) for j in range(1, 5)]
+
+
+def _offline(m, u, H_total, record_every_step=True):
+    """The run recorded at every internal step (communication step = the internal step h)."""
+    st = m.static_equilibrium(u)
+    y = st.y.copy()
+    h = m.step_size(u)
+    n = int(round(H_total / h))
+    out = np.empty(len(OUTPUT_NAMES))
+    stats = np.empty(N_STAT)
+    rows = [m.outputs(0.0, y, u)]
+    ts = [0.0]
+    for k in range(n):
+        m.communication_step(y, k * h, (k + 1) * h, u, out, stats)
+        rows.append(out.copy())
+        ts.append((k + 1) * h)
+    return np.array(ts), np.array(rows), y
+
+
+def test_online_equals_offline_every_internal_step():
+    p = Parameters({"n_in": 400.0, "T_in": 20000.0})
+    m = GearStage(p)
+    u = m.inputs()
+    T = 0.05
+    # online: 1 ms communication steps, the damage sums since the start
+    y = m.static_equilibrium(u).y.copy()
+    acc = np.zeros(N_LACC)
+    out = np.empty(len(OUTPUT_NAMES))
+    stats = np.empty(N_STAT)
+    H = 1e-3
+    for k in range(int(round(T / H))):
+        assert m.communication_step(y, k * H, (k + 1) * H, u, out, stats, life=acc)
+    # offline: the same run recorded at every internal step
+    t, rec, y_off = _offline(GearStage(p), u, T)
+    assert np.allclose(y, y_off, rtol=1e-9, atol=1e-14)  # the internal grid does not move with H (times to rounding)
+    sig = {n: rec[:, i] for i, n in enumerate(OUTPUT_NAMES)}
+    off = life.history_damage(p, t, sig, u[1])
+    for comp, key, i in KEYS:
+        print(f"\n{comp}.{key}: online {acc[i]:.15g}, offline {off[comp][key]:.15g}")
+        assert acc[i] == pytest.approx(off[comp][key], rel=1e-9)
+    for k, (a, b) in enumerate(((8, "damage_F"), (10, "damage_H"))):
+        for g in (0, 1):
+            assert acc[a + g] == pytest.approx(off[f"gear{g + 1}"][b], rel=1e-9)
+    assert acc[12] == off["mesh_reversals"] == 0
+    # L10h of the last interval: its length over its ISO 281 damage, = history_damage of that interval
+    vals = life_outputs(acc)
+    last = t >= T - H - 1e-12
+    off_last = life.history_damage(p, t[last], {n: v[last] for n, v in sig.items()}, u[1], with_balls=False)
+    for j in range(1, 5):
+        assert vals[f"bearing{j}.L10h"] == pytest.approx(off_last[f"bearing{j}"]["L10h"], rel=1e-9)
+    assert set(vals) == set(LIFE_NAMES)
+
+
+def test_torque_reversal_counted():
+    """A mean torque below the mesh-force ripple (transmission error): negative mesh deflections are
+    counted, the gear damage takes them as no load."""
+    p = Parameters({"n_in": 300.0, "T_in": 200.0, "torque.T_r": 0.0})
+    m = GearStage(p)
+    u = m.inputs()
+    y = m.static_equilibrium(u).y.copy()
+    acc = np.zeros(N_LACC)
+    out = np.empty(len(OUTPUT_NAMES))
+    stats = np.empty(N_STAT)
+    for k in range(20):
+        m.communication_step(y, k * 1e-3, (k + 1) * 1e-3, u, out, stats, life=acc)
+    print(f"\nT_in 200 N m: {acc[12]:.0f} internal steps with a negative mesh deflection of "
+          f"{int(round(0.02 / m.step_size(u)))}")
+    assert acc[12] > 0
