@@ -11,6 +11,7 @@ Timings are the best of several repeats: the machine is shared.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
@@ -153,6 +154,34 @@ def bench_realtime():
           f"outputs: {t3 / 2000 * 1e6:.1f} us per step, {2.0 / t3:6.1f} x real time")
 
 
+def bench_life(rounds: int = 5):
+    """The online damage (life_online, ISO 281 + ball loads + ISO 6336 at every internal step) against the
+    same doStep without it, interleaved rounds side by side (beside the statistics' figure above)."""
+    from hgrbs.life_online import N_LACC
+    from hgrbs.statistics import N_STAT
+    print("\n== online damage: the FMU's doStep (1 ms) with and without the damage sums ==")
+    m = GearStage()
+    st = m.static_equilibrium()
+    m.stability_limit(st)
+    u = m.inputs()
+    out = np.empty(len(m.outputs(0.0, st.y, u)))
+    stats = np.empty(N_STAT)
+    acc = np.zeros(N_LACC)
+
+    def comm(n, life):
+        y = st.y.copy()
+        for k in range(n):
+            m.communication_step(y, k * 1e-3, (k + 1) * 1e-3, u, out, stats, life=life)
+    comm(5, None)
+    comm(5, acc)
+    a = b = math.inf
+    for _ in range(rounds):
+        a = min(a, best(lambda: comm(500, None), 1))
+        b = min(b, best(lambda: comm(500, acc), 1))
+    print(f"doStep {a / 500 * 1e6:.2f} us, with the damage sums {b / 500 * 1e6:.2f} us "
+          f"({(b / a - 1) * 100:+.1f} %, target <= +5 %)")
+
+
 def bench_jit():
     print("\n== JIT: cold cache compile, warm cache load (fresh processes) ==")
     code = ("import time; t=time.perf_counter(); from hgrbs import GearStage; m=GearStage(); "
@@ -176,6 +205,7 @@ def main():
     bench_convergence(1.0 if args.quick else 2.0)
     bench_auto_step(1.0)
     bench_realtime()
+    bench_life()
     bench_jit()
 
 

@@ -65,11 +65,15 @@ N_LACC = 18
 L10H_CAP = 1e12
 
 # packed constants
-NLB = 8                          # per bearing
-(LB_INVC3, LB_E, LB_X, LB_Y, LB_KI, LB_KO, LB_DD, LB_Z) = range(NLB)
+NPOLY = 13                       # coefficients of each capacity polynomial in c = cos(alpha_k) (degree 12)
+(LB_INVC3, LB_E, LB_X, LB_Y, LB_KI, LB_KO, LB_DD, LB_Z) = range(8)
+LB_PI = 8                        # inner: (Kc / Q_ci)^3 = sum_n PI_n c^n  per unit d^4.5
+LB_PO = LB_PI + NPOLY            # outer: (Kc / Q_co)^(10/3) = sum_n PO_n c^n  per unit d^5
+NLB = LB_PO + NPOLY
 LG = 4 * NLB                     # gear block
-(LG_COSAT, LG_AH, LG_AF1, LG_AF2, LG_SHREF, LG_SFREF, LG_PH, LG_PF, LG_NHREF, LG_NFREF, LG_RATIO) = range(11)
-N_LP = LG + 11
+(LG_COSAT, LG_AH, LG_AF1, LG_AF2, LG_SHREF, LG_SFREF, LG_PH, LG_PF, LG_NHREF, LG_NFREF, LG_RATIO, LG_CH, LG_CF,
+ LG_F21) = range(14)
+N_LP = LG + 14
 
 
 def pack_life(p) -> np.ndarray:
@@ -90,6 +94,21 @@ def pack_life(p) -> np.ndarray:
                             * g.Z ** (-1 / 3))
         LP[o + LB_DD] = g.D_w / g.D_pw
         LP[o + LB_Z] = g.Z
+        # the capacities' dependence on the loaded angle as polynomials in c = cos(alpha_k) on [0, 1]: the
+        # functions are analytic there (gamma <= D/d_m < 0.5), a degree-12 fit is exact to < 1e-13 (checked
+        # here), and the ball loop then needs no pow per ball (5 per ball made the online damage 4x a doStep)
+        c = np.linspace(0.0, 1.0, 400)
+        gam = LP[o + LB_DD] * c
+        fi = (1 + gam) / (LP[o + LB_KI] ** 3 * (1 - gam) ** 4.17)
+        fo = (1 - gam) ** (10 / 9) / (LP[o + LB_KO] ** (10 / 3) * (1 + gam) ** (1.39 * 10 / 3))
+        for slot, fun in ((LB_PI, fi), (LB_PO, fo)):
+            ch = np.polynomial.chebyshev.Chebyshev.fit(c, fun, NPOLY - 1, domain=[0.0, 1.0])
+            coef = ch.convert(kind=np.polynomial.Polynomial, domain=[0.0, 1.0], window=[0.0, 1.0]).coef
+            LP[o + slot:o + slot + NPOLY] = 0.0
+            LP[o + slot:o + slot + len(coef)] = coef
+            fit = np.polynomial.polynomial.polyval(c, LP[o + slot:o + slot + NPOLY])
+            assert np.max(np.abs(fit / fun - 1)) < 1e-12, "capacity polynomial not exact"
+
     gf = life.gear_factors(p)
     m = gf["material"]
     LP[LG + LG_COSAT] = math.cos(gf["alpha_t"])
@@ -101,6 +120,10 @@ def pack_life(p) -> np.ndarray:
     LP[LG + LG_PH], LP[LG + LG_PF] = m.p_H, m.p_F
     LP[LG + LG_NHREF], LP[LG + LG_NFREF] = m.N_H_ref, m.N_F_ref
     LP[LG + LG_RATIO] = gf["z"][0] / gf["z"][1]
+    # (A_H sqrt(F_t) / s_Href)^p_H / N_Href = exp(p_H/2 log F_t + CH); root of gear 1 likewise, gear 2 = F21 x it
+    LP[LG + LG_CH] = m.p_H * math.log(LP[LG + LG_AH] / LP[LG + LG_SHREF]) - math.log(m.N_H_ref)
+    LP[LG + LG_CF] = m.p_F * math.log(LP[LG + LG_AF1] / LP[LG + LG_SFREF]) - math.log(m.N_F_ref)
+    LP[LG + LG_F21] = (LP[LG + LG_AF2] / LP[LG + LG_AF1]) ** m.p_F
     return LP
 
 
@@ -114,8 +137,6 @@ def ball_rate(P, LP, j, c0, s0, x, y, z):
     uu = u * u
     ri = 0.0
     ro = 0.0
-    ki = LP[ol + LB_KI]
-    ko = LP[ol + LB_KO]
     dd = LP[ol + LB_DD]
     for k in range(NB_MAX):
         if P[o + B_MASK + k] == 0.0:
@@ -127,16 +148,23 @@ def ball_rate(P, LP, j, c0, s0, x, y, z):
         d = S - P[o + B_OFF]
         if d <= 0.0:
             continue
-        Q = P[o + B_KC] * d * math.sqrt(d)
-        g = dd * (v / S)
-        qci = ki * (1.0 - g) ** 1.39 / (1.0 + g) ** (1.0 / 3.0)
-        qco = ko * (1.0 + g) ** 1.39 / (1.0 - g) ** (1.0 / 3.0)
-        ri += (Q / qci) ** 3
-        ro += (Q / qco) ** (10.0 / 3.0)
+        c = v / S
+        pi_ = LP[ol + LB_PI + NPOLY - 1]
+        po = LP[ol + LB_PO + NPOLY - 1]
+        for n in range(NPOLY - 2, -1, -1):
+            pi_ = pi_ * c + LP[ol + LB_PI + n]
+            po = po * c + LP[ol + LB_PO + n]
+        d2 = d * d
+        d4 = d2 * d2
+        ri += d4 * math.sqrt(d) * pi_          # (Q / Q_ci)^3 / K_c^3:   Q^3 = K_c^3 d^4.5
+        ro += d4 * d * po                      # (Q / Q_co)^(10/3) / K_c^(10/3):  Q^(10/3) = K_c^(10/3) d^5
     Z = LP[ol + LB_Z]
-    ri = ri / Z
-    ro = (ro / Z) ** 0.9
-    return (ri ** (10.0 / 9.0) + ro ** (10.0 / 9.0)) ** 0.9 / 1e6
+    kc = P[o + B_KC]
+    ri = ri * (kc * kc * kc) / Z
+    ro = ro * kc ** (10.0 / 3.0) / Z           # = (Q_eo/Q_co)^(10/3); its 9/10 power to the 10/9 is itself
+    if ri <= 0.0 and ro <= 0.0:
+        return 0.0
+    return (ri ** (10.0 / 9.0) + ro) ** 0.9 / 1e6
 
 
 @njit(**JIT_INLINE)
@@ -159,14 +187,15 @@ def life_add(LP, P, out, y, cs, rps, h, acc):
         ib = BEARING_X[j]
         acc[4 + j] += h * n * ball_rate(P, LP, j, cs[2 * j], cs[2 * j + 1], y[ib], y[ib + 1], y[ib + 2])
     F = out[OUT_MESH_F]
-    Ft = (F if F > 0.0 else 0.0) * LP[LG + LG_COSAT]
-    sH = LP[LG + LG_AH] * math.sqrt(Ft)
-    gH = (sH / LP[LG + LG_SHREF]) ** LP[LG + LG_PH] / LP[LG + LG_NHREF]
-    acc[10] += h * rps * gH
-    acc[11] += h * rps * ratio * gH
-    pF = LP[LG + LG_PF]
-    acc[8] += h * rps * (LP[LG + LG_AF1] * Ft / LP[LG + LG_SFREF]) ** pF / LP[LG + LG_NFREF]
-    acc[9] += h * rps * ratio * (LP[LG + LG_AF2] * Ft / LP[LG + LG_SFREF]) ** pF / LP[LG + LG_NFREF]
+    Ft = F * LP[LG + LG_COSAT]
+    if Ft > 0.0:
+        lf = math.log(Ft)          # sigma^p = exp(p log(A F_t)): one log and two exps for the four sums
+        gH = math.exp(0.5 * LP[LG + LG_PH] * lf + LP[LG + LG_CH])
+        gF = math.exp(LP[LG + LG_PF] * lf + LP[LG + LG_CF])
+        acc[10] += h * rps * gH
+        acc[11] += h * rps * ratio * gH
+        acc[8] += h * rps * gF
+        acc[9] += h * rps * ratio * gF * LP[LG + LG_F21]
     if out[OUT_MESH_DELTA] < 0.0:
         acc[12] += 1.0
 
