@@ -51,6 +51,15 @@ def _statistics() -> list[Var]:
                 s.unit if s.type == "Real" else None, description=s.description) for s in STATISTICS]
 
 
+def _life() -> list[Var]:
+    """The online damage outputs (hgrbs.life_online.LIFE_OUTPUTS: the one table), outputs of both FMUs,
+    appended after the statistics (value references append-only).  In initialization mode: 0 (L10h: the
+    cap, no interval yet)."""
+    from hgrbs.life_online import LIFE_OUTPUTS
+    return [Var(o.name, "output", "continuous" if o.type == "Real" else "discrete", o.type, None,
+                o.unit if o.type == "Real" else None, description=o.description) for o in LIFE_OUTPUTS]
+
+
 def module_variables(cls):
     """A script's PEP 562 module ``__getattr__`` giving ``VARIABLES`` (built on first access, after the
     physics package is loaded)."""
@@ -124,6 +133,13 @@ class GearStageSlave(Slave):
         self._stat_view = isinstance(self._stat_ix, slice)
         self._stats = vals[self._stat_ix] if self._stat_view else np.zeros(N_STAT)
         self._stats[:] = 0.0
+        from hgrbs.life_online import LIFE_NAMES, N_LACC, N_LIFE
+        self._life_ix = index_of([ix[n] for n in LIFE_NAMES])
+        self._needs[self._life_ix] = _OUT
+        self._lacc = np.zeros(N_LACC)             # the damage sums since the start (part of the FMU state)
+        self._life_vals = np.empty(N_LIFE)
+        self._life_warned = 0                     # 1: torque reversal logged, 2: DP5 logged (once each)
+        self._write_life()
         if self.BALLPASS:
             self._fbp_ix = [ix[f"bearing{j}.f_ballpass"] for j in range(1, 5)]
             self._needs[self._fbp_ix] = _FBP
@@ -145,6 +161,11 @@ class GearStageSlave(Slave):
 
     def _u(self):
         return self._u_view if self._u_view is not None else self._values[self._u_ix]
+
+    def _write_life(self):
+        from hgrbs.life_online import life_outputs_into
+        life_outputs_into(self._lacc, self._life_vals)
+        self._values[self._life_ix] = self._life_vals
 
     # ---- what a set makes stale -----------------------------------------------------------------------
     def changed(self, i):
@@ -254,6 +275,9 @@ class GearStageSlave(Slave):
         except self._hg.ParameterError as exc:
             raise SlaveError(str(exc)) from None
         self.model_base.t_start = self._t                # the clean start's ramp begins here
+        self._lacc[:] = 0.0                              # the damage sums start here
+        self._life_warned = 0
+        self._write_life()
         self._write_outputs(self._t)
         self._write_initial_statistics(u)
         self._stale = 0
@@ -275,7 +299,8 @@ class GearStageSlave(Slave):
         """The step in one call of the physics package (``communication_step``: state, outputs and statistics
         in place, nothing written when it fails)."""
         try:
-            self.model.communication_step(self._y, t, t + dt, self._u(), self._out, self._stats)
+            life_ok = self.model.communication_step(self._y, t, t + dt, self._u(), self._out, self._stats,
+                                                    life=self._lacc)
         except self._hg.IntegrationError as exc:
             raise SlaveError(f"doStep from t = {t:.9g} s by {dt:.9g} s: {exc}") from None
         except Exception as exc:
@@ -284,15 +309,30 @@ class GearStageSlave(Slave):
             self._values[self._out_ix] = self._out
         if not self._stat_view:
             self._values[self._stat_ix] = self._stats
+        self._write_life()
+        if not life_ok and not self._life_warned & 2:
+            self._life_warned |= 2
+            self._warn("the online damage outputs (bearingJ.damage, gearK.damage_F, ...) are integrated with "
+                       "solver.method RK4 only; with DP5 they keep their last values")
+        if self._lacc[12] > 0 and not self._life_warned & 1:
+            self._life_warned |= 1
+            self._warn(f"torque reversal by t = {t + dt:.6g} s: the mesh deflection went negative (the linear "
+                       "mesh then pushes on the back flank, which this model does not have); counted in "
+                       "mesh.reversals, the gear damage takes it as no load. Logged once.")
 
     # ---- FMU state: the base's values plus the state vector and the DP5 step memory --------------------
     def get_state(self):
         return {"y": None if self._y is None else np.asarray(self._y, dtype=float).tolist(),
                 "h_next": None if self.model is None else float(self.model.h_next),
-                "t_start": None if self.model is None else float(self.model_base.t_start)}
+                "t_start": None if self.model is None else float(self.model_base.t_start),
+                "life": self._lacc.tolist(), "life_warned": int(self._life_warned)}
 
     def set_state(self, data):
         self._y = None if data["y"] is None else np.array(data["y"], dtype=float)
+        if data.get("life") is not None:
+            self._lacc[:] = np.array(data["life"], dtype=float)
+            self._life_warned = int(data.get("life_warned", 0))
+            self._write_life()
         self._fbp_n = math.nan                   # derived values: recomputed when next read
         self._static_ok = False
         self._stale = _ALL
@@ -331,7 +371,7 @@ class KinematicStage(GearStageSlave):
                                         "N_b * shaft frequency * cage ratio)"))
         rows += [spec_var(s, "parameter") for s in hg.SPECS if s.causality == "parameter"]
         rows += [spec_var(s, "parameter") for s in hg.params.SETTINGS]
-        return rows + _calculated() + _statistics()
+        return rows + _calculated() + _statistics() + _life()
 
     @classmethod
     def output_names(cls, hg):
@@ -467,7 +507,7 @@ class DrivetrainStage(GearStageSlave):
                 rows.append(spec_var(s, "parameter"))
         rows += [spec_var(s, "parameter") for s in hg.params.SETTINGS if s.name != "n_max"]
         return rows + _calculated() + [dataclasses.replace(v, depends=(), initial_depends=None)
-                                       for v in _statistics()]
+                                       for v in _statistics() + _life()]
 
     @classmethod
     def output_names(cls, hg):
