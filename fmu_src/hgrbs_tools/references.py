@@ -30,11 +30,13 @@ RTOL = 1e-6          # of each column's peak-to-peak (its largest |value| when t
 CASES = {
     "HelicalGearStage": {"stop": 0.05, "step": 1e-4, "start_values": {},
                          "outputs": ["mesh.F", "mesh.delta", "gear1.y", "gear2.y", "input.theta",
-                                     "bearing1.F_y", "bearing3.F_z", "T_out", "n_out"]},
+                                     "bearing1.F_y", "bearing3.F_z", "T_out", "n_out", "bearing3.damage",
+                                     "bearing3.damage_balls", "gear2.damage_F", "gear2.damage_H"]},
     # a torque surplus (T_load below T_in / i = 7161.97 N.m): the chain accelerates from n_0 = 500 r/min
     "HelicalGearStageDrivetrain": {"stop": 0.05, "step": 1e-4, "start_values": {"T_load": 7000.0},
                                    "outputs": ["n_in", "n_out", "mesh.F", "mesh.DTE", "shaft1.T", "shaft2.T",
-                                               "gear1.y", "bearing1.F_y", "bearing3.F_z", "energy.port_work"]},
+                                               "gear1.y", "bearing1.F_y", "bearing3.F_z", "energy.port_work",
+                                               "bearing1.damage", "bearing1.damage_balls", "gear1.damage_H"]},
     "DrivetrainWind": {"stop": 0.5, "step": 1e-3, "start_values": {}, "outputs": ["v"]},
     "DrivetrainRotor": {"stop": 0.5, "step": 1e-3, "start_values": {},
                         "outputs": ["T_in", "n_rotor", "T_shaft", "T_aero", "P_damp", "tsr", "Cp", "pitch"]},
