@@ -75,7 +75,9 @@ def test_variant_validates_and_declares_no_direct_feedthrough(built):
     v = {x.name: x for x in md.modelVariables}
     outs = [x.name for x in md.modelVariables if x.causality == "output"]
     from hgrbs.statistics import STAT_NAMES
-    assert outs == list(DRIVETRAIN_OUTPUT_NAMES) + list(STAT_NAMES)        # then the interval statistics
+    from hgrbs.life_online import LIFE_NAMES
+    # then the interval statistics, then the damage since the start
+    assert outs == list(DRIVETRAIN_OUTPUT_NAMES) + list(STAT_NAMES) + list(LIFE_NAMES)
     assert [x.name for x in md.modelVariables if x.causality == "input"] == ["T_in", "T_load", "rho_1", "rho_2"]
     assert float(v["T_load"].start) == pytest.approx(28647.89 / 4, rel=1e-12)
     assert float(v["n_0"].start) == 500.0 and v["n_0"].unit == "rpm"

@@ -126,7 +126,10 @@ def test_structure_experiment_and_capabilities(md_root):
     from hgrbs.statistics import STAT_NAMES
     k = names.index("shaft1.T")
     assert names[k:k + 3] == ["shaft1.T", "shaft2.T", "mesh.DTE"] and k > 38
-    assert names[-len(STAT_NAMES):] == list(STAT_NAMES)             # then the interval statistics
+    from hgrbs.life_online import LIFE_NAMES
+    ns, nl = len(STAT_NAMES), len(LIFE_NAMES)
+    assert names[-ns - nl:-nl] == list(STAT_NAMES)                  # then the interval statistics
+    assert names[-nl:] == list(LIFE_NAMES)                          # then the damage since the start
 
 
 def test_resources_carry_the_physics_and_requirements(fmu):
