@@ -136,13 +136,7 @@ def bench_realtime():
         print(f"RK4 h = {h:g} s: one advance call {2.0 / t1:6.1f} x real time; "
               f"simulate() recording every output each 1e-4 s {2.0 / t2:6.1f} x real time")
     # what the FMU's doStep runs: 2000 communication steps of 1 ms (automatic step, statistics, outputs)
-    from hgrbs.statistics import N_STAT
-    m = GearStage()
-    st = m.static_equilibrium()
-    m.stability_limit(st)
-    u = m.inputs()
-    out = np.empty(len(m.outputs(0.0, st.y, u)))
-    stats = np.empty(N_STAT)
+    m, st, u, out, stats = _do_step_setup()
 
     def comm(n):
         y = st.y.copy()
@@ -154,18 +148,23 @@ def bench_realtime():
           f"outputs: {t3 / 2000 * 1e6:.1f} us per step, {2.0 / t3:6.1f} x real time")
 
 
-def bench_life(rounds: int = 5):
-    """The online damage (life_online, ISO 281 + ball loads + ISO 6336 at every internal step) against the
-    same doStep without it, interleaved rounds side by side (beside the statistics' figure above)."""
-    from hgrbs.life_online import N_LACC
+def _do_step_setup():
+    """The reference stage as the FMU's doStep runs it: model, static state, inputs, output and statistics
+    arrays (the stability limit computed, as at exitInitializationMode)."""
     from hgrbs.statistics import N_STAT
-    print("\n== online damage: the FMU's doStep (1 ms) with and without the damage sums ==")
     m = GearStage()
     st = m.static_equilibrium()
     m.stability_limit(st)
     u = m.inputs()
-    out = np.empty(len(m.outputs(0.0, st.y, u)))
-    stats = np.empty(N_STAT)
+    return m, st, u, np.empty(len(m.outputs(0.0, st.y, u))), np.empty(N_STAT)
+
+
+def bench_life(rounds: int = 5):
+    """The online damage (life_online, ISO 281 + ball loads + ISO 6336 at every internal step) against the
+    same doStep without it, interleaved rounds side by side (beside the statistics' figure above)."""
+    from hgrbs.life_online import N_LACC
+    print("\n== online damage: the FMU's doStep (1 ms) with and without the damage sums ==")
+    m, st, u, out, stats = _do_step_setup()
     acc = np.zeros(N_LACC)
 
     def comm(n, life):
