@@ -50,6 +50,18 @@ def cosim():
     gc.collect()
 
 
+@pytest.fixture(autouse=True)
+def _fmpy_logger_proxy():
+    """After every test, fmpy's logger proxy points at the project's permanent dispatcher again: a test's own
+    ``simulate_fmu(..., logger=...)`` leaves it at a callback that is freed after the call, and the next
+    message of an FMU on fmpy's default callbacks would call freed memory (hgrbs_tools.fmu_host)."""
+    yield
+    import sys
+    if "fmpy" in sys.modules:
+        from hgrbs_tools.fmu_host import rearm_logger_proxy
+        rearm_logger_proxy()
+
+
 TIERS = {
     "physics": ("test_params", "test_kernel", "test_integrators", "test_static", "test_energy", "test_modes",
                 "test_response", "test_drivetrain", "test_jitcache", "test_layout", "test_variant", "test_statistics",

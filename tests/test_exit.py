@@ -109,3 +109,42 @@ def test_fmpy_and_libcosim_in_one_process_exit_normally(fmu, tmp_path):
               if rc != 0 or "ok" not in out.splitlines()]
     assert not failed, (f"{len(failed)} of {RUNS} runs did not exit normally "
                         f"(malloc checking {'on' if debug else 'off'}): {failed}")
+
+
+LOGGER_SCRIPT = textwrap.dedent("""\
+    import gc, shutil, sys
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from hgrbs_tools.fmu_host import GearStageInstance
+    fmu = sys.argv[1]
+    with GearStageInstance(fmu, instance_name="own") as g:    # its own callbacks through fmpy's logger proxy
+        g.initialize({"n_in": 500.0})
+        g.step(1e-3)
+    del g
+    gc.collect()                                             # its callbacks object is freed
+    md = read_model_description(fmu)
+    d = extract(fmu)
+    s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="default")
+    s.instantiate()                                          # fmpy's default callbacks: the proxy again
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.setReal([md.modelVariables[[v.name for v in md.modelVariables].index("n_in")].valueReference], [5000.0])
+    s.exitInitializationMode()                               # the refused n_in is logged: a message
+    s.freeInstance()
+    shutil.rmtree(d, ignore_errors=True)
+    print("ok")
+""")
+
+
+def test_a_freed_host_logger_never_crashes_a_later_fmu(fmu, tmp_path):
+    """fmpy's logger proxy forwards to one process-wide target, the last callbacks given to it: a host's
+    callbacks freed, the next message of an FMU on fmpy's default callbacks called freed memory (a segfault
+    seen in the suite).  The project's hosts route through one permanent dispatcher (hgrbs_tools.fmu_host),
+    so a message after a freed host instance is printed, not a crash."""
+    script = tmp_path / "logger_script.py"
+    script.write_text(LOGGER_SCRIPT)
+    p = subprocess.run([sys.executable, str(script), str(fmu)], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=TIMEOUT)
+    assert p.returncode == 0 and "ok" in p.stdout.splitlines(), (p.returncode, p.stderr[-2000:])
+    assert "n_in" in p.stdout                                 # the message reached fmpy's default logger

@@ -46,22 +46,64 @@ def _text(b) -> str:
     return b.decode("utf-8", "replace") if isinstance(b, bytes) else ("" if b is None else str(b))
 
 
+# fmpy's logger proxy (fmpy/logging: the C function that formats the printf-style message) forwards to ONE
+# process-wide target, the logger of the callbacks last passed to addLoggerProxy; fmpy's simulate_fmu and
+# every FMU2Slave with its own callbacks set it, and when that ctypes callback object is freed the target
+# dangles: the next message of any FMU instantiated with fmpy's default callbacks calls freed memory (a
+# segfault, seen in the test suite when the drivetrain rotor logged its start check; docs/hosts.md has a
+# reproduction for fmpy).  The project's hosts therefore route every message through one permanent
+# dispatcher (never freed) that finds the handler by the callbacks' componentEnvironment, and re-arm it after
+# each simulate_fmu call that passed a logger of its own.
+_ROUTES: dict[int, Callable] = {}
+_NEXT = [1]
+
+
+def _dispatch(env, instance, status, category, message):
+    handler = _ROUTES.get(int(env or 0))
+    if handler is None:                                  # an FMU on fmpy's default callbacks
+        from fmpy.fmi2 import printLogMessage
+        return printLogMessage(env, instance, status, category, message)
+    handler(_text(instance), status_label(status), _text(message))
+
+
+def _permanent():
+    from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+    global _DISPATCH
+    try:
+        return _DISPATCH
+    except NameError:
+        _DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)     # module-level: lives as long as the process
+        return _DISPATCH
+
+
+def rearm_logger_proxy() -> None:
+    """Point fmpy's logger proxy at the permanent dispatcher again (after a call that set its own logger)."""
+    from fmpy.fmi2 import fmi2CallbackFunctions
+    from fmpy.logging import addLoggerProxy
+    cb = fmi2CallbackFunctions()
+    cb.logger = _permanent()
+    addLoggerProxy(ctypes.byref(cb))
+
+
 def fmi2_callbacks(log: Callable[[str, str, str], None]):
     """fmi2CallbackFunctions whose logger calls ``log(instance, label, message)`` (``status_label``; the
-    printf-style message formatted by fmpy's C proxy).  Keep the returned object alive as long as the
-    instance: the FMU holds pointers into it."""
+    printf-style message formatted by fmpy's C proxy, through the permanent dispatcher).  Keep the returned
+    object alive as long as the instance: the FMU holds pointers into it; the route goes with it."""
+    import weakref
     from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+                           fmi2CallbackFunctions, free)
     from fmpy.logging import addLoggerProxy
 
-    def _log(env, instance, status, category, message):
-        log(_text(instance), status_label(status), _text(message))
-
+    key = _NEXT[0]
+    _NEXT[0] += 1
+    _ROUTES[key] = log
     cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(_log)
+    cb.logger = _permanent()
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    cb.componentEnvironment = key
     addLoggerProxy(ctypes.byref(cb))
+    weakref.finalize(cb, _ROUTES.pop, key, None)
     return cb
 
 
@@ -247,6 +289,7 @@ def simulate(fmu: Path | str | None = None, stop: float = 2.0, step: float = 1e-
     except Exception as exc:          # fmpy's own errors (e.g. a variable it cannot set)
         raise FMUHostError(f"{fmu.name}: {type(exc).__name__}: {_plain(exc)}", messages) from None
     finally:
+        rearm_logger_proxy()                 # simulate_fmu pointed fmpy's proxy at its own, now freed, logger
         if bar is not None:
             bar.close()
     # on fmi2Discard fmpy ends the run early (fmi2Terminated) without raising: an error is still an error

@@ -46,6 +46,8 @@ def simulate(model_id: str, fmu: Path) -> tuple[list[str], np.ndarray]:
     res = simulate_fmu(str(fmu), stop_time=case["stop"], step_size=case["step"], output_interval=case["step"],
                        output=list(case["outputs"]), start_values=dict(case["start_values"]),
                        debug_logging=True, logger=lambda *a: messages.append(a[-1]))
+    from hgrbs_tools.fmu_host import rearm_logger_proxy
+    rearm_logger_proxy()                     # simulate_fmu pointed fmpy's logger proxy at its own logger
     n = int(round(case["stop"] / case["step"])) + 1
     if len(res) != n or abs(res["time"][-1] - case["stop"]) > 1e-9 * case["stop"]:
         raise ReferenceError(f"{model_id}: the run ended at t = {res['time'][-1]:.9g} s of {case['stop']:g} s "
