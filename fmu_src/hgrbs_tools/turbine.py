@@ -1,0 +1,199 @@
+"""The reference turbine around the gear stage, defined once in ``ssp/Drivetrain/turbine.yaml`` (every value
+with its source; docs/turbine.md says what the turbine is), and its ROSCO controller tuned by rosco.toolbox.
+
+    python -m hgrbs_tools.turbine            # regenerate ssp/Drivetrain/rosco/{tuning.yaml, DISCON.IN, Cp_Ct_Cq.txt}
+    python -m hgrbs_tools.turbine --check    # regenerate into a temporary folder and compare (exit 1 if off)
+
+This is tooling (it imports rosco); the physics package never does.  The rotor performance table is read with
+rosco.toolbox's own reader (``utilities.load_from_txt``) and its optimum with ``turbine.RotorPerformance``.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import math
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent.parent
+TURBINE_DIR = ROOT / "ssp" / "Drivetrain"
+TURBINE_YAML = TURBINE_DIR / "turbine.yaml"
+ROSCO_DIR = TURBINE_DIR / "rosco"
+TUNING_YAML = "tuning.yaml"
+DISCON_IN = "DISCON.IN"
+PERF_TXT = "Cp_Ct_Cq.txt"
+RPM = math.pi / 30.0
+
+
+def _number(x):
+    """YAML 1.1 (PyYAML) reads 1.5e6 as a string: numbers written that way are numbers."""
+    if isinstance(x, str):
+        try:
+            return float(x)
+        except ValueError:
+            return x
+    return x
+
+
+def read_turbine(path: Path = TURBINE_YAML) -> dict:
+    """The turbine's values by name (SI: the file's rpm converted to rad/s under ``*_rad_s`` keys too), with
+    ``sources`` (name -> source text) and the raw ``controller`` section.  Every entry must carry a source."""
+    raw = yaml.safe_load(Path(path).read_text())
+    out, sources = {}, {}
+    for k, v in raw.items():
+        if isinstance(v, dict) and "value" in v:
+            if not v.get("source"):
+                raise ValueError(f"{path}: '{k}' has no source")
+            out[k] = _number(v["value"])
+            sources[k] = v["source"]
+    out["rotor_performance"] = raw["rotor_performance"]
+    out["controller"] = dict(raw["controller"])
+    out["name"] = raw["name"]
+    out["sources"] = sources
+    out["path"] = Path(path)
+    out["rated_rotor_speed_rad_s"] = out["rated_rotor_speed"] * RPM
+    return out
+
+
+def performance_file(t: dict) -> Path:
+    return t["path"].parent / t["rotor_performance"]["file"]
+
+
+def rotor_performance(t: dict | None = None):
+    """(pitch [rad], tsr, Cp, Ct, Cq) of the turbine's table, read by rosco.toolbox."""
+    from rosco.toolbox.utilities import load_from_txt
+    t = t or read_turbine()
+    with contextlib.redirect_stdout(io.StringIO()):       # rosco prints "Loading rotor performance ..."
+        return load_from_txt(str(performance_file(t)))
+
+
+def gearbox_ratio(t: dict, stage_ratio: float | None = None) -> float:
+    """Rotor to generator: ratio_up times the gear stage's z1/z2."""
+    if stage_ratio is None:
+        from hgrbs import Parameters
+        stage_ratio = Parameters().ratio
+    return t["ratio_up"] * stage_ratio
+
+
+def rosco_turbine(t: dict | None = None, stage_ratio: float | None = None):
+    """A ``rosco.toolbox.turbine.Turbine`` of this turbine, with the attributes its ``load_from_fast`` would
+    set from an OpenFAST model (we have no OpenFAST model: the values come from turbine.yaml)."""
+    from rosco.toolbox.turbine import RotorPerformance, Turbine
+    t = t or read_turbine()
+    tp = {"rotor_inertia": t["rotor_inertia"], "rated_rotor_speed": t["rated_rotor_speed_rad_s"],
+          "v_min": t["cut_in"], "v_rated": rated_wind_speed(t), "v_max": t["cut_out"],
+          "max_pitch_rate": t["max_pitch_rate"], "max_torque_rate": t["max_torque_rate"],
+          "rated_power": t["rated_power"], "bld_edgewise_freq": t["bld_edgewise_freq"],
+          "bld_flapwise_freq": t["bld_flapwise_freq"], "TSR_operational": 0}
+    with contextlib.redirect_stdout(io.StringIO()):
+        tb = Turbine(tp)
+    tb.TurbineName = t["name"]
+    tb.TipRad = tb.rotor_radius = t["rotor_radius"]
+    tb.Rhub = t["hub_radius"]
+    tb.hubHt = tb.TowerHt = t["hub_height"]
+    tb.NumBl = t["number_of_blades"]
+    tb.shearExp = 0.2
+    tb.rho = t["rho_air"]
+    tb.mu = 1.81e-5
+    tb.Ng = gearbox_ratio(t, stage_ratio)
+    tb.GenEff = 100.0 * t["generator_efficiency"]         # rosco keeps efficiencies in percent
+    tb.GBoxEff = 100.0 * t["eta_up"]
+    tb.DTTorSpr = t["lss_stiffness"]
+    tb.generator_inertia = t["generator_inertia"]
+    tb.tilt = tb.precone = tb.yaw = 0.0
+    tb.J = t["rotor_inertia"] + t["generator_inertia"] * tb.Ng ** 2
+    tb.rated_torque = t["rated_power"] / (t["generator_efficiency"] * t["rated_rotor_speed_rad_s"] * tb.Ng)
+    p, tsr, cp, ct, cq = rotor_performance(t)
+    tb.pitch_initial_rad, tb.TSR_initial, tb.Cp_table, tb.Ct_table, tb.Cq_table = p, tsr, cp, ct, cq
+    tb.Cp = RotorPerformance(cp, p, tsr)
+    tb.Ct = RotorPerformance(ct, p, tsr)
+    tb.Cq = RotorPerformance(cq, p, tsr)
+    tb.TSR_operational = tb.Cp.TSR_opt
+    tb.Cp_operational = tb.Cp.interp_surface(tb.Cp.pitch_opt, tb.TSR_operational)
+    tb.rotor_performance_filename = PERF_TXT
+    return tb
+
+
+def rated_wind_speed(t: dict) -> float:
+    """The wind speed at which the rotor at rated speed and the table's optimal pitch delivers rated
+    electrical power (upstream and generator efficiencies): found on the table, not given."""
+    from rosco.toolbox.turbine import RotorPerformance
+    from scipy.optimize import brentq
+    p, tsr, cp, _, _ = rotor_performance(t)
+    rp = RotorPerformance(cp, p, tsr)
+    R, w = t["rotor_radius"], t["rated_rotor_speed_rad_s"]
+    eta = t["eta_up"] * t["generator_efficiency"]
+
+    def surplus(v):
+        c = float(rp.interp_surface(rp.pitch_opt, w * R / v))
+        return 0.5 * t["rho_air"] * math.pi * R * R * v ** 3 * c * eta - t["rated_power"]
+    return float(brentq(surplus, 6.0, 20.0, xtol=1e-6))
+
+
+def tuning_yaml(t: dict | None = None) -> dict:
+    """The rosco.toolbox tuning input (its schema: turbine_params, controller_params, path_params)."""
+    t = t or read_turbine()
+    c = {k: v for k, v in t["controller"].items() if k not in ("source", "DT")}
+    return {
+        "path_params": {"FAST_InputFile": "none (turbine.yaml; no OpenFAST model)", "FAST_directory": ".",
+                        "rotor_performance_filename": PERF_TXT},
+        "turbine_params": {"rotor_inertia": t["rotor_inertia"], "rated_rotor_speed": t["rated_rotor_speed_rad_s"],
+                           "v_min": t["cut_in"], "v_rated": round(rated_wind_speed(t), 4), "v_max": t["cut_out"],
+                           "max_pitch_rate": t["max_pitch_rate"], "max_torque_rate": t["max_torque_rate"],
+                           "rated_power": t["rated_power"], "bld_edgewise_freq": t["bld_edgewise_freq"],
+                           "bld_flapwise_freq": t["bld_flapwise_freq"], "TSR_operational": 0},
+        "controller_params": {"LoggingLevel": 1, **c},
+    }
+
+
+def tune(t: dict | None = None, dest: Path = ROSCO_DIR, quiet: bool = True):
+    """Tune ROSCO for the turbine (rosco.toolbox ``Controller.tune_controller``) and write the tuning YAML,
+    DISCON.IN and its rotor performance file into ``dest``.  Returns (turbine, controller)."""
+    from rosco.toolbox.controller import Controller
+    from rosco.toolbox.inputs.validation import load_rosco_yaml
+    from rosco.toolbox.utilities import write_DISCON, write_rotor_performance
+    t = t or read_turbine()
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    header = ("# rosco.toolbox tuning input of the hgrbs reference turbine: written by python -m "
+              "hgrbs_tools.turbine from ssp/Drivetrain/turbine.yaml (edit that file, not this one)\n")
+    (dest / TUNING_YAML).write_text(header + yaml.safe_dump(tuning_yaml(t), sort_keys=False))
+    sink = io.StringIO()
+    with contextlib.redirect_stdout(sink) if quiet else contextlib.nullcontext():
+        inps = load_rosco_yaml(str(dest / TUNING_YAML))
+        tb = rosco_turbine(t)
+        tb.v_rated = inps["turbine_params"]["v_rated"]
+        ctl = Controller(inps["controller_params"])
+        ctl.tune_controller(tb)
+        write_rotor_performance(tb, txt_filename=str(dest / PERF_TXT))
+        write_DISCON(tb, ctl, param_file=str(dest / DISCON_IN), txt_filename=PERF_TXT)
+    return tb, ctl
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m hgrbs_tools.turbine", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--check", action="store_true", help="regenerate into a temporary folder and compare")
+    a = ap.parse_args(argv)
+    if not a.check:
+        tb, ctl = tune()
+        print(f"wrote {ROSCO_DIR}/{{{TUNING_YAML}, {DISCON_IN}, {PERF_TXT}}}: rated wind {tb.v_rated:.3f} m/s, "
+              f"TSR_opt {tb.TSR_operational:.3f}, Cp_max {tb.Cp.max:.4f}, gearbox ratio {tb.Ng:.4f}")
+        return 0
+    with tempfile.TemporaryDirectory() as d:
+        tune(dest=Path(d))
+        bad = [f for f in (TUNING_YAML, DISCON_IN, PERF_TXT)
+               if (Path(d) / f).read_text() != (ROSCO_DIR / f).read_text()]
+    if bad:
+        print("differs from the committed files: " + ", ".join(bad))
+        return 1
+    print("committed ROSCO files are up to date")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

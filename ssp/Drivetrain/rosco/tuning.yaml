@@ -1,0 +1,33 @@
+# rosco.toolbox tuning input of the hgrbs reference turbine: written by python -m hgrbs_tools.turbine from ssp/Drivetrain/turbine.yaml (edit that file, not this one)
+path_params:
+  FAST_InputFile: none (turbine.yaml; no OpenFAST model)
+  FAST_directory: .
+  rotor_performance_filename: Cp_Ct_Cq.txt
+turbine_params:
+  rotor_inertia: 1934000.0
+  rated_rotor_speed: 2.142848933087062
+  v_min: 3.0
+  v_rated: 11.9719
+  v_max: 25.0
+  max_pitch_rate: 0.1745
+  max_torque_rate: 15000.0
+  rated_power: 1500000.0
+  bld_edgewise_freq: 11.69
+  bld_flapwise_freq: 7.747
+  TSR_operational: 0
+controller_params:
+  LoggingLevel: 1
+  zeta_pc: 1.0
+  omega_pc: 0.2
+  zeta_vs: 0.7
+  omega_vs: 0.2
+  VS_ControlMode: 2
+  PC_ControlMode: 1
+  WE_Mode: 2
+  PS_Mode: 0
+  SS_Mode: 1
+  min_pitch: 0.0
+  max_pitch: 1.57
+  max_torque_factor: 1.1
+  DISCON:
+    Ext_Interface: 0

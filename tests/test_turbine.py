@@ -1,0 +1,94 @@
+"""The reference turbine (ssp/Drivetrain/turbine.yaml) and the ROSCO files tuned for it (ssp/Drivetrain/rosco/).
+
+Every value has a source; the derived values hold (the upstream ratio puts the stage at 500 r/min at rated rotor
+speed, the rotor inertia is the stated estimate); the committed DISCON.IN carries this turbine (its speeds,
+torque, radius, inertia, gearbox ratio); its rotor performance file is the published table, read back by
+rosco.toolbox's own reader; the rated wind speed found on the table gives rated power.
+"""
+import math
+import re
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rosco", reason="rosco (NREL ROSCO and its toolbox) is not installed")
+
+from hgrbs import Parameters  # noqa: E402
+from hgrbs_tools import turbine as tu  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def t():
+    return tu.read_turbine()
+
+
+def discon_values(path):
+    out = {}
+    for line in path.read_text().splitlines():
+        m = re.match(r"^\s*(\S+(?:\s+\S+)*?)\s+!\s*(\w+)", line)
+        if m:
+            out[m.group(2)] = m.group(1)
+    return out
+
+
+def test_every_value_has_a_source(t, tmp_path):
+    assert len(t["sources"]) >= 25
+    assert all(len(s) > 3 for s in t["sources"].values())
+    bad = tmp_path / "turbine.yaml"
+    bad.write_text(tu.TURBINE_YAML.read_text().replace('source: "[WP] TipRad"', 'source: ""'))
+    with pytest.raises(ValueError, match="rotor_radius"):
+        tu.read_turbine(bad)
+
+
+def test_derived_values(t):
+    # rated rotor speed x upstream ratio = the stage's rated input speed (500 r/min at 1.5 MW, the paper's)
+    assert t["rated_rotor_speed"] * t["ratio_up"] == pytest.approx(t["stage_input_speed_rated"], rel=2e-6)
+    assert t["rated_rotor_speed"] == pytest.approx(1800.0 / 87.965, rel=1e-5)
+    R = t["rotor_radius"]
+    J = t["hub_inertia"] + 3 * t["blade_mass"] * (t["blade_radius_of_gyration"] * R) ** 2
+    assert t["rotor_inertia"] == pytest.approx(J, rel=1e-3)
+    assert t["v_ref"] == 42.5 and t["i_ref"] == 0.16 and t["iec_class"] == "IIA"
+
+
+def test_discon_in_is_this_turbine(t):
+    d = discon_values(tu.ROSCO_DIR / tu.DISCON_IN)
+    Ng = tu.gearbox_ratio(t, Parameters().ratio)
+    w = t["rated_rotor_speed_rad_s"]
+    assert float(d["PC_RefSpd"]) == pytest.approx(w * Ng, rel=1e-6)
+    assert float(d["VS_RtPwr"]) == t["rated_power"]
+    assert float(d["VS_RtTq"]) == pytest.approx(t["rated_power"] / (t["generator_efficiency"] * w * Ng), rel=1e-5)
+    assert float(d["WE_BladeRadius"]) == t["rotor_radius"]
+    assert float(d["WE_GearboxRatio"]) == pytest.approx(Ng, rel=1e-3)      # rosco writes it to 0.1
+    assert float(d["WE_Jtot"]) == pytest.approx(t["rotor_inertia"] + t["generator_inertia"] * Ng ** 2, rel=1e-6)
+    assert float(d["VS_GenEff"]) == pytest.approx(100 * t["generator_efficiency"])
+    assert int(d["Ext_Interface"]) == 0
+    assert d["PerfFileName"].strip('"') == tu.PERF_TXT
+
+
+def test_rotor_performance_is_the_published_table(t):
+    from rosco.toolbox.utilities import load_from_txt
+    src = tu.rotor_performance(t)
+    import contextlib, io
+    with contextlib.redirect_stdout(io.StringIO()):
+        written = load_from_txt(str(tu.ROSCO_DIR / tu.PERF_TXT))
+    for a, b in zip(src, written):
+        np.testing.assert_allclose(b, a, rtol=2e-3, atol=1e-6)     # rosco writes 4-6 digits
+    p, tsr, cp, _, _ = src
+    assert cp.shape == (len(tsr), len(p)) == (30, 30)
+    assert cp.max() == pytest.approx(0.4767, abs=1e-4)
+
+
+def test_rated_wind_gives_rated_power(t):
+    from rosco.toolbox.turbine import RotorPerformance
+    v = tu.rated_wind_speed(t)
+    p, tsr, cp, _, _ = tu.rotor_performance(t)
+    rp = RotorPerformance(cp, p, tsr)
+    R, w = t["rotor_radius"], t["rated_rotor_speed_rad_s"]
+    P = 0.5 * t["rho_air"] * math.pi * R ** 2 * v ** 3 * rp.interp_surface(rp.pitch_opt, w * R / v) \
+        * t["eta_up"] * t["generator_efficiency"]
+    assert P == pytest.approx(t["rated_power"], rel=1e-5)
+    assert 11.0 < v < 13.0
+    # the yaml's tuning input carries it
+    import yaml
+    ty = yaml.safe_load((tu.ROSCO_DIR / tu.TUNING_YAML).read_text())
+    assert ty["turbine_params"]["v_rated"] == pytest.approx(v, abs=1e-4)
