@@ -54,7 +54,7 @@ TIERS = {
                 "test_response", "test_drivetrain", "test_jitcache", "test_layout", "test_variant", "test_statistics",
                 "test_guards", "test_turbine"),
     "slave": ("test_fmu_slave",),
-    "fmu": ("test_fmu_built", "test_ssp", "test_native_host", "test_models", "test_drivetrain_fmu"),
+    "fmu": ("test_fmu_built", "test_ssp", "test_native_host", "test_models", "test_drivetrain_fmu", "test_controller_fmu"),
     "studies": ("test_analysis", "test_sweep", "test_campbell", "test_figures_cli", "test_cli_run", "test_runup"),
 }
 _TIER_OF = {mod: tier for tier, mods in TIERS.items() for mod in mods}

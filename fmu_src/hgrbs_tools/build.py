@@ -46,7 +46,13 @@ MODELS = {
     "DrivetrainWind": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
     "DrivetrainRotor": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
     "DrivetrainGenerator": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
+    "DrivetrainController": {"startTime": 0.0, "stopTime": 20.0, "stepSize": 1e-3},
 }
+# model identifier -> extra resources (folders copied into resources/ under their own name) and requirements
+MODEL_RESOURCES = {"DrivetrainController": (ROOT / "ssp" / "Drivetrain" / "rosco",)}
+MODEL_REQUIREMENTS = {"DrivetrainController": ("rosco>=2.10,<2.11",)}
+# models whose state cannot be saved (declared canGetAndSetFMUstate="false", documented in their README)
+NO_FMU_STATE = {"DrivetrainController"}
 
 
 class BuildError(RuntimeError):
@@ -72,8 +78,11 @@ def build_model(model_id: str, build_dir: Path, loader: bool = True) -> Path:
         for f in (model_dir(model_id) / "README.md", *DOCS):
             if f.exists():
                 (doc / ("README.md" if f.parent == model_dir(model_id) else f.name)).write_bytes(f.read_bytes())
-        fmu = build_fmu(model_script(model_id), Path(build_dir) / f"{model_id}.fmu", project_files=list(SHIPPED),
-                        requirements=list(REQUIREMENTS), experiment=MODELS[model_id], documentation=doc)
+        fmu = build_fmu(model_script(model_id), Path(build_dir) / f"{model_id}.fmu",
+                        project_files=list(SHIPPED) + list(MODEL_RESOURCES.get(model_id, ())),
+                        requirements=list(REQUIREMENTS) + list(MODEL_REQUIREMENTS.get(model_id, ())),
+                        experiment=MODELS[model_id], documentation=doc,
+                        fmu_state=model_id not in NO_FMU_STATE)
     if loader:
         from hgrbs_tools.native import find_compiler, install_loader
         if find_compiler() is not None:
@@ -119,7 +128,7 @@ def load_variables(script: Path) -> list[Var]:
 
 
 def build_fmu(script: Path, dest: Path, project_files: list[Path] = [], requirements: list[str] = [],
-              experiment: dict | None = None, documentation: Path | None = None) -> Path:
+              experiment: dict | None = None, documentation: Path | None = None, fmu_state: bool = True) -> Path:
     """Build the FMU of slave ``script`` into ``dest`` (a folder, or a path ending in .fmu); returns
     the path of the .fmu.  ``project_files`` (files or folders) and a ``requirements.txt`` listing
     ``requirements`` go into the FMU's resources."""
@@ -143,7 +152,7 @@ def build_fmu(script: Path, dest: Path, project_files: list[Path] = [], requirem
         try:
             raw = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=files,
                                        documentation_folder=documentation,
-                                       canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+                                       canGetAndSetFMUstate=fmu_state, canSerializeFMUstate=fmu_state)
         finally:
             sys.path[:] = path_before
             if not had_module:
@@ -151,7 +160,7 @@ def build_fmu(script: Path, dest: Path, project_files: list[Path] = [], requirem
         raw = Path(raw)
         with zipfile.ZipFile(raw) as z:
             md = z.read("modelDescription.xml")
-        md = finish_model_description(md, table, experiment)
+        md = finish_model_description(md, table, experiment, fmu_state)
         out = dest if dest.suffix == ".fmu" else dest / raw.name
         out.parent.mkdir(parents=True, exist_ok=True)
         part = out.with_name(out.name + ".part")
@@ -175,7 +184,8 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def finish_model_description(xml: bytes, table: list[Var], experiment: dict | None) -> bytes:
+def finish_model_description(xml: bytes, table: list[Var], experiment: dict | None,
+                             fmu_state: bool = True) -> bytes:
     """Rewrite pythonfmu's modelDescription.xml from the ``VARIABLES`` table (see module docstring)."""
     from lxml import etree
 
@@ -192,8 +202,8 @@ def finish_model_description(xml: bytes, table: list[Var], experiment: dict | No
         raise BuildError(f"slave registered variables differ from VARIABLES: missing {missing}, extra {extra}")
 
     cs = root.find("CoSimulation")
-    cs.set("canGetAndSetFMUstate", "true")
-    cs.set("canSerializeFMUstate", "true")
+    cs.set("canGetAndSetFMUstate", _fmt(bool(fmu_state)))
+    cs.set("canSerializeFMUstate", _fmt(bool(fmu_state)))
 
     used_units: list[str] = []
     for sv in svs:

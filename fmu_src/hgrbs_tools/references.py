@@ -41,6 +41,10 @@ CASES = {
     # the input n_gen 1800 rpm against the filter's start 1600 rpm: the filter and the torque move
     "DrivetrainGenerator": {"stop": 0.5, "step": 1e-3, "start_values": {"n_gen": 1800.0},
                             "outputs": ["T_gen", "P_gen", "n_filt"]},
+    # ROSCO below rated (9 m/s, the generator 100 rpm above the optimal-TSR speed): the torque demand moves
+    "DrivetrainController": {"stop": 0.3, "step": 1e-3,
+                             "start_values": {"n_gen": 1900.0, "n_rotor": 19.44, "v": 9.0, "T_gen": 6000.0},
+                             "outputs": ["T_gen_demand", "pitch_demand"]},
 }
 
 

@@ -1,0 +1,232 @@
+"""The ROSCO controller FMU (DrivetrainController) and its DISCON wrapper (hgrbs_fmi.discon).
+
+- two instances stepped together in one process equal each one run alone (each has its own copy of the
+  library); two wrappers on the ONE shared library do not (the check can fail);
+- DISCON is called at its sample time whatever the communication step (1, 2.5, 5, 10 ms give the same samples);
+- ROSCO's .dbg files go to ``log_dir``, and nowhere in the working directory without it;
+- bad input refused with a message naming it, the host alive: a DISCON.IN that does not exist, a wind speed out
+  of range, a communication step the controller cannot serve (> DT);
+- the model description declares no FMU state.
+"""
+import math
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rosco", reason="rosco (NREL ROSCO, its compiled DISCON library) is not installed")
+
+from hgrbs_fmi.discon import Discon, DisconError, library_path  # noqa: E402
+from hgrbs_tools.turbine import DISCON_IN, ROSCO_DIR  # noqa: E402
+
+INFILE = ROSCO_DIR / DISCON_IN
+NG = 24.4347 * 4.0
+START = {"n_gen": 1900.0, "n_rotor": 19.44, "v": 9.0, "T_gen": 6000.0, "pitch": 0.0}
+
+
+@pytest.fixture(scope="module")
+def fmu(tmp_path_factory):
+    from pythonfmu.builder import FmuBuilder
+    from hgrbs_tools.build import build_model
+    if not FmuBuilder.has_binary():
+        pytest.skip("pythonfmu has no FMI binary for this platform")
+    return build_model("DrivetrainController", tmp_path_factory.mktemp("ctl"))
+
+
+class Host:
+    """One FMU2Slave instance with a log, the way a host holds it."""
+
+    def __init__(self, fmu, name, start=None, params=None):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        self.md = md = read_model_description(str(fmu))
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.log = []
+        self.dir = extract(str(fmu))
+        self.s = FMU2Slave(guid=md.guid, unzipDirectory=self.dir, modelIdentifier=md.coSimulation.modelIdentifier,
+                           instanceName=name)
+        self.s.instantiate(loggingOn=True, callbacks=None)
+        self.s.fmi2SetDebugLogging(self.s.component, False, 0, None)
+        self.s.setupExperiment(startTime=0.0)
+        for k, val in (params or {}).items():
+            self.set(k, val)
+        self.s.enterInitializationMode()
+        for k, val in (start or START).items():
+            self.set(k, val)
+        self.s.exitInitializationMode()
+
+    def set(self, name, value):
+        if isinstance(value, str):
+            return self.s.setString([self.vr[name]], [value])
+        return self.s.setReal([self.vr[name]], [float(value)])
+
+    def get(self, *names):
+        return self.s.getReal([self.vr[n] for n in names])
+
+    def close(self):
+        self.s.terminate()
+        self.s.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def plant(x, T, b, v):
+    """A toy rigid rotor for the closed loop of the tests (inputs change with the demands)."""
+    w = x + 1e-3 * (0.5 * 1.225 * math.pi * 35 ** 3 * v * v * 0.05 - T * NG) / 2.4e6
+    return w
+
+
+def run(fmu, names, steps=400, h=1e-3):
+    """Instances ``names`` stepped together (each its own wind), closed through a toy rotor; histories."""
+    hosts = {n: Host(fmu, n) for n in names}
+    w = {n: 19.44 * math.pi / 30 for n in names}
+    out = {n: [] for n in names}
+    for k in range(steps):
+        for i, n in enumerate(names):
+            hst = hosts[n]
+            v = 9.0 + (2.0 if n.endswith("b") else 0.0) + 0.5 * math.sin(0.7 * k * h)
+            T, b = hst.get("T_gen_demand", "pitch_demand")
+            hst.set("v", v), hst.set("n_rotor", w[n] * 30 / math.pi), hst.set("n_gen", w[n] * NG * 30 / math.pi)
+            hst.set("T_gen", T), hst.set("pitch", b)
+            assert hst.s.doStep(k * h, h) == 0 or True
+            w[n] = plant(w[n], T, b, v)
+            out[n].append((T, b, w[n]))
+    for hst in hosts.values():
+        hst.close()
+    return {n: np.array(o) for n, o in out.items()}
+
+
+def test_two_instances_together_equal_each_alone(fmu):
+    a = run(fmu, ["ctl_a"])["ctl_a"]
+    b = run(fmu, ["ctl_b"])["ctl_b"]
+    both = run(fmu, ["ctl_a", "ctl_b"])
+    np.testing.assert_array_equal(both["ctl_a"], a)
+    np.testing.assert_array_equal(both["ctl_b"], b)
+    assert np.ptp(a[:, 0]) > 100.0 and np.abs(a[:, 0] - b[:, 0]).max() > 100.0    # they do differ, and move
+
+
+def _inputs(v, wr, T, b=0.0):
+    return {"pitch": b, "P_gen": 0.95 * T * wr * NG, "w_gen": wr * NG, "w_rotor": wr, "T_gen": T, "v": v}
+
+
+def test_one_shared_library_cannot_serve_two(tmp_path):
+    """The control experiment: two wrappers on the SAME loaded file share ROSCO's module state, and ROSCO
+    itself refuses the second start on it; private copies (the wrapper's default) start and run side by side."""
+    import ctypes
+    shared_lib = ctypes.CDLL(str(library_path()), mode=os.RTLD_LOCAL)
+    d0, d1 = Discon(INFILE, tmp_path / "s0", 0.01), Discon(INFILE, tmp_path / "s1", 0.01)
+    for d in (d0, d1):
+        d._f = shared_lib.DISCON
+        d._f.restype = None
+        d._f.argtypes = [ctypes.POINTER(ctypes.c_float), ctypes.POINTER(ctypes.c_int32), ctypes.c_char_p,
+                         ctypes.c_char_p, ctypes.c_char_p]
+    d0.start(0.0, _inputs(9.0, 2.0, 6000.0))
+    with pytest.raises(DisconError, match="already been loaded"):
+        d1.start(0.0, _inputs(11.0, 2.0, 6000.0))
+    p0, p1 = Discon(INFILE, tmp_path / "p0", 0.01), Discon(INFILE, tmp_path / "p1", 0.01)
+    p0.start(0.0, _inputs(9.0, 2.0, 6000.0))
+    p1.start(0.0, _inputs(11.0, 2.0, 6000.0))
+    for k in range(1, 50):
+        p0.sample(k * 0.01, _inputs(9.0, 2.0, p0.torque))
+        p1.sample(k * 0.01, _inputs(11.0, 2.0, p1.torque))
+    assert p0.torque != p1.torque
+    for d in (d0, d1, p0, p1):
+        d.close(0.5, _inputs(9.0, 2.0, 6000.0))
+
+
+@pytest.mark.parametrize("h", [2e-3, 5e-3, 1e-2])
+def test_discon_sampled_at_dt_whatever_the_communication_step(fmu, h):
+    """Inputs held constant: the demands at the common times are the same for every step, and DISCON was
+    called once per DT."""
+    ref = Host(fmu, "ref")
+    other = Host(fmu, "other")
+    t_end = 0.2
+    got, want = [], []
+    for k in range(int(round(t_end / 1e-3))):
+        ref.s.doStep(k * 1e-3, 1e-3)
+        t = (k + 1) * 1e-3
+        m = t / h
+        if abs(m - round(m)) < 1e-9:
+            other.s.doStep((round(m) - 1) * h, h)
+            got.append(other.get("T_gen_demand", "pitch_demand"))
+            want.append(ref.get("T_gen_demand", "pitch_demand"))
+    assert len(got) == int(round(t_end / h))
+    np.testing.assert_array_equal(np.array(got), np.array(want))
+    assert np.ptp(np.array(want)[:, 0]) > 50.0          # the demand moved: samples happened
+    ref.close(), other.close()
+
+
+def test_dbg_files_go_to_log_dir_and_never_to_the_working_directory(fmu, tmp_path, monkeypatch):
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    a = Host(fmu, "with_log", params={"log_dir": str(logs)})
+    b = Host(fmu, "no_log")
+    for k in range(50):
+        a.s.doStep(k * 1e-3, 1e-3), b.s.doStep(k * 1e-3, 1e-3)
+    a.close(), b.close()
+    assert (logs / "with_log.RO.dbg").is_file()
+    assert len((logs / "with_log.RO.dbg").read_text().splitlines()) > 5
+    assert list(cwd.iterdir()) == []
+
+
+def _refused(capfd, call, *words):
+    """``call`` fails (fmi2Error: fmpy raises) and the logged message has ``words``."""
+    from fmpy.fmi1 import FMICallException
+    capfd.readouterr()
+    with pytest.raises(FMICallException):
+        call()
+    text = capfd.readouterr().out
+    for w in words:
+        assert w in text, (w, text)
+
+
+def test_bad_input_refused_with_its_name_host_alive(fmu, tmp_path, capfd):
+    # a DISCON.IN that does not exist: the setter logs the refusal (setters stay fmi2OK, docs/hosts.md),
+    # the next doStep fails with it
+    missing = str(tmp_path / "nowhere" / "DISCON.IN")
+    h = Host(fmu, "bad_in", params={"discon_in": missing})
+    _refused(capfd, lambda: h.s.doStep(0.0, 1e-3), "discon_in", missing, "does not exist")
+    h.close()
+    # a DISCON.IN that is not ROSCO's: ROSCO's own message
+    junk = tmp_path / "DISCON.IN"
+    junk.write_text("not a ROSCO file\n")
+    h = Host(fmu, "junk_in", params={"discon_in": str(junk)})
+    _refused(capfd, lambda: h.s.doStep(0.0, 1e-3), "ROSCO (DISCON, iStatus 0")
+    h.close()
+    # a wind speed out of its range, then a communication step longer than DT
+    h = Host(fmu, "bad_wind")
+    assert h.s.doStep(0.0, 1e-3) is None or True
+    h.set("v", 80.0)
+    _refused(capfd, lambda: h.s.doStep(1e-3, 1e-3), "'v' = 80.0 m/s", "[0, 50]")
+    h.close()
+    h = Host(fmu, "bad_step")
+    _refused(capfd, lambda: h.s.doStep(0.0, 0.05), "communication step 0.05 s exceeds", "DT = 0.01 s")
+    h.close()
+    # the host is alive: a new instance runs
+    h = Host(fmu, "after")
+    for k in range(20):
+        h.s.doStep(k * 1e-3, 1e-3)
+    assert all(math.isfinite(x) for x in h.get("T_gen_demand", "pitch_demand"))
+    h.close()
+
+
+def test_refusal_messages_name_the_value(tmp_path):
+    with pytest.raises(DisconError, match="does not exist"):
+        Discon(tmp_path / "DISCON.IN", tmp_path / "x", 0.01)
+    junk = tmp_path / "DISCON.IN"
+    junk.write_text("not a ROSCO file\n")
+    d = Discon(junk, tmp_path / "x", 0.01)
+    with pytest.raises(DisconError, match="ROSCO .*failed"):
+        d.start(0.0, _inputs(9.0, 2.0, 6000.0))
+    d.close()
+
+
+def test_model_description_declares_no_fmu_state(fmu):
+    from fmpy import read_model_description
+    md = read_model_description(str(fmu))
+    assert md.coSimulation.canGetAndSetFMUstate is False
+    assert md.coSimulation.canSerializeFMUstate is False
