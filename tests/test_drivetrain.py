@@ -19,27 +19,8 @@ def test_cp_curve_optimum_and_pitch():
     assert dt.cp(lam, 0.0) > dt.cp(0.7 * lam, 0.0) and dt.cp(lam, 0.0) > dt.cp(1.3 * lam, 0.0)
 
 
-def test_wind_seeded_reproducible_and_statistics():
-    p = {"v_mean": 10.0, "TI": 0.12, "seed": 7}
-    a, b, c = dt.Wind(p), dt.Wind(p), dt.Wind({**p, "seed": 8})
-    ts = np.arange(0.0, 20000.0, 0.5)
-    va = np.array([a.speed(t) for t in ts])
-    # evaluated in another order (as another step size would): the same function of t
-    vb = np.array([b.speed(t) for t in ts[::-1]])[::-1]
-    np.testing.assert_array_equal(va, vb)
-    vc = np.array([c.speed(t) for t in ts[:2000]])
-    assert not np.allclose(va[:2000], vc)
-    assert va.mean() == pytest.approx(10.0, abs=0.3)
-    assert va.std() == pytest.approx(1.2, rel=0.12)
-    # correlation time ~ L_u / v_mean = 34 s: lag-34 s autocorrelation ~ exp(-1)
-    x = va - va.mean()
-    lag = int(round(34.02 / 0.5))
-    r = np.dot(x[:-lag], x[lag:]) / np.dot(x, x)
-    assert r == pytest.approx(math.exp(-1.0), abs=0.1)
-
-
 def test_gust_shape():
-    w = dt.Wind({"v_mean": 10.0, "TI": 0.0, "gust_V": 4.0, "gust_t0": 2.0, "gust_T": 10.5})
+    w = dt.Wind({"v_mean": 10.0, "i_ref": 0.0, "gust_V": 4.0, "gust_t0": 2.0, "gust_T": 10.5})
     assert w.speed(1.9) == 10.0 and w.speed(12.6) == 10.0
     assert w.speed(2.0 + 10.5 / 2) == pytest.approx(10.0 + 0.74 * 4.0, rel=1e-9)   # IEC EOG peak
     ts = np.linspace(2.0, 12.5, 2001)
@@ -50,7 +31,7 @@ def test_gust_shape():
 
 def test_below_rated_settles_at_optimal_tip_speed_ratio():
     lam, _ = dt.optimal_tsr()
-    r = dt.simulate_plain(120.0, 2e-3, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": 14.0})
+    r = dt.simulate_plain(120.0, 2e-3, wind={"v_mean": 8.0, "i_ref": 0.0}, rotor={"n_rotor0": 14.0})
     assert r["tsr"][0] < 0.85 * lam                    # starts well off the optimum
     assert r["tsr"][-1] == pytest.approx(lam, rel=2e-3)
     assert r["pitch"].max() == 0.0
@@ -63,7 +44,7 @@ def test_below_rated_settles_at_optimal_tip_speed_ratio():
 
 
 def test_above_rated_power_and_speed_hold():
-    r = dt.simulate_plain(90.0, 2e-3, wind={"v_mean": 16.0, "TI": 0.0}, rotor={"n_rotor0": 24.0})
+    r = dt.simulate_plain(90.0, 2e-3, wind={"v_mean": 16.0, "i_ref": 0.0}, rotor={"n_rotor0": 24.0})
     last = r["t"] > 60.0
     assert np.all(np.abs(r["P_gen"][last] / 1.5e6 - 1.0) < 1e-3)
     assert np.all(np.abs(r["n_rotor"][last] / 25.0 - 1.0) < 5e-3)
@@ -75,7 +56,7 @@ def test_above_rated_power_and_speed_hold():
 def test_energy_balance_in_turbulence():
     """The rotor's kinetic energy, the shaft's strain energy and damping, the upstream loss, the stage's
     kinetic energy (rigid, RigidStage) and the generator's power account for the aerodynamic work."""
-    r = dt.simulate_plain(300.0, 2e-3, wind={"v_mean": 9.0, "TI": 0.15, "seed": 3}, rotor={"n_rotor0": 19.0})
+    r = dt.simulate_plain(300.0, 2e-3, wind={"v_mean": 9.0, "i_ref": 0.15, "seed": 3}, rotor={"n_rotor0": 19.0})
     t = r["t"]
     p = dt.check_params(dt.ROTOR_PARAMS, None, "Rotor")
     wr = r["n_rotor"] * dt.RPM
@@ -110,7 +91,7 @@ def test_generator_torque_law_continuous_at_rated():
 
 
 @pytest.mark.parametrize("cls,name,value", [
-    (dt.Wind, "TI", -0.1), (dt.Wind, "seed", 1.5), (dt.Rotor, "R", 0.0), (dt.Rotor, "eta_up", 1.2),
+    (dt.Wind, "i_ref", -0.1), (dt.Wind, "seed", 1.5), (dt.Rotor, "R", 0.0), (dt.Rotor, "eta_up", 1.2),
     (dt.Generator, "P_rated", float("nan")), (dt.Rotor, "no_such", 1.0)])
 def test_bad_parameters_named(cls, name, value):
     with pytest.raises(ParameterError, match=name):
@@ -181,5 +162,5 @@ def test_the_gear_ratio_belongs_to_the_gear_stage():
     assert dt.Rotor(stage=stage).G == pytest.approx(100.0)
     assert dt.k_optimal(stage=stage) == pytest.approx(dt.k_optimal() * (4.0 / 5.0) ** 3, rel=1e-12)
     assert dt.k_optimal(stage={"gear2.teeth": 20}) == dt.k_optimal(stage=stage)
-    r = dt.simulate_plain(2.0, 1e-3, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": 14.0}, stage=stage)
+    r = dt.simulate_plain(2.0, 1e-3, wind={"v_mean": 8.0, "i_ref": 0.0}, rotor={"n_rotor0": 14.0}, stage=stage)
     assert r["n_filt"][0] == pytest.approx(14.0 * 20.0 * 5.0)

@@ -55,7 +55,7 @@ def _disturbed(tmp_path, J=None):
     """A 1 % rotor-speed disturbance at 11 m/s steady wind (the stage starts at the undisturbed speed)."""
     from hgrbs.ssv import write_ssv
     n_r = 8.1 * 11.0 / 35.0 * 30 / math.pi
-    vals = {"Wind.TI": (0.0, "1", "Real"), "Wind.gust_V": (0.0, "m/s", "Real"),
+    vals = {"Wind.i_ref": (0.0, "1", "Real"), "Wind.gust_V": (0.0, "m/s", "Real"),
             "Rotor.n_rotor0": (1.01 * n_r, "rpm", "Real")}
     if J is not None:
         vals["GearStage.input.J"] = (J, "kg.m2", "Real")

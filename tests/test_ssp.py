@@ -285,7 +285,7 @@ def _steady(tmp_path, v, n_rotor0, pitch0=0.0, TI=0.0, gust=0.0, name="steady.ss
     from hgrbs import drivetrain as dt
     g = 20.0 * 4.0
     return _ssv(tmp_path / name, {
-        "Wind.v_mean": (v, "m/s", "Real"), "Wind.TI": (TI, "1", "Real"), "Wind.gust_V": (gust, "m/s", "Real"),
+        "Wind.v_mean": (v, "m/s", "Real"), "Wind.i_ref": (TI, "1", "Real"), "Wind.gust_V": (gust, "m/s", "Real"),
         "Wind.gust_t0": (0.5, "s", "Real"), "Wind.gust_T": (1.5, "s", "Real"),
         "Rotor.n_rotor0": (n_rotor0, "rpm", "Real"), "Rotor.pitch0": (pitch0, "rad", "Real"),
         "Generator.n_gen0": (n_rotor0 * g, "rpm", "Real"), "GearStage.n_0": (n_rotor0 * 20.0, "rpm", "Real")})
@@ -325,7 +325,7 @@ def test_drivetrain_below_rated_settles_at_the_optimal_tip_speed_ratio(below_rat
     assert r["Generator.P_gen"][0] == pytest.approx(r["Generator.T_gen"][0] * r["GearStage.n_out"][0] * dt.RPM,
                                                     rel=1e-12)
     # the co-simulated rotor follows the plain model (the stage one rigid body, hgrbs.drivetrain.RigidStage)
-    plain = dt.simulate_plain(25.0, 1e-3, wind={"v_mean": 8.0, "TI": 0.0}, rotor={"n_rotor0": n0})
+    plain = dt.simulate_plain(25.0, 1e-3, wind={"v_mean": 8.0, "i_ref": 0.0}, rotor={"n_rotor0": n0})
     np.testing.assert_allclose(r["Rotor.n_rotor"], plain["n_rotor"][::5], rtol=2e-4)
     # and so does the power reaching the generator through the gear stage (still 0.7 % short of
     # eta_up * P_aero while the rotor accelerates; steady state: test_drivetrain)
@@ -369,7 +369,7 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
 def test_drivetrain_above_rated_holds_power(built, tmp_path):
     from hgrbs import drivetrain as dt
     from hgrbs_tools.ssp_runner import run_ssp
-    plain = dt.simulate_plain(90.0, 2e-3, wind={"v_mean": 16.0, "TI": 0.0}, rotor={"n_rotor0": 24.0})
+    plain = dt.simulate_plain(90.0, 2e-3, wind={"v_mean": 16.0, "i_ref": 0.0}, rotor={"n_rotor0": 24.0})
     pitch = float(plain["pitch"][-1])                       # the pitch that holds rated at 16 m/s
     t, r = run_ssp(built / "Drivetrain.ssp", 1.5, 1e-3, ssv=[_steady(tmp_path, 16.0, 25.0, pitch)], record=DT_REC)
     w = t > 0.2

@@ -94,7 +94,10 @@ ROTOR_PARAMS: tuple[ParamSpec, ...] = _TABLES["Rotor"]
 GENERATOR_PARAMS: tuple[ParamSpec, ...] = _TABLES["Generator"]
 
 # names that left a table, with where their value lives now (a clear error rather than a silent ignore)
-_MOVED = {("Rotor", "ratio_gs"): "the gear stage's z1/z2 (gear1.teeth / gear2.teeth of hgrbs.Parameters), "
+_MOVED = {("Wind", "TI"): "i_ref: the IEC 61400-1 normal turbulence model's reference intensity "
+                           "(sigma_1 = i_ref (0.75 v_mean + 5.6))",
+          ("Wind", "L_u"): "z_hub: the Kaimal length is IEC 61400-1's 8.1 * 0.7 min(z_hub, 60 m)",
+          ("Rotor", "ratio_gs"): "the gear stage's z1/z2 (gear1.teeth / gear2.teeth of hgrbs.Parameters), "
                                  "passed as stage=Parameters(...)",
           ("Rotor", "J_hs"): "the gear stage's inertias (HelicalGearStageDrivetrain input.J: the upstream stages, "
                              "load.J: the generator rotor); the rotor keeps none of the gearbox side"}
@@ -139,33 +142,53 @@ def k_optimal(rotor: dict | None = None, stage: Parameters | dict | None = None)
 
 
 # ---- wind ---------------------------------------------------------------------------------------------
+def ntm_sigma(i_ref: float, v_hub: float) -> float:
+    """IEC 61400-1 normal turbulence model: sigma_1 = I_ref (0.75 V_hub + 5.6 m/s)."""
+    return i_ref * (0.75 * v_hub + 5.6) if i_ref > 0.0 else 0.0
+
+
+def kaimal_length(z_hub: float) -> float:
+    """IEC 61400-1 Kaimal integral length of the longitudinal component, 8.1 Lambda_1 with
+    Lambda_1 = 0.7 min(z, 60 m) (340.2 m at hub heights of 60 m and above)."""
+    return 8.1 * 0.7 * min(z_hub, 60.0)
+
+
+def kaimal_psd(f, sigma: float, v_hub: float, z_hub: float):
+    """One-sided IEC 61400-1 Kaimal spectrum of the longitudinal component [m2/s2/Hz]."""
+    L = kaimal_length(z_hub)
+    f = np.asarray(f, dtype=float)
+    return sigma ** 2 * 4.0 * L / v_hub / (1.0 + 6.0 * f * L / v_hub) ** (5.0 / 3.0)
+
+
 class Wind:
-    """Hub-height wind speed: mean + seeded turbulence (exact discretisation of an Ornstein-Uhlenbeck
-    process of std TI*v_mean and time constant L_u/v_mean, sampled every dt_turb and linearly interpolated)
-    + the IEC 61400-1 extreme operating gust.  ``speed(t)`` is a pure function of t for given parameters."""
+    """Hub-height wind speed: mean + IEC 61400-1 turbulence + the IEC extreme operating gust.
+
+    The turbulence is pyconturb's (Rinker, DTU: the Veers method with IEC 61400-1 models): the Kaimal spectrum of
+    the longitudinal component at the hub point, its standard deviation the normal turbulence model's
+    sigma_1 = i_ref (0.75 v_mean + 5.6), seeded (``seed``).  One series of ``T_turb`` s sampled every ``dt_turb``
+    is made when the object is built; pyconturb's synthesis is a sum of harmonics of 1 / T_turb, so the series is
+    periodic and continues past T_turb by repeating (continuously).  Between samples it is linearly
+    interpolated, so ``speed(t)`` is a pure function of t: the same seed gives the same wind on any
+    communication step.  The hub point (not a rotor average) is used: it is what the IEC class's sigma_1 is
+    defined for, and it is conservative for drivetrain loads (a rotor average lowers the variance)."""
 
     def __init__(self, params: dict | None = None):
         self.p = p = check_params(WIND_PARAMS, params, "Wind")
-        self._rng = np.random.Generator(np.random.PCG64(p["seed"]))
-        self._samples = [0.0]
-        vm = p["v_mean"]
-        self._sigma = p["TI"] * vm
-        self._a = math.exp(-p["dt_turb"] * vm / p["L_u"]) if vm > 0 else 0.0
-
-    def _extend(self, k: int):
-        s, a, sig = self._samples, self._a, self._sigma
-        while len(s) <= k:
-            # exact OU update keeps the stationary std sigma at any dt_turb
-            s.append(a * s[-1] + sig * math.sqrt(1.0 - a * a) * float(self._rng.standard_normal()))
+        self.sigma = ntm_sigma(p["i_ref"], p["v_mean"])
+        self._u = None
+        if self.sigma > 0.0 and p["v_mean"] > 0.0:
+            self._u = _pyconturb_series(p["v_mean"], self.sigma, p["z_hub"], p["T_turb"], p["dt_turb"],
+                                        int(p["seed"]))
 
     def turbulence(self, t: float) -> float:
-        if self._sigma == 0.0:
+        u = self._u
+        if u is None:
             return 0.0
-        x = max(t, 0.0) / self.p["dt_turb"]
+        n = len(u)
+        x = (max(t, 0.0) / self.p["dt_turb"]) % n
         k = int(x)
-        self._extend(k + 1)
         w = x - k
-        return (1.0 - w) * self._samples[k] + w * self._samples[k + 1]
+        return (1.0 - w) * u[k % n] + w * u[(k + 1) % n]
 
     def gust(self, t: float) -> float:
         p = self.p
@@ -177,6 +200,35 @@ class Wind:
 
     def speed(self, t: float) -> float:
         return max(0.0, self.p["v_mean"] + self.turbulence(t) + self.gust(t))
+
+
+@functools.lru_cache(maxsize=32)
+def _pyconturb_series(v_mean: float, sigma: float, z_hub: float, T: float, dt: float, seed: int) -> np.ndarray:
+    """The turbulent part u(t_k) - v_mean at t_k = k dt, k < T/dt, of pyconturb's Kaimal turbulence at the
+    hub point (cached: the same parameters give the same array)."""
+    import contextlib
+    import io
+    import warnings
+    with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # pyconturb's pandas deprecation warnings, not the host's business
+        from pyconturb import gen_turb
+        from pyconturb._utils import gen_spat_grid
+        from pyconturb.sig_models import constant_sig
+        from pyconturb.spectral_models import kaimal_spectrum
+        from pyconturb.wind_profiles import constant_profile
+        spat = gen_spat_grid(0.0, float(z_hub), comps=[0])
+        nt = int(round(T / dt))
+        # pyconturb seeds numpy's GLOBAL generator (np.random.seed): the caller's global state is restored
+        saved = np.random.get_state()
+        try:
+            df = gen_turb(spat, T=float(T), nt=nt, wsp_func=constant_profile, sig_func=constant_sig,
+                          spec_func=kaimal_spectrum, seed=int(seed), u_ref=float(v_mean), sig_vals=[float(sigma)],
+                          comps=[0], z_ref=float(z_hub))
+        finally:
+            np.random.set_state(saved)
+    u = np.ascontiguousarray(df.to_numpy()[:, 0], dtype=float) - v_mean
+    u.setflags(write=False)
+    return u
 
 
 # ---- rotor, low-speed shaft, upstream stages and pitch ---------------------------------------------------
@@ -287,7 +339,12 @@ class RigidStage:
 
 # ---- generator and its torque controller ---------------------------------------------------------------
 class Generator:
-    """Torque controller on the low-pass filtered generator speed: k omega^2 below rated speed
+    """The generator: its air-gap torque follows a demand through a first-order lag (the converter's torque
+    loop, time constant ``tau_T``; 0: none), and its electrical power is the air-gap power times a constant
+    efficiency ``eta_gen``.  Its rotor inertia is the gear stage's ``load.J`` (on the stage's output shaft).
+
+    The demand is the input ``T_demand`` (``torque_source`` 1: the controller, ROSCO) or, with
+    ``torque_source`` 0, the generator's own law on the low-pass filtered speed: k omega^2 below rated speed
     omega_rated = (P_rated / k)^(1/3), P_rated / omega above (the two meet there, so T is continuous)."""
 
     def __init__(self, params: dict | None = None):
@@ -295,22 +352,39 @@ class Generator:
         self.k = p["k_opt"]
         self.w_rated = (p["P_rated"] / self.k) ** (1.0 / 3.0)
         self.w_f = p["n_gen0"] * RPM
+        self.T_e = None          # the lagged air-gap torque: set by the first demand (start)
 
     def torque(self, w: float) -> float:
         w = max(w, 0.0)
         return self.k * w * w if w <= self.w_rated else self.p["P_rated"] / w
 
-    def advance(self, dt: float, n_gen: float):
-        """Exact first-order filter update for the speed held over dt."""
+    def demand(self, T_demand: float = 0.0) -> float:
+        return float(T_demand) if self.p["torque_source"] == 1 else self.torque(self.w_f)
+
+    def start(self, T_demand: float = 0.0) -> None:
+        """The lag starts at the demand (no step at t = 0)."""
+        self.T_e = self.demand(T_demand)
+
+    def advance(self, dt: float, n_gen: float, T_demand: float = 0.0):
+        """Exact first-order updates (filter and torque lag) for the inputs held over dt."""
+        if self.T_e is None:
+            self.start(T_demand)
+        Td = self.demand(T_demand)                # the demand held over the step (the law on the filter's start)
+        tau = self.p["tau_T"]
+        self.T_e = Td if tau == 0.0 else Td + (self.T_e - Td) * math.exp(-dt / tau)
         a = math.exp(-dt / self.p["tau_filt"])
         self.w_f = a * self.w_f + (1.0 - a) * n_gen * RPM
 
-    OUTPUTS = ("T_gen", "P_gen", "n_filt")
-    OUTPUT_UNITS = {"T_gen": "N.m", "P_gen": "W", "n_filt": "rpm"}
+    OUTPUTS = ("T_gen", "P_gen", "n_filt", "P_el", "eta")
+    OUTPUT_UNITS = {"T_gen": "N.m", "P_gen": "W", "n_filt": "rpm", "P_el": "W", "eta": "1"}
 
-    def outputs(self, n_gen: float) -> dict[str, float]:
-        T = self.torque(self.w_f)
-        return {"T_gen": T, "P_gen": T * n_gen * RPM, "n_filt": self.w_f / RPM}
+    def outputs(self, n_gen: float, T_demand: float = 0.0) -> dict[str, float]:
+        if self.T_e is None:
+            self.start(T_demand)
+        T = self.T_e if self.p["tau_T"] > 0.0 else self.demand(T_demand)
+        P = T * n_gen * RPM
+        return {"T_gen": T, "P_gen": P, "n_filt": self.w_f / RPM, "P_el": self.p["eta_gen"] * P,
+                "eta": self.p["eta_gen"]}
 
 
 def simulate_plain(t_end: float, dt: float = 1e-3, wind: dict | None = None, rotor: dict | None = None,

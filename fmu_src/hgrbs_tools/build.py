@@ -50,7 +50,7 @@ MODELS = {
 }
 # model identifier -> extra resources (folders copied into resources/ under their own name) and requirements
 MODEL_RESOURCES = {"DrivetrainController": (ROOT / "ssp" / "Drivetrain" / "rosco",)}
-MODEL_REQUIREMENTS = {"DrivetrainController": ("rosco>=2.10,<2.11",)}
+MODEL_REQUIREMENTS = {"DrivetrainController": ("rosco>=2.10,<2.11",), "DrivetrainWind": ("pyconturb>=2.7",)}
 # models whose state cannot be saved (declared canGetAndSetFMUstate="false", documented in their README)
 NO_FMU_STATE = {"DrivetrainController"}
 

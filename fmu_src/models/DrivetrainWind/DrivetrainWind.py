@@ -1,5 +1,6 @@
 """pythonfmu slave: the wind source of the drivetrain (hgrbs.drivetrain.Wind): hub-height wind speed,
-mean plus seeded turbulence plus an IEC extreme operating gust.  No inputs; output ``v`` [m/s]."""
+mean plus pyconturb's seeded IEC 61400-1 Kaimal turbulence (normal turbulence model) plus an IEC extreme
+operating gust.  No inputs; output ``v`` [m/s]."""
 from pathlib import Path
 
 import hgrbs_fmi
@@ -24,7 +25,8 @@ VARIABLES = committed_order("DrivetrainWind", variables(
 
 
 class DrivetrainWind(DrivetrainSlave):
-    description = "Wind source: mean speed + seeded Ornstein-Uhlenbeck turbulence + IEC extreme operating gust"
+    description = ("Wind source: mean speed + seeded IEC 61400-1 Kaimal turbulence (pyconturb, normal turbulence "
+                   "model) + IEC extreme operating gust")
     VARIABLES = VARIABLES
     PARAMS = WIND_PARAMS
     COMPONENT = "Wind"
@@ -41,12 +43,9 @@ class DrivetrainWind(DrivetrainSlave):
     def outputs(self, obj, inputs):
         return {"v": obj.speed(obj.t)}
 
-    # the FMU state as JSON-able data: the time, the turbulence samples drawn so far and the generator's
-    # PCG64 state (a dict of ints); the rest of the object follows from the parameters
+    # the FMU state as JSON-able data: the time; the turbulence series follows from the parameters (seeded)
     def physics_state(self, obj):
-        return {"t": float(obj.t), "samples": list(obj._samples), "rng": obj._rng.bit_generator.state}
+        return {"t": float(obj.t)}
 
     def restore_physics(self, obj, data):
         obj.t = float(data["t"])
-        obj._samples = [float(x) for x in data["samples"]]
-        obj._rng.bit_generator.state = data["rng"]
