@@ -52,7 +52,7 @@ def cosim():
 TIERS = {
     "physics": ("test_params", "test_kernel", "test_integrators", "test_static", "test_energy", "test_modes",
                 "test_response", "test_drivetrain", "test_jitcache", "test_layout", "test_variant", "test_statistics",
-                "test_guards", "test_turbine", "test_turbulence", "test_generator"),
+                "test_guards", "test_turbine", "test_turbulence", "test_generator", "test_turbine_sim"),
     "slave": ("test_fmu_slave",),
     "fmu": ("test_fmu_built", "test_ssp", "test_native_host", "test_models", "test_drivetrain_fmu", "test_controller_fmu"),
     "studies": ("test_analysis", "test_sweep", "test_campbell", "test_figures_cli", "test_cli_run", "test_runup"),

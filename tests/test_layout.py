@@ -66,7 +66,9 @@ def _top(mod: str) -> str:
 
 @pytest.mark.parametrize("name", [m for m in MODULES if _top(m) == "hgrbs"])
 def test_physics_imports_no_host_or_study_library(name):
-    bad = sorted(m for m in _imports(name, MODULES[name]) if _top(m) in HOST_LIBS + ("hgrbs_fmi", "hgrbs_tools"))
+    # rosco: the controller (a compiled library with Fortran state) is wrapped by the slave glue, never the physics
+    bad = sorted(m for m in _imports(name, MODULES[name])
+                 if _top(m) in HOST_LIBS + ("hgrbs_fmi", "hgrbs_tools", "rosco"))
     assert not bad, f"{name} imports {bad}: the physics package holds physics only"
 
 

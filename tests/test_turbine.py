@@ -92,3 +92,43 @@ def test_rated_wind_gives_rated_power(t):
     import yaml
     ty = yaml.safe_load((tu.ROSCO_DIR / tu.TUNING_YAML).read_text())
     assert ty["turbine_params"]["v_rated"] == pytest.approx(v, abs=1e-4)
+
+
+def test_rotor_table_equals_rosco_interpolation(t):
+    """The physics rotor's compiled Cp lookup (cp_model 1: bilinear on the bicubic spline refined 8x) equals
+    rosco.toolbox's RotorPerformance.interp_surface (the interpolation rosco.toolbox.sim.Sim uses) to 2e-4 of
+    Cp over the operating range, and its packaged table is the turbine's (hgrbs_tools.turbine regenerates it)."""
+    from rosco.toolbox.turbine import RotorPerformance
+    from hgrbs import drivetrain as dt
+    from hgrbs.rotor import read_table, rotor_cp
+    p, tsr, cp, _, _ = tu.rotor_performance(t)
+    pp, tt, cc = read_table()
+    np.testing.assert_array_equal(pp, p)
+    np.testing.assert_array_equal(tt, tsr)
+    np.testing.assert_array_equal(cc, cp)
+    rp = RotorPerformance(cp, p, tsr)
+    r = dt.Rotor({"cp_model": 1})
+    rng = np.random.default_rng(4)
+    lam = rng.uniform(3.0, 11.5, 300)
+    beta = rng.uniform(0.0, np.radians(25.0), 300)
+    ours = np.array([rotor_cp(a, b, r.P) for a, b in zip(lam, beta)])
+    theirs = np.array([float(np.clip(rp.interp_surface(b, a), 0.0, None)) for a, b in zip(lam, beta)])
+    err = np.abs(ours - theirs).max()
+    print(f"\ncompiled table lookup vs rosco interp_surface: max |dCp| = {err:.2e} over 300 points")
+    assert err < 2e-4
+    # at the optimum the table's maximum, not Heier's
+    assert rotor_cp(rp.TSR_opt, rp.pitch_opt, r.P) == pytest.approx(rp.max, abs=2e-4)
+
+
+def test_rotor_pitch_follows_the_demand_through_the_actuator():
+    from hgrbs import drivetrain as dt
+    r = dt.Rotor({"cp_model": 1, "pitch_source": 1, "n_rotor0": 20.0, "pitch0": 0.05, "R": 35.0})
+    r.initialize(12.0)
+    dx = r.rhs(r.x, 12.0, 400.0, pitch_demand=0.06)
+    assert dx[2] == pytest.approx((0.06 - 0.05) / r.p["pitch_tau"], rel=1e-12)   # first order, below the rate limit
+    assert dx[3] == 0.0                                                        # no integrator of its own
+    dx = r.rhs(r.x, 12.0, 400.0, pitch_demand=0.5)
+    assert dx[2] == pytest.approx(r.p["pitch_rate"], rel=1e-12)                # rate limited
+    with pytest.raises(ValueError, match="outside the rotor table"):
+        r.x[0] = 60.0 * dt.RPM                                                 # tsr 22 at 10 m/s
+        r.check_table(10.0)

@@ -48,7 +48,7 @@ import numpy as np
 from .integrators import ROTOR, rk4_advance
 from .layout import pack_rotor
 from .params import ParameterError, ParamSpec, Parameters, check_spec, load_table
-from .rotor import CP_C, _cp, rotor_rhs_into  # noqa: F401  (CP_C: public here as before)
+from .rotor import CP_C, _cp, read_table, rotor_cp, rotor_rhs_into  # noqa: F401  (CP_C: public here as before)
 
 RPM = math.pi / 30.0   # rad/s per rpm
 
@@ -246,13 +246,17 @@ class Rotor:
         self.area_r3 = 0.5 * p["rho_air"] * math.pi * p["R"] ** 3
         self.P = pack_rotor(p)
         self.x = np.zeros(4)
+        self.tsr_range = None
+        if p["cp_model"] == 1:
+            _, tsr, _ = read_table()
+            self.tsr_range = (float(tsr[0]), float(tsr[-1]))
 
     def aero_torque(self, omega_r: float, v: float, pitch: float) -> tuple[float, float, float]:
         """(T_aero [N.m], tsr, Cp) at rotor speed omega_r [rad/s], wind v [m/s]."""
         if v <= 0.0:
             return 0.0, 0.0, 0.0
         lam = omega_r * self.p["R"] / v
-        c = cp(lam, pitch)
+        c = float(rotor_cp(float(lam), float(pitch), self.P))
         return self.area_r3 * v * v * c / max(lam, 1e-3), lam, c
 
     def n_in0(self) -> float:
@@ -267,20 +271,34 @@ class Rotor:
         w0 = p["n_rotor0"] * RPM
         b0 = min(p["pitch0"], p["pitch_max"])
         T_a, _, _ = self.aero_torque(w0, v, b0)
-        self.x = np.array([w0, T_a / p["k_shaft"], b0, b0 / p["Ki"] if p["Ki"] > 0 else 0.0])
+        own_pi = p["pitch_source"] == 0 and p["Ki"] > 0
+        self.x = np.array([w0, T_a / p["k_shaft"], b0, b0 / p["Ki"] if own_pi else 0.0])
         return self.x
 
-    def rhs(self, x, v: float, n_in: float) -> np.ndarray:
-        """Time derivative of the state ``x`` at wind ``v`` and the stage's input speed ``n_in`` [rpm]."""
+    def rhs(self, x, v: float, n_in: float, pitch_demand: float = 0.0) -> np.ndarray:
+        """Time derivative of the state ``x`` at wind ``v``, the stage's input speed ``n_in`` [rpm] and the
+        pitch demand [rad] (used with pitch_source 1)."""
         dx = np.empty(4)
-        rotor_rhs_into(0.0, np.asarray(x, dtype=float), self.P, np.array([float(v), float(n_in)]), dx)
+        rotor_rhs_into(0.0, np.asarray(x, dtype=float), self.P,
+                       np.array([float(v), float(n_in), float(pitch_demand)]), dx)
         return dx
 
-    def advance(self, t: float, dt: float, v: float, n_in: float) -> np.ndarray:
+    def check_table(self, v: float) -> None:
+        """A tip-speed ratio outside the rotor table is refused (the table is not extrapolated)."""
+        if self.tsr_range is None or v <= 0.0:
+            return
+        lam = self.x[0] * self.p["R"] / v
+        lo, hi = self.tsr_range
+        if not lo <= lam <= hi:
+            raise ValueError(f"tip-speed ratio {lam:.4g} (rotor {self.x[0] / RPM:.4g} rpm, wind {v:.4g} m/s) is "
+                             f"outside the rotor table; allowed: [{lo:g}, {hi:g}]")
+
+    def advance(self, t: float, dt: float, v: float, n_in: float, pitch_demand: float = 0.0) -> np.ndarray:
         """RK4 over [t, t + dt] in equal sub-steps no longer than ``h``; inputs held."""
+        self.check_table(v)
         n = max(1, int(math.ceil(dt / self.p["h"] - 1e-9)))       # equal sub-steps, none longer than h
         x, _, ok = rk4_advance(ROTOR, self.x, 0.0, float(dt), float(dt) / n, self.P,
-                               np.array([float(v), float(n_in)]))
+                               np.array([float(v), float(n_in), float(pitch_demand)]))
         if not ok:
             raise FloatingPointError(f"rotor state stopped being finite at t = {t + dt:.6g} s")
         self.x = x

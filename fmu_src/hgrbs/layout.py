@@ -74,8 +74,9 @@ def pack(p: Parameters) -> np.ndarray:
 
 # ---- the drivetrain rotor (drivetrain.Rotor, compiled in rotor.py): its own packed vector -----------------
 (R_RADIUS, R_AR3, R_KSHAFT, R_CSHAFT, R_IJROT, R_RPM_LSS, R_ETA, R_RATIO_UP, R_WRATED, R_KP, R_KI, R_PITCHMAX,
- R_PITCHRATE, R_IPITCHTAU) = range(14)
-N_R = 14
+ R_PITCHRATE, R_IPITCHTAU, R_CPMODE, R_PITCHSRC, R_TAB_NP, R_TAB_NT, R_TAB_P0, R_TAB_IDP, R_TAB_T0,
+ R_TAB_IDT) = range(22)
+N_R = 22            # the Cp table (cp_model 1: tsr-major, R_TAB_NT x R_TAB_NP on uniform axes) follows at P[N_R:]
 
 
 def pack_rotor(r: dict) -> np.ndarray:
@@ -93,4 +94,12 @@ def pack_rotor(r: dict) -> np.ndarray:
     R[R_WRATED] = r["n_rated"] * math.pi / 30.0
     R[R_KP], R[R_KI] = r["Kp"], r["Ki"]
     R[R_PITCHMAX], R[R_PITCHRATE], R[R_IPITCHTAU] = r["pitch_max"], r["pitch_rate"], 1.0 / r["pitch_tau"]
+    R[R_CPMODE], R[R_PITCHSRC] = r["cp_model"], r["pitch_source"]
+    if r["cp_model"] == 1:
+        from .rotor import cp_grid
+        pitch, tsr, cp = cp_grid()
+        R[R_TAB_NP], R[R_TAB_NT] = len(pitch), len(tsr)
+        R[R_TAB_P0], R[R_TAB_IDP] = pitch[0], 1.0 / (pitch[1] - pitch[0])
+        R[R_TAB_T0], R[R_TAB_IDT] = tsr[0], 1.0 / (tsr[1] - tsr[0])
+        R = np.concatenate([R, cp.ravel()])
     return R

@@ -12,12 +12,13 @@ import math
 
 from numba import njit
 
-from .layout import (R_AR3, R_CSHAFT, R_IJROT, R_IPITCHTAU, R_KI, R_KP, R_KSHAFT, R_PITCHMAX, R_PITCHRATE,
-                     R_RADIUS, R_RPM_LSS, R_WRATED)
+from .layout import (N_R, R_AR3, R_CPMODE, R_CSHAFT, R_IJROT, R_IPITCHTAU, R_KI, R_KP, R_KSHAFT, R_PITCHMAX,
+                     R_PITCHRATE, R_PITCHSRC, R_RADIUS, R_RPM_LSS, R_TAB_IDP, R_TAB_IDT, R_TAB_NP, R_TAB_NT,
+                     R_TAB_P0, R_TAB_T0, R_WRATED)
 from .numerics import JIT
 
 N_ROTOR_STATE = 4
-U_V, U_N_IN = 0, 1
+U_V, U_N_IN, U_PITCH = 0, 1, 2
 X_PITCH = 2
 
 # Heier's Cp(lambda, beta) coefficients (beta in degrees in the published formula)
@@ -35,6 +36,56 @@ def _cp(tsr, pitch):
     return max(0.0, c1 * (c2 * inv - c3 * b - c4) * math.exp(-c5 * inv) + c6 * lam)
 
 
+# ---- the published rotor table (cp_model 1) --------------------------------------------------------------
+ROTOR_TABLE = "rotor_performance.csv"     # written by hgrbs_tools.turbine from the turbine's table (rosco's reader)
+REFINE = 8                                # the compiled lookup is bilinear on the spline refined REFINE times
+
+
+def read_table(path=None):
+    """(pitch [rad], tsr, Cp[tsr, pitch]) of the packaged table (CSV: first row pitch, then tsr and a Cp row)."""
+    import numpy as np
+    from pathlib import Path
+    path = Path(path) if path is not None else Path(__file__).with_name(ROTOR_TABLE)
+    a = np.loadtxt(path, delimiter=",", comments="#")
+    return a[0, 1:], a[1:, 0], a[1:, 1:]
+
+
+def cp_grid(path=None):
+    """The table on a uniform grid REFINE times finer, from scipy's bicubic ``RectBivariateSpline`` of the
+    published points (what ``rosco.toolbox.turbine.RotorPerformance.interp_surface`` evaluates, so that the
+    compiled bilinear lookup on it equals rosco's interpolation to ~1e-4 of Cp)."""
+    import numpy as np
+    from scipy.interpolate import RectBivariateSpline
+    pitch, tsr, cp = read_table(path)
+    fp = np.linspace(pitch[0], pitch[-1], (len(pitch) - 1) * REFINE + 1)
+    ft = np.linspace(tsr[0], tsr[-1], (len(tsr) - 1) * REFINE + 1)
+    spl = RectBivariateSpline(pitch, tsr, cp.T)
+    return fp, ft, np.ascontiguousarray(spl(fp, ft).T)
+
+
+@njit(cache=True)
+def cp_table(tsr, pitch, P):
+    """Bilinear lookup of the packed table (clamped to its edges; the slave refuses a tip-speed ratio outside)."""
+    n_p, n_t = int(P[R_TAB_NP]), int(P[R_TAB_NT])
+    x = (pitch - P[R_TAB_P0]) * P[R_TAB_IDP]
+    y = (tsr - P[R_TAB_T0]) * P[R_TAB_IDT]
+    x = min(max(x, 0.0), n_p - 1.000000001)
+    y = min(max(y, 0.0), n_t - 1.000000001)
+    i, j = int(y), int(x)
+    fy, fx = y - i, x - j
+    o = N_R + i * n_p + j
+    c00, c01 = P[o], P[o + 1]
+    c10, c11 = P[o + n_p], P[o + n_p + 1]
+    return max(0.0, (1.0 - fy) * ((1.0 - fx) * c00 + fx * c01) + fy * ((1.0 - fx) * c10 + fx * c11))
+
+
+@njit(cache=True)
+def rotor_cp(tsr, pitch, P):
+    if P[R_CPMODE] == 1.0:
+        return cp_table(tsr, pitch, P)
+    return _cp(tsr, pitch)
+
+
 @njit(**JIT)
 def rotor_rhs_into(t, x, P, U, dx):
     """dx = d/dt x at wind U[U_V] and the gear stage's input speed U[U_N_IN] [rpm] (held)."""
@@ -44,17 +95,21 @@ def rotor_rhs_into(t, x, P, U, dx):
     T_a = 0.0
     if v > 0.0:
         lam = wr * P[R_RADIUS] / v
-        T_a = P[R_AR3] * v * v * _cp(lam, beta) / max(lam, 1e-3)
+        T_a = P[R_AR3] * v * v * rotor_cp(lam, beta, P) / max(lam, 1e-3)
     T_s = P[R_KSHAFT] * th + P[R_CSHAFT] * (wr - wg)
-    e = wr - P[R_WRATED]
-    raw = P[R_KP] * e + P[R_KI] * integ
     pmax = P[R_PITCHMAX]
-    sat = (raw <= 0.0 and e < 0.0) or (raw >= pmax and e > 0.0)
-    cmd = min(max(raw, 0.0), pmax)
+    if P[R_PITCHSRC] == 1.0:           # the controller's demand (ROSCO): the actuator only
+        cmd = min(max(U[U_PITCH], 0.0), pmax)
+        dx[3] = 0.0
+    else:                              # the rotor's own PI on the rotor speed
+        e = wr - P[R_WRATED]
+        raw = P[R_KP] * e + P[R_KI] * integ
+        sat = (raw <= 0.0 and e < 0.0) or (raw >= pmax and e > 0.0)
+        cmd = min(max(raw, 0.0), pmax)
+        dx[3] = 0.0 if sat else e      # conditional integration (anti-windup)
     dx[0] = (T_a - T_s) * P[R_IJROT]
     dx[1] = wr - wg
     dx[2] = min(max((cmd - beta) * P[R_IPITCHTAU], -P[R_PITCHRATE]), P[R_PITCHRATE])
-    dx[3] = 0.0 if sat else e          # conditional integration (anti-windup)
 
 
 @njit(**JIT)

@@ -27,6 +27,7 @@ ROSCO_DIR = TURBINE_DIR / "rosco"
 TUNING_YAML = "tuning.yaml"
 DISCON_IN = "DISCON.IN"
 PERF_TXT = "Cp_Ct_Cq.txt"
+PHYSICS_TABLE = ROOT / "fmu_src" / "hgrbs" / "rotor_performance.csv"   # the rotor's copy (no rosco in hgrbs)
 RPM = math.pi / 30.0
 
 
@@ -151,6 +152,19 @@ def tuning_yaml(t: dict | None = None) -> dict:
     }
 
 
+def write_physics_table(t: dict | None = None, path: Path = PHYSICS_TABLE) -> Path:
+    """The Cp surface for the physics package's rotor (hgrbs.rotor.read_table: CSV, first row the pitch
+    angles [rad], then per tip-speed ratio its Cp row), read from the turbine's table by rosco.toolbox."""
+    t = t or read_turbine()
+    p, tsr, cp, _, _ = rotor_performance(t)
+    rows = [",".join(["nan"] + [repr(float(x)) for x in p])]
+    rows += [",".join([repr(float(tsr[i]))] + [repr(float(x)) for x in cp[i]]) for i in range(len(tsr))]
+    head = (f"# Cp(tsr, pitch) of {t['rotor_performance']['file']} (first row: pitch [rad]; then tsr, Cp...), "
+            "written by python -m hgrbs_tools.turbine from ssp/Drivetrain/turbine.yaml\n")
+    Path(path).write_text(head + "\n".join(rows) + "\n")
+    return Path(path)
+
+
 def tune(t: dict | None = None, dest: Path = ROSCO_DIR, quiet: bool = True):
     """Tune ROSCO for the turbine (rosco.toolbox ``Controller.tune_controller``) and write the tuning YAML,
     DISCON.IN and its rotor performance file into ``dest``.  Returns (turbine, controller)."""
@@ -180,6 +194,7 @@ def main(argv=None) -> int:
     ap.add_argument("--check", action="store_true", help="regenerate into a temporary folder and compare")
     a = ap.parse_args(argv)
     if not a.check:
+        write_physics_table()
         tb, ctl = tune()
         print(f"wrote {ROSCO_DIR}/{{{TUNING_YAML}, {DISCON_IN}, {PERF_TXT}}}: rated wind {tb.v_rated:.3f} m/s, "
               f"TSR_opt {tb.TSR_operational:.3f}, Cp_max {tb.Cp.max:.4f}, gearbox ratio {tb.Ng:.4f}")
@@ -188,6 +203,8 @@ def main(argv=None) -> int:
         tune(dest=Path(d))
         bad = [f for f in (TUNING_YAML, DISCON_IN, PERF_TXT)
                if (Path(d) / f).read_text() != (ROSCO_DIR / f).read_text()]
+        if write_physics_table(path=Path(d) / "t.csv").read_text() != PHYSICS_TABLE.read_text():
+            bad.append(str(PHYSICS_TABLE))
     if bad:
         print("differs from the committed files: " + ", ".join(bad))
         return 1

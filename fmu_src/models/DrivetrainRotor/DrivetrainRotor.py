@@ -32,14 +32,16 @@ _DESC = {
     "P_damp": "Power dissipated by the low-speed shaft's damper c_shaft (omega_r - omega_g)^2",
     "E_shaft": "Strain energy of the low-speed shaft 0.5 k_shaft theta^2",
     "tsr": "Tip-speed ratio omega_rotor R / v",
-    "Cp": "Power coefficient Cp(lambda, pitch)",
+    "Cp": "Power coefficient Cp(lambda, pitch): Heier's curve (cp_model 0) or the reference turbine's table (1)",
     "pitch": "Blade pitch angle",
 }
 
 VARIABLES = committed_order("DrivetrainRotor", variables(
     inputs=[("v", "m/s", 11.0, "Hub-height wind speed"),
             ("n_in", "rpm", 400.0, "Gear stage input speed (its output n_in); the gearbox side of the "
-                                   "low-speed shaft turns at n_in / ratio_up")],
+                                   "low-speed shaft turns at n_in / ratio_up"),
+            ("pitch_demand", "rad", 0.0, "Collective pitch demand of the controller (pitch_source = 1), "
+                                         "through the actuator (pitch_tau, pitch_rate, [0, pitch_max])")],
     outputs=[(n, Rotor.OUTPUT_UNITS[n], _DESC[n]) for n in Rotor.OUTPUTS],
     params=ROTOR_PARAMS))
 
@@ -58,7 +60,7 @@ class DrivetrainRotor(DrivetrainSlave):
         obj.initialize(inputs["v"])
 
     def step(self, obj, t, dt, inputs):
-        obj.advance(t, dt, inputs["v"], inputs["n_in"])
+        obj.advance(t, dt, inputs["v"], inputs["n_in"], inputs["pitch_demand"])
 
     def outputs(self, obj, inputs):
         return obj.outputs(inputs["v"], inputs["n_in"])

@@ -1,0 +1,205 @@
+"""The reference turbine closed by ROSCO without FMI, and the same turbine in ``rosco.toolbox.sim.Sim``.
+
+``simulate_turbine``: the physics package's rotor (the turbine's Cp table, the compliant low-speed shaft, the
+pitch actuator), the gear stage as one rigid body (``hgrbs.drivetrain.RigidStage``, the generator rotor as its
+``load.J``), the generator (first-order torque lag, efficiency) and ROSCO through the DrivetrainController's
+own DISCON wrapper (``hgrbs_fmi.discon``), exchanged every ROSCO sample (0.01 s).
+
+``simulate_rosco_sim``: ROSCO's own 1-DOF turbine (rigid drivetrain, explicit Euler, ideal pitch and torque
+actuators, rosco's ``ControllerInterface``) fed the same rotor table, total inertia, gearbox ratio and
+efficiencies and the same DISCON.IN: the independent reference of the checks (tests/test_turbine_sim.py).
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from hgrbs import Parameters
+from hgrbs import drivetrain as dt
+from hgrbs_fmi.discon import Discon, library_path
+from hgrbs_tools import turbine as tu
+
+RPM = math.pi / 30.0
+
+
+def turbine_parts(t: dict | None = None):
+    """(rotor params, stage Parameters, generator params) of the turbine for hgrbs.drivetrain."""
+    t = t or tu.read_turbine()
+    rotor = {"R": t["rotor_radius"], "rho_air": t["rho_air"], "J_rotor": t["rotor_inertia"],
+             "k_shaft": t["lss_stiffness"], "c_shaft": t["lss_damping"], "ratio_up": t["ratio_up"],
+             "eta_up": t["eta_up"], "cp_model": 1, "pitch_source": 1, "pitch_rate": t["max_pitch_rate"],
+             "pitch_max": 1.57, "pitch_tau": 0.05, "h": 0.005}
+    stage = Parameters({"load.J": t["generator_inertia"]})
+    gen = {"torque_source": 1, "tau_T": t["generator_torque_lag"], "eta_gen": t["generator_efficiency"],
+           "P_rated": t["rated_power"]}
+    return rotor, stage, gen
+
+
+def simulate_turbine(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0, dt_: float = 0.01,
+                     t: dict | None = None, log_dir: str | None = None, h: float = 1e-3) -> dict[str, np.ndarray]:
+    """Closed loop of the turbine with ROSCO; ``wind(t)`` [m/s].  The parts exchange every ``h`` (the cut at
+    the compliant low-speed shaft, one step late as in co-simulation: 10 ms is unstable with the WindPACT
+    shaft), ROSCO samples every ``dt_``; recorded every ``dt_``.  Returns arrays: t, v, n_rotor [rpm], pitch
+    [rad], T_gen [N.m], P_el [W], T_shaft [N.m], T_aero [N.m]."""
+    t = t or tu.read_turbine()
+    rp, stage, gp = turbine_parts(t)
+    rp = {**rp, "n_rotor0": n_rotor0, "pitch0": pitch0}
+    Rt = dt.Rotor(rp, stage)
+    St = dt.RigidStage(stage, Rt.n_in0())
+    Gn = dt.Generator({**gp, "n_gen0": n_rotor0 * Rt.G})
+    v = float(wind(0.0))
+    Rt.initialize(v)
+    tmp = tempfile.mkdtemp(prefix="hgrbs_turbine_") if log_dir is None else None
+    ctl = Discon(tu.ROSCO_DIR / tu.DISCON_IN, Path(log_dir or tmp) / "turbine", dt_)
+
+    def measured(so, T_gen, pitch):
+        w_gen = so["n_out"] * RPM
+        return {"w_gen": w_gen, "w_rotor": Rt.x[0], "v": v, "pitch": pitch, "T_gen": T_gen,
+                "P_gen": gp["eta_gen"] * T_gen * w_gen}
+
+    so = St.outputs()
+    T0 = Rt.outputs(v, so["n_in"])["T_shaft"] * rp["eta_up"] / Rt.G       # the torque that holds the speed
+    ctl.start(0.0, measured(so, T0, pitch0))
+    Gn.start(ctl.torque)
+    n = int(round(t_end / dt_))
+    keys = ("t", "v", "n_rotor", "pitch", "T_gen", "P_el", "T_shaft", "T_aero")
+    rec = {k: np.empty(n + 1) for k in keys}
+
+    def store(k, tk, ro, go):
+        rec["t"][k], rec["v"][k] = tk, v
+        rec["n_rotor"][k], rec["pitch"][k] = ro["n_rotor"], ro["pitch"]
+        rec["T_gen"][k], rec["P_el"][k] = go["T_gen"], go["P_el"]
+        rec["T_shaft"][k], rec["T_aero"][k] = ro["T_shaft"], ro["T_aero"]
+
+    m = int(round(dt_ / h))
+    if abs(m * h - dt_) > 1e-12 * dt_:
+        raise ValueError(f"h = {h!r} s must divide the controller's sample time {dt_!r} s")
+    try:
+        ro, go = Rt.outputs(v, so["n_in"]), Gn.outputs(so["n_out"], ctl.torque)
+        store(0, 0.0, ro, go)
+        for k in range(n):
+            for j in range(m):
+                tk = k * dt_ + j * h
+                if k > 0 and j == 0:
+                    ctl.sample(k * dt_, measured(so, go["T_gen"], ro["pitch"]))
+                Rt.advance(tk, h, v, so["n_in"], ctl.pitch)
+                Gn.advance(h, so["n_out"], ctl.torque)
+                St.advance(h, ro["T_in"], go["T_gen"])
+                v = float(wind(tk + h))
+                so = St.outputs()
+                ro, go = Rt.outputs(v, so["n_in"]), Gn.outputs(so["n_out"], ctl.torque)
+            store(k + 1, (k + 1) * dt_, ro, go)
+    finally:
+        ctl.close(t_end, measured(so, 0.0, 0.0))
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return rec
+
+
+def _cache_interpolants(tb) -> None:
+    """rosco's ``RotorPerformance.interp_surface`` builds its RectBivariateSpline at every call (two per Sim
+    step, most of Sim's time); the same spline built once gives the same numbers."""
+    from scipy.interpolate import RectBivariateSpline
+    for perf in (tb.Cp, tb.Cq, tb.Ct):
+        spl = RectBivariateSpline(perf.pitch_initial_rad, perf.TSR_initial, perf.performance_table.T)
+        perf.interp_surface = (lambda f: lambda pitch, TSR: np.squeeze(f(pitch, TSR).T))(spl)
+
+
+STEADY_WINDS = (5.0, 8.0, 11.0, 14.0, 18.0, 22.0)
+
+
+def steady_start(v: float, t: dict | None = None) -> tuple[float, float]:
+    """A start near the steady state at wind v: (rotor speed [rpm], pitch [rad]) from the table (optimal
+    tip-speed ratio below rated speed; above rated, the pitch that gives rated power at rated speed)."""
+    from scipy.optimize import brentq
+    t = t or tu.read_turbine()
+    tb = tu.rosco_turbine(t)
+    R, w = t["rotor_radius"], t["rated_rotor_speed_rad_s"]
+    n = min(tb.TSR_operational * v / R, w) / RPM
+    if v <= tu.rated_wind_speed(t):
+        return n, 0.0
+    P_aero = t["rated_power"] / (t["eta_up"] * t["generator_efficiency"])
+    lam = w * R / v
+
+    def surplus(b):
+        return 0.5 * t["rho_air"] * math.pi * R * R * v ** 3 * float(tb.Cp.interp_surface(b, lam)) - P_aero
+    return n, float(brentq(surplus, tb.Cp.pitch_opt, 0.6))
+
+
+def compare_steady(winds=STEADY_WINDS, t_ours: float = 30.0, t_sim: float = 150.0, avg: float = 10.0):
+    """Steady-wind means of the last ``avg`` s: (wind, ours dict, sim dict) per wind."""
+    t = tu.read_turbine()
+    out = []
+    v_speed = tu.rosco_turbine(t).TSR_operational and t["rated_rotor_speed_rad_s"] * t["rotor_radius"] / \
+        tu.rosco_turbine(t).TSR_operational
+    for v in winds:
+        n0, b0 = steady_start(v, t)
+        # region 2.5 (rated speed, below rated power): ROSCO's torque PI winds up from its own start value with
+        # a time constant of ~10 s, so the run is 2.5x longer there
+        tv = 2.5 * t_ours if v_speed < v < tu.rated_wind_speed(t) else t_ours
+        a = simulate_turbine(lambda _t: v, tv, n0, b0, t=t)
+        b = simulate_rosco_sim(lambda _t: v, t_sim, n0, b0, t=t)
+        k = int(round(avg / 0.01))
+        mean = lambda r: {q: float(np.mean(r[q][-k:])) for q in ("n_rotor", "pitch", "T_gen", "P_el")}  # noqa: E731
+        out.append((v, mean(a), mean(b)))
+    return out
+
+
+def main(argv=None) -> int:
+    import argparse
+    ap = argparse.ArgumentParser(prog="python -m hgrbs_tools.turbine_sim",
+                                 description="steady winds: the turbine with ROSCO against rosco.toolbox.sim.Sim")
+    ap.add_argument("--winds", type=float, nargs="+", default=list(STEADY_WINDS))
+    ap.add_argument("--t-ours", type=float, default=60.0)
+    ap.add_argument("--t-sim", type=float, default=200.0)
+    a = ap.parse_args(argv)
+    print("| v [m/s] | rotor [rpm] ours / Sim | pitch [deg] ours / Sim | T_gen [N.m] ours / Sim | P_el [kW] ours / Sim |")
+    print("|---|---|---|---|---|")
+    for v, o, s in compare_steady(a.winds, a.t_ours, a.t_sim):
+        print(f"| {v:g} | {o['n_rotor']:.4f} / {s['n_rotor']:.4f} | {math.degrees(o['pitch']):.3f} / "
+              f"{math.degrees(s['pitch']):.3f} | {o['T_gen']:.1f} / {s['T_gen']:.1f} | "
+              f"{o['P_el'] / 1e3:.2f} / {s['P_el'] / 1e3:.2f} |")
+    return 0
+
+
+def simulate_rosco_sim(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0, dt_: float = 0.01,
+                       t: dict | None = None) -> dict[str, np.ndarray]:
+    """``rosco.toolbox.sim.Sim`` of the same turbine (its own ControllerInterface on a private copy of the
+    library, its files in a temporary folder).  Returns t, v, n_rotor [rpm], pitch [rad], T_gen, P_el."""
+    from rosco.toolbox.control_interface import ControllerInterface
+    from rosco.toolbox.sim import Sim
+    t = t or tu.read_turbine()
+    tb = tu.rosco_turbine(t)
+    _cache_interpolants(tb)
+    tmp = Path(tempfile.mkdtemp(prefix="hgrbs_rosco_sim_"))
+    try:
+        src = library_path()
+        (tmp / "inst" / "lib").mkdir(parents=True)
+        libs = src.parent.parent.parent / "rosco.libs"
+        if libs.is_dir():
+            os.symlink(libs, tmp / "rosco.libs")
+        lib = tmp / "inst" / "lib" / src.name
+        shutil.copy2(src, lib)
+        ta = np.arange(0.0, t_end + 0.5 * dt_, dt_)
+        ws = np.array([float(wind(x)) for x in ta])
+        with contextlib.redirect_stdout(io.StringIO()):
+            ci = ControllerInterface(str(lib), param_filename=str(tu.ROSCO_DIR / tu.DISCON_IN), DT=dt_,
+                                     sim_name=str(tmp / "sim"), pitch=math.degrees(pitch0))
+            s = Sim(tb, ci)
+            s.sim_ws_series(ta, ws, rotor_rpm_init=n_rotor0, init_pitch=math.degrees(pitch0), make_plots=False)
+        return {"t": ta, "v": ws, "n_rotor": s.rot_speed / RPM, "pitch": s.bld_pitch, "T_gen": s.gen_torque,
+                "P_el": s.gen_power}
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    import sys
+    sys.exit(main())

@@ -1,0 +1,50 @@
+"""The turbine closed by ROSCO (the physics rotor with the published table, compliant shaft, rigid stage,
+lagged generator, ROSCO through the controller FMU's DISCON wrapper) against ROSCO's own 1-DOF simulator,
+``rosco.toolbox.sim.Sim``, fed the same table, inertia, gearbox ratio, efficiencies and DISCON.IN.
+
+- steady wind 5, 8, 11, 14, 18, 22 m/s: rotor speed, generator torque and electrical power equal Sim's to 1 %,
+  pitch to 1 % or 0.3 deg; above rated the power is rated to 1 %.  Ours starts at the table's steady state and
+  runs 20 s; Sim starts from the same speed and pitch with its hard-coded torque 1 N.m, so it runs 120 s.
+- a wind step 7 -> 9 m/s (region 2: the speed moves 16 -> 20 rpm): the rotor-speed response follows Sim's to
+  5 % of the change.  The difference: Sim is rigid (one inertia, Euler at 10 ms, ideal actuators); ours has the
+  compliant low-speed shaft (5 Hz mode), the stage's and generator's inertias referred to the rotor (total
+  +2.7 %), a 20 ms torque lag and a 50 ms pitch actuator.
+"""
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rosco", reason="rosco (NREL ROSCO, its compiled DISCON library) is not installed")
+
+from hgrbs_tools import turbine_sim as ts  # noqa: E402
+
+
+def test_steady_winds_equal_rosco_sim():
+    rows = ts.compare_steady(t_ours=20.0, t_sim=120.0, avg=5.0)
+    print()
+    for v, o, s in rows:
+        print(f"{v:5.1f} m/s  rotor {o['n_rotor']:.4f}/{s['n_rotor']:.4f} rpm  pitch {math.degrees(o['pitch']):.3f}/"
+              f"{math.degrees(s['pitch']):.3f} deg  T {o['T_gen']:.1f}/{s['T_gen']:.1f} N.m  "
+              f"P {o['P_el'] / 1e3:.2f}/{s['P_el'] / 1e3:.2f} kW")
+        for q in ("n_rotor", "T_gen", "P_el"):
+            assert o[q] == pytest.approx(s[q], rel=0.01), (v, q)
+        assert abs(o["pitch"] - s["pitch"]) <= max(0.01 * abs(s["pitch"]), math.radians(0.3)), v
+        if v > 12.0:
+            assert o["P_el"] == pytest.approx(1.5e6, rel=0.01)
+            assert s["P_el"] == pytest.approx(1.5e6, rel=0.01)
+
+
+def test_wind_step_follows_rosco_sim():
+    step = lambda t0: (lambda t: 7.0 if t < t0 else 9.0)      # noqa: E731
+    n0, _ = ts.steady_start(7.0)
+    ours = ts.simulate_turbine(step(10.0), 40.0, n0, 0.0)
+    sim = ts.simulate_rosco_sim(step(110.0), 140.0, n0, 0.0)
+    a = ours["n_rotor"][1000:]                                 # from the step on, 30 s
+    b = sim["n_rotor"][11000:11000 + len(a)]
+    change = b[-1] - b[0]
+    dev = np.abs((a - a[0]) - (b - b[0])).max() / change
+    print(f"\nwind step 7 -> 9 m/s: rotor speed change {change:.3f} rpm (Sim), ours {a[-1] - a[0]:.3f} rpm, "
+          f"largest difference of the responses {dev:.2%} of the change")
+    assert change > 3.0
+    assert dev < 0.05
