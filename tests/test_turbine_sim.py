@@ -48,3 +48,19 @@ def test_wind_step_follows_rosco_sim():
           f"largest difference of the responses {dev:.2%} of the change")
     assert change > 3.0
     assert dev < 0.05
+
+
+def test_turbulent_energy_balance():
+    """20 s of pyconturb turbulence at 15 m/s (class IIA, sigma 2.7 m/s), ROSCO in the loop: the aerodynamic
+    work equals the electrical energy + the losses (upstream stages, shaft damper, generator) + the change of
+    kinetic (rotor, rigid stage with the generator) and strain energy to 1e-4 (measured 1.1e-5; trapezoid integrals of the
+    exchanged powers at 1 ms; 600 s runs belong to the studies)."""
+    from hgrbs import drivetrain as dt
+    w = dt.Wind({"v_mean": 15.0, "i_ref": 0.16, "seed": 2, "T_turb": 60.0})
+    n0, b0 = ts.steady_start(w.speed(0.0))
+    r = ts.simulate_turbine(w.speed, 20.0, n0, b0)
+    out = r["W_el"][-1] + r["W_loss"][-1] + (r["E_kin"][-1] - r["E_kin"][0]) + (r["E_shaft"][-1] - r["E_shaft"][0])
+    rel = abs(r["W_aero"][-1] - out) / r["W_aero"][-1]
+    print(f"\nturbulent 20 s: aerodynamic work {r['W_aero'][-1] / 1e6:.3f} MJ, balance residual {rel:.2e}")
+    assert np.ptp(r["v"]) > 4.0 and np.ptp(r["pitch"]) > 0.02       # turbulent, and the pitch works
+    assert rel < 1e-4

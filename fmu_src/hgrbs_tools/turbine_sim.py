@@ -69,14 +69,23 @@ def simulate_turbine(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0, d
     ctl.start(0.0, measured(so, T0, pitch0))
     Gn.start(ctl.torque)
     n = int(round(t_end / dt_))
-    keys = ("t", "v", "n_rotor", "pitch", "T_gen", "P_el", "T_shaft", "T_aero")
+    keys = ("t", "v", "n_rotor", "pitch", "T_gen", "P_el", "T_shaft", "T_aero", "E_kin", "E_shaft", "W_aero",
+            "W_el", "W_loss")
     rec = {k: np.empty(n + 1) for k in keys}
+    J_r = rp["J_rotor"]
+    W = {"aero": 0.0, "el": 0.0, "loss": 0.0}     # trapezoid integrals over the exchange steps
 
     def store(k, tk, ro, go):
         rec["t"][k], rec["v"][k] = tk, v
         rec["n_rotor"][k], rec["pitch"][k] = ro["n_rotor"], ro["pitch"]
         rec["T_gen"][k], rec["P_el"][k] = go["T_gen"], go["P_el"]
         rec["T_shaft"][k], rec["T_aero"][k] = ro["T_shaft"], ro["T_aero"]
+        rec["E_kin"][k] = 0.5 * J_r * Rt.x[0] ** 2 + St.kinetic_energy()
+        rec["E_shaft"][k] = ro["E_shaft"]
+        rec["W_aero"][k], rec["W_el"][k], rec["W_loss"][k] = W["aero"], W["el"], W["loss"]
+
+    def losses(ro, go):          # upstream stages, shaft damper, generator
+        return ro["P_loss"] + ro["P_damp"] + (go["P_gen"] - go["P_el"])
 
     m = int(round(dt_ / h))
     if abs(m * h - dt_) > 1e-12 * dt_:
@@ -92,9 +101,13 @@ def simulate_turbine(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0, d
                 Rt.advance(tk, h, v, so["n_in"], ctl.pitch)
                 Gn.advance(h, so["n_out"], ctl.torque)
                 St.advance(h, ro["T_in"], go["T_gen"])
+                p0 = (ro["P_aero"], go["P_el"], losses(ro, go))
                 v = float(wind(tk + h))
                 so = St.outputs()
                 ro, go = Rt.outputs(v, so["n_in"]), Gn.outputs(so["n_out"], ctl.torque)
+                W["aero"] += 0.5 * h * (p0[0] + ro["P_aero"])
+                W["el"] += 0.5 * h * (p0[1] + go["P_el"])
+                W["loss"] += 0.5 * h * (p0[2] + losses(ro, go))
             store(k + 1, (k + 1) * dt_, ro, go)
     finally:
         ctl.close(t_end, measured(so, 0.0, 0.0))
