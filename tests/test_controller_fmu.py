@@ -60,6 +60,8 @@ class Host:
     def set(self, name, value):
         if isinstance(value, str):
             return self.s.setString([self.vr[name]], [value])
+        if isinstance(value, int):
+            return self.s.setInteger([self.vr[name]], [value])
         return self.s.setReal([self.vr[name]], [float(value)])
 
     def get(self, *names):
@@ -163,8 +165,8 @@ def test_dbg_files_go_to_log_dir_and_never_to_the_working_directory(fmu, tmp_pat
     monkeypatch.chdir(cwd)
     logs = tmp_path / "logs"
     logs.mkdir()
-    a = Host(fmu, "with_log", params={"log_dir": str(logs)})
-    b = Host(fmu, "no_log")
+    a = Host(fmu, "with_log", params={"log_dir": str(logs), "logging_level": 1})
+    b = Host(fmu, "no_log", params={"logging_level": 1})          # files asked for, no folder: a private one
     for k in range(50):
         a.s.doStep(k * 1e-3, 1e-3), b.s.doStep(k * 1e-3, 1e-3)
     a.close(), b.close()

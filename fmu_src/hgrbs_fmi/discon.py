@@ -156,7 +156,10 @@ class Discon:
         a[60] = self.num_blades
         a[128] = AVR_SIZE
         self._fail.value = 0
-        with _quiet_stdout(self.quiet, self._flush):
+        # ROSCO prints at its first and last call (banner, warnings, summary) and, with LoggingLevel > 0, a
+        # status line at every multiple of 10 s: only those calls are redirected (the redirect costs ~0.1 ms)
+        loud = status != 1 or abs(t / 10.0 - round(t / 10.0)) < 1e-9
+        with _quiet_stdout(self.quiet and loud, self._flush):
             self._f(a.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), ctypes.byref(self._fail), self._in,
                     self._out, self._msg)
         self.calls += 1

@@ -148,7 +148,7 @@ def tuning_yaml(t: dict | None = None) -> dict:
                            "max_pitch_rate": t["max_pitch_rate"], "max_torque_rate": t["max_torque_rate"],
                            "rated_power": t["rated_power"], "bld_edgewise_freq": t["bld_edgewise_freq"],
                            "bld_flapwise_freq": t["bld_flapwise_freq"], "TSR_operational": 0},
-        "controller_params": {"LoggingLevel": 1, **c},
+        "controller_params": {"LoggingLevel": 0, **c},
     }
 
 

@@ -65,6 +65,7 @@ bld_flapwise_freq:  {value: 7.747,  unit: rad/s,    source: "[WPB] first flapwis
 # ROSCO tuning (rosco.toolbox Controller): the NREL2p8.yaml case's choices where they fit this turbine
 controller:
   source: "[R28] NREL2p8.yaml controller_params, except where said"
+  LoggingLevel: 0          # "[OURS] no .dbg files by default (writing them costs ~0.26 ms a call); the FMU's logging_level asks for them"
   zeta_pc: 1.0
   omega_pc: 0.2
   zeta_vs: 0.7

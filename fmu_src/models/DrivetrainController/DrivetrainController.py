@@ -45,6 +45,9 @@ VARIABLES = committed_order("DrivetrainController", [
     Var("discon_in", "parameter", "fixed", "String", "",
         description="Path of ROSCO's DISCON.IN ('' = the one this FMU ships, resources/rosco/DISCON.IN, tuned "
                     "by rosco.toolbox for the hgrbs reference turbine); its rotor table path is relative to it"),
+    Var("logging_level", "parameter", "fixed", "Integer", -1, None, -1, 3,
+        "ROSCO's LoggingLevel: -1 as DISCON.IN says (0 in the shipped one), 0 no files, 1 <name>.RO.dbg, "
+        "2 also .dbg2 (local variables), 3 also .dbg3 (the avrSWAP array); files go to log_dir"),
     Var("log_dir", "parameter", "fixed", "String", "",
         description="An existing folder for ROSCO's own files (<instance name>.RO.dbg when DISCON.IN's "
                     "LoggingLevel > 0); '' = a private temporary folder removed when the instance terminates"),
@@ -104,6 +107,9 @@ class DrivetrainController(Slave):
             self._tmp = tempfile.mkdtemp(prefix="hgrbs_rosco_log_")
             log_dir = self._tmp
         name = "".join(c if c.isalnum() or c in "-_" else "_" for c in (self.instance_name or "controller"))
+        level = self.value("logging_level")
+        if level >= 0:                       # a copy of DISCON.IN with that LoggingLevel, its table path absolute
+            infile = self._with_logging(Path(infile), level)
         try:
             self._ctl = Discon(infile, Path(log_dir) / name, self.value("DT"))
             self._t0 = self._t
@@ -113,6 +119,23 @@ class DrivetrainController(Slave):
             self._release()
             raise SlaveError(str(exc)) from None
         self._write()
+
+    def _with_logging(self, infile: Path, level: int) -> str:
+        import re
+        if self._tmp is None:
+            self._tmp = tempfile.mkdtemp(prefix="hgrbs_rosco_log_")
+        text = infile.read_text()
+        text, n = re.subn(r"(?m)^\s*-?\d+(\s+!\s*LoggingLevel\b)", f"{level}\\1", text, count=1)
+        if n != 1:
+            raise SlaveError(f"DISCON.IN '{infile}' has no LoggingLevel line (parameter 'logging_level' = {level})")
+
+        def absolute(m):
+            p = Path(m.group(1))
+            return f'"{p if p.is_absolute() else (infile.parent / p).resolve()}"{m.group(2)}'
+        text = re.sub(r'(?m)^\s*"([^"]*)"(\s+!\s*PerfFileName\b)', absolute, text, count=1)
+        out = Path(self._tmp) / "DISCON.IN"
+        out.write_text(text)
+        return str(out)
 
     def advance(self, t, dt):
         from hgrbs_fmi.discon import DisconError

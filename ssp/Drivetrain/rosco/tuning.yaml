@@ -16,7 +16,7 @@ turbine_params:
   bld_flapwise_freq: 7.747
   TSR_operational: 0
 controller_params:
-  LoggingLevel: 1
+  LoggingLevel: 0
   zeta_pc: 1.0
   omega_pc: 0.2
   zeta_vs: 0.7
