@@ -43,10 +43,10 @@ def turbine_parts(t: dict | None = None):
 
 
 def simulate_turbine(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0, dt_: float = 0.01,
-                     t: dict | None = None, log_dir: str | None = None, h: float = 1e-3) -> dict[str, np.ndarray]:
+                     t: dict | None = None, log_dir: str | None = None, h: float = 2e-3) -> dict[str, np.ndarray]:
     """Closed loop of the turbine with ROSCO; ``wind(t)`` [m/s].  The parts exchange every ``h`` (the cut at
     the compliant low-speed shaft, one step late as in co-simulation: 10 ms is unstable with the WindPACT
-    shaft), ROSCO samples every ``dt_``; recorded every ``dt_``.  Returns arrays: t, v, n_rotor [rpm], pitch
+    shaft, 1, 2 and 2.5 ms are stable; 2 ms by default), ROSCO samples every ``dt_``; recorded every ``dt_``.  Returns arrays: t, v, n_rotor [rpm], pitch
     [rad], T_gen [N.m], P_el [W], T_shaft [N.m], T_aero [N.m]."""
     t = t or tu.read_turbine()
     rp, stage, gp = turbine_parts(t)
