@@ -133,15 +133,22 @@ def built(tmp_path_factory):
 
 
 def test_fmus_carry_only_physics_glue_and_their_own_script(built):
-    from hgrbs_tools.build import SHIPPED
+    from hgrbs_tools.build import MODEL_RESOURCES, SHIPPED
     shipped = {p.name for p in SHIPPED}
     for model_id, fmu in built.items():
+        # a model's own data, declared in the build (the controller's DISCON.IN and rotor table), and only that
+        extra = {p.name for p in MODEL_RESOURCES.get(model_id, ())}
         with zipfile.ZipFile(fmu) as z:
             names = z.namelist()
         res = [n[len("resources/"):] for n in names if n.startswith("resources/") and not n.endswith("/")]
         top = {r.split("/")[0] for r in res}
         # pythonfmu embeds its own runtime package; requirements.txt and slavemodule.txt are its too
-        assert top == shipped | {f"{model_id}.py", "pythonfmu", "requirements.txt", "slavemodule.txt"}, (model_id, top)
+        assert top == shipped | extra | {f"{model_id}.py", "pythonfmu", "requirements.txt", "slavemodule.txt"}, \
+            (model_id, top)
+        for folder in MODEL_RESOURCES.get(model_id, ()):
+            have = {r for r in res if r.startswith(folder.name + "/")}
+            want = {f"{folder.name}/{f.relative_to(folder).as_posix()}" for f in folder.rglob("*") if f.is_file()}
+            assert have == want, (model_id, folder, sorted(have ^ want))
         docs = {n[len("documentation/"):] for n in names if n.startswith("documentation/") and not n.endswith("/")}
         assert docs == {"README.md", "model.md", "hosts.md"}, (model_id, docs)   # the model's readme, the docs
         with zipfile.ZipFile(fmu) as z:

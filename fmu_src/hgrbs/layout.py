@@ -96,7 +96,7 @@ def pack_rotor(r: dict) -> np.ndarray:
     R[R_PITCHMAX], R[R_PITCHRATE], R[R_IPITCHTAU] = r["pitch_max"], r["pitch_rate"], 1.0 / r["pitch_tau"]
     R[R_CPMODE], R[R_PITCHSRC] = r["cp_model"], r["pitch_source"]
     if r["cp_model"] == 1:
-        from .rotor import cp_grid
+        from .rotor_table import cp_grid
         pitch, tsr, cp = cp_grid()
         R[R_TAB_NP], R[R_TAB_NT] = len(pitch), len(tsr)
         R[R_TAB_P0], R[R_TAB_IDP] = pitch[0], 1.0 / (pitch[1] - pitch[0])

@@ -16,6 +16,7 @@ from .layout import (N_R, R_AR3, R_CPMODE, R_CSHAFT, R_IJROT, R_IPITCHTAU, R_KI,
                      R_PITCHRATE, R_PITCHSRC, R_RADIUS, R_RPM_LSS, R_TAB_IDP, R_TAB_IDT, R_TAB_NP, R_TAB_NT,
                      R_TAB_P0, R_TAB_T0, R_WRATED)
 from .numerics import JIT
+from .rotor_table import REFINE, ROTOR_TABLE, cp_grid, read_table  # noqa: F401  (public here)
 
 N_ROTOR_STATE = 4
 U_V, U_N_IN, U_PITCH = 0, 1, 2
@@ -36,33 +37,7 @@ def _cp(tsr, pitch):
     return max(0.0, c1 * (c2 * inv - c3 * b - c4) * math.exp(-c5 * inv) + c6 * lam)
 
 
-# ---- the published rotor table (cp_model 1) --------------------------------------------------------------
-ROTOR_TABLE = "rotor_performance.csv"     # written by hgrbs_tools.turbine from the turbine's table (rosco's reader)
-REFINE = 8                                # the compiled lookup is bilinear on the spline refined REFINE times
-
-
-def read_table(path=None):
-    """(pitch [rad], tsr, Cp[tsr, pitch]) of the packaged table (CSV: first row pitch, then tsr and a Cp row)."""
-    import numpy as np
-    from pathlib import Path
-    path = Path(path) if path is not None else Path(__file__).with_name(ROTOR_TABLE)
-    a = np.loadtxt(path, delimiter=",", comments="#")
-    return a[0, 1:], a[1:, 0], a[1:, 1:]
-
-
-def cp_grid(path=None):
-    """The table on a uniform grid REFINE times finer, from scipy's bicubic ``RectBivariateSpline`` of the
-    published points (what ``rosco.toolbox.turbine.RotorPerformance.interp_surface`` evaluates, so that the
-    compiled bilinear lookup on it equals rosco's interpolation to ~1e-4 of Cp)."""
-    import numpy as np
-    from scipy.interpolate import RectBivariateSpline
-    pitch, tsr, cp = read_table(path)
-    fp = np.linspace(pitch[0], pitch[-1], (len(pitch) - 1) * REFINE + 1)
-    ft = np.linspace(tsr[0], tsr[-1], (len(tsr) - 1) * REFINE + 1)
-    spl = RectBivariateSpline(pitch, tsr, cp.T)
-    return fp, ft, np.ascontiguousarray(spl(fp, ft).T)
-
-
+# ---- the published rotor table (cp_model 1): read and refined in rotor_table.py (no layout import there) ----
 @njit(cache=True)
 def cp_table(tsr, pitch, P):
     """Bilinear lookup of the packed table (clamped to its edges; the slave refuses a tip-speed ratio outside)."""
