@@ -66,7 +66,9 @@ def _top(mod: str) -> str:
 
 @pytest.mark.parametrize("name", [m for m in MODULES if _top(m) == "hgrbs"])
 def test_physics_imports_no_host_or_study_library(name):
-    bad = sorted(m for m in _imports(name, MODULES[name]) if _top(m) in HOST_LIBS + ("hgrbs_fmi", "hgrbs_tools"))
+    # rosco: the controller (a compiled library with Fortran state) is wrapped by the slave glue, never the physics
+    bad = sorted(m for m in _imports(name, MODULES[name])
+                 if _top(m) in HOST_LIBS + ("hgrbs_fmi", "hgrbs_tools", "rosco"))
     assert not bad, f"{name} imports {bad}: the physics package holds physics only"
 
 
@@ -131,20 +133,26 @@ def built(tmp_path_factory):
 
 
 def test_fmus_carry_only_physics_glue_and_their_own_script(built):
-    from hgrbs_tools.build import SHIPPED
+    from hgrbs_tools.build import MODEL_RESOURCES, SHIPPED
     shipped = {p.name for p in SHIPPED}
     for model_id, fmu in built.items():
+        # a model's own data, declared in the build (the controller's DISCON.IN and rotor table), and only that
+        extra = {p.name for p in MODEL_RESOURCES.get(model_id, ())}
         with zipfile.ZipFile(fmu) as z:
             names = z.namelist()
         res = [n[len("resources/"):] for n in names if n.startswith("resources/") and not n.endswith("/")]
         top = {r.split("/")[0] for r in res}
         # pythonfmu embeds its own runtime package; requirements.txt and slavemodule.txt are its too; the
         # model's own committed value references ship beside its script
-        assert top == shipped | {f"{model_id}.py", "value_references.csv", "pythonfmu", "requirements.txt",
-                                 "slavemodule.txt"}, (model_id, top)
+        assert top == shipped | extra | {f"{model_id}.py", "value_references.csv", "pythonfmu", "requirements.txt",
+                                         "slavemodule.txt"}, (model_id, top)
         with zipfile.ZipFile(fmu) as z:
             assert z.read("resources/value_references.csv") == (
                 SRC / "models" / model_id / "value_references.csv").read_bytes()
+        for folder in MODEL_RESOURCES.get(model_id, ()):
+            have = {r for r in res if r.startswith(folder.name + "/")}
+            want = {f"{folder.name}/{f.relative_to(folder).as_posix()}" for f in folder.rglob("*") if f.is_file()}
+            assert have == want, (model_id, folder, sorted(have ^ want))
         docs = {n[len("documentation/"):] for n in names if n.startswith("documentation/") and not n.endswith("/")}
         assert docs == {"README.md", "model.md", "hosts.md"}, (model_id, docs)   # the model's readme, the docs
         with zipfile.ZipFile(fmu) as z:

@@ -46,7 +46,8 @@ DOCS = (ROOT / "docs" / "model.md", ROOT / "docs" / "hosts.md")    # copied into
 
 def _find_models() -> dict[str, dict]:
     """One folder a model: every ``fmu_src/models/<Id>/`` with its slave script ``<Id>.py`` and ``model.json``
-    (the default experiment and the reference case); model identifier -> its ``model.json``."""
+    (the default experiment, the reference case, extra resources and requirements, whether its state can be
+    saved); model identifier -> its ``model.json``."""
     import json
     out = {}
     for d in sorted(p for p in MODELS_DIR.iterdir() if p.is_dir()):
@@ -58,6 +59,12 @@ def _find_models() -> dict[str, dict]:
 MODEL_FILES = _find_models()
 # model identifier -> DefaultExperiment (models/<Id>/model.json "experiment")
 MODELS = {m: dict(f["experiment"]) for m, f in MODEL_FILES.items()}
+# model identifier -> extra resources (folders, relative to the project root, copied into resources/ under their
+# own name) and requirements ("resources", "requirements" in model.json)
+MODEL_RESOURCES = {m: tuple(ROOT / r for r in f["resources"]) for m, f in MODEL_FILES.items() if f.get("resources")}
+MODEL_REQUIREMENTS = {m: tuple(f["requirements"]) for m, f in MODEL_FILES.items() if f.get("requirements")}
+# models whose state cannot be saved (model.json "fmu_state": false; canGetAndSetFMUstate="false", documented)
+NO_FMU_STATE = {m for m, f in MODEL_FILES.items() if f.get("fmu_state") is False}
 
 
 class BuildError(RuntimeError):
@@ -85,8 +92,11 @@ def build_model(model_id: str, build_dir: Path, loader: bool = True) -> Path:
                 (doc / ("README.md" if f.parent == model_dir(model_id) else f.name)).write_bytes(f.read_bytes())
         # the model's own committed value references ship beside its script (resources/value_references.csv)
         own = [model_dir(model_id) / VR_FILE]
-        fmu = build_fmu(model_script(model_id), Path(build_dir) / f"{model_id}.fmu", project_files=[*SHIPPED, *own],
-                        requirements=list(REQUIREMENTS), experiment=MODELS[model_id], documentation=doc)
+        fmu = build_fmu(model_script(model_id), Path(build_dir) / f"{model_id}.fmu",
+                        project_files=[*SHIPPED, *own, *MODEL_RESOURCES.get(model_id, ())],
+                        requirements=list(REQUIREMENTS) + list(MODEL_REQUIREMENTS.get(model_id, ())),
+                        experiment=MODELS[model_id], documentation=doc,
+                        fmu_state=model_id not in NO_FMU_STATE)
     if loader:
         from hgrbs_tools.native import find_compiler, install_loader
         if find_compiler() is not None:
@@ -132,7 +142,7 @@ def load_variables(script: Path) -> list[Var]:
 
 
 def build_fmu(script: Path, dest: Path, project_files: list[Path] = [], requirements: list[str] = [],
-              experiment: dict | None = None, documentation: Path | None = None) -> Path:
+              experiment: dict | None = None, documentation: Path | None = None, fmu_state: bool = True) -> Path:
     """Build the FMU of slave ``script`` into ``dest`` (a folder, or a path ending in .fmu); returns
     the path of the .fmu.  ``project_files`` (files or folders) and a ``requirements.txt`` listing
     ``requirements`` go into the FMU's resources."""
@@ -156,7 +166,7 @@ def build_fmu(script: Path, dest: Path, project_files: list[Path] = [], requirem
         try:
             raw = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=files,
                                        documentation_folder=documentation,
-                                       canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+                                       canGetAndSetFMUstate=fmu_state, canSerializeFMUstate=fmu_state)
         finally:
             sys.path[:] = path_before
             if not had_module:
@@ -164,7 +174,7 @@ def build_fmu(script: Path, dest: Path, project_files: list[Path] = [], requirem
         raw = Path(raw)
         with zipfile.ZipFile(raw) as z:
             md = z.read("modelDescription.xml")
-        md = finish_model_description(md, table, experiment)
+        md = finish_model_description(md, table, experiment, fmu_state)
         out = dest if dest.suffix == ".fmu" else dest / raw.name
         out.parent.mkdir(parents=True, exist_ok=True)
         part = out.with_name(out.name + ".part")
@@ -188,7 +198,8 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def finish_model_description(xml: bytes, table: list[Var], experiment: dict | None) -> bytes:
+def finish_model_description(xml: bytes, table: list[Var], experiment: dict | None,
+                             fmu_state: bool = True) -> bytes:
     """Rewrite pythonfmu's modelDescription.xml from the ``VARIABLES`` table (see module docstring)."""
     from lxml import etree
 
@@ -205,8 +216,8 @@ def finish_model_description(xml: bytes, table: list[Var], experiment: dict | No
         raise BuildError(f"slave registered variables differ from VARIABLES: missing {missing}, extra {extra}")
 
     cs = root.find("CoSimulation")
-    cs.set("canGetAndSetFMUstate", "true")
-    cs.set("canSerializeFMUstate", "true")
+    cs.set("canGetAndSetFMUstate", _fmt(bool(fmu_state)))
+    cs.set("canSerializeFMUstate", _fmt(bool(fmu_state)))
 
     used_units: list[str] = []
     for sv in svs:

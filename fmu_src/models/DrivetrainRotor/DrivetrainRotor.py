@@ -26,7 +26,7 @@ _DESC = {
     "P_damp": "Power dissipated by the low-speed shaft's damper c_shaft (omega_r - omega_g)^2",
     "E_shaft": "Strain energy of the low-speed shaft 0.5 k_shaft theta^2",
     "tsr": "Tip-speed ratio omega_rotor R / v",
-    "Cp": "Power coefficient Cp(lambda, pitch)",
+    "Cp": "Power coefficient Cp(lambda, pitch): Heier's curve (cp_model 0) or the reference turbine's table (1)",
     "pitch": "Blade pitch angle",
 }
 
@@ -38,7 +38,9 @@ VARIABLES = committed_order("DrivetrainRotor", variables(
                                    "rotor angle - phi_in / ratio_up (shaft_coupling 1)"),
             ("omega_in_mean", "rad/s", 400.0 * 3.141592653589793 / 30.0,
              "Gear stage input terminal's mean speed over the last communication interval (its output "
-             "omega_in_mean): the shaft damper's gearbox-side speed times ratio_up (shaft_coupling 1)")],
+             "omega_in_mean): the shaft damper's gearbox-side speed times ratio_up (shaft_coupling 1)"),
+            ("pitch_demand", "rad", 0.0, "Collective pitch demand of the controller (pitch_source = 1), "
+                                         "through the actuator (pitch_tau, pitch_rate, [0, pitch_max])")],
     outputs=[(n, Rotor.OUTPUT_UNITS[n], _DESC[n]) for n in Rotor.OUTPUTS],
     params=ROTOR_PARAMS))
 
@@ -59,7 +61,8 @@ class DrivetrainRotor(DrivetrainSlave):
 
     def step(self, obj, t, dt, inputs):
         self._check_start(obj, inputs)
-        obj.advance(t, dt, inputs["v"], inputs["n_in"], inputs["phi_in"], inputs["omega_in_mean"])
+        obj.advance(t, dt, inputs["v"], inputs["n_in"], inputs["phi_in"], inputs["omega_in_mean"],
+                    inputs["pitch_demand"])
 
     def _check_start(self, obj, inputs):
         """At the first doStep: the stage's input speed against n_rotor0 * ratio_up (n_in_tol), a warning
