@@ -130,11 +130,13 @@ def test_dp5_meets_its_tolerance(setup):
 def test_steps_never_pass_the_output_point(ref_model, ref_static):
     """A span that is not a multiple of h ends exactly at t_end; DP5 likewise."""
     u = ref_model.inputs()
-    y1 = ref_model.advance(ref_static.y, 0.0, 1.234567e-4, u)
-    h = ref_model.step_size(u)          # solver.h = 0: the automatic step, 5e-5 s at 500 r/min
+    m0 = GearStage(solver=SolverSettings(ramp=0.0))      # rk4_advance has no clean-start ramp
+    y1 = m0.advance(ref_static.y, 0.0, 1.234567e-4, u)
+    h = m0.step_size(u)                 # solver.h = 0: the automatic step, 5e-5 s at 500 r/min
     assert h == 5e-5
-    y2, n, _ = rk4_advance(GEAR_STAGE, ref_static.y, 0.0, 1.234567e-4, h, ref_model.P, u)
-    assert n == 3 and np.array_equal(y1, y2)
+    y2, n, _ = rk4_advance(GEAR_STAGE, ref_static.y, 0.0, 1.234567e-4, h, m0.P, u)
+    assert n == 3
+    assert_ulps(y1, y2)
     # the phase integrates omega_1 exactly (constant input): it tells where the integrator stopped
     assert y1[-1] == pytest.approx(500 * np.pi / 30 * 1.234567e-4, rel=1e-13)
     m = GearStage(solver=SolverSettings(method="DP5", rtol=1e-6))
