@@ -38,7 +38,9 @@ def test_model_folder_holds_script_readme_reference_and_committed_references(mod
     references, the README and the reference result; the build finds the folder."""
     d = model_dir(model)
     assert model_script(model).is_file() and (d / "model.json").is_file()
-    assert base.committed_path(model) == d / "value_references.csv"
+    assert (d / "value_references.csv").is_file()
+    # (an FMU of the model loaded earlier in this process registers its own resources folder instead)
+    assert base._read(d / "value_references.csv") == base.read_committed(model)
     readme = (d / "README.md").read_text(encoding="utf-8")
     assert model in readme and "numpy" in readme and "reference.csv" in readme
     assert references.reference_path(model).is_file()
