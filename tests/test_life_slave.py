@@ -97,7 +97,8 @@ def test_damage_is_part_of_the_fmu_state(module):
 
 
 def test_torque_reversal_logged_once_and_counted():
-    s, vr = new(base_module.HelicalGearStage, {"n_in": 300.0, "T_in": 200.0, "torque.T_r": 0.0})
+    # no clean-start ramp: the transmission error at full strength from the first instant reverses the mesh
+    s, vr = new(base_module.HelicalGearStage, {"n_in": 300.0, "T_in": 200.0, "torque.T_r": 0.0, "solver.ramp": 0.0})
     steps(s, 10, 1e-3)
     count = s.get_integer([vr["mesh.reversals"]])[0]
     warn = [m.msg for m in s.log_queue if m.status == Fmi2Status.warning and "torque reversal" in m.msg]
@@ -119,6 +120,7 @@ def test_online_damage_can_be_turned_off_and_the_run_is_the_same(module):
     steps(on, 5, 1e-3)
     steps(off, 5, 1e-3)
     lvr = [vr[n] for n in REAL_LIFE]
-    assert off.get_real(lvr) == [0.0] * len(lvr) and on.get_real(lvr)[0] > 0
+    idle = [1e12 if n.endswith("L10h") else 0.0 for n in REAL_LIFE]     # L10h of nothing seen: 1e12 h
+    assert off.get_real(lvr) == idle and on.get_real(lvr)[0] > 0
     others = [vr[n] for n in OUTPUT_NAMES if n in vr]
     np.testing.assert_array_equal(off.get_real(others), on.get_real(others))

@@ -44,7 +44,7 @@ import numpy as np
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
-from . import attach, direct_read, escape_log, register_all
+from . import attach, direct_read, escape_log, pythonfmu_fix, register_all
 from .physics import first_compile_message, is_warm, load_hgrbs, mark_warm, mismatch
 from .variables import Var
 
@@ -53,14 +53,6 @@ SETTABLE = ("parameter", "input")
 
 
 
-# pythonfmu 0.7's C++ side (findClass, at every fmi2Instantiate) releases one reference of the slave script's
-# module dict that it does not own (PyModule_GetDict returns a borrowed one).  A script whose module-level
-# functions hold its globals (many references) hides that for a while; a thin script (its class from
-# hgrbs_fmi) has only the module's own reference, so the second instantiation in a process finds the dict
-# freed ("module has no attribute ''", then a crash).  Every class of the base holds one reference of its
-# module's dict when it is defined (the cushion findClass takes first), and every instance gives the one
-# findClass took back, for good (one list slot an instantiation).
-_PINNED: list = []
 
 
 class SlaveError(Exception):
@@ -87,7 +79,7 @@ class Slave(Fmi2Slave):
         super().__init_subclass__(**kwargs)
         mod = sys.modules.get(cls.__module__)
         if mod is not None:
-            _PINNED.append(mod.__dict__)           # the cushion for pythonfmu's findClass (above)
+            pythonfmu_fix.pin(mod)                 # the cushion for pythonfmu's findClass
 
     def __init__(self, **kwargs):
         direct_read.forget()                      # nothing an earlier construction offered is taken for this one
@@ -100,7 +92,7 @@ class Slave(Fmi2Slave):
         self._stale = 0                            # bit flags of what a read must bring up to date first
         mod = sys.modules.get(type(self).__module__)
         if mod is not None:
-            _PINNED.append(mod.__dict__)           # the reference pythonfmu's findClass released (above)
+            pythonfmu_fix.pin(mod)                 # the reference pythonfmu's findClass released
         attach(self.resources)                     # this FMU's live resources (see hgrbs_fmi.attach)
         hg = load_hgrbs(self.resources)            # before anything else imports hgrbs
         self._hg = hg
