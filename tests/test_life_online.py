@@ -3,7 +3,7 @@ of the same run recorded at every internal step, to 1e-9; the accumulators survi
 import numpy as np
 import pytest
 
-from hgrbs import GearStage, Parameters, life
+from hgrbs import GearStage, Parameters, SolverSettings, life
 from hgrbs.dofs import OUTPUT_NAMES
 from hgrbs.life_online import LIFE_NAMES, N_LACC, life_outputs
 from hgrbs.statistics import N_STAT
@@ -69,7 +69,7 @@ def test_torque_reversal_counted():
     """A mean torque below the mesh-force ripple (transmission error): negative mesh deflections are
     counted, the gear damage takes them as no load."""
     p = Parameters({"n_in": 300.0, "T_in": 200.0, "torque.T_r": 0.0})
-    m = GearStage(p)
+    m = GearStage(p, SolverSettings(ramp=0.0))         # the transmission error at full strength at once
     u = m.inputs()
     y = m.static_equilibrium(u).y.copy()
     acc = np.zeros(N_LACC)

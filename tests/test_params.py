@@ -148,12 +148,12 @@ def test_every_parameter_has_exactly_one_rule_row_and_vice_versa():
 
 def test_settings_rows_and_derived_constants():
     assert [s.name for s in P.SETTINGS] == ["n_max", "solver.method", "solver.h", "solver.rtol", "solver.atol",
-                                            "solver.hmax", "solver.ramp"]
+                                            "solver.hmax", "solver.ramp", "life.online"]
     assert P.N_MAX == 3000.0 and P.SETTING["n_max"].unit == "rpm" and P.SETTING["n_max"].rule.text == "(0, inf)"
     assert P.SOLVER_METHODS == METHODS == ("RK4", "DP5") and P.SETTING["solver.method"].default == "RK4"
     assert P.DEFAULT_H == 0.0 and P.SETTING["solver.h"].unit == "s"        # 0: the automatic step
     assert P.SETTING["solver.h"].rule.text == "[0, 0.001]"
-    assert P.SETTING["solver.ramp"].default == 0.0 and P.SETTING["solver.ramp"].rule.text == "[0, inf)"
+    assert P.SETTING["solver.ramp"].default == 0.2 and P.SETTING["solver.ramp"].rule.text == "[0, inf)"   # clean start on
     s = SolverSettings()
     assert (s.method, s.h, s.rtol, s.atol, s.hmax, s.ramp) == tuple(
         P.SETTING[f"solver.{k}"].default for k in ("method", "h", "rtol", "atol", "hmax", "ramp"))

@@ -156,7 +156,7 @@ def test_a_torque_step_keeps_the_speeds_continuous():
     """A step of T_in at a communication point: the speeds are a state (continuous); across it they move only
     by what the new acceleration gives over one solver step.  (A fixed step of 2e-5 s: the comparison of two
     runs that end tau apart needs the integration error well below the acceleration's share over tau.)"""
-    dt = GearStageDrivetrain(solver=SolverSettings(h=2e-5))
+    dt = GearStageDrivetrain(solver=SolverSettings(h=2e-5, ramp=0.0))     # rhs() has no clean-start ramp
     u0 = dt.inputs()
     u1 = u0.copy()
     u1[0] += 10_000.0
