@@ -205,12 +205,17 @@ def _short(s):
 
 # 1-11: the reference case (Figs. 5-7, 500 r/min)
 
+def _y_largest(G, body):
+    """The verdict of "y amplitude larger than x and z" for ``body`` (gear1, gear2) at 500 r/min."""
+    g = {d: G.p2p("500", f"{body}.{d}") for d in "xyz"}
+    return (f"{body} p-p x {G.p2p_text('500', body + '.x')}, y {G.p2p_text('500', body + '.y')}, z "
+            f"{G.p2p_text('500', body + '.z')}", "confirmed" if g["y"] > max(g["x"], g["z"]) else "differs")
+
+
 @rule(1, "Sec. 3, Fig. 5: driving gear, y amplitude larger than x and z", ("gear1.x", "gear1.y", "gear1.z"),
       "p-p of y against p-p of x and z", "p-p(y) > max(p-p(x), p-p(z))")
 def _r1(G, P):
-    g = {d: G.p2p("500", f"gear1.{d}") for d in "xyz"}
-    return (f"gear1 p-p x {G.p2p_text('500', 'gear1.x')}, y {G.p2p_text('500', 'gear1.y')}, z "
-            f"{G.p2p_text('500', 'gear1.z')}", "confirmed" if g["y"] > max(g["x"], g["z"]) else "differs")
+    return _y_largest(G, "gear1")
 
 
 @rule(2, "Fig. 5: f1 is the main frequency in x and z, f2 in y (driving gear and bearing)", LATERAL_DRIVING,
@@ -275,9 +280,7 @@ def _r6(G, P):
 @rule(7, "Fig. 6: driven-gear y amplitude larger than x and z", ("gear2.x", "gear2.y", "gear2.z"),
       "p-p of y against x and z", "p-p(y) > max(p-p(x), p-p(z))")
 def _r7(G, P):
-    g = {d: G.p2p("500", f"gear2.{d}") for d in "xyz"}
-    return (f"gear2 p-p x {G.p2p_text('500', 'gear2.x')}, y {G.p2p_text('500', 'gear2.y')}, z "
-            f"{G.p2p_text('500', 'gear2.z')}", "confirmed" if g["y"] > max(g["x"], g["z"]) else "differs")
+    return _y_largest(G, "gear2")
 
 
 @rule(8, "Fig. 6: f4 and f_t in the driven bearing (x)", ("bearing3.x",), "presence of f4 and f_t",
