@@ -390,27 +390,33 @@ def _r15(G, P):
             "excitation e_r ω² and the bearing-mass modes it crosses (Campbell table), not a dip at 650 r/min")
 
 
+def _speed_trend(G, signal, line):
+    """(text, trend) of ``signal``'s ``line`` over the speed sweep: first and last value and the trend, or
+    (the refusal, None) when the line is below the presence rule."""
+    c = G.curve("speed", f"{signal}@{line}")
+    t = _trend_or_absent(G, "speed", f"{signal}@{line}")
+    if "no trend" in t:
+        return t, None
+    return f"{signal} {line} {fmt(c.y[0], 'm')} ({c.x[0]:g}) -> {fmt(c.y[-1], 'm')} ({c.x[-1]:g}): {t}", t
+
+
 @rule(16, "Fig. 11: f1 in x decreases then increases, minimum at 500 r/min", ("gear1.x",),
       "trend of gear1.x f1 over speed", "a minimum (dips)")
 def _r16(G, P):
-    c = G.curve("speed", "gear1.x@f1")
-    t = _trend_or_absent(G, "speed", "gear1.x@f1")
-    if "no trend" in t:
-        return t, "not read: the line is below the presence rule"
-    return (f"gear1.x f1 {fmt(c.y[0], 'm')} ({c.x[0]:g}) -> {fmt(c.y[-1], 'm')} ({c.x[-1]:g}): {t}",
-            "confirmed" if t.startswith("dips") else "differs: the eccentric load m ρ ω² grows with n² and no "
+    text, t = _speed_trend(G, "gear1.x", "f1")
+    if t is None:
+        return text, "not read: the line is below the presence rule"
+    return (text, "confirmed" if t.startswith("dips") else "differs: the eccentric load m ρ ω² grows with n² and no "
             "mode is near f1")
 
 
 @rule(17, "Fig. 11: f2 in y peaks at 500 r/min", ("gear1.y",), "trend of gear1.y f2 over speed",
       "a peak within 60 r/min of 500")
 def _r17(G, P):
-    c = G.curve("speed", "gear1.y@f2")
-    t = _trend_or_absent(G, "speed", "gear1.y@f2")
-    if "no trend" in t:
-        return t, "not read: the line is below the presence rule"
-    return (f"gear1.y f2 {fmt(c.y[0], 'm')} ({c.x[0]:g}) -> {fmt(c.y[-1], 'm')} ({c.x[-1]:g}): {t}",
-            "confirmed" if t.startswith("peaks") and abs(_at(t) - 500) <= 60 else "differs (as row 16)")
+    text, t = _speed_trend(G, "gear1.y", "f2")
+    if t is None:
+        return text, "not read: the line is below the presence rule"
+    return (text, "confirmed" if t.startswith("peaks") and abs(_at(t) - 500) <= 60 else "differs (as row 16)")
 
 
 @rule(18, "Fig. 11: the bearing variable-stiffness frequency shows no obvious change with speed",
