@@ -18,7 +18,7 @@ if str(SRC) not in sys.path:
 
 
 def main(argv=None) -> int:
-    from hgrbs_tools.build import build_all, warm
+    from hgrbs_tools.build import build_all, warm, warm_systems
     from hgrbs_tools.systems import build_systems
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -34,6 +34,7 @@ def main(argv=None) -> int:
         print(path)
     if not args.no_warm:
         warm(fmus)
+        warm_systems(build_dir)
     return 0
 
 

@@ -54,12 +54,17 @@ def _slave(fmu: Path):
 def _disturbed(tmp_path, J=None):
     """A 1 % rotor-speed disturbance at 11 m/s steady wind (the stage starts at the undisturbed speed)."""
     from hgrbs.ssv import write_ssv
-    n_r = 8.1 * 11.0 / 35.0 * 30 / math.pi
-    vals = {"Wind.i_ref": (0.0, "1", "Real"), "Wind.gust_V": (0.0, "m/s", "Real"),
-            "Rotor.n_rotor0": (1.01 * n_r, "rpm", "Real")}
+    from hgrbs_tools.systems import turbine_case_values
+    vals = turbine_case_values(11.0, i_ref=0.0)
+    vals["Rotor.n_rotor0"] = (1.01 * vals["Rotor.n_rotor0"][0], "rpm", "Real")
     if J is not None:
         vals["GearStage.input.J"] = (J, "kg.m2", "Real")
     return write_ssv(tmp_path / "disturbed.ssv", vals, name="disturbed"), vals
+
+
+def _ratio_up():
+    from hgrbs_tools import turbine as tu
+    return tu.read_turbine()["ratio_up"]
 
 
 # ---- the model description ------------------------------------------------------------------------------
@@ -192,8 +197,19 @@ def test_variant_refuses_a_non_finite_torque_naming_it(built):
 def _fmpy_parameter_set(ssp: Path, extra: dict | None = None):
     from fmpy.ssp.ssd import Parameter, read_ssv
     ps = read_ssv(str(ssp), resource="system.ssv")
-    for k, v in (extra or {}).items():
-        ps.parameters.append(Parameter(name=k, type="Real", value=repr(float(v[0]))))
+    extra = dict(extra or {})
+    if "Generator.T_gen0" in extra:    # the case's start torque is also the first measurement and stage torque
+        from hgrbs import Parameters
+        T0 = extra["Generator.T_gen0"][0]
+        extra.update({"Controller.T_gen": (T0, "N.m", "Real"), "GearStage.T_load": (T0, "N.m", "Real"),
+                      "GearStage.T_in": (T0 * Parameters().ratio, "N.m", "Real")})
+    for meas, src in (("n_gen", "Generator.n_gen0"), ("n_rotor", "Rotor.n_rotor0"), ("pitch", "Rotor.pitch0"),
+                      ("v", "Wind.v_mean")):
+        if src in extra:
+            extra[f"Controller.{meas}"] = (extra[src][0], extra[src][1], "Real")
+    for k, v in extra.items():
+        kind = v[2] if len(v) > 2 else "Real"
+        ps.parameters.append(Parameter(name=k, type=kind, value=repr(int(v[0]) if kind == "Integer" else float(v[0]))))
     return ps
 
 
@@ -245,9 +261,9 @@ def test_three_hosts_agree_on_the_drivetrain(built, three_hosts, cosim):
         i = ex.slave_index_from_instance_name(comp)
         return i, {v.name.decode(): v.reference for v in ex.slave_variables(i)}[var]
 
-    for k, (v, _u, _t) in vals.items():
+    for k, (v, _u, kind) in vals.items():
         i, r = ref(k)
-        assert ex.real_initial_value(i, r, v)
+        assert (ex.integer_initial_value(i, r, int(v)) if kind == "Integer" else ex.real_initial_value(i, r, v)), k
     idx = [ref(n) for n in names]
     lc = np.empty((len(t) - 1, len(names)))
     for k in range(len(t) - 1):
@@ -258,9 +274,19 @@ def test_three_hosts_agree_on_the_drivetrain(built, three_hosts, cosim):
         # libcosim: the same Jacobi algorithm, observed after each step (the runner's samples 1..N)
         np.testing.assert_allclose(lc[:, j], runner[n][1:], rtol=0, atol=1e-9 * s, err_msg=n)
         # fmpy: its row k is the runner's k + 1 (one step late in the time stamps), its first step takes
-        # every input at 0 (the runner can do the same), and it propagates no initial value (the stage
-        # starts preloaded by its T_in start value, not the rotor's shaft torque): within 1 % of ptp
-        np.testing.assert_allclose(fm[n], zero[n][1:], rtol=0, atol=2e-2 * s, err_msg=n)
+        # every input at 0 (the runner can do the same), and it propagates no initial value: the stage starts
+        # preloaded by its T_in start value, not the rotor's shaft torque, and ROSCO's first call (at
+        # exitInitializationMode) measures the controller's start values, not the turbine's, which the runner
+        # does not mimic (system.ssv gives ROSCO and the stage the turbine's start for it).  Within 10 % of the
+        # zero-start run's ptp (its kick) over the run, and within 5 % of the ordinary run's ptp once the kick
+        # has rung down (1 s; measured 4.5 %: the kick through the stiff WindPACT shaft differs in the two
+        # starts and ROSCO's torque loop takes seconds to forget it)
+        np.testing.assert_allclose(fm[n], zero[n][1:], rtol=0, atol=0.1 * np.ptp(zero[n]), err_msg=n)
+        late = t[1:] > 1.0
+        a, b = fm[n][late], zero[n][1:][late]
+        if n == "GearStage.mesh.F":    # its mesh-frequency vibration differs in phase: 0.1 s means
+            a, b = a[:a.size // 100 * 100].reshape(-1, 100).mean(1), b[:b.size // 100 * 100].reshape(-1, 100).mean(1)
+        np.testing.assert_allclose(a, b, rtol=0, atol=5e-2 * s, err_msg=n)
         print(n, "fmpy vs runner (zero first inputs), of ptp:", np.abs(fm[n] - zero[n][1:]).max() / s,
               "libcosim vs runner:", np.abs(lc[:, j] - runner[n][1:]).max() / s)
     # the zero first step is a kick (the rotor sees the stage at rest for 1 ms, the stage no torque) that the
@@ -275,7 +301,7 @@ def test_a_one_percent_rotor_speed_disturbance_decays_at_1_ms(three_hosts):
     t, runner, zero, fm, names, vals = three_hosts
     for r in (runner, zero, fm):
         tt = t if len(r["Rotor.n_rotor"]) == len(t) else t[1:]
-        d = r["Rotor.n_rotor"] * 20.0 - r["GearStage.n_in"]        # twist rate of the low-speed shaft
+        d = r["Rotor.n_rotor"] * _ratio_up() - r["GearStage.n_in"]     # twist rate of the low-speed shaft
         first, last = np.ptp(d[(tt > 0) & (tt <= 0.5)]), np.ptp(d[tt > 2.5])
         assert last < 0.3 * first, (first, last)
         assert np.all(np.isfinite(r["GearStage.mesh.F"]))

@@ -20,6 +20,14 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 SSP = ROOT / "ssp"
+
+
+def _turbine_ratio_up() -> float:
+    import yaml
+    return float(yaml.safe_load((SSP / "Drivetrain" / "turbine.yaml").read_text())["ratio_up"]["value"])
+
+
+RATIO_UP = _turbine_ratio_up()          # the upstream stages of the reference turbine (turbine.yaml)
 SSP_FILES = sorted(p for p in SSP.rglob("*") if p.suffix in (".ssd", ".ssv"))
 
 
@@ -73,24 +81,40 @@ def test_cases_cover_the_paper_grid():
                     for m in (0, 1)}
 
 
-def test_drivetrain_numbers_are_a_consistent_1_5_MW_turbine():
+def test_drivetrain_is_the_reference_turbine_of_turbine_yaml():
+    """ssp/Drivetrain's bindings are turbine.yaml's values (read independently here), the start is matched
+    across the parts (the stage's n_0 and the generator's filter at the rotor's start speed), and rated rotor
+    speed through the upstream stages is the paper's 500 r/min at the stage."""
+    import yaml
     from hgrbs import drivetrain as dt
     from hgrbs.params import Parameters
     from hgrbs.ssv import read_ssv
+    raw = yaml.safe_load((SSP / "Drivetrain" / "turbine.yaml").read_text())
+    y = {k: float(v["value"]) for k, v in raw.items() if isinstance(v, dict) and "value" in v
+         and not isinstance(v["value"], str)}
     rotor = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "rotor.ssv",
                                              {p.name: p.unit for p in dt.ROTOR_PARAMS}).items()}
     gen = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "generator.ssv",
                                            {p.name: p.unit for p in dt.GENERATOR_PARAMS}).items()}
+    stage = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "gearstage.ssv",
+                                             {"solver.h": "s", "n_0": "rpm", "load.J": "kg.m2"}).items()}
+    ctl = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "controller.ssv",
+                                           {"DT": "s", "gen_eff": "1"}).items()}
+    for name, key in (("R", "rotor_radius"), ("J_rotor", "rotor_inertia"), ("k_shaft", "lss_stiffness"),
+                      ("c_shaft", "lss_damping"), ("ratio_up", "ratio_up"), ("eta_up", "eta_up"),
+                      ("rho_air", "rho_air"), ("pitch_rate", "max_pitch_rate")):
+        assert rotor[name] == y[key], name
+    assert (rotor["cp_model"], rotor["pitch_source"], rotor["shaft_coupling"]) == (1, 1, 1)
+    assert (gen["torque_source"], gen["tau_T"], gen["eta_gen"], gen["P_rated"]) == \
+        (1, y["generator_torque_lag"], y["generator_efficiency"], y["rated_power"])
+    assert stage["load.J"] == y["generator_inertia"]
+    assert ctl["gen_eff"] == y["generator_efficiency"] and ctl["DT"] == float(raw["controller"]["DT"])
     assert "ratio_gs" not in rotor                  # the gear stage's parameters own z1/z2 (one place)
     i_gs = Parameters().ratio
-    assert gen["k_opt"] == pytest.approx(dt.k_optimal(rotor), rel=1e-5)
-    g = dt.Generator(gen)
-    n_in_rated = g.w_rated / (i_gs * dt.RPM)
-    assert n_in_rated == pytest.approx(500.0, rel=0.03)                 # the paper's speed at rated
-    lam, cpm = dt.optimal_tsr()
-    v_rated = g.w_rated / rotor["ratio_up"] / i_gs * rotor["R"] / lam
-    assert 10.5 < v_rated < 12.5
-    assert 19.0 < n_in_rated / rotor["ratio_up"] < 26.0                 # rotor rpm
+    assert stage["n_0"] == pytest.approx(rotor["n_rotor0"] * rotor["ratio_up"], rel=1e-12)
+    assert gen["n_gen0"] == pytest.approx(rotor["n_rotor0"] * rotor["ratio_up"] * i_gs, rel=1e-9)
+    assert y["rated_rotor_speed"] * rotor["ratio_up"] == pytest.approx(500.0, rel=1e-5)   # the paper's speed
+    assert rotor["n_rotor0"] <= y["rated_rotor_speed"] + 1e-9
 
 
 # ---- building the packages ------------------------------------------------------------------------------
@@ -112,15 +136,18 @@ def built(tmp_path_factory):
 def test_fmu_units_match_every_ssv(built):
     from fmpy import read_model_description
     md = {f: {v.name: v for v in read_model_description(str(built / f)).modelVariables}
-          for f in ("HelicalGearStage.fmu", "DrivetrainWind.fmu", "DrivetrainRotor.fmu", "DrivetrainGenerator.fmu")}
+          for f in ("HelicalGearStage.fmu", "DrivetrainWind.fmu", "DrivetrainRotor.fmu", "DrivetrainGenerator.fmu",
+                    "DrivetrainController.fmu")}
     which = {"GearStage": "HelicalGearStage.fmu", "cases": "HelicalGearStage.fmu"}
     md["HelicalGearStageDrivetrain.fmu"] = {v.name: v for v in read_model_description(
         str(built / "HelicalGearStageDrivetrain.fmu")).modelVariables}
     dtmap = {"wind.ssv": "DrivetrainWind.fmu", "rotor.ssv": "DrivetrainRotor.fmu",
-             "generator.ssv": "DrivetrainGenerator.fmu", "gearstage.ssv": "HelicalGearStageDrivetrain.fmu"}
+             "generator.ssv": "DrivetrainGenerator.fmu", "gearstage.ssv": "HelicalGearStageDrivetrain.fmu",
+             "controller.ssv": "DrivetrainController.fmu"}
     # system.ssv (fmpy's parameter_set): Component.variable, the same values as the component bindings
     comps = {"Drivetrain": {"Wind": "DrivetrainWind.fmu", "Rotor": "DrivetrainRotor.fmu",
-                            "Generator": "DrivetrainGenerator.fmu", "GearStage": "HelicalGearStageDrivetrain.fmu"},
+                            "Generator": "DrivetrainGenerator.fmu", "GearStage": "HelicalGearStageDrivetrain.fmu",
+                            "Controller": "DrivetrainController.fmu"},
              "GearStage": {"GearStage": "HelicalGearStage.fmu"}}
     from lxml import etree
     for p in SSP_FILES:
@@ -220,14 +247,20 @@ def test_initial_values_are_settled_before_exit_and_the_extra_pass_changes_nothi
     from hgrbs_tools.ssp_runner import SSPRunner
     with SSPRunner(built / "Drivetrain.ssp") as r:
         t, res = r.run(0.002, 1e-3, record=["GearStage.n_out", "GearStage.mesh.F", "Generator.n_filt",
-                                            "Generator.P_gen", "Generator.T_gen", "GearStage.n_in", "Rotor.n_rotor"])
+                                            "Generator.P_gen", "Generator.T_gen", "GearStage.n_in", "Rotor.n_rotor",
+                                            "Controller.T_gen_demand", "Controller.pitch_demand", "Rotor.pitch"])
         snap = r.initial_outputs
     assert snap["initialization_mode"] == snap["after_exit"] == snap["after_extra_pass"]
     init = snap["initialization_mode"]
     assert init["GearStage.n_out"] == pytest.approx(4 * init["GearStage.n_in"], rel=1e-12) and init["GearStage.n_in"] > 0
-    assert init["GearStage.n_in"] == pytest.approx(20 * init["Rotor.n_rotor"], rel=1e-12)     # n_0 = n_rotor0 * 20
+    assert init["GearStage.n_in"] == pytest.approx(RATIO_UP * init["Rotor.n_rotor"], rel=1e-12)   # n_0 = n_rotor0 ratio_up
     assert init["GearStage.mesh.F"] > 0
     assert res["Generator.n_filt"][0] == pytest.approx(res["GearStage.n_out"][0], rel=1e-6)
+    # the generator starts at T_gen0 and ROSCO's demand is bumpless until its first sample reaches the outputs
+    # (at the end of the first step): the controller's exit changes nothing a host reads
+    T0 = _binding("generator.ssv", "T_gen0", "N.m")
+    assert init["Generator.T_gen"] == T0 == init["Controller.T_gen_demand"] and T0 > 1000.0
+    assert init["Controller.pitch_demand"] == init["Rotor.pitch"]
 
 
 def test_gear_stage_loads_its_physics_from_the_stable_cache_after_the_drivetrain_fmus(built, tmp_path):
@@ -280,15 +313,22 @@ def test_gear_stage_loads_its_physics_from_the_stable_cache_after_the_drivetrain
     assert jit_files[0] and jit_files[1] == jit_files[0], "the warm process compiled (wrote cache files) again"
 
 
-# ---- the drivetrain in co-simulation ------------------------------------------------------------------
-def _steady(tmp_path, v, n_rotor0, pitch0=0.0, TI=0.0, gust=0.0, name="steady.ssv"):
-    from hgrbs import drivetrain as dt
-    g = 20.0 * 4.0
-    return _ssv(tmp_path / name, {
-        "Wind.v_mean": (v, "m/s", "Real"), "Wind.i_ref": (TI, "1", "Real"), "Wind.gust_V": (gust, "m/s", "Real"),
-        "Wind.gust_t0": (0.5, "s", "Real"), "Wind.gust_T": (1.5, "s", "Real"),
-        "Rotor.n_rotor0": (n_rotor0, "rpm", "Real"), "Rotor.pitch0": (pitch0, "rad", "Real"),
-        "Generator.n_gen0": (n_rotor0 * g, "rpm", "Real"), "GearStage.n_0": (n_rotor0 * 20.0, "rpm", "Real")})
+# ---- the drivetrain in co-simulation: the reference turbine with ROSCO ---------------------------------------
+def _binding(ssv, name, unit):
+    from hgrbs.ssv import read_ssv
+    return read_ssv(SSP / "Drivetrain" / ssv, {name: unit})[name][0]
+
+
+def _steady(tmp_path, v, n_rotor0=None, TI=0.0, gust=0.0, name="steady.ssv"):
+    """A case of the turbine at mean wind v (systems.turbine_case_values: the start matched across the parts),
+    without turbulence unless TI; optionally another rotor start speed (the stage and generator follow it)."""
+    from hgrbs_tools.systems import turbine_case_values
+    vals = turbine_case_values(v, i_ref=TI, gust_V=gust, gust_t0=0.5)
+    vals["Wind.gust_T"] = (1.5, "s", "Real")
+    if n_rotor0 is not None:
+        for k, f in (("Rotor.n_rotor0", 1.0), ("GearStage.n_0", RATIO_UP), ("Generator.n_gen0", RATIO_UP * 4.0)):
+            vals[k] = (n_rotor0 * f, vals[k][1], "Real")
+    return _ssv(tmp_path / name, vals)
 
 
 DT_REC = ["Wind.v", "Rotor.n_rotor", "Rotor.T_in", "Rotor.T_shaft", "Rotor.tsr", "Rotor.pitch",
@@ -296,40 +336,40 @@ DT_REC = ["Wind.v", "Rotor.n_rotor", "Rotor.T_in", "Rotor.T_shaft", "Rotor.tsr",
           "GearStage.n_in", "GearStage.n_out", "GearStage.shaft1.T", "GearStage.shaft2.T", "GearStage.mesh.F",
           "GearStage.bearing1.F_x", "GearStage.bearing1.F_y", "GearStage.bearing3.F_x", "GearStage.bearing3.F_y",
           "GearStage.energy.port_work", "GearStage.energy.dissipated", "GearStage.energy.ball_pass_work",
-          "Generator.T_gen", "Generator.P_gen"]
+          "Generator.T_gen", "Generator.P_gen", "Generator.P_el", "Controller.T_gen_demand",
+          "Controller.pitch_demand"]
 
 
 @pytest.fixture(scope="module")
 def below_rated(built, tmp_path_factory):
     from hgrbs import drivetrain as dt
+    from hgrbs_tools import turbine as tu
     from hgrbs_tools.ssp_runner import run_ssp
-    lam, _ = dt.optimal_tsr()
-    n0 = 0.9 * lam * 8.0 / 35.0 / dt.RPM                     # 10 % below the optimal speed
+    tb = tu.rosco_turbine()
+    n0 = 0.9 * tb.TSR_operational * 8.0 / 35.0 / dt.RPM              # 10 % below the optimal speed
     ssv = _steady(tmp_path_factory.mktemp("below"), 8.0, n0)
-    return run_ssp(built / "Drivetrain.ssp", 25.0, 1e-3, ssv=[ssv], record=DT_REC, record_every=5), n0
+    return run_ssp(built / "Drivetrain.ssp", 25.0, 1e-3, ssv=[ssv], record=DT_REC, record_every=10), n0
 
 
-def test_drivetrain_below_rated_settles_at_the_optimal_tip_speed_ratio(below_rated):
+def test_drivetrain_below_rated_follows_the_turbine_without_fmi(below_rated):
+    """From 10 % below the optimal speed at 8 m/s, ROSCO brings the rotor up; the co-simulated turbine (the
+    22-DOF stage, five FMUs, the runner) follows hgrbs_tools.turbine_sim (the same rotor, generator and DISCON
+    wrapper without FMI, the stage one rigid body) and settles at ROSCO's tip-speed ratio."""
     from hgrbs import drivetrain as dt
+    from hgrbs_tools import turbine as tu
+    from hgrbs_tools.turbine_sim import simulate_turbine
     (t, r), n0 = below_rated
-    lam, _ = dt.optimal_tsr()
-    # from 10 % below, the generator's k*omega^2 law brings the rotor to lambda_opt (25 s: within 0.5 %)
-    assert r["Rotor.tsr"][0] == pytest.approx(0.9 * lam, rel=1e-6)
-    assert r["Rotor.tsr"][-1] == pytest.approx(lam, rel=5e-3)
-    assert np.all(np.diff(r["Rotor.tsr"][::200]) > 0)        # monotonic approach, no overshoot
-    assert r["Rotor.pitch"].max() == 0.0
+    plain = simulate_turbine(lambda _t: 8.0, 25.0, n0, 0.0, h=1e-3)
+    assert r["Rotor.tsr"][0] == pytest.approx(0.9 * tu.rosco_turbine().TSR_operational, rel=1e-6)
+    np.testing.assert_allclose(r["Rotor.n_rotor"], plain["n_rotor"], rtol=2e-3)
+    np.testing.assert_allclose(r["Generator.T_gen"][100:], plain["T_gen"][100:], rtol=0, atol=2e-2 * plain["T_gen"].max())
+    assert r["Rotor.n_rotor"][-1] > 1.08 * n0 and r["Rotor.pitch"].max() < 1e-3
     # connectors start from the FMUs' initial outputs: the start-time record is consistent
     assert r["GearStage.T_in"][0] == r["Rotor.T_in"][0] and r["GearStage.n_out"][0] == pytest.approx(
         4 * r["GearStage.n_in"][0], rel=1e-12)
     assert r["GearStage.T_load"][0] == r["Generator.T_gen"][0]
     assert r["Generator.P_gen"][0] == pytest.approx(r["Generator.T_gen"][0] * r["GearStage.n_out"][0] * dt.RPM,
                                                     rel=1e-12)
-    # the co-simulated rotor follows the plain model (the stage one rigid body, hgrbs.drivetrain.RigidStage)
-    plain = dt.simulate_plain(25.0, 1e-3, wind={"v_mean": 8.0, "i_ref": 0.0}, rotor={"n_rotor0": n0})
-    np.testing.assert_allclose(r["Rotor.n_rotor"], plain["n_rotor"][::5], rtol=2e-4)
-    # and so does the power reaching the generator through the gear stage (still 0.7 % short of
-    # eta_up * P_aero while the rotor accelerates; steady state: test_drivetrain)
-    assert r["Generator.P_gen"][-1] == pytest.approx(plain["P_gen"][-1], rel=1e-3)
     # the generator runs at the gear stage's output speed: ratio z1/z2 = 4 on the rotor's n_in
     np.testing.assert_allclose(r["GearStage.n_out"][100:].mean(), 4 * r["GearStage.n_in"][100:].mean(), rtol=1e-4)
 
@@ -339,10 +379,11 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
     from hgrbs.dofs import OUTPUT
     from hgrbs_tools.ssp_runner import run_ssp
     (t, r), _ = below_rated
+    eta = _binding("rotor.ssv", "eta_up", "1")
     # T_in is the shaft torque through the upstream stages (one communication step later: Jacobi)
     (t1, r1) = run_ssp(built / "Drivetrain.ssp", 0.05, 1e-3, record=DT_REC)
     np.testing.assert_array_equal(r1["GearStage.T_in"][1:], r1["Rotor.T_in"][:-1])
-    np.testing.assert_allclose(r["Rotor.T_in"], 0.97 * r["Rotor.T_shaft"] / 20.0, rtol=1e-12)
+    np.testing.assert_allclose(r["Rotor.T_in"], eta * r["Rotor.T_shaft"] / RATIO_UP, rtol=1e-12)
     # the gear stage passes it on: its shaft torques follow the port torques (the chain nearly steady)
     last = t > t[-1] - 1.0
     assert r["GearStage.shaft1.T"][last].mean() == pytest.approx(r["GearStage.T_in"][last].mean(), rel=5e-3)
@@ -350,8 +391,7 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
     assert r["GearStage.T_load"][last].mean() == pytest.approx(r["GearStage.T_in"][last].mean() / 4, rel=5e-3)
     # bearing loads follow the torque: the mean load equals the static load at the mean torque,
     # at 8 m/s and at 11 m/s (about twice the torque)
-    (t2, r2) = run_ssp(built / "Drivetrain.ssp", 0.6, 1e-3,
-                       ssv=[_steady(tmp_path, 11.0, 8.1 * 11.0 / 35.0 * 30 / math.pi)], record=DT_REC)
+    (t2, r2) = run_ssp(built / "Drivetrain.ssp", 0.6, 1e-3, ssv=[_steady(tmp_path, 11.0)], record=DT_REC)
     m = GearStage()
     for tt, rr in ((t, r), (t2, r2)):
         w = tt > tt[-1] - 0.2
@@ -366,18 +406,20 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
     assert T11 > 1.6 * T8
 
 
-def test_drivetrain_above_rated_holds_power(built, tmp_path):
-    from hgrbs import drivetrain as dt
+def test_drivetrain_above_rated_holds_rated_power(built, tmp_path):
+    """At 16 m/s from the table's steady state (rated speed, the pitch for rated power), ROSCO holds the
+    electrical power at rated (1 %) and the rotor at rated speed."""
+    from hgrbs_tools import turbine as tu
     from hgrbs_tools.ssp_runner import run_ssp
-    plain = dt.simulate_plain(90.0, 2e-3, wind={"v_mean": 16.0, "i_ref": 0.0}, rotor={"n_rotor0": 24.0})
-    pitch = float(plain["pitch"][-1])                       # the pitch that holds rated at 16 m/s
-    t, r = run_ssp(built / "Drivetrain.ssp", 1.5, 1e-3, ssv=[_steady(tmp_path, 16.0, 25.0, pitch)], record=DT_REC)
+    y = tu.read_turbine()
+    t, r = run_ssp(built / "Drivetrain.ssp", 3.0, 1e-3, ssv=[_steady(tmp_path, 16.0)], record=DT_REC)
     w = t > 0.2
-    np.testing.assert_allclose(r["Generator.P_gen"][w].mean(), 1.5e6, rtol=2e-3)
-    assert np.abs(r["Rotor.n_rotor"][w] / 25.0 - 1).max() < 2e-3
-    assert r["Rotor.pitch"][w].min() > math.radians(10)
-    # the aerodynamic power is rated plus the upstream loss
-    assert r["Rotor.P_aero"][w].mean() == pytest.approx(1.5e6 / 0.97, rel=5e-3)
+    assert r["Generator.P_el"][w].mean() == pytest.approx(y["rated_power"], rel=1e-2)
+    assert np.abs(r["Rotor.n_rotor"][w] / y["rated_rotor_speed"] - 1).max() < 5e-3
+    assert r["Rotor.pitch"][w].min() > math.radians(8)
+    # the aerodynamic power is rated plus the upstream and generator losses
+    assert r["Rotor.P_aero"][w].mean() == pytest.approx(y["rated_power"] / (y["eta_up"] * y["generator_efficiency"]),
+                                                        rel=1e-2)
 
 
 def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
@@ -386,12 +428,11 @@ def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
     less ball-pass work, from the variant's energy outputs)."""
     from hgrbs import drivetrain as dt
     from hgrbs_tools.ssp_runner import run_ssp
-    ssv = _steady(tmp_path, 10.0, 8.1 * 10.0 / 35.0 * 30 / math.pi, TI=0.15, gust=4.0)
+    ssv = _steady(tmp_path, 10.0, TI=0.15, gust=4.0)
     t, r = run_ssp(built / "Drivetrain.ssp", 2.0, 1e-3, ssv=[ssv], record=DT_REC)
     assert np.ptp(r["Wind.v"]) > 3.0
-    p = dt.check_params(dt.ROTOR_PARAMS, None, "Rotor")
     wr = r["Rotor.n_rotor"] * dt.RPM
-    ke = 0.5 * p["J_rotor"] * wr ** 2
+    ke = 0.5 * _binding("rotor.ssv", "J_rotor", "kg.m2") * wr ** 2
     e_in = trapezoid(r["Rotor.P_aero"], t)
     stage = r["GearStage.energy.port_work"][-1] - r["GearStage.energy.port_work"][0]
     e_out = (trapezoid(r["Generator.P_gen"][1:], t[1:]) + trapezoid(r["Rotor.P_loss"], t)
@@ -400,8 +441,12 @@ def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
     assert e_out == pytest.approx(e_in, rel=2e-3)
     # the stage's share: its rigid-body kinetic energy moves with the speed, its dampers take a little
     assert abs(stage) > 0 and r["GearStage.energy.dissipated"][-1] > 0
-    # the generator torque reflects the turbulence through the speed, not instantly: it is smooth
-    assert np.abs(np.diff(r["Generator.T_gen"])).max() < 0.01 * r["Generator.T_gen"].mean()
+    # the generator torque follows ROSCO's demand through its first-order lag (tau_T): each step closes the
+    # fraction 1 - exp(-h / tau_T) of the gap to the demand it was given, and never jumps
+    tau = _binding("generator.ssv", "tau_T", "s")
+    T, Td = r["Generator.T_gen"], r["Controller.T_gen_demand"]
+    np.testing.assert_allclose(np.diff(T)[1:], (1 - math.exp(-1e-3 / tau)) * (Td[1:-1] - T[1:-1]), rtol=0,
+                               atol=1e-9 * T.max())
 
 
 # ---- bad packages ---------------------------------------------------------------------------------------
@@ -464,9 +509,12 @@ def test_bad_extra_ssv(built, tmp_path):
     from hgrbs_tools.ssp_runner import SSPError, run_ssp
     with pytest.raises(SSPError, match=r"'R' is not a variable of any component"):
         run_ssp(built / "GearStage.ssp", 0.01, 1e-3, ssv=[SSP / "Drivetrain" / "rotor.ssv"])
-    amb = _ssv(tmp_path / "amb.ssv", {"v": (8.0, "m/s", "Real")})          # Wind has no input v, Rotor has
-    with pytest.raises(SSPError, match=r"Rotor.v is an input driven by a connection"):
+    amb = _ssv(tmp_path / "amb.ssv", {"v": (8.0, "m/s", "Real")})          # the Rotor's and the Controller's input
+    with pytest.raises(SSPError, match=r"parameter 'v' is ambiguous \(a variable of Rotor, Controller\)"):
         run_ssp(built / "Drivetrain.ssp", 0.01, 1e-3, ssv=[amb])
+    driven = _ssv(tmp_path / "driven.ssv", {"pitch_demand": (0.1, "rad", "Real")})    # the Rotor's alone
+    with pytest.raises(SSPError, match=r"Rotor.pitch_demand is an input driven by a connection"):
+        run_ssp(built / "Drivetrain.ssp", 0.01, 1e-3, ssv=[driven])
     unit = _ssv(tmp_path / "unit.ssv", {"Rotor.R": (35.0, "kg", "Real")})
     with pytest.raises(SSPError, match=r"unit mismatch.*'kg' of another dimension"):
         run_ssp(built / "Drivetrain.ssp", 0.01, 1e-3, ssv=[unit])

@@ -129,6 +129,33 @@ def test_rotor_pitch_follows_the_demand_through_the_actuator():
     assert dx[3] == 0.0                                                        # no integrator of its own
     dx = r.rhs(r.x, 12.0, 400.0, pitch_demand=0.5)
     assert dx[2] == pytest.approx(r.p["pitch_rate"], rel=1e-12)                # rate limited
-    with pytest.raises(ValueError, match="outside the rotor table"):
-        r.x[0] = 60.0 * dt.RPM                                                 # tsr 22 at 10 m/s
-        r.check_table(10.0)
+
+
+def test_off_the_table_cp_is_extrapolated_in_tsr_counted_and_reported_once():
+    """A turbulent lull takes the tip-speed ratio past the table's 12: Cp goes on linearly from the table's
+    last cell (per pitch), stays >= 0, and the rotor counts the time off the table and reports it once."""
+    from hgrbs import drivetrain as dt
+    from hgrbs.rotor import cp_grid, cp_table
+    r = dt.Rotor({"cp_model": 1, "pitch_source": 1, "n_rotor0": 20.0, "R": 35.0})
+    r.initialize(10.0)
+    fp, ft, g = cp_grid()
+    for beta in (0.0, 0.05, 0.2):
+        j = int(np.searchsorted(fp, beta, side="right") - 1)
+        fx = (beta - fp[j]) / (fp[j + 1] - fp[j])
+        edge = (1 - fx) * g[-2:, j] + fx * g[-2:, j + 1]            # Cp at the last two tsr of the grid
+        slope = (edge[1] - edge[0]) / (ft[-1] - ft[-2])
+        for lam in (12.5, 14.0):
+            want = max(0.0, edge[1] + slope * (lam - ft[-1]))
+            assert cp_table(lam, beta, r.P) == pytest.approx(want, abs=1e-12), (beta, lam)
+        assert cp_table(ft[-1], beta, r.P) == pytest.approx(max(0.0, edge[1]), abs=1e-12)   # continuous
+    assert cp_table(40.0, 0.0, r.P) == 0.0                                   # the rotor idles far off the table
+    assert r.off_table(10.0) is None and r.t_off_table == 0.0
+    r.x[0] = 60.0 * dt.RPM                                                   # tsr 22 at 10 m/s
+    assert "off the rotor table" in r.off_table(10.0) and "21.99" in r.off_table(10.0)
+    for k in range(3):
+        r.advance(0.01 * k, 0.01, 10.0, 400.0, pitch_demand=0.0)
+    assert r.t_off_table == pytest.approx(0.03, rel=1e-12)
+    msg = r.take_table_warning()
+    assert msg.startswith("at t = 0 s:") and r.take_table_warning() is None      # once
+    r.initialize(10.0)
+    assert r.t_off_table == 0.0

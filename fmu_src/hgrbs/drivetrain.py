@@ -259,10 +259,12 @@ class Rotor:
         self.coupling = int(p["shaft_coupling"])
         self.x = np.zeros(N_ROTOR_STATE)
         self._stepped_phi = math.nan        # the phi_in the last step started from (angle coupling)
-        self.tsr_range = None
+        self.table_range = None             # (tsr lo, hi, pitch lo, hi) of the rotor table (cp_model 1)
         if p["cp_model"] == 1:
-            _, tsr, _ = read_table()
-            self.tsr_range = (float(tsr[0]), float(tsr[-1]))
+            pitch, tsr, _ = read_table()
+            self.table_range = (float(tsr[0]), float(tsr[-1]), float(pitch[0]), float(pitch[-1]))
+        self.t_off_table = 0.0              # time spent off the table [s] (judged at each step's start)
+        self._table_warning = None          # the first excursion's message, until the slave takes it
 
     def aero_torque(self, omega_r: float, v: float, pitch: float) -> tuple[float, float, float]:
         """(T_aero [N.m], tsr, Cp) at rotor speed omega_r [rad/s], wind v [m/s]."""
@@ -305,6 +307,7 @@ class Rotor:
         self.x = np.array([w0, th0, b0, b0 / p["Ki"] if own_pi else 0.0,
                            th0 + float(phi_in) / p["ratio_up"]])
         self._stepped_phi = math.nan
+        self.t_off_table, self._table_warning = 0.0, None
         return self.x
 
     def rhs(self, x, v: float, n_in: float, pitch_demand: float = 0.0) -> np.ndarray:
@@ -330,21 +333,35 @@ class Rotor:
             return float(self.x[X_ANGLE] - float(phi_in) / self.p["ratio_up"])
         return float(self.x[1])
 
-    def check_table(self, v: float) -> None:
-        """A tip-speed ratio outside the rotor table is refused (the table is not extrapolated)."""
-        if self.tsr_range is None or v <= 0.0:
-            return
-        lam = self.x[0] * self.p["R"] / v
-        lo, hi = self.tsr_range
-        if not lo <= lam <= hi:
-            raise ValueError(f"tip-speed ratio {lam:.4g} (rotor {self.x[0] / RPM:.4g} rpm, wind {v:.4g} m/s) is "
-                             f"outside the rotor table; allowed: [{lo:g}, {hi:g}]")
+    def off_table(self, v: float) -> str | None:
+        """None when the tip-speed ratio and the pitch are on the rotor table (or no table is used), else
+        what is off it.  Off the table the lookup extrapolates Cp linearly in the tip-speed ratio and holds
+        the pitch at the table's edge (rotor.cp_table): a limit of the model, counted and logged."""
+        if self.table_range is None or v <= 0.0:
+            return None
+        lam, beta = self.x[0] * self.p["R"] / v, self.x[2]
+        lo, hi, plo, phi = self.table_range
+        if lo <= lam <= hi and plo <= beta <= phi:
+            return None
+        return (f"tip-speed ratio {lam:.4g} (rotor {self.x[0] / RPM:.4g} rpm, wind {v:.4g} m/s), pitch "
+                f"{math.degrees(beta):.4g} deg: off the rotor table (tip-speed ratio [{lo:g}, {hi:g}], pitch "
+                f"[{math.degrees(plo):g}, {math.degrees(phi):g}] deg); Cp is extrapolated linearly in the "
+                "tip-speed ratio and the pitch held at the table's edge (Cp >= 0); t_off_table counts the time")
+
+    def take_table_warning(self) -> str | None:
+        """The first excursion off the table (once per run), for the slave to log."""
+        msg, self._table_warning = self._table_warning, None
+        return msg
 
     def advance(self, t: float, dt: float, v: float, n_in: float, phi_in: float | None = None,
                 omega_in_mean: float | None = None, pitch_demand: float = 0.0) -> np.ndarray:
         """RK4 over [t, t + dt] in equal sub-steps no longer than ``h``; inputs held (the angle coupling's
         twist taken from the angles first, the gearbox side moving at omega_in_mean over the step)."""
-        self.check_table(v)
+        off = self.off_table(v)
+        if off is not None:
+            if self.t_off_table == 0.0:
+                self._table_warning = f"at t = {t:.6g} s: {off}"
+            self.t_off_table += float(dt)
         n = max(1, int(math.ceil(dt / self.p["h"] - 1e-9)))       # equal sub-steps, none longer than h
         if self.coupling == ANGLE_COUPLING:
             self._stepped_phi = math.nan
@@ -358,9 +375,10 @@ class Rotor:
         return x
 
     OUTPUTS = ("T_in", "n_rotor", "T_aero", "T_shaft", "P_aero", "P_loss", "P_damp", "E_shaft", "tsr", "Cp",
-               "pitch")
+               "pitch", "t_off_table")
     OUTPUT_UNITS = {"T_in": "N.m", "n_rotor": "rpm", "T_aero": "N.m", "T_shaft": "N.m", "P_aero": "W",
-                    "P_loss": "W", "P_damp": "W", "E_shaft": "J", "tsr": "1", "Cp": "1", "pitch": "rad"}
+                    "P_loss": "W", "P_damp": "W", "E_shaft": "J", "tsr": "1", "Cp": "1", "pitch": "rad",
+                    "t_off_table": "s"}
 
     def outputs(self, v: float, n_in: float, phi_in: float | None = None,
                 omega_in_mean: float | None = None) -> dict[str, float]:
@@ -384,6 +402,7 @@ class Rotor:
             "tsr": lam,
             "Cp": c,
             "pitch": beta,
+            "t_off_table": self.t_off_table,
         }
 
 
@@ -447,6 +466,13 @@ class Generator:
         """The lag starts at the demand (no step at t = 0)."""
         self.T_e = self.demand(T_demand)
 
+    def reset(self) -> None:
+        """The start: with torque_source 1 and T_gen0 > 0 the lag starts at T_gen0 (reported from
+        initialization mode on); otherwise the torque is the demand itself until the first step, and the lag
+        starts at the demand that step is given."""
+        p = self.p
+        self.T_e = float(p["T_gen0"]) if p["torque_source"] == 1 and p["T_gen0"] > 0.0 else None
+
     def advance(self, dt: float, n_gen: float, T_demand: float = 0.0):
         """Exact first-order updates (filter and torque lag) for the inputs held over dt."""
         if self.T_e is None:
@@ -461,9 +487,7 @@ class Generator:
     OUTPUT_UNITS = {"T_gen": "N.m", "P_gen": "W", "n_filt": "rpm", "P_el": "W", "eta": "1"}
 
     def outputs(self, n_gen: float, T_demand: float = 0.0) -> dict[str, float]:
-        if self.T_e is None:
-            self.start(T_demand)
-        T = self.T_e if self.p["tau_T"] > 0.0 else self.demand(T_demand)
+        T = self.T_e if self.p["tau_T"] > 0.0 and self.T_e is not None else self.demand(T_demand)
         P = T * n_gen * RPM
         return {"T_gen": T, "P_gen": P, "n_filt": self.w_f / RPM, "P_el": self.p["eta_gen"] * P,
                 "eta": self.p["eta_gen"]}

@@ -44,13 +44,16 @@ def _cp(tsr, pitch):
 # ---- the published rotor table (cp_model 1): read and refined in rotor_table.py (no layout import there) ----
 @njit(cache=True)
 def cp_table(tsr, pitch, P):
-    """Bilinear lookup of the packed table (clamped to its edges; the slave refuses a tip-speed ratio outside)."""
+    """Bilinear lookup of the packed table.  The pitch is held at the table's edges; beyond the table's
+    tip-speed ratios Cp is extrapolated linearly from the edge cell (a turbulent wind's lulls take the rotor
+    past the table's largest ratio, where Cp falls on towards zero: the rotor idles), and Cp >= 0.  The rotor
+    counts the time spent off the table (``t_off_table``) and its slave logs the first excursion."""
     n_p, n_t = int(P[R_TAB_NP]), int(P[R_TAB_NT])
     x = (pitch - P[R_TAB_P0]) * P[R_TAB_IDP]
     y = (tsr - P[R_TAB_T0]) * P[R_TAB_IDT]
     x = min(max(x, 0.0), n_p - 1.000000001)
-    y = min(max(y, 0.0), n_t - 1.000000001)
-    i, j = int(y), int(x)
+    i = min(max(int(math.floor(y)), 0), n_t - 2)        # the edge cell beyond the table: fy < 0 or > 1
+    j = int(x)
     fy, fx = y - i, x - j
     o = N_R + i * n_p + j
     c00, c01 = P[o], P[o + 1]

@@ -34,7 +34,7 @@ def register_folder(model_id: str, folder: Path) -> None:
 
 def committed_path(model_id: str) -> Path:
     folder = _FOLDERS.get(model_id)
-    if folder is None or not (folder / VR_FILE).is_file():      # none, or an extraction folder deleted since
+    if folder is None or not folder.is_dir():        # none, or an extraction folder deleted since
         folder = _SOURCE_MODELS / model_id
     return folder / VR_FILE
 

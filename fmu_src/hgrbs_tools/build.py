@@ -310,7 +310,15 @@ def finish_model_description(xml: bytes, table: list[Var], experiment: dict | No
 
 
 # ---- the JIT cache warmed on the building machine ------------------------------------------------------------
-WARM_RUN = {"stop_time": 0.05, "output_interval": 1e-3}   # enough for every compiled function a doStep calls
+def _warm_stop() -> float:
+    """Past the clean start's ramp (solver.ramp's default in rules.csv: the stepping after the ramp is another
+    compiled path) by 50 ms."""
+    from hgrbs.params import SETTING
+    return float(SETTING["solver.ramp"].default) + 0.05
+
+
+WARM_RUN = {"stop_time": _warm_stop(), "output_interval": 1e-3}   # every compiled function a doStep calls
+WARM_SYSTEMS = ("Drivetrain.ssp",)     # the turbine: its parts' paths the FMUs' defaults do not take (the table rotor)
 
 
 def warm(fmus: dict[str, Path], timeout: float = 900.0) -> None:
@@ -332,3 +340,20 @@ def warm(fmus: dict[str, Path], timeout: float = 900.0) -> None:
                              f"{r.stdout[-2000:]}{r.stderr[-4000:]}")
         print(f"warm: {model_id} ran {WARM_RUN['stop_time']:g} s in {time.perf_counter() - t0:.1f} s "
               "(its compiled physics is cached on this machine)", flush=True)
+
+
+def warm_systems(build_dir: Path, timeout: float = 900.0) -> None:
+    """Run the SSP systems of WARM_SYSTEMS once (the project's runner, a fresh process) for WARM_RUN's time."""
+    import subprocess
+    import sys
+    import time
+    code = ("import sys; from hgrbs_tools.ssp_runner import run_ssp; "
+            f"run_ssp(sys.argv[1], {WARM_RUN['stop_time']!r}, 1e-3, record=[])")
+    for name in WARM_SYSTEMS:
+        path = Path(build_dir) / name
+        t0 = time.perf_counter()
+        r = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=timeout)
+        if r.returncode != 0:
+            raise BuildError(f"the warm-up run of {path} failed (exit {r.returncode}):\n"
+                             f"{r.stdout[-2000:]}{r.stderr[-4000:]}")
+        print(f"warm: {name} ran {WARM_RUN['stop_time']:g} s in {time.perf_counter() - t0:.1f} s", flush=True)

@@ -2,10 +2,13 @@
 the packed archives ``build/<System>.ssp`` (zip: SystemStructure.ssd, the .ssv files, resources/*.fmu).
 
 - ``GearStage``: the gear stage FMU alone, bound to ``reference.ssv`` (every row of parameters.csv).
-- ``Drivetrain``: the closed loop of a 1.5 MW turbine THROUGH the gear stage (hgrbs.drivetrain): Wind -> Rotor
-  (rotor inertia, compliant low-speed shaft, upstream stages, pitch) <-> GearStage (the drivetrain variant
-  HelicalGearStageDrivetrain: T_in in, n_in out at the input; n_out out, T_load in at the output) <->
-  Generator; each extra component is its own small pythonfmu FMU (DrivetrainWind/Rotor/Generator).
+- ``Drivetrain``: the reference turbine of ``ssp/Drivetrain/turbine.yaml`` (docs/turbine.md) closed THROUGH the
+  gear stage: Wind (pyconturb IEC turbulence) -> Rotor (the turbine's Cp table, rotor inertia, compliant
+  low-speed shaft, upstream stages, pitch actuator) <-> GearStage (the drivetrain variant
+  HelicalGearStageDrivetrain: T_in in, its terminal angle and mean speed out at the input; n_out out, T_load in
+  at the output; the generator rotor as its load.J) <-> Generator (torque lag, efficiency), and the Controller
+  (NREL's ROSCO, DrivetrainController) reading the speeds, wind, pitch and torque and commanding the generator
+  torque and the pitch.  Each extra component is its own small pythonfmu FMU (fmu_src/models/Drivetrain*).
 - ``ssp/cases/*.ssv``: the paper's cases as parameter sets of the gear stage component.
 
 Every component has exactly one ParameterBinding (an .ssv next to the .ssd, names = the FMU's variable
@@ -43,8 +46,11 @@ DRIVETRAIN_MODELS = {             # component name -> model identifier (fmu_src/
     "Wind": "DrivetrainWind",
     "Rotor": "DrivetrainRotor",
     "Generator": "DrivetrainGenerator",
+    "Controller": "DrivetrainController",
 }
+DRIVETRAIN_ORDER = ("Wind", "Rotor", "GearStage", "Generator", "Controller")    # the SSD's elements
 DRIVETRAIN_EXPERIMENT = MODELS["DrivetrainRotor"]
+DRIVETRAIN_WIND = 11.0            # m/s: the system's default mean wind (just below rated, 11.97 m/s)
 
 # Drivetrain gear stage: RK4 at 5e-5 s (stable below 9.4e-5 s, MODEL.md) for speed in the system runs
 DRIVETRAIN_GEARSTAGE = {"solver.h": (5e-5, "s", "Real",
@@ -53,10 +59,18 @@ DRIVETRAIN_GEARSTAGE = {"solver.h": (5e-5, "s", "Real",
 
 CONNECTIONS = (   # (start element, start connector, end element, end connector)
     ("Wind", "v", "Rotor", "v"),
-    ("GearStage", "n_in", "Rotor", "n_in"),
+    ("Wind", "v", "Controller", "v"),
     ("Rotor", "T_in", "GearStage", "T_in"),
+    ("GearStage", "phi_in", "Rotor", "phi_in"),                 # the angle coupling (shaft_coupling 1)
+    ("GearStage", "omega_in_mean", "Rotor", "omega_in_mean"),
     ("GearStage", "n_out", "Generator", "n_gen"),
     ("Generator", "T_gen", "GearStage", "T_load"),
+    ("GearStage", "n_out", "Controller", "n_gen"),
+    ("Rotor", "n_rotor", "Controller", "n_rotor"),
+    ("Rotor", "pitch", "Controller", "pitch"),
+    ("Generator", "T_gen", "Controller", "T_gen"),
+    ("Controller", "T_gen_demand", "Generator", "T_demand"),
+    ("Controller", "pitch_demand", "Rotor", "pitch_demand"),
 )
 
 # the paper's cases (Sec. 3): speed, eccentricity of both gears, bearing clearance, both clearance models
@@ -82,43 +96,119 @@ def drivetrain_stage_connectors():
            [(o[0], "output", o[1]) for o in DRIVETRAIN_OUTPUTS]
 
 
-def drivetrain_tables():
-    """Component name -> (connectors [(name, kind, unit)], DTParam table) of the drivetrain slaves."""
-    from hgrbs import drivetrain as dt
-    return {
-        "Wind": ([("v", "output", "m/s")], dt.WIND_PARAMS),
-        "Rotor": ([("v", "input", "m/s"), ("n_in", "input", "rpm")]
-                  + [(n, "output", dt.Rotor.OUTPUT_UNITS[n]) for n in dt.Rotor.OUTPUTS], dt.ROTOR_PARAMS),
-        "Generator": ([("n_gen", "input", "rpm")]
-                      + [(n, "output", dt.Generator.OUTPUT_UNITS[n]) for n in dt.Generator.OUTPUTS],
-                      dt.GENERATOR_PARAMS),
-    }
-
-
-def drivetrain_stage_values(values=None):
-    """The gear stage's bindings in the drivetrain: its RK4 step, and n_0 = the rotor's start speed through
-    the upstream ratio (name -> (value, unit, kind, description))."""
-    values = values or drivetrain_values()
-    r = values["Rotor"]
-    out = dict(DRIVETRAIN_GEARSTAGE)
-    out["n_0"] = (r["n_rotor0"] * r["ratio_up"], "rpm", "Real",
-                  "Input terminal speed at the start: n_rotor0 * ratio_up of rotor.ssv")
+def _model_connectors(model_id: str, component: str):
+    """(name, kind, unit) of a drivetrain part's connected inputs and all its outputs, from its VARIABLES table
+    (fmpy sets every declared input from its connection each step, so only connected inputs are declared)."""
+    from hgrbs_tools.build import load_variables, model_script
+    connected = {bc for _, _, b, bc in CONNECTIONS if b == component}
+    out = [(v.name, v.causality, v.unit or "1") for v in load_variables(model_script(model_id))
+           if (v.causality == "input" and v.name in connected) or v.causality == "output"]
+    missing = connected - {n for n, k, _ in out if k == "input"}
+    if missing:
+        raise ValueError(f"{model_id}: connected inputs {sorted(missing)} are not among its inputs")
     return out
 
 
-def drivetrain_values():
-    """The drivetrain's parameter values per component: the defaults of hgrbs.drivetrain, with the
-    generator's k_opt computed from the rotor and its filter starting at the rotor's initial speed."""
+def drivetrain_tables():
+    """Component name -> (connectors [(name, kind, unit)], DTParam table or None) of the drivetrain parts."""
     from hgrbs import drivetrain as dt
+    tables = {"Wind": dt.WIND_PARAMS, "Rotor": dt.ROTOR_PARAMS, "Generator": dt.GENERATOR_PARAMS,
+              "Controller": None}
+    return {c: (_model_connectors(m, c), tables[c]) for c, m in DRIVETRAIN_MODELS.items()}
+
+
+def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: float | None = None,
+                        gust_V: float = 0.0, gust_t0: float = 5.0, T_turb: float = 660.0, t: dict | None = None):
+    """Every system-level value (``Component.variable`` -> (value, unit, kind)) of a run of the turbine at the
+    mean wind ``v_mean``: the wind (turbulence seed, the class's i_ref unless given, the extreme operating
+    gust), and a start near the steady state at v_mean (hgrbs_tools.turbine.steady_start: the rotor at the
+    table's optimal tip-speed ratio below rated speed, else rated speed at the pitch that gives rated power),
+    the gear stage's n_0 and the generator's filter matched to it (n_0 must be n_rotor0 * ratio_up), and the
+    generator's torque at the start, the table's aerodynamic torque there through the gearbox (eta_up / G:
+    ROSCO's first sample measures it, so the run starts without a torque step).  The
+    design load cases (``hgrbs dlc``) write these into an .ssv next to the system."""
+    from hgrbs_tools import turbine as tu
+    t = t or tu.read_turbine()
+    n0, b0 = tu.steady_start(float(v_mean), t)
+    n0, b0 = round(n0, 6), round(b0, 6)
+    G = tu.gearbox_ratio(t)
+    rp, stage, _ = tu.turbine_parts(t)
+    from hgrbs import drivetrain as dt
+    T_a, _, _ = dt.Rotor({**rp, "n_rotor0": n0, "pitch0": b0}, stage).aero_torque(n0 * dt.RPM, float(v_mean), b0)
+    T_gen0 = round(T_a * t["eta_up"] / G, 3)           # the air-gap torque that holds the start speed at v_mean
+    return {
+        "Wind.v_mean": (float(v_mean), "m/s", "Real"),
+        "Wind.i_ref": (float(t["i_ref"] if i_ref is None else i_ref), "1", "Real"),
+        "Wind.z_hub": (float(t["hub_height"]), "m", "Real"),
+        "Wind.seed": (int(seed), "1", "Integer"),
+        "Wind.T_turb": (float(T_turb), "s", "Real"),
+        "Wind.gust_V": (float(gust_V), "m/s", "Real"),
+        "Wind.gust_t0": (float(gust_t0), "s", "Real"),
+        "Rotor.n_rotor0": (n0, "rpm", "Real"),
+        "Rotor.pitch0": (b0, "rad", "Real"),
+        "GearStage.n_0": (round(n0 * t["ratio_up"], 9), "rpm", "Real"),
+        "Generator.n_gen0": (round(n0 * G, 9), "rpm", "Real"),
+        "Generator.T_gen0": (T_gen0, "N.m", "Real"),
+    }
+
+
+def drivetrain_values():
+    """The turbine's parameter values per component (name -> (value, unit, kind, description)): the parts of
+    turbine.yaml (hgrbs_tools.turbine.turbine_parts), the default case's wind and start
+    (:func:`turbine_case_values` at DRIVETRAIN_WIND), over the defaults of hgrbs.drivetrain's tables."""
+    from hgrbs_tools import turbine as tu
+    from hgrbs.params import SPEC
+    t = tu.read_turbine()
+    rp, stage, gp = tu.turbine_parts(t)
     tables = drivetrain_tables()
-    vals = {c: {p.name: p.default for p in tables[c][1]} for c in tables}
-    # near rated wind with a gust in the 20 s default run; the rotor starts at lambda_opt of the mean wind
-    vals["Wind"].update({"v_mean": 11.0, "gust_V": 3.0, "gust_t0": 5.0})
-    lam, _ = dt.optimal_tsr()
-    rotor = vals["Rotor"]
-    rotor["n_rotor0"] = round(lam * vals["Wind"]["v_mean"] / rotor["R"] / dt.RPM, 3)
-    vals["Generator"]["k_opt"] = round(dt.k_optimal(rotor), 6)
-    vals["Generator"]["n_gen0"] = rotor["n_rotor0"] * rotor["ratio_up"] * dt.stage_ratio()
+    case = turbine_case_values(DRIVETRAIN_WIND, t=t)
+    src = "turbine.yaml"
+    over = {
+        "Wind": {},
+        "Rotor": {**rp, "shaft_coupling": 1},
+        "Generator": dict(gp),
+    }
+    why = {
+        ("Rotor", "R"): f"{src} rotor_radius", ("Rotor", "rho_air"): f"{src} rho_air",
+        ("Rotor", "J_rotor"): f"{src} rotor_inertia (hub and blades)",
+        ("Rotor", "k_shaft"): f"{src} lss_stiffness (WindPACT DTTorSpr)",
+        ("Rotor", "c_shaft"): f"{src} lss_damping (WindPACT DTTorDmp)",
+        ("Rotor", "ratio_up"): f"{src} ratio_up (rated rotor speed x ratio_up = 500 r/min at the stage)",
+        ("Rotor", "eta_up"): f"{src} eta_up", ("Rotor", "cp_model"): "the turbine's table (NREL 2.8-127 at R)",
+        ("Rotor", "pitch_source"): "ROSCO's pitch demand (the Controller)",
+        ("Rotor", "pitch_rate"): f"{src} max_pitch_rate", ("Rotor", "pitch_max"): "ROSCO's PC_MaxPit (1.57 rad)",
+        ("Rotor", "pitch_tau"): "the pitch actuator's time constant (ROSCO assumes an ideal actuator)",
+        ("Rotor", "shaft_coupling"): "the angle coupling: energy-consistent at the stage's input (docs/coupling.md)",
+        ("Generator", "torque_source"): "ROSCO's torque demand (the Controller)",
+        ("Generator", "tau_T"): f"{src} generator_torque_lag", ("Generator", "eta_gen"): f"{src} generator_efficiency",
+        ("Generator", "P_rated"): f"{src} rated_power",
+    }
+    for k, (v, _u, _kind) in case.items():
+        comp, _, name = k.partition(".")
+        if comp in over:
+            over[comp][name] = v
+    vals = {}
+    for comp in ("Wind", "Rotor", "Generator"):
+        table = tables[comp][1]
+        vals[comp] = {}
+        for p in table:
+            v = over[comp].get(p.name, p.default)
+            d = p.description
+            if (comp, p.name) in why:          # the table's generic text, then where this value comes from
+                d = f"{d.split(' (')[0]}: {why[(comp, p.name)]}"
+            elif f"{comp}.{p.name}" in case:
+                d = f"{d.split(' (')[0]}: the default case (systems.turbine_case_values at {DRIVETRAIN_WIND:g} m/s)"
+            vals[comp][p.name] = (v, p.unit, p.kind, d)
+    vals["GearStage"] = dict(DRIVETRAIN_GEARSTAGE)
+    vals["GearStage"]["n_0"] = (case["GearStage.n_0"][0], "rpm", "Real",
+                                "Input terminal speed at the start: n_rotor0 * ratio_up of rotor.ssv")
+    vals["GearStage"]["load.J"] = (float(t["generator_inertia"]), SPEC["load.J"].unit, "Real",
+                                   "The generator rotor on the stage's output shaft (turbine.yaml generator_inertia)")
+    vals["Controller"] = {
+        "DT": (float(t["controller"]["DT"]), "s", "Real", "ROSCO's sample time (turbine.yaml controller DT)"),
+        "gen_eff": (float(t["generator_efficiency"]), "1", "Real",
+                    "Generator efficiency ROSCO's measured power uses (turbine.yaml generator_efficiency)"),
+    }
     return vals
 
 
@@ -232,53 +322,60 @@ def write_drivetrain_sources(dest: Path) -> list[Path]:
     dest = Path(dest)
     tables = drivetrain_tables()
     values = drivetrain_values()
-    root = _ssd_root("Drivetrain", "1.5 MW wind-turbine drivetrain closed through the gear stage: wind, rotor with "
-                     "the low-speed shaft, upstream stages and pitch control, the helical gear stage (drivetrain "
-                     "variant: torques in, speeds out), generator with its torque controller")
+    root = _ssd_root("Drivetrain", "The hgrbs 1.5 MW reference turbine (ssp/Drivetrain/turbine.yaml) closed through "
+                     "the gear stage: pyconturb IEC turbulence, the rotor with its table, low-speed shaft and "
+                     "upstream stages, the helical gear stage (drivetrain variant), the generator, and NREL's "
+                     "ROSCO controller")
     system = etree.SubElement(root, f"{{{SSD_NS}}}System", name="Drivetrain")
     elements = etree.SubElement(system, f"{{{SSD_NS}}}Elements")
-    units, out = [], []
-    descriptions = {"Wind": "Wind source (DrivetrainWind FMU)",
-                    "Rotor": "Rotor, compliant low-speed shaft, upstream stages, pitch control (DrivetrainRotor FMU)",
-                    "Generator": "Generator torque controller (DrivetrainGenerator FMU; its rotor inertia is the "
-                                 "gear stage's load.J)"}
-    for comp in ("Wind", "Rotor"):
-        cons, table = tables[comp]
-        _component(elements, comp, f"resources/{DRIVETRAIN_MODELS[comp]}.fmu", cons,
-                   f"{comp.lower()}.ssv", descriptions[comp])
+    descriptions = {
+        "Wind": "Hub-height wind: IEC 61400-1 Kaimal turbulence by pyconturb, the extreme operating gust "
+                "(DrivetrainWind FMU)",
+        "Rotor": "Rotor with the turbine's Cp table, compliant low-speed shaft, upstream stages, pitch actuator "
+                 "(DrivetrainRotor FMU)",
+        "GearStage": "HelicalGearStageDrivetrain FMU (hgrbs): the stage as a torsional member of the drivetrain, "
+                     "reference parameters, the generator rotor as its load.J",
+        "Generator": "Generator: air-gap torque lagged behind ROSCO's demand, efficiency (DrivetrainGenerator FMU)",
+        "Controller": "NREL ROSCO tuned for the turbine by rosco.toolbox (DrivetrainController FMU)",
+    }
+    units = []
+    for comp in DRIVETRAIN_ORDER:
+        if comp == "GearStage":
+            cons, src = drivetrain_stage_connectors(), f"resources/{DRIVETRAIN_STAGE_FMU}"
+        else:
+            cons, src = tables[comp][0], f"resources/{DRIVETRAIN_MODELS[comp]}.fmu"
+        _component(elements, comp, src, cons, f"{comp.lower()}.ssv", descriptions[comp])
         units += cons
-    gcons = drivetrain_stage_connectors()
-    _component(elements, "GearStage", f"resources/{DRIVETRAIN_STAGE_FMU}", gcons, "gearstage.ssv",
-               "HelicalGearStageDrivetrain FMU (hgrbs): the stage as a torsional member of the drivetrain, "
-               "reference parameters")
-    units += gcons
-    cons, table = tables["Generator"]
-    _component(elements, "Generator", f"resources/{DRIVETRAIN_MODELS['Generator']}.fmu", cons,
-               "generator.ssv", descriptions["Generator"])
-    units += cons
     conns = etree.SubElement(system, f"{{{SSD_NS}}}Connections")
     for a, ac, b, bc in CONNECTIONS:
         etree.SubElement(conns, f"{{{SSD_NS}}}Connection", startElement=a, startConnector=ac,
                          endElement=b, endConnector=bc)
     _oms_annotation(system, DRIVETRAIN_EXPERIMENT["stepSize"])
     _finish_ssd(root, _units_of(units), DRIVETRAIN_EXPERIMENT)
-    out.append(_write_xml(root, dest / "SystemStructure.ssd"))
-    bindings = {}
-    for comp in ("Wind", "Rotor", "Generator"):
-        table = tables[comp][1]
-        desc = {p.name: p.description for p in table}
-        if comp == "Generator":
-            desc["k_opt"] = ("Torque constant of the k*omega^2 law, computed from the rotor of rotor.ssv "
-                             "(hgrbs.drivetrain.k_optimal): eta_up 0.5 rho pi R^5 Cp_max / (lambda_opt^3 G^3)")
-            desc["n_gen0"] = "Initial filtered speed: n_rotor0 * ratio_up of rotor.ssv times the gear stage's z1/z2"
-        bindings[comp] = {p.name: (values[comp][p.name], p.unit, p.kind, desc[p.name]) for p in table}
-    bindings["GearStage"] = drivetrain_stage_values(values)
-    for comp in ("Wind", "Rotor", "Generator", "GearStage"):
-        rows = bindings[comp]
+    out = [_write_xml(root, dest / "SystemStructure.ssd")]
+    for comp in DRIVETRAIN_ORDER:
+        rows = values[comp]
         out.append(write_ssv(dest / f"{comp.lower()}.ssv", {k: v[:3] for k, v in rows.items()}, name=comp.lower(),
                              descriptions={k: v[3] for k, v in rows.items()}))
-    out.append(write_system_ssv(dest / SYSTEM_SSV, {c: bindings[c] for c in ("Wind", "Rotor", "GearStage",
-                                                                          "Generator")}))
+    sys_vals = {c: dict(values[c]) for c in DRIVETRAIN_ORDER}
+    # a host that propagates no initial value (fmpy's simulate_ssp) calls ROSCO's start with the controller's
+    # start values: system.ssv (fmpy's parameter_set) gives it the turbine's start as its first measurements
+    start = {"n_gen": ("Generator", "n_gen0", "rpm"), "n_rotor": ("Rotor", "n_rotor0", "rpm"),
+             "v": ("Wind", "v_mean", "m/s"), "pitch": ("Rotor", "pitch0", "rad"),
+             "T_gen": ("Generator", "T_gen0", "N.m")}
+    for name, (comp, src, unit) in start.items():
+        sys_vals["Controller"][name] = (values[comp][src][0], unit, "Real",
+                                        f"ROSCO's first measurement for hosts that propagate no initial value "
+                                        f"(fmpy's simulate_ssp): {comp}.{src}")
+    # and the gear stage its first torques (its static start is solved at them): the generator's T_gen0 at
+    # the output, the same torque through the stage's ratio at the input (the rotor's at the start wind)
+    from hgrbs import Parameters
+    T0 = values["Generator"]["T_gen0"][0]
+    for name, val in (("T_in", T0 * Parameters().ratio), ("T_load", T0)):
+        sys_vals["GearStage"][name] = (round(val, 6), "N.m", "Real",
+                                       "the stage's first torque for hosts that propagate no initial value "
+                                       "(fmpy's simulate_ssp): Generator.T_gen0 through the stage")
+    out.append(write_system_ssv(dest / SYSTEM_SSV, sys_vals))
     return out
 
 
@@ -341,8 +438,8 @@ def build_systems(build_dir: Path, fmus: dict[str, Path], sources: Path = SSP_SO
         raise RuntimeError(f"ssp/ sources are out of date with the parameters ({', '.join(stale)}): run "
                            "python -m hgrbs_tools.systems --write-sources ssp")
     gs = Path(fmus["HelicalGearStage"])
-    dt = [Path(fmus[DRIVETRAIN_MODELS[c]]) for c in ("Wind", "Rotor")] + \
-        [Path(fmus["HelicalGearStageDrivetrain"]), Path(fmus[DRIVETRAIN_MODELS["Generator"]])]
+    dt = [Path(fmus["HelicalGearStageDrivetrain"] if c == "GearStage" else fmus[DRIVETRAIN_MODELS[c]])
+          for c in DRIVETRAIN_ORDER]
     return [pack(Path(sources) / "GearStage", [gs], build_dir / "GearStage.ssp"),
             pack(Path(sources) / "Drivetrain", dt, build_dir / "Drivetrain.ssp")]
 

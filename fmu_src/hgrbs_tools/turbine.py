@@ -136,6 +136,39 @@ def rated_wind_speed(t: dict) -> float:
     return float(brentq(surplus, 6.0, 20.0, xtol=1e-6))
 
 
+# ---- the turbine's parts for hgrbs.drivetrain and its steady start (the SSP system and the checks) ----
+def turbine_parts(t: dict | None = None):
+    """(rotor params, stage Parameters, generator params) of the turbine for hgrbs.drivetrain."""
+    t = t or read_turbine()
+    rotor = {"R": t["rotor_radius"], "rho_air": t["rho_air"], "J_rotor": t["rotor_inertia"],
+             "k_shaft": t["lss_stiffness"], "c_shaft": t["lss_damping"], "ratio_up": t["ratio_up"],
+             "eta_up": t["eta_up"], "cp_model": 1, "pitch_source": 1, "pitch_rate": t["max_pitch_rate"],
+             "pitch_max": 1.57, "pitch_tau": 0.05, "h": 0.005}
+    from hgrbs import Parameters
+    stage = Parameters({"load.J": t["generator_inertia"]})
+    gen = {"torque_source": 1, "tau_T": t["generator_torque_lag"], "eta_gen": t["generator_efficiency"],
+           "P_rated": t["rated_power"]}
+    return rotor, stage, gen
+
+
+def steady_start(v: float, t: dict | None = None) -> tuple[float, float]:
+    """A start near the steady state at wind v: (rotor speed [rpm], pitch [rad]) from the table (optimal
+    tip-speed ratio below rated speed; above rated, the pitch that gives rated power at rated speed)."""
+    from scipy.optimize import brentq
+    t = t or read_turbine()
+    tb = rosco_turbine(t)
+    R, w = t["rotor_radius"], t["rated_rotor_speed_rad_s"]
+    n = min(tb.TSR_operational * v / R, w) / RPM
+    if v <= rated_wind_speed(t):
+        return n, 0.0
+    P_aero = t["rated_power"] / (t["eta_up"] * t["generator_efficiency"])
+    lam = w * R / v
+
+    def surplus(b):
+        return 0.5 * t["rho_air"] * math.pi * R * R * v ** 3 * float(tb.Cp.interp_surface(b, lam)) - P_aero
+    return n, float(brentq(surplus, tb.Cp.pitch_opt, 0.6))
+
+
 def tuning_yaml(t: dict | None = None) -> dict:
     """The rosco.toolbox tuning input (its schema: turbine_params, controller_params, path_params)."""
     t = t or read_turbine()

@@ -25,21 +25,9 @@ from hgrbs import Parameters
 from hgrbs import drivetrain as dt
 from hgrbs_fmi.discon import Discon, library_path
 from hgrbs_tools import turbine as tu
+from hgrbs_tools.turbine import steady_start, turbine_parts  # noqa: F401  (public here as before)
 
 RPM = math.pi / 30.0
-
-
-def turbine_parts(t: dict | None = None):
-    """(rotor params, stage Parameters, generator params) of the turbine for hgrbs.drivetrain."""
-    t = t or tu.read_turbine()
-    rotor = {"R": t["rotor_radius"], "rho_air": t["rho_air"], "J_rotor": t["rotor_inertia"],
-             "k_shaft": t["lss_stiffness"], "c_shaft": t["lss_damping"], "ratio_up": t["ratio_up"],
-             "eta_up": t["eta_up"], "cp_model": 1, "pitch_source": 1, "pitch_rate": t["max_pitch_rate"],
-             "pitch_max": 1.57, "pitch_tau": 0.05, "h": 0.005}
-    stage = Parameters({"load.J": t["generator_inertia"]})
-    gen = {"torque_source": 1, "tau_T": t["generator_torque_lag"], "eta_gen": t["generator_efficiency"],
-           "P_rated": t["rated_power"]}
-    return rotor, stage, gen
 
 
 def simulate_turbine(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0, dt_: float = 0.01,
@@ -126,24 +114,6 @@ def _cache_interpolants(tb) -> None:
 
 
 STEADY_WINDS = (5.0, 8.0, 11.0, 14.0, 18.0, 22.0)
-
-
-def steady_start(v: float, t: dict | None = None) -> tuple[float, float]:
-    """A start near the steady state at wind v: (rotor speed [rpm], pitch [rad]) from the table (optimal
-    tip-speed ratio below rated speed; above rated, the pitch that gives rated power at rated speed)."""
-    from scipy.optimize import brentq
-    t = t or tu.read_turbine()
-    tb = tu.rosco_turbine(t)
-    R, w = t["rotor_radius"], t["rated_rotor_speed_rad_s"]
-    n = min(tb.TSR_operational * v / R, w) / RPM
-    if v <= tu.rated_wind_speed(t):
-        return n, 0.0
-    P_aero = t["rated_power"] / (t["eta_up"] * t["generator_efficiency"])
-    lam = w * R / v
-
-    def surplus(b):
-        return 0.5 * t["rho_air"] * math.pi * R * R * v ** 3 * float(tb.Cp.interp_surface(b, lam)) - P_aero
-    return n, float(brentq(surplus, tb.Cp.pitch_opt, 0.6))
 
 
 def compare_steady(winds=STEADY_WINDS, t_ours: float = 30.0, t_sim: float = 150.0, avg: float = 10.0):

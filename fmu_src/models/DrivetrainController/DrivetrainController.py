@@ -115,7 +115,16 @@ class DrivetrainController(Slave):
         except DisconError as exc:
             self._release()
             raise SlaveError(str(exc)) from None
-        self._write()
+        # the start's sample is ROSCO's first: like every sample in [t, t + h) it reaches the outputs at the
+        # end of the step, so the outputs keep the bumpless values of initialization mode until then (and a
+        # host that reads nothing after exitInitializationMode, libcosim, sees what one that does sees)
+
+    def changed(self, i):
+        """Before ROSCO's first sample the demands are the measurements (bumpless): the generator keeps its
+        torque and the pitch stays where it is while a host settles the initial values."""
+        if self._ctl is None and self._table[i].name in ("T_gen", "pitch"):
+            self._values[self.vr("T_gen_demand")] = self.value("T_gen")
+            self._values[self.vr("pitch_demand")] = self.value("pitch")
 
     def _with_logging(self, infile: Path, level: int) -> str:
         import re

@@ -36,7 +36,7 @@ class DrivetrainGenerator(DrivetrainSlave):
         return Generator(params)
 
     def start(self, obj, inputs):
-        obj.start(inputs["T_demand"])
+        obj.reset()             # the lag starts at the first step's demand (the controller's, set after its init)
 
     def step(self, obj, t, dt, inputs):
         obj.advance(dt, inputs["n_gen"], inputs["T_demand"])

@@ -28,6 +28,9 @@ _DESC = {
     "tsr": "Tip-speed ratio omega_rotor R / v",
     "Cp": "Power coefficient Cp(lambda, pitch): Heier's curve (cp_model 0) or the reference turbine's table (1)",
     "pitch": "Blade pitch angle",
+    "t_off_table": "Time spent off the rotor table (cp_model 1; tip-speed ratio or pitch outside it, judged at each "
+                   "communication step's start): there Cp is extrapolated linearly in the tip-speed ratio, the "
+                   "pitch held at the table's edge; the first excursion is logged as a warning",
 }
 
 VARIABLES = committed_order("DrivetrainRotor", variables(
@@ -63,6 +66,9 @@ class DrivetrainRotor(DrivetrainSlave):
         self._check_start(obj, inputs)
         obj.advance(t, dt, inputs["v"], inputs["n_in"], inputs["phi_in"], inputs["omega_in_mean"],
                     inputs["pitch_demand"])
+        msg = obj.take_table_warning()
+        if msg is not None:
+            self._warn(msg)
 
     def _check_start(self, obj, inputs):
         """At the first doStep: the stage's input speed against n_rotor0 * ratio_up (n_in_tol), a warning
@@ -85,7 +91,7 @@ class DrivetrainRotor(DrivetrainSlave):
     # start was checked; the rest of the object follows from the parameters
     def physics_state(self, obj):
         return {"x": obj.x.tolist(), "stepped_phi": obj._stepped_phi,
-                "start_checked": bool(getattr(self, "_start_checked", True))}
+                "start_checked": bool(getattr(self, "_start_checked", True)), "t_off_table": obj.t_off_table}
 
     def restore_physics(self, obj, data):
         x = np.array(data["x"], dtype=float)
@@ -95,3 +101,4 @@ class DrivetrainRotor(DrivetrainSlave):
         obj.x = x
         obj._stepped_phi = float(data.get("stepped_phi", float("nan")))
         self._start_checked = bool(data.get("start_checked", True))
+        obj.t_off_table = float(data.get("t_off_table", 0.0))
