@@ -169,6 +169,44 @@ def steady_start(v: float, t: dict | None = None) -> tuple[float, float]:
     return n, float(brentq(surplus, tb.Cp.pitch_opt, 0.6))
 
 
+# ---- the turbine's energy budget over a recorded run of ssp/Drivetrain -----------------------------------
+ENERGY_CHANNELS = ("Rotor.P_aero", "Rotor.P_loss", "Rotor.P_damp", "Rotor.n_rotor", "Rotor.E_shaft",
+                   "Generator.P_gen", "Generator.P_el", "GearStage.energy.port_work", "GearStage.energy.dissipated")
+
+
+def energy_balance(t, rec, J_rotor: float) -> dict:
+    """The turbine's energy budget [J] of a run recorded at every communication step (``rec``: the
+    ENERGY_CHANNELS over ``t``): the aerodynamic work, the electrical energy, the losses (upstream stages,
+    shaft damper, generator, the stage's dampers), the changes of the stored energies (rotor kinetic, shaft
+    strain, the stage's kinetic and elastic, generator rotor included: its port work less its dissipation),
+    and the residual of aerodynamic work = electrical energy + losses + stored, relative to the aerodynamic
+    work.  Powers are integrated with the trapezoid rule except the generator's: the air-gap torque of a step
+    is the one the stage's output carried over it, so its power closes the step (sample k+1 stands for the
+    interval k..k+1, the interval statistics' rule)."""
+    from scipy.integrate import trapezoid
+    t = np.asarray(t, float)
+    g = {k: np.asarray(rec[k], float) for k in ENERGY_CHANNELS}
+    dt = np.diff(t)
+    wr = g["Rotor.n_rotor"] * RPM
+    ke = 0.5 * J_rotor * wr ** 2
+    out = {
+        "aero": float(trapezoid(g["Rotor.P_aero"], t)),
+        "electrical": float(np.sum(g["Generator.P_el"][1:] * dt)),
+        "loss_upstream": float(trapezoid(g["Rotor.P_loss"], t)),
+        "loss_shaft_damper": float(trapezoid(g["Rotor.P_damp"], t)),
+        "loss_generator": float(np.sum((g["Generator.P_gen"][1:] - g["Generator.P_el"][1:]) * dt)),
+        "loss_stage": float(g["GearStage.energy.dissipated"][-1] - g["GearStage.energy.dissipated"][0]),
+        "stored_rotor": float(ke[-1] - ke[0]),
+        "stored_shaft": float(g["Rotor.E_shaft"][-1] - g["Rotor.E_shaft"][0]),
+        "stored_stage": float((g["GearStage.energy.port_work"][-1] - g["GearStage.energy.port_work"][0])
+                              - (g["GearStage.energy.dissipated"][-1] - g["GearStage.energy.dissipated"][0])),
+    }
+    out["losses"] = out["loss_upstream"] + out["loss_shaft_damper"] + out["loss_generator"] + out["loss_stage"]
+    out["stored"] = out["stored_rotor"] + out["stored_shaft"] + out["stored_stage"]
+    out["residual"] = (out["aero"] - out["electrical"] - out["losses"] - out["stored"]) / out["aero"]
+    return out
+
+
 def tuning_yaml(t: dict | None = None) -> dict:
     """The rosco.toolbox tuning input (its schema: turbine_params, controller_params, path_params)."""
     t = t or read_turbine()

@@ -1,0 +1,73 @@
+"""The reference turbine as an SSP system (build/Drivetrain.ssp: five FMUs, ROSCO, the 22-DOF stage) over the
+long runs: steady winds against ROSCO's own simulator and the energy budget of 600 s of IEC turbulence.
+Studies tier: these run the system for minutes (the short checks are in tests/test_ssp.py)."""
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu_for_turbine_tests", ROOT / "build_fmu.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    d = tmp_path_factory.mktemp("turbinebuild")
+    assert mod.main(["--build-dir", str(d), "--no-warm"]) == 0
+    return d
+
+
+def _case(tmp_path, v, **kw):
+    from hgrbs.ssv import write_ssv
+    from hgrbs_tools.systems import turbine_case_values
+    vals = turbine_case_values(v, **{"i_ref": 0.0, **kw})
+    vals["GearStage.life.online"] = (0, "1", "Integer")     # the damage sums are not what these runs check
+    return write_ssv(tmp_path / f"case_{v:g}.ssv", vals, name="case")
+
+
+@pytest.mark.parametrize("v", [5.0, 14.0, 22.0])
+def test_steady_wind_through_the_system_equals_rosco_sim(built, tmp_path, v):
+    """Steady wind from the table's steady state: the system's rotor speed, pitch, generator torque and
+    electrical power (last 5 s means) equal rosco.toolbox.sim.Sim (rigid 1-DOF turbine, the same table,
+    inertia, ratio, efficiencies and DISCON.IN) to 1 % (pitch: 1 % or 0.3 deg); above rated the power is
+    rated to 1 %."""
+    from hgrbs_tools import turbine as tu
+    from hgrbs_tools.ssp_runner import run_ssp
+    from hgrbs_tools.turbine_sim import simulate_rosco_sim, steady_start
+    y = tu.read_turbine()
+    rec = ["Rotor.n_rotor", "Rotor.pitch", "Generator.T_gen", "Generator.P_el"]
+    t, r = run_ssp(built / "Drivetrain.ssp", 20.0, 1e-3, ssv=[_case(tmp_path, v)], record=rec, record_every=10)
+    n0, b0 = steady_start(v, y)
+    s = simulate_rosco_sim(lambda _t: v, 120.0, n0, b0, t=y)
+    last, slast = t > t[-1] - 5.0, s["t"] > s["t"][-1] - 5.0
+    ours = {k: r[k][last].mean() for k in rec}
+    sim = {"Rotor.n_rotor": s["n_rotor"][slast].mean(), "Rotor.pitch": s["pitch"][slast].mean(),
+           "Generator.T_gen": s["T_gen"][slast].mean(), "Generator.P_el": s["P_el"][slast].mean()}
+    for k in ("Rotor.n_rotor", "Generator.T_gen", "Generator.P_el"):
+        assert ours[k] == pytest.approx(sim[k], rel=1e-2), (v, k, ours[k], sim[k])
+    assert abs(ours["Rotor.pitch"] - sim["Rotor.pitch"]) <= max(1e-2 * abs(sim["Rotor.pitch"]), math.radians(0.3))
+    if v > tu.rated_wind_speed(y):
+        assert ours["Generator.P_el"] == pytest.approx(y["rated_power"], rel=1e-2)
+
+
+def test_600_s_of_turbulence_balance_the_energy_to_1e_3(built, tmp_path):
+    """600 s of class-A turbulence at 11 m/s (seed 2; the rotor leaves the table's tip-speed ratios in the
+    lulls): aerodynamic work = electrical energy + losses + the change of stored energy, to 1e-3."""
+    from hgrbs_tools import turbine as tu
+    from hgrbs_tools.ssp_runner import run_ssp
+    y = tu.read_turbine()
+    ssv = _case(tmp_path, 11.0, i_ref=y["i_ref"], seed=2)
+    t, r = run_ssp(built / "Drivetrain.ssp", 600.0, 1e-3, ssv=[ssv],
+                   record=list(tu.ENERGY_CHANNELS) + ["Wind.v", "Rotor.t_off_table"])
+    assert np.std(r["Wind.v"]) > 1.5                        # turbulent (sigma_1 = 2.216 m/s)
+    b = tu.energy_balance(t, r, y["rotor_inertia"])
+    print({k: f"{v:.6g}" for k, v in b.items()})
+    assert abs(b["residual"]) < 1e-3, b
+    assert b["electrical"] > 0.5 * b["aero"] and b["losses"] > 0
+    assert 0.0 < r["Rotor.t_off_table"][-1] < 600.0           # the limit was met, counted, and the run went on
