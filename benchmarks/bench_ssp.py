@@ -34,15 +34,22 @@ def main(argv=None) -> int:
     ap.add_argument("--stop", type=float, default=5.0, help="simulated time [s] (default 5)")
     ap.add_argument("--step", type=float, default=1e-3, help="communication step [s] (default 1e-3)")
     ap.add_argument("--repeat", type=int, default=3, help="runs; the fastest is reported (shared machine)")
+    ap.add_argument("--no-life", action="store_true",
+                    help="the gear stage without its online damage sums (GearStage.life.online = 0)")
     args = ap.parse_args(argv)
+    extra = []
+    if args.no_life:
+        from hgrbs.ssv import write_ssv
+        extra = [write_ssv(Path(tempfile.mkdtemp()) / "nolife.ssv", {"GearStage.life.online": (0, "1", "Integer")},
+                           name="nolife")]
     from hgrbs_tools.ssp_runner import SSPRunner
     with tempfile.TemporaryDirectory() as tmp:
         ssp = _packages(args.ssp, Path(tmp))
-        with SSPRunner(ssp) as r:               # warm-up: numba JIT and caches
+        with SSPRunner(ssp, extra) as r:               # warm-up: numba JIT and caches
             r.run(0.01, args.step)
         best = None
         for _ in range(max(1, args.repeat)):
-            with SSPRunner(ssp) as r:
+            with SSPRunner(ssp, extra) as r:
                 t0 = time.perf_counter()
                 r.run(args.stop, args.step, record=["Rotor.n_rotor", "Generator.P_gen"])
                 wall = time.perf_counter() - t0
@@ -51,14 +58,14 @@ def main(argv=None) -> int:
         wall, timing, timing_io = best
         init = None
         for _ in range(max(1, args.repeat)):    # instantiation + initialisation alone (0 steps)
-            with SSPRunner(ssp) as r:
+            with SSPRunner(ssp, extra) as r:
                 t0 = time.perf_counter()
                 r.run(0.0, args.step)
                 w0 = time.perf_counter() - t0
                 init = w0 if init is None else min(init, w0)
     rtf = args.stop / wall
     rtf_step = args.stop / max(wall - init, 1e-9)
-    print(f"Drivetrain.ssp: {args.stop:g} s simulated at a {args.step:g} s step in {wall:.3f} s wall "
+    print(f"Drivetrain.ssp{' (GearStage.life.online = 0)' if args.no_life else ''}: {args.stop:g} s simulated at a {args.step:g} s step in {wall:.3f} s wall "
           f"(best of {args.repeat}; instantiation and initialisation {init:.3f} s of it)")
     print(f"real-time factor: {rtf:.1f}x overall, {rtf_step:.1f}x stepping only "
           f"(target >= {TARGET:g}x): {'met' if rtf >= TARGET else 'NOT met'}")

@@ -31,29 +31,21 @@ def _case(tmp_path, v, **kw):
     return write_ssv(tmp_path / f"case_{v:g}.ssv", vals, name="case")
 
 
-@pytest.mark.parametrize("v", [5.0, 14.0, 22.0])
-def test_steady_wind_through_the_system_equals_rosco_sim(built, tmp_path, v):
+@pytest.mark.parametrize("v", [5.0, 8.0, 11.0, 14.0, 18.0, 22.0])
+def test_steady_wind_through_the_system_equals_rosco_sim(built, v):
     """Steady wind from the table's steady state: the system's rotor speed, pitch, generator torque and
-    electrical power (last 5 s means) equal rosco.toolbox.sim.Sim (rigid 1-DOF turbine, the same table,
-    inertia, ratio, efficiencies and DISCON.IN) to 1 % (pitch: 1 % or 0.3 deg); above rated the power is
-    rated to 1 %."""
+    electrical power (last 5 s means; ours 20 s, 50 s in region 2.5) equal rosco.toolbox.sim.Sim (rigid 1-DOF
+    turbine, the same table, inertia, ratio, efficiencies and DISCON.IN; 120 s) to 1 % (pitch: 1 % or
+    0.3 deg); above rated the power is rated to 1 %."""
     from hgrbs_tools import turbine as tu
-    from hgrbs_tools.ssp_runner import run_ssp
-    from hgrbs_tools.turbine_sim import simulate_rosco_sim, steady_start
+    from hgrbs_tools.turbine_sim import compare_steady
     y = tu.read_turbine()
-    rec = ["Rotor.n_rotor", "Rotor.pitch", "Generator.T_gen", "Generator.P_el"]
-    t, r = run_ssp(built / "Drivetrain.ssp", 20.0, 1e-3, ssv=[_case(tmp_path, v)], record=rec, record_every=10)
-    n0, b0 = steady_start(v, y)
-    s = simulate_rosco_sim(lambda _t: v, 120.0, n0, b0, t=y)
-    last, slast = t > t[-1] - 5.0, s["t"] > s["t"][-1] - 5.0
-    ours = {k: r[k][last].mean() for k in rec}
-    sim = {"Rotor.n_rotor": s["n_rotor"][slast].mean(), "Rotor.pitch": s["pitch"][slast].mean(),
-           "Generator.T_gen": s["T_gen"][slast].mean(), "Generator.P_el": s["P_el"][slast].mean()}
-    for k in ("Rotor.n_rotor", "Generator.T_gen", "Generator.P_el"):
+    [(_, ours, sim)] = compare_steady([v], t_ours=20.0, t_sim=120.0, avg=5.0, system=built / "Drivetrain.ssp")
+    for k in ("n_rotor", "T_gen", "P_el"):
         assert ours[k] == pytest.approx(sim[k], rel=1e-2), (v, k, ours[k], sim[k])
-    assert abs(ours["Rotor.pitch"] - sim["Rotor.pitch"]) <= max(1e-2 * abs(sim["Rotor.pitch"]), math.radians(0.3))
+    assert abs(ours["pitch"] - sim["pitch"]) <= max(1e-2 * abs(sim["pitch"]), math.radians(0.3))
     if v > tu.rated_wind_speed(y):
-        assert ours["Generator.P_el"] == pytest.approx(y["rated_power"], rel=1e-2)
+        assert ours["P_el"] == pytest.approx(y["rated_power"], rel=1e-2)
 
 
 def test_600_s_of_turbulence_balance_the_energy_to_1e_3(built, tmp_path):

@@ -32,9 +32,11 @@ controller must not alias); it integrates no inertia (the stage's ``load.J`` is 
 :class:`RigidStage` is the stage as one rigid body (its inertias referred to its input, the ratio z1/z2), the
 stand-in of :func:`simulate_plain` (no FMI, no 22-DOF model).
 
-All values are SI (rpm at the speed connectors, as the gear stage's n_in/n_out).  Numbers: a 1.5 MW,
-70 m rotor turbine (WindPACT-1.5 MW class: R = 35 m, rotor inertia 3e6 kg.m2); the upstream ratio 20 puts
-the gear stage input at ~500 r/min at rated, the paper's speed.
+All values are SI (rpm at the speed connectors, as the gear stage's n_in/n_out).  The tables' defaults
+(drivetrain_parameters.csv) are a generic 1.5 MW, 70 m rotor turbine (R = 35 m, rotor inertia 3e6 kg.m2,
+upstream ratio 20: the gear stage input at ~500 r/min at rated, the paper's speed) that the library's own
+studies use; the reference turbine of ``ssp/Drivetrain`` (the WindPACT rotor, shaft and ROSCO) is
+``ssp/Drivetrain/turbine.yaml``'s, set by hgrbs_tools.systems.
 """
 from __future__ import annotations
 

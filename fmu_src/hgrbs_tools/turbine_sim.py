@@ -116,18 +116,43 @@ def _cache_interpolants(tb) -> None:
 STEADY_WINDS = (5.0, 8.0, 11.0, 14.0, 18.0, 22.0)
 
 
-def compare_steady(winds=STEADY_WINDS, t_ours: float = 30.0, t_sim: float = 150.0, avg: float = 10.0):
-    """Steady-wind means of the last ``avg`` s: (wind, ours dict, sim dict) per wind."""
+def simulate_system(ssp, v: float, t_end: float, dt_: float = 0.01, step: float = 1e-3) -> dict[str, np.ndarray]:
+    """The SSP system (build/Drivetrain.ssp: five FMUs, the 22-DOF stage, the project's runner) at steady wind
+    v from the table's steady state (systems.turbine_case_values), recorded every ``dt_``: t, n_rotor,
+    pitch, T_gen, P_el (the keys of :func:`simulate_turbine`)."""
+    from hgrbs.ssv import write_ssv
+    from hgrbs_tools.ssp_runner import run_ssp
+    from hgrbs_tools.systems import turbine_case_values
+    vals = turbine_case_values(v, i_ref=0.0)
+    vals["GearStage.life.online"] = (0, "1", "Integer")          # not what a steady comparison reads
+    with tempfile.TemporaryDirectory() as tmp:
+        ssv = write_ssv(Path(tmp) / "steady.ssv", vals, name="steady")
+        rec = {"Rotor.n_rotor": "n_rotor", "Rotor.pitch": "pitch", "Generator.T_gen": "T_gen", "Generator.P_el": "P_el"}
+        t, r = run_ssp(ssp, t_end, step, ssv=[ssv], record=list(rec), record_every=int(round(dt_ / step)))
+    return {"t": t, **{k: r[n] for n, k in rec.items()}}
+
+
+def steady_duration(v: float, t_ours: float, t: dict | None = None) -> float:
+    """How long our side of a steady comparison runs: region 2.5 (rated speed, below rated power) 2.5x longer,
+    where ROSCO's torque PI winds up from its own start value with a time constant of ~10 s."""
+    t = t or tu.read_turbine()
+    tb = tu.rosco_turbine(t)
+    v_speed = t["rated_rotor_speed_rad_s"] * t["rotor_radius"] / tb.TSR_operational
+    return 2.5 * t_ours if v_speed < v < tu.rated_wind_speed(t) else t_ours
+
+
+def compare_steady(winds=STEADY_WINDS, t_ours: float = 30.0, t_sim: float = 150.0, avg: float = 10.0,
+                   system=None):
+    """Steady-wind means of the last ``avg`` s: (wind, ours dict, sim dict) per wind.  Ours is the turbine
+    without FMI (:func:`simulate_turbine`), or with ``system`` (an SSP path) the SSP system
+    (:func:`simulate_system`)."""
     t = tu.read_turbine()
     out = []
-    v_speed = tu.rosco_turbine(t).TSR_operational and t["rated_rotor_speed_rad_s"] * t["rotor_radius"] / \
-        tu.rosco_turbine(t).TSR_operational
     for v in winds:
         n0, b0 = steady_start(v, t)
-        # region 2.5 (rated speed, below rated power): ROSCO's torque PI winds up from its own start value with
-        # a time constant of ~10 s, so the run is 2.5x longer there
-        tv = 2.5 * t_ours if v_speed < v < tu.rated_wind_speed(t) else t_ours
-        a = simulate_turbine(lambda _t: v, tv, n0, b0, t=t)
+        tv = steady_duration(v, t_ours, t)
+        a = (simulate_system(system, v, tv) if system is not None
+             else simulate_turbine(lambda _t: v, tv, n0, b0, t=t))
         b = simulate_rosco_sim(lambda _t: v, t_sim, n0, b0, t=t)
         k = int(round(avg / 0.01))
         mean = lambda r: {q: float(np.mean(r[q][-k:])) for q in ("n_rotor", "pitch", "T_gen", "P_el")}  # noqa: E731
@@ -142,10 +167,12 @@ def main(argv=None) -> int:
     ap.add_argument("--winds", type=float, nargs="+", default=list(STEADY_WINDS))
     ap.add_argument("--t-ours", type=float, default=60.0)
     ap.add_argument("--t-sim", type=float, default=200.0)
+    ap.add_argument("--system", type=Path, default=None, metavar="SSP",
+                    help="ours through the SSP system (e.g. build/Drivetrain.ssp) instead of the turbine without FMI")
     a = ap.parse_args(argv)
     print("| v [m/s] | rotor [rpm] ours / Sim | pitch [deg] ours / Sim | T_gen [N.m] ours / Sim | P_el [kW] ours / Sim |")
     print("|---|---|---|---|---|")
-    for v, o, s in compare_steady(a.winds, a.t_ours, a.t_sim):
+    for v, o, s in compare_steady(a.winds, a.t_ours, a.t_sim, system=a.system):
         print(f"| {v:g} | {o['n_rotor']:.4f} / {s['n_rotor']:.4f} | {math.degrees(o['pitch']):.3f} / "
               f"{math.degrees(s['pitch']):.3f} | {o['T_gen']:.1f} / {s['T_gen']:.1f} | "
               f"{o['P_el'] / 1e3:.2f} / {s['P_el'] / 1e3:.2f} |")
