@@ -333,8 +333,39 @@ class Slave(Fmi2Slave):
             else:
                 self._fail(f"set{kind}: value reference {r} is not a {kind} variable of this FMU")
 
+    # Real inputs whose only rule is the plain one (finite, within the row's min/max: check_value's last
+    # branch, no spec row) are set without the per-value call chain: a co-simulation master sets every
+    # connected input every step (13 values a step in the turbine), where that chain cost ~2 us a value.
+    # A value outside the bounds (or NaN) takes the full path, which refuses it with its message.
+    PLAIN_REAL_CHECK = False      # a subclass whose check_value override leaves Real inputs alone says so
+
+    def _plain_real_inputs(self) -> dict:
+        if type(self).check_value is not Slave.check_value and not self.PLAIN_REAL_CHECK:
+            return {}
+        out = {}
+        for i, v in enumerate(self._table):
+            if v.causality == "input" and v.type == "Real" and self.spec_of(v.name) is None:
+                out[i] = (-sys.float_info.max if v.min is None else float(v.min),
+                          sys.float_info.max if v.max is None else float(v.max))
+        return out
+
     def set_real(self, vrs, values):
-        self._set_typed("Real", vrs, values)
+        try:
+            plain = self.__dict__.get("_plain")
+            if plain is None:
+                plain = self._plain = self._plain_real_inputs()
+            vals = self._values
+            for r, x in zip(vrs, values):
+                b = plain.get(r)
+                if b is not None and b[0] <= x <= b[1]:
+                    self._host_set.add(r)
+                    if vals[r] != x:
+                        vals[r] = x
+                        self.changed(r)
+                else:
+                    self._set_typed("Real", [r], [x])
+        except Exception as exc:            # never escape (fatal)
+            self._fail(f"setReal failed: {type(exc).__name__}: {exc}")
 
     def set_integer(self, vrs, values):
         self._set_typed("Integer", vrs, values)

@@ -59,6 +59,7 @@ class DrivetrainController(Slave):
                    "torque and collective pitch demands from the measured speeds, wind and pitch")
     VARIABLES = VARIABLES
     _status_error = Fmi2Status.error
+    PLAIN_REAL_CHECK = True       # check_value below handles the String parameters only
 
     def setup(self):
         self._ctl = None
