@@ -281,6 +281,23 @@ def _merge_existing(spec: SweepSpec, path: Path):
     return ds
 
 
+def open_client(scheduler: str | None = None, n_workers: int | None = None, client=None):
+    """The dask client of a study (shared by ``run_sweep`` and ``hgrbs dlc``): ``client`` if given, else a
+    client of the cluster at ``scheduler``, else a LocalCluster of ``n_workers`` processes (default: all
+    cores), one thread each (the kernels are compiled, single threaded; processes avoid the GIL).  Returns
+    ``(client, own_client, own_cluster)``; the caller closes the two it owns (None when not its own)."""
+    from dask.distributed import Client, LocalCluster
+    own_cluster = own_client = None
+    if client is None:
+        if scheduler:
+            client = own_client = Client(scheduler)
+        else:
+            n = n_workers or os.cpu_count() or 1
+            own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
+            client = own_client = Client(own_cluster)
+    return client, own_client, own_cluster
+
+
 def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n_workers: int | None = None,
               progress: bool = True, client=None, log=print, write_every: float = 2.0):
     """Run every case of ``spec`` not yet in ``path`` on dask.distributed; returns the dataset.
@@ -289,7 +306,7 @@ def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n
     (default: all cores), one thread each (the kernel is compiled, single threaded; processes avoid the GIL).
     ``client``: an existing ``distributed.Client`` (then neither is used).  Attributes ``computed`` and
     ``failed`` of the returned dataset list the cases this call ran and those that failed."""
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
     from tqdm import tqdm
 
     path = Path(path)
@@ -298,15 +315,7 @@ def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n
     todo = [c for c in spec.cases() if int(ds["status"].loc[dict(zip(spec.dims, c))]) != 1]
     computed, failed = [], []
     if todo:
-        own_cluster = own_client = None
-        if client is None:
-            if scheduler:
-                client = own_client = Client(scheduler)
-            else:
-                n = n_workers or os.cpu_count() or 1
-                own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=":0")
-                client = own_client = Client(own_cluster)
+        client, own_client, own_cluster = open_client(scheduler, n_workers, client)
         try:
             spec_dict = {k: getattr(spec, k) for k in ("t_end", "t_skip", "dt_out", "fmax", "h")}
             spec_dict["signals"] = list(spec.signals)

@@ -1,0 +1,576 @@
+"""IEC 61400-1 design load cases of the turbine around the gear stage on dask.distributed (``hgrbs dlc``).
+
+- **DLC 1.2** (power production, normal turbulence model, fatigue): wind-speed bins of 2 m/s from cut-in to
+  cut-out (bin centres 4, 6, ..., 24 m/s for the turbine's 3-25 m/s), ``seeds`` turbulence seeds each (1..N),
+  each case ``record`` s recorded after a start-up transient of ``transient`` s that is discarded.
+- **EOG at rated** (extreme): the IEC 61400-1 (ed. 4, 6.3.3.2) extreme operating gust at the rated wind speed
+  on a steady wind, V_gust = min(1.35 (V_e1 - V_hub), 3.3 sigma_1 / (1 + 0.1 D / Lambda_1)), T = 10.5 s.
+  Why the EOG and not DLC 1.3 (extreme turbulence): it is deterministic, so one case is the load case (an
+  ETM extreme needs the seeds of every bin to mean anything), and at rated wind it hits the stage where the
+  controller switches from torque to pitch control, the drivetrain's largest torque transient of normal
+  operation.  It is an extreme case, not a fatigue one: it lives in the netCDF group ``extreme`` so that
+  ``hgrbs life`` (which reads the root group) never counts it as fatigue.
+
+Each case runs ``build/Drivetrain.ssp`` through the project's SSP runner (``SSPRunner``, 1 ms communication
+step) with its system-level start values (``hgrbs_tools.systems.turbine_case_values``) in an extra .ssv.
+Inside the worker the whole 1 ms record is reduced: mean, std, min, max of every turbine and stage channel
+after the transient, the stage's interval statistics over the record (the FMU's per-interval maxima, minima
+and rms combined), the stage's online damage sums over the record (the FMU integrates them at every internal
+step), and the histories ``hgrbs life`` needs (docs/life.md's contract), sampled every ``dt_out`` s.
+
+Resumable as ``sweep.py``: every finished case is written at once to ``<file>.parts/<case>.nc``; the one
+netCDF is assembled from the file's finished cases and the parts (then the parts are removed).  A rerun with
+the same file and settings skips every finished case; a failed case is recorded (status -1, its error text),
+reported, retried by the next run, and the others go on.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hgrbs.params import ParameterError
+
+FORMAT_VERSION = 1
+ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_SSP = ROOT / "build" / "Drivetrain.ssp"
+EXTREME_GROUP = "extreme"          # the netCDF group of the extreme cases (hgrbs life reads the root only)
+
+DEFAULT_BINS = (6.0, 10.0, 14.0, 20.0)     # region 2, below rated, above rated, high wind
+FULL_SEEDS = 6                             # IEC 61400-1 7.5.3: at least six 10-min seeds per bin (DLC 1.2)
+FULL_RECORD = 600.0                        # [s] IEC's 10-minute record
+DEFAULT_RECORD = 60.0                      # [s] the laptop default (--record; --full: 600 s)
+DEFAULT_TRANSIENT = 30.0                   # [s] start-up transient discarded (below: why)
+"""The turbine starts near its steady state at the mean wind (turbine_case_values), so what is left to
+settle is ROSCO's filters and wind-speed estimator (seconds), the 5 Hz drivetrain mode (decays in < 1 s) and
+the rotor's speed against the turbulent wind's first seconds (the rotor's time constant ~10 s at rated):
+30 s is three of those, and the usual 30-60 s of OpenFAST DLC practice."""
+DEFAULT_DT_OUT = 0.01                      # [s] history interval (why: docs/dlc.md, tests/test_dlc.py)
+STEP = 1e-3                                # [s] communication step of the runner
+
+# the stage's channels (FMU output names without the component: the names docs/life.md's contract uses)
+STAGE = "GearStage"
+
+
+def _life_channels() -> tuple[str, ...]:
+    from hgrbs.life import required_channels
+    return tuple(required_channels())
+
+
+STAGE_SUMMARY = ("n_in", "n_out", "mesh.F", "mesh.delta", "mesh.DTE", "shaft1.T", "shaft2.T",
+                 *(f"bearing{j}.F_{c}" for j in range(1, 5) for c in ("x", "y", "z", "r")),
+                 *(f"bearing{j}.{c}" for j in range(1, 5) for c in "xyz"),
+                 *(f"gear{k}.{c}" for k in (1, 2) for c in "xyz"))
+STAGE_HISTORY_EXTRA = ("n_in", "shaft1.T", "shaft2.T")      # the speed (revolutions) and the DELs' torques
+
+
+def _interval_statistics() -> tuple[tuple[str, str, str], ...]:
+    """(name, unit, how it combines over the record) of the stage's interval statistics: the FMU's maxima,
+    minima and rms over each 1 ms interval (at every internal step) combine to the record's maximum, minimum
+    and rms (equal intervals).  The point values (F_r at the communication point, n_loaded) are not interval
+    statistics: F_r is among the summary channels, n_loaded (Integer) is not recorded by the runner."""
+    from hgrbs.statistics import STATISTICS
+    out = []
+    for s in STATISTICS:
+        for suffix, how in (("_max", "max"), ("_min", "min"), ("_rms", "rms")):
+            if s.name.endswith(suffix) and s.type == "Real":
+                out.append((s.name, s.unit, how))
+    return tuple(out)
+
+
+def _online_damage() -> tuple[str, ...]:
+    from hgrbs.life_online import LIFE_OUTPUTS
+    return tuple(o.name for o in LIFE_OUTPUTS if o.type == "Real" and ".damage" in o.name)
+
+
+# ---- the turbine and IEC 61400-1 --------------------------------------------------------------------------
+def turbine():
+    from .turbine import read_turbine
+    return read_turbine()
+
+
+def rated_wind_speed() -> float:
+    from .turbine import rated_wind_speed as rws
+    return round(rws(turbine()), 2)
+
+
+def full_bins() -> list[float]:
+    """Bin centres of 2 m/s bins from cut-in to cut-out (3-25 m/s: 4, 6, ..., 24)."""
+    t = turbine()
+    lo, hi = float(t["cut_in"]), float(t["cut_out"])
+    n = int(math.floor((hi - lo) / 2.0 + 1e-9))
+    return [lo + 1.0 + 2.0 * k for k in range(n)]
+
+
+def ntm_sigma(v_hub: float, i_ref: float) -> float:
+    """IEC 61400-1 normal turbulence model sigma_1 = I_ref (0.75 V_hub + 5.6 m/s)."""
+    return i_ref * (0.75 * v_hub + 5.6)
+
+
+def eog_gust(v_hub: float, t: dict | None = None) -> float:
+    """IEC 61400-1:2019 6.3.3.2 extreme operating gust magnitude [m/s] at hub height:
+    V_gust = min(1.35 (V_e1 - V_hub), 3.3 sigma_1 / (1 + 0.1 D / Lambda_1)), V_e1 = 0.8 V_e50 = 0.8 x 1.4 V_ref,
+    sigma_1 of the normal turbulence model, Lambda_1 = 0.7 min(z_hub, 60 m), D the rotor diameter."""
+    t = t or turbine()
+    v_e1 = 0.8 * 1.4 * float(t["v_ref"])
+    lam1 = 0.7 * min(float(t["hub_height"]), 60.0)
+    D = 2.0 * float(t["rotor_radius"])
+    return min(1.35 * (v_e1 - v_hub), 3.3 * ntm_sigma(v_hub, float(t["i_ref"])) / (1.0 + 0.1 * D / lam1))
+
+
+EOG_T = 10.5            # [s] IEC 61400-1 EOG duration
+
+
+# ---- the cases --------------------------------------------------------------------------------------------
+@dataclass
+class DLCCase:
+    """One load case: name, DLC ('1.2' or 'EOG'), hub wind speed, seed, the Wind overrides, and its weight
+    inside its wind-speed bin (seeds: equal).  ``extra``: further system-level overrides of this case only
+    (name -> (value, unit, kind)), applied after the turbine's start values."""
+    name: str
+    dlc: str
+    wind_speed: float
+    seed: int = 1
+    i_ref: float = 0.16
+    gust_V: float = 0.0
+    gust_t0: float = 0.0
+    weight: float = 1.0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def extreme(self) -> bool:
+        return self.dlc != "1.2"
+
+
+@dataclass
+class DLCSpec:
+    bins: list = field(default_factory=lambda: list(DEFAULT_BINS))   # DLC 1.2 wind bins [m/s]
+    seeds: int = 1                                                    # seeds 1..N per bin
+    record: float = DEFAULT_RECORD                                    # [s] recorded after the transient
+    transient: float = DEFAULT_TRANSIENT                              # [s] discarded
+    dt_out: float = DEFAULT_DT_OUT                                    # [s] history interval
+    extreme: bool = True                                              # the EOG at rated
+    i_ref: float | None = None                                        # default: the turbine class's
+    ssp: Path = DEFAULT_SSP
+    step: float = STEP
+
+    def __post_init__(self):
+        t = turbine()
+        lo, hi = float(t["cut_in"]), float(t["cut_out"])
+        self.bins = [float(v) for v in self.bins]
+        if not self.bins:
+            raise ParameterError("--bins", self.bins, "one or more wind speeds", reason="empty")
+        for v in self.bins:
+            if not (math.isfinite(v) and lo <= v <= hi):
+                raise ParameterError("--bins", v, f"wind speeds in cut-in .. cut-out [{lo:g}, {hi:g}] m/s "
+                                     "(DLC 1.2 is power production)", reason="outside the operating range")
+        if len(set(self.bins)) != len(self.bins):
+            raise ParameterError("--bins", self.bins, "distinct wind speeds", reason="a list with repeats")
+        if int(self.seeds) != self.seeds or self.seeds < 1:
+            raise ParameterError("--seeds", self.seeds, "an integer >= 1 (seeds 1..N per bin)")
+        self.seeds = int(self.seeds)
+        if not (math.isfinite(self.step) and 0 < self.step <= 0.01):
+            raise ParameterError("step", self.step, "(0, 0.01] s")
+        for name, lo_, hi_ in (("--transient", 0.0, 3600.0), ("--record", 10 * self.step, 7200.0)):
+            v = getattr(self, name[2:])
+            if not (math.isfinite(v) and lo_ <= v <= hi_):
+                raise ParameterError(name, v, f"[{lo_:g}, {hi_:g}] s")
+        k = self.dt_out / self.step
+        if not (math.isfinite(k) and abs(k - round(k)) < 1e-9 and round(k) >= 1):
+            raise ParameterError("--dt-out", self.dt_out, f"a whole multiple of the {self.step:g} s step")
+        if abs(self.record / self.dt_out - round(self.record / self.dt_out)) > 1e-9 * self.record / self.dt_out:
+            raise ParameterError("--record", self.record, f"a whole multiple of --dt-out {self.dt_out:g} s")
+        for name in ("transient", "record"):
+            v = getattr(self, name) / self.step
+            if abs(v - round(v)) > 1e-6:
+                raise ParameterError(f"--{name}", getattr(self, name), f"a whole number of {self.step:g} s steps")
+        if self.i_ref is None:
+            self.i_ref = float(t["i_ref"])
+        if not (0.0 <= self.i_ref <= 0.5):
+            raise ParameterError("--i-ref", self.i_ref, "[0, 0.5]")
+        self.ssp = Path(self.ssp)
+
+    @property
+    def t_end(self) -> float:
+        return self.transient + self.record
+
+    @property
+    def decimation(self) -> int:
+        return int(round(self.dt_out / self.step))
+
+    def t_turb(self) -> float:
+        """The turbulence series covers the whole run (pyconturb's series is periodic: no repetition inside
+        a case), at least the Wind FMU's 660 s default."""
+        return max(660.0, math.ceil(self.t_end / 60.0) * 60.0)
+
+    def gust_t0(self) -> float:
+        """The gust starts 10 s into the record (earlier in a record too short for 10 s + the gust)."""
+        return self.transient + max(0.0, min(10.0, (self.record - EOG_T) / 2.0))
+
+    def cases(self) -> list[DLCCase]:
+        out = [DLCCase(f"dlc1.2_v{v:05.2f}_s{s}", "1.2", v, s, self.i_ref)
+               for v in self.bins for s in range(1, self.seeds + 1)]
+        if self.extreme:
+            vr = rated_wind_speed()
+            out.append(DLCCase(f"eog_v{vr:05.2f}", "EOG", vr, 1, 0.0, round(eog_gust(vr), 3), self.gust_t0()))
+        return out
+
+    def settings(self) -> dict:
+        """What makes two runs' cases comparable (attributes of the file, checked on resume)."""
+        return {"record": self.record, "transient": self.transient, "dt_out": self.dt_out, "step": self.step,
+                "i_ref": self.i_ref, "ssp": self.ssp.name, "ssp_sha1": _sha1(self.ssp),
+                "dlc_format_version": FORMAT_VERSION}
+
+
+def _sha1(path: Path) -> str:
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"{path}: no such SSP package (build it: python build_fmu.py)")
+    return hashlib.sha1(Path(path).read_bytes()).hexdigest()[:16]
+
+
+def _interim_case_values(v_mean, seed=1, i_ref=0.16, gust_V=0.0, gust_t0=5.0, T_turb=660.0) -> dict:
+    """INTERIM, for the system before ROSCO (no ``systems.turbine_case_values`` yet): the wind, and the rotor,
+    stage and generator starting at the rotor's optimal tip-speed ratio (capped at its rated speed)."""
+    from hgrbs import drivetrain as dt
+    from .systems import drivetrain_values
+    r = drivetrain_values()["Rotor"]
+    lam, _ = dt.optimal_tsr()
+    n_r = min(lam * v_mean / r["R"] / dt.RPM, r["n_rated"])
+    return {"Wind.v_mean": (v_mean, "m/s", "Real"), "Wind.i_ref": (i_ref, "1", "Real"),
+            "Wind.seed": (int(seed), "1", "Integer"), "Wind.T_turb": (T_turb, "s", "Real"),
+            "Wind.gust_V": (gust_V, "m/s", "Real"), "Wind.gust_t0": (gust_t0, "s", "Real"),
+            "Rotor.n_rotor0": (n_r, "rpm", "Real"), "GearStage.n_0": (n_r * r["ratio_up"], "rpm", "Real"),
+            "Generator.n_gen0": (n_r * r["ratio_up"] * dt.stage_ratio(), "rpm", "Real")}
+
+
+def case_values(case: DLCCase, spec: DLCSpec) -> dict:
+    """System-level overrides of one case: the turbine's start values at the case's mean wind (the lead's
+    ``systems.turbine_case_values``), then the case's own ``extra``."""
+    from . import systems
+    fn = getattr(systems, "turbine_case_values", None) or _interim_case_values
+    vals = dict(fn(case.wind_speed, seed=case.seed, i_ref=case.i_ref, gust_V=case.gust_V,
+                   gust_t0=case.gust_t0, T_turb=spec.t_turb()))
+    if case.gust_V:
+        vals["Wind.gust_T"] = (EOG_T, "s", "Real")
+    vals.update(case.extra)
+    return vals
+
+
+# ---- channels -----------------------------------------------------------------------------------------
+def system_channels(ssp: Path) -> dict:
+    """The channels of the system (read from the package without running it): ``turbine`` (every Real output
+    of the components other than the stage, Component.name), ``stage`` (summary), ``history`` (the stage's
+    life channels, its speed and shaft torques, and the turbine's), ``interval``, ``damage`` (online)."""
+    from .ssp_runner import SSPRunner
+    with SSPRunner(ssp) as r:
+        turb = [f"{c.name}.{n}" for c in r.components if c.name != STAGE
+                for n, (kind, _) in c.connectors.items() if kind == "output"
+                and c.variables[n].type == "Real"]
+        units = {f"{c.name}.{n}": (_unit(v)) for c in r.components for n, v in c.variables.items()}
+        if STAGE not in r.by_name:
+            raise ParameterError("--ssp", str(ssp), f"a system with a component {STAGE!r}", reason="no gear stage")
+        stage_vars = r.by_name[STAGE].variables
+    missing = [n for n in (*_life_channels(), *STAGE_SUMMARY, *(s for s, _, _ in _interval_statistics()),
+                           *_online_damage()) if n not in stage_vars]
+    if missing:
+        raise ParameterError("--ssp", str(ssp), "a stage with the outputs " + ", ".join(missing),
+                             reason="missing outputs")
+    history = list(dict.fromkeys((*_life_channels(), *STAGE_HISTORY_EXTRA)))
+    return {"turbine": turb, "stage": list(STAGE_SUMMARY), "history": history + turb,
+            "interval": [s for s, _, _ in _interval_statistics()], "damage": list(_online_damage()),
+            "units": {**{n: units[n] for n in turb},
+                      **{n: units[f"{STAGE}.{n}"] for n in (*STAGE_SUMMARY, *history, *_online_damage(),
+                                                             *(s for s, _, _ in _interval_statistics()))}}}
+
+
+def _unit(v) -> str:
+    from .ssp_runner import _fmu_unit
+    return _fmu_unit(v) or "1"
+
+
+def _full(name: str) -> str:
+    """Component.variable of a channel name (stage channels carry no component)."""
+    return name if name.partition(".")[0] in ("Wind", "Rotor", "Generator", "Controller") else f"{STAGE}.{name}"
+
+
+# ---- one case (runs in a worker) -------------------------------------------------------------------------
+def run_case(case: DLCCase, spec: DLCSpec, channels: dict) -> dict:
+    """Run one case through the SSP runner and reduce it; returns plain data (pickles to any worker).
+    Raises on a failure (the client records it)."""
+    from hgrbs.ssv import write_ssv
+
+    from .ssp_runner import SSPRunner
+    t0 = time.perf_counter()
+    values = case_values(case, spec)
+    tmp = Path(tempfile.mkdtemp(prefix="hgrbs_dlc_"))
+    try:
+        ssv = write_ssv(tmp / "case.ssv", values, name=case.name)
+        summary = channels["turbine"] + channels["stage"]
+        record = list(dict.fromkeys([*(_full(n) for n in summary), *(_full(n) for n in channels["history"]),
+                                     *(_full(n) for n in channels["interval"]),
+                                     *(_full(n) for n in channels["damage"])]))
+        with SSPRunner(spec.ssp, [ssv]) as r:
+            t_load = time.perf_counter()
+            t, res = r.run(spec.t_end, spec.step, record=record)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    wall_run = time.perf_counter() - t_load
+    i0 = int(round(spec.transient / spec.step))          # the sample at the end of the transient
+    win = slice(i0, None)                                 # [transient, t_end]: the record's points
+    after = slice(i0 + 1, None)                           # the intervals (transient, t_end]
+    stats = np.empty((4, len(summary)))
+    for j, n in enumerate(summary):
+        x = res[_full(n)][win]
+        stats[:, j] = (x.mean(), x.std(), x.min(), x.max())
+    interval = []
+    for name, _, how in _interval_statistics():
+        x = res[_full(name)][after]
+        interval.append(x.max() if how == "max" else x.min() if how == "min" else math.sqrt(np.mean(x * x)))
+    damage = [float(res[_full(n)][-1] - res[_full(n)][i0]) for n in channels["damage"]]
+    k = spec.decimation
+    hist = {n: res[_full(n)][i0::k].astype(np.float32) for n in channels["history"]}
+    values_text = ", ".join(f"{n} = {v[0]:.10g} {v[1]}" for n, v in sorted(values.items()))
+    for n, x in hist.items():
+        if not np.all(np.isfinite(x)):
+            raise FloatingPointError(f"channel {n} is not finite in the record")
+    return {"stats": stats, "interval": np.array(interval), "damage": np.array(damage), "hist": hist,
+            "wall": time.perf_counter() - t0, "wall_run": wall_run, "values": values_text}
+
+
+# ---- the dataset -------------------------------------------------------------------------------------------
+def _case_dataset(case: DLCCase, spec: DLCSpec, channels: dict, result: dict | None, error: str = ""):
+    """One case as a dataset with a 'case' dimension of length 1 (the part file, and a row of the file)."""
+    import xarray as xr
+    summary = channels["turbine"] + channels["stage"]
+    nt = int(round(spec.record / spec.dt_out)) + 1
+    time_ = spec.transient + spec.dt_out * np.arange(nt)
+    ok = result is not None
+    nan = np.nan
+
+    def row(x, shape):
+        return np.asarray(x, float).reshape((1,) + shape) if ok else np.full((1,) + shape, nan)
+    st = result["stats"] if ok else None
+    data = {
+        "mean": (("case", "channel"), row(st[0] if ok else 0, (len(summary),))),
+        "std": (("case", "channel"), row(st[1] if ok else 0, (len(summary),))),
+        "min": (("case", "channel"), row(st[2] if ok else 0, (len(summary),))),
+        "max": (("case", "channel"), row(st[3] if ok else 0, (len(summary),))),
+        "interval_statistics": (("case", "statistic"),
+                                row(result["interval"] if ok else 0, (len(channels["interval"]),))),
+        "online_damage": (("case", "damage"), row(result["damage"] if ok else 0, (len(channels["damage"]),))),
+        "wind_speed": (("case",), [case.wind_speed]),
+        "seed": (("case",), [case.seed]),
+        "weight": (("case",), [case.weight]),
+        "case_name": (("case",), [case.name]),
+        "dlc": (("case",), [case.dlc]),
+        "i_ref": (("case",), [case.i_ref]),
+        "gust_V": (("case",), [case.gust_V]),
+        "gust_t0": (("case",), [case.gust_t0]),
+        "status": (("case",), np.array([1 if ok else -1], np.int8)),
+        "error": (("case",), [error]),
+        "wall_time": (("case",), [result["wall"] if ok else nan]),
+        "realtime_factor": (("case",), [spec.t_end / result["wall_run"] if ok else nan]),
+        "values": (("case",), [result["values"] if ok else ""]),
+    }
+    for n in channels["history"]:
+        x = result["hist"][n].reshape(1, -1) if ok else np.full((1, nt), nan, np.float32)
+        if x.shape[1] != nt:
+            raise ValueError(f"history {n}: {x.shape[1]} samples, expected {nt}")
+        data[n] = (("case", "time"), x.astype(np.float32), {"units": channels["units"][n]})
+    ds = xr.Dataset(data, coords={"case": [case.name], "time": time_, "channel": summary,
+                                  "statistic": channels["interval"], "damage": channels["damage"]})
+    return ds
+
+
+def _describe(ds, spec: DLCSpec, channels: dict, extreme: bool):
+    from hgrbs import Parameters
+    ds["time"].attrs.update(units="s", long_name="time since the start of the run (the record: after the "
+                            f"{spec.transient:g} s transient), every {spec.dt_out:g} s")
+    summary = channels["turbine"] + channels["stage"]
+    ds["channel"].attrs["units"] = ",".join(channels["units"][n] for n in summary)
+    for v in ("mean", "std", "min", "max"):
+        ds[v].attrs.update(long_name=f"{v} of each channel over the record at every {spec.step:g} s "
+                           "communication point (units: the channel coordinate's 'units', in its order)")
+    how = {n: h for n, _, h in _interval_statistics()}
+    ds["interval_statistics"].attrs.update(
+        long_name="the stage's interval statistics (at every internal step) combined over the record: "
+                  "_max the largest, _min the smallest, _rms the rms over all intervals",
+        units=",".join(u for _, u, _ in _interval_statistics()),
+        combine=",".join(how[n] for n in channels["interval"]))
+    ds["online_damage"].attrs.update(long_name="the stage's online damage sums over the record (the FMU's "
+                                     "bearingJ.damage, damage_balls, gearK.damage_F/H at the record's end minus "
+                                     "at its start): integrated at every internal step", units="1")
+    ds["wind_speed"].attrs.update(units="m/s", long_name="mean hub-height wind speed of the case")
+    ds["weight"].attrs.update(long_name="relative weight within its wind-speed bin (seeds: equal)")
+    ds["status"].attrs.update(long_name="1 done, -1 failed")
+    ds["wall_time"].attrs.update(units="s", long_name="wall time of the case in its worker (load + run + reduce)")
+    ds["realtime_factor"].attrs.update(units="1", long_name="simulated time / wall time of the runner's run "
+                                       "(start, transient and record; on the machine as loaded then)")
+    ds["values"].attrs.update(long_name="the case's system-level overrides (the extra .ssv)")
+    ds["gust_V"].attrs.update(units="m/s")
+    ds["gust_t0"].attrs.update(units="s")
+    ds.attrs.update(spec.settings())
+    ds.attrs.update({f"param.{k}": v for k, v in Parameters().to_dict().items()})
+    ds.attrs["description"] = (
+        ("extreme cases (EOG at rated, IEC 61400-1 6.3.3.2), not for fatigue" if extreme else
+         "IEC 61400-1 DLC 1.2 (normal turbulence model): the fatigue cases, read by 'hgrbs life'")
+        + f"; group '{EXTREME_GROUP}' holds the extreme cases" * (not extreme))
+    return ds
+
+
+def open_dlc(path: str | Path):
+    """(fatigue, extreme) datasets of a DLC file, loaded (the extreme one None if the file has none)."""
+    import h5netcdf
+    import xarray as xr
+    path = Path(path)
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        fat = ds.load()
+    with h5netcdf.File(path, "r") as f:
+        has = EXTREME_GROUP in f.groups
+    ext = None
+    if has:
+        with xr.open_dataset(path, engine="h5netcdf", group=EXTREME_GROUP) as ds:
+            ext = ds.load()
+    return fat, ext
+
+
+def _strings(ds):
+    out = ds.copy()
+    for v in ("error", "case_name", "dlc", "values"):
+        if v in out:
+            out[v] = out[v].astype(str)
+    return out
+
+
+def _write(fat, ext, path: Path) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    if tmp.exists():
+        tmp.unlink()
+    _strings(fat).to_netcdf(tmp, engine="h5netcdf")
+    if ext is not None:
+        _strings(ext).to_netcdf(tmp, engine="h5netcdf", mode="a", group=EXTREME_GROUP)
+    os.replace(tmp, path)
+
+
+def _parts_dir(path: Path) -> Path:
+    return path.with_name(path.name + ".parts")
+
+
+def _load_existing(spec: DLCSpec, path: Path) -> dict:
+    """Finished (and failed) cases already on disk: case name -> one-case dataset, from the file and the
+    parts.  Refuses a file computed with other settings (naming the setting)."""
+    import xarray as xr
+    have = {}
+    mine = spec.settings()
+
+    def check(attrs, where):
+        for k, v in mine.items():
+            h = attrs.get(k)
+            same = (math.isclose(float(h), v, rel_tol=1e-12) if isinstance(v, float) and h is not None
+                    else str(h) == str(v))
+            if not same:
+                raise ParameterError(k, v, f"{h!r}, the value {where} was computed with (use another file "
+                                     "for other settings)", reason="different from the file's")
+    if path.exists():
+        fat, ext = open_dlc(path)
+        for ds in (fat, ext):
+            if ds is None:
+                continue
+            check(ds.attrs, path)
+            for name in ds["case"].values:
+                have[str(name)] = ds.sel(case=[name])
+    parts = _parts_dir(path)
+    if parts.is_dir():
+        for p in sorted(parts.glob("*.nc")):
+            with xr.open_dataset(p, engine="h5netcdf") as ds:
+                ds = ds.load()
+            check(ds.attrs, p)
+            have[str(ds["case"].values[0])] = ds
+    return have
+
+
+def _assemble(spec: DLCSpec, channels: dict, have: dict, path: Path, names: list[str]):
+    import xarray as xr
+    # every case of the file stays (a smaller rerun does not drop cases), the spec's order first
+    order = names + sorted(n for n in have if n not in names)
+    rows = [have[n] for n in order if n in have]
+    fat = [r for r in rows if str(r["dlc"].values[0]) == "1.2"]
+    ext = [r for r in rows if str(r["dlc"].values[0]) != "1.2"]
+
+    def cat(rs, extreme):
+        if not rs:
+            return None
+        ds = xr.concat([_strings(r) for r in rs], dim="case", data_vars="all", coords="minimal",
+                       compat="override", join="override")
+        return _describe(ds, spec, channels, extreme)
+    f, e = cat(fat, False), cat(ext, True)
+    if f is None:
+        raise ParameterError("--bins", spec.bins, "at least one DLC 1.2 case", reason="no fatigue case")
+    _write(f, e, path)
+    return f, e
+
+
+def run_dlc(spec: DLCSpec, path: str | Path, scheduler: str | None = None, n_workers: int | None = None,
+            progress: bool = True, client=None, log=print, cases: list[DLCCase] | None = None):
+    """Run every case of ``spec`` (or the given ``cases``) not yet finished in ``path`` on dask.distributed;
+    returns ``(fatigue, extreme)`` datasets with attributes ``computed``, ``failed``, ``skipped``."""
+    from dask.distributed import as_completed
+    from tqdm import tqdm
+
+    from .sweep import open_client
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    channels = system_channels(spec.ssp)
+    all_cases = list(cases) if cases is not None else spec.cases()
+    have = _load_existing(spec, path)
+    todo = [c for c in all_cases if c.name not in have or int(have[c.name]["status"].values[0]) != 1]
+    computed, failed = [], []
+    parts = _parts_dir(path)
+    if todo:
+        parts.mkdir(exist_ok=True)
+        client, own_client, own_cluster = open_client(scheduler, n_workers, client)
+        try:
+            tag = hashlib.sha1(repr(sorted(spec.settings().items())).encode()).hexdigest()[:10]
+            futures = {client.submit(run_case, c, spec, channels, pure=False,
+                                     key=f"hgrbs-dlc-{tag}-{c.name}-{time.time_ns()}"): c for c in todo}
+            bar = tqdm(total=len(todo), desc=f"dlc {path.name}", unit="case", disable=not progress)
+            for fut in as_completed(futures):
+                c = futures[fut]
+                try:
+                    r = fut.result()
+                    ds = _case_dataset(c, spec, channels, r)
+                except Exception as exc:          # a failed case is recorded; the others go on
+                    msg = f"{type(exc).__name__}: {exc}"
+                    ds = _case_dataset(c, spec, channels, None, msg)
+                    failed.append((c.name, msg))
+                    log(f"case {c.name} failed: {msg}")
+                else:
+                    computed.append(c.name)
+                    bar.set_postfix_str(f"{c.name}: {spec.t_end / r['wall_run']:.2f}x real time")
+                ds = _describe(ds, spec, channels, c.extreme)
+                tmp = parts / f"{c.name}.nc.tmp"
+                _strings(ds).to_netcdf(tmp, engine="h5netcdf")
+                os.replace(tmp, parts / f"{c.name}.nc")
+                have[c.name] = ds
+                bar.update(1)
+            bar.close()
+        finally:
+            if own_client is not None:
+                own_client.close()
+            if own_cluster is not None:
+                own_cluster.close()
+    fat, ext = _assemble(spec, channels, have, path, [c.name for c in all_cases])
+    if parts.is_dir():
+        shutil.rmtree(parts)
+    for ds in (fat, ext):
+        if ds is not None:
+            ds.attrs.update(computed=len(computed), failed=len(failed), skipped=len(all_cases) - len(todo))
+    log(f"{path}: {len(computed)} computed, {len(failed)} failed, {len(all_cases) - len(todo)} already present")
+    return fat, ext
