@@ -8,7 +8,7 @@ import sys
 
 # modules that contribute subcommands
 SUBCOMMAND_MODULES = ("hgrbs_tools.cli_run", "hgrbs_tools.cli_simulate", "hgrbs_tools.cli_ssp", "hgrbs_tools.cli_study",
-                      "hgrbs_tools.cli_life")
+                      "hgrbs_tools.cli_life", "hgrbs_tools.cli_dlc")
 
 
 def build_parser() -> argparse.ArgumentParser:

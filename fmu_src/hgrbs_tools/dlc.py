@@ -574,3 +574,120 @@ def run_dlc(spec: DLCSpec, path: str | Path, scheduler: str | None = None, n_wor
             ds.attrs.update(computed=len(computed), failed=len(failed), skipped=len(all_cases) - len(todo))
     log(f"{path}: {len(computed)} computed, {len(failed)} failed, {len(all_cases) - len(todo)} already present")
     return fat, ext
+
+
+# ---- figures (the project's figure standard: plotting.save_figure, 17 cm, >= 8 pt, 300 dpi) ----------------
+TURBINE_PANELS = (        # (channel, label, display scale, unit)
+    ("Generator.P_el", "electrical power", 1e-3, "kW"),
+    ("Rotor.n_rotor", "rotor speed", 1.0, "r/min"),
+    ("Rotor.pitch", "pitch angle", 180.0 / math.pi, "deg"),
+    ("Generator.T_gen", "generator torque", 1e-3, "kN·m"),
+)
+
+
+def bin_statistics(ds, channel: str):
+    """Per wind-speed bin (the seeds pooled): wind speeds, mean, std, min, max of ``channel`` over the
+    records of the bin's finished cases (pooled std: sqrt(mean(std^2 + mean^2) - mean^2), equal records)."""
+    ok = ds["status"].values == 1
+    j = list(ds["channel"].values).index(channel)
+    ws = ds["wind_speed"].values
+    out = []
+    for v in sorted(set(ws[ok])):
+        sel = ok & (ws == v)
+        m, s = ds["mean"].values[sel, j], ds["std"].values[sel, j]
+        mean = m.mean()
+        out.append((v, mean, math.sqrt(max(np.mean(s * s + m * m) - mean * mean, 0.0)),
+                    ds["min"].values[sel, j].min(), ds["max"].values[sel, j].max()))
+    return np.array(out).reshape(-1, 5)
+
+
+def _against_wind(ax, fat, ext, channel, scale, color="C0", label=None, extreme=True):
+    b = bin_statistics(fat, channel)
+    ax.fill_between(b[:, 0], b[:, 3] * scale, b[:, 4] * scale, color=color, alpha=0.15, lw=0,
+                    label="min..max" if label is None else None)
+    ax.errorbar(b[:, 0], b[:, 1] * scale, yerr=b[:, 2] * scale, color=color, marker="o", ms=3, capsize=2,
+                lw=0.8, label="mean ± std" if label is None else label)
+    if extreme and ext is not None and channel in list(ext["channel"].values):
+        e = bin_statistics(ext, channel)
+        if e.size:
+            ax.vlines(e[:, 0], e[:, 3] * scale, e[:, 4] * scale, color="C3", lw=1.6,
+                      label="EOG at rated: min..max" if label is None else None)
+
+
+def figures(fat, ext, out_dir: str | Path) -> list[Path]:
+    """The DLC figures of a file's datasets into ``out_dir``: the turbine against wind speed, the stage's
+    loads against wind speed, and the time series of one turbulent case."""
+    from .plotting import journal_figure, save_figure
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ok = fat["status"].values == 1
+    if not ok.any():
+        raise ValueError("no finished DLC 1.2 case in the file: nothing to plot")
+    n_seeds = len(set(fat["seed"].values[ok]))
+    rec = float(fat.attrs["record"])
+    what = (f"DLC 1.2, {len(set(fat['wind_speed'].values[ok]))} bins x {n_seeds} seed(s), "
+            f"{rec:g} s records")
+    paths = []
+
+    fig, axes = journal_figure(11.0, nrows=2, ncols=2, sharex=True)
+    for ax, (ch, lab, sc, unit) in zip(axes.flat, TURBINE_PANELS):
+        _against_wind(ax, fat, ext, ch, sc)
+        ax.set_ylabel(f"{lab} [{unit}]")
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("mean hub wind speed [m/s]")
+    axes[0, 0].legend(loc="lower right")
+    fig.suptitle(f"Turbine against wind speed: {what}")
+    fig.tight_layout()
+    paths.append(save_figure(fig, out_dir / "dlc_turbine.png"))
+
+    fig, axes = journal_figure(14.0, nrows=3, ncols=1, sharex=True)
+    _against_wind(axes[0], fat, ext, "mesh.F", 1e-3)
+    j = list(fat["statistic"].values).index("mesh.F_max")
+    okw = fat["wind_speed"].values[ok]
+    fmax = [fat["interval_statistics"].values[ok][okw == v, j].max() for v in sorted(set(okw))]
+    axes[0].plot(sorted(set(okw)), np.array(fmax) * 1e-3, "k^", ms=3,
+                 label="max at every internal step (interval statistic)")
+    axes[0].set_ylabel("mesh force $F_m$ [kN]")
+    axes[0].legend(loc="upper left", ncol=2)
+    axes[0].set_ylim(top=axes[0].get_ylim()[1] * 1.25)
+    for ax, comp, lab in ((axes[1], "r", "radial load $F_r$"), (axes[2], "z", "axial load $F_z$")):
+        for jb in range(1, 5):
+            _against_wind(ax, fat, ext, f"bearing{jb}.F_{comp}", 1e-3, color=f"C{jb - 1}", label=f"bearing {jb}",
+                          extreme=False)
+        ax.set_ylabel(f"{lab} [kN]")
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(top=hi + 0.6 * (hi - lo))
+        ax.legend(loc="upper left", ncol=4, title="mean ± std (bars), min..max (bands)", title_fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("mean hub wind speed [m/s]")
+    fig.suptitle(f"Gear stage loads against wind speed: {what}")
+    fig.tight_layout()
+    paths.append(save_figure(fig, out_dir / "dlc_stage.png"))
+
+    # the time series of the turbulent case nearest 14 m/s (above rated: pitch control active), seed 1 first
+    ws = fat["wind_speed"].values
+    cand = [i for i in np.flatnonzero(ok)]
+    i = min(cand, key=lambda k: (abs(ws[k] - 14.0), int(fat["seed"].values[k])))
+    sub = fat.isel(case=i)
+    t = sub["time"].values
+    rows = (("Wind.v", "wind [m/s]", 1.0), ("Rotor.n_rotor", "rotor [r/min]", 1.0),
+            ("Rotor.pitch", "pitch [deg]", 180 / math.pi), ("Generator.T_gen", "$T_{gen}$ [kN·m]", 1e-3),
+            ("bearing3.F_r", "$F_{r,b3}$ [kN]", 1e-3))
+    fig, axes = journal_figure(15.0, nrows=len(rows), ncols=1, sharex=True)
+    for ax, (n, lab, sc) in zip(axes, rows):
+        x = (np.hypot(sub["bearing3.F_x"].values, sub["bearing3.F_y"].values) if n == "bearing3.F_r"
+             else sub[n].values)              # the radial load of the most damaged bearing (docs/life.md)
+        ax.plot(t - t[0], x * sc, lw=0.5, color="C0")
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel(f"time after the {float(fat.attrs['transient']):g} s start-up transient [s]")
+    fig.suptitle(f"{str(sub['case_name'].values)}: {float(sub['wind_speed']):g} m/s mean, turbulence seed "
+                 f"{int(sub['seed'])}, {t[-1] - t[0]:g} s record every {float(fat.attrs['dt_out']) * 1e3:g} ms")
+    fig.align_ylabels(axes)
+    fig.tight_layout()
+    paths.append(save_figure(fig, out_dir / "dlc_timeseries.png"))
+    import matplotlib.pyplot as plt
+    plt.close("all")
+    return paths

@@ -1,0 +1,205 @@
+"""``hgrbs dlc`` (hgrbs_tools.dlc): the DLC machinery on a tiny set (3 turbulent cases and the EOG, 20 s records
+after a 2 s transient, 2 dask workers): the file's layout (docs/life.md's contract), the extreme case kept out of
+the fatigue set, resume computes nothing twice and retries a failed case, a failed case recorded with its error,
+``hgrbs life`` reading the file with damage equal to the FMU's online sums, the figures at the project's standard,
+bad input refused naming the option."""
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hgrbs import ParameterError
+
+distributed = pytest.importorskip("distributed", reason="dask.distributed is needed for hgrbs dlc")
+ROOT = Path(__file__).resolve().parents[1]
+SSP = ROOT / "build" / "Drivetrain.ssp"
+TINY = dict(bins=[8.0, 14.0], record=20.0, transient=2.0)
+# hgrbs life on the 10 ms histories against the FMU's online sums (at every internal step). A sample every 10 ms
+# estimates the time average of P^3 (bearings) and of the stress to the 8.7 / 13.2 (gears): its error is
+# sampling noise, falling with the record.  Measured on 60 s records at 8 and 14 m/s: all within 0.13 %; on
+# these 20 s records bearings within 0.25 %, gears within 1.03 % (docs/dlc.md).  Allowed here: bearings 0.5 %,
+# gears 2 % (0.23 % on S_F = D^(-1/8.7), 0.15 % on S_H).
+DAMAGE_RTOL = {"bearing": 5e-3, "gear": 2e-2}
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    """The tiny set: 8 and 14 m/s (seed 1), 8 m/s seed 2 made to fail (a stage step the FMU refuses), the EOG;
+    then a rerun with seed 2 fixed.  Returns what the tests read."""
+    if not SSP.is_file():
+        pytest.skip(f"{SSP} is not built (python build_fmu.py)")
+    from hgrbs_tools.dlc import DLCCase, DLCSpec, run_dlc
+    spec = DLCSpec(**TINY)
+    cases = spec.cases()
+    bad = DLCCase("dlc1.2_v08.00_s2", "1.2", 8.0, 2, spec.i_ref,
+                  extra={"GearStage.solver.h": (5e-4, "s", "Real")})
+    path = tmp_path_factory.mktemp("dlc") / "dlc.nc"
+    logged = []
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    client = distributed.Client(cluster)
+    try:
+        first = run_dlc(spec, path, client=client, progress=False, log=logged.append, cases=cases + [bad])
+        from hgrbs_tools.dlc import open_dlc
+        after_first = open_dlc(path)
+        good = DLCCase("dlc1.2_v08.00_s2", "1.2", 8.0, 2, spec.i_ref)
+        second = run_dlc(spec, path, client=client, progress=False, log=logged.append, cases=cases + [good])
+    finally:
+        client.close()
+        cluster.close()
+    return dict(spec=spec, path=path, first=first, after_first=after_first, second=second, logged=logged)
+
+
+def test_a_failed_case_is_recorded_and_the_others_go_on(run):
+    fat, ext = run["after_first"]
+    status = dict(zip(fat["case_name"].values, fat["status"].values))
+    assert status == {"dlc1.2_v08.00_s1": 1, "dlc1.2_v14.00_s1": 1, "dlc1.2_v08.00_s2": -1}
+    err = str(fat["error"].sel(case="dlc1.2_v08.00_s2").values)
+    assert "solver.h" in err, err                       # the FMU's own refusal, naming the variable
+    assert np.all(np.isnan(fat["mesh.F"].sel(case="dlc1.2_v08.00_s2").values))
+    assert run["first"][0].attrs["failed"] == 1 and run["first"][0].attrs["computed"] == 3
+    assert any("dlc1.2_v08.00_s2 failed" in m and "solver.h" in m for m in run["logged"])
+    assert int(ext["status"].values[0]) == 1
+
+
+def test_rerun_skips_finished_cases_and_retries_the_failed_one(run):
+    fat0, ext0 = run["after_first"]
+    fat, ext = run["second"]
+    assert (fat.attrs["computed"], fat.attrs["skipped"], fat.attrs["failed"]) == (1, 3, 0)
+    assert set(fat["status"].values) == {1}
+    for name in ("dlc1.2_v08.00_s1", "dlc1.2_v14.00_s1"):
+        # not recomputed: the wall time and the record are the first run's, bit for bit
+        assert float(fat["wall_time"].sel(case=name)) == float(fat0["wall_time"].sel(case=name))
+        assert np.array_equal(fat["mesh.F"].sel(case=name).values, fat0["mesh.F"].sel(case=name).values)
+    assert float(ext["wall_time"].values[0]) == float(ext0["wall_time"].values[0])
+    assert not Path(str(run["path"]) + ".parts").exists()
+
+
+def test_the_file_holds_the_life_contract_and_the_case_statistics(run):
+    from hgrbs.life import required_channels
+    from hgrbs_tools.dlc import open_dlc
+    fat, ext = open_dlc(run["path"])
+    spec = run["spec"]
+    assert fat.sizes["case"] == 3 and ext.sizes["case"] == 1
+    nt = int(round(spec.record / spec.dt_out)) + 1
+    assert fat.sizes["time"] == nt
+    assert np.allclose(fat["time"].values, spec.transient + spec.dt_out * np.arange(nt))
+    for n in (*required_channels(), "n_in"):
+        assert fat[n].dims == ("case", "time") and fat[n].attrs["units"]
+    assert fat["n_in"].attrs["units"] == "rpm" and fat["mesh.F"].attrs["units"] == "N"
+    assert sorted(fat["wind_speed"].values) == [8.0, 8.0, 14.0]
+    assert list(fat["weight"].values) == [1.0, 1.0, 1.0]
+    assert "param.mesh.m_n" in fat.attrs and "param.gear1.teeth" in fat.attrs
+    # statistics of the 1 ms record: ordered, and the stage's interval maxima (every internal step) bound them
+    mn, mean, mx, sd = (fat[v].values for v in ("min", "mean", "max", "std"))
+    assert np.all(mn <= mean + 1e-9 * np.abs(mean)) and np.all(mean <= mx + 1e-9 * np.abs(mx)) and np.all(sd >= 0)
+    ch = list(fat["channel"].values)
+    st = list(fat["statistic"].values)
+    F_sampled_max = mx[:, ch.index("mesh.F")]
+    F_step_max = fat["interval_statistics"].values[:, st.index("mesh.F_max")]
+    assert np.all(F_step_max >= F_sampled_max) and np.all(F_step_max < 1.2 * F_sampled_max)
+    assert np.all(fat["interval_statistics"].values[:, st.index("mesh.F_min")] <= mn[:, ch.index("mesh.F")])
+    # the 10 ms history is a sample of the 1 ms record: its mean is the record's to a small part of the std
+    for n in ("mesh.F", "n_in", "Rotor.n_rotor", "Generator.T_gen"):
+        j = ch.index(n)
+        h = fat[n].values.astype(float)
+        assert np.all(np.abs(h.mean(axis=1) - mean[:, j]) < 0.05 * sd[:, j] + 1e-6 * np.abs(mean[:, j])), n
+    # the turbine: more power at 14 m/s than at 8
+    p = mean[:, ch.index("Generator.P_el")]
+    ws = fat["wind_speed"].values
+    assert p[ws == 14.0].min() > 1.5 * p[ws == 8.0].max()
+
+
+def test_the_eog_is_the_iec_gust_and_stays_out_of_the_fatigue_set(run):
+    from hgrbs_tools.dlc import eog_gust, open_dlc, rated_wind_speed
+    fat, ext = open_dlc(run["path"])
+    v_r = rated_wind_speed()
+    assert v_r == pytest.approx(11.97, abs=0.01)                   # docs/turbine.md: 11.97 m/s
+    # IEC 61400-1 6.3.3.2 by hand for this turbine: sigma_1 = 0.16 (0.75 V + 5.6), D = 70 m, Lambda_1 = 42 m,
+    # V_e1 = 0.8 x 1.4 x 42.5 m/s (the min is the turbulence term)
+    sigma1 = 0.16 * (0.75 * v_r + 5.6)
+    assert eog_gust(v_r) == pytest.approx(min(1.35 * (0.8 * 1.4 * 42.5 - v_r), 3.3 * sigma1 / (1 + 0.1 * 70 / 42)),
+                                          rel=1e-12)
+    assert eog_gust(v_r) == pytest.approx(6.597, abs=1e-3)
+    assert list(ext["dlc"].values) == ["EOG"] and "EOG" not in set(fat["dlc"].values)
+    # the wind of the record: steady v_r, the gust's peak +0.74 V_gust at t0 + T/2 (IEC's Mexican hat)
+    v = ext["Wind.v"].values[0].astype(float)
+    gV = float(ext["gust_V"].values[0])
+    assert v.max() - v_r == pytest.approx(0.74 * gV, rel=2e-3)
+    assert v[0] == pytest.approx(v_r, abs=1e-4)
+
+
+def test_hgrbs_life_reads_the_file_and_matches_the_online_damage(run, tmp_path):
+    from hgrbs_tools import lifetime as L
+    from hgrbs_tools.cli import main
+    from hgrbs_tools.dlc import open_dlc
+    path = run["path"]
+    assert main(["life", str(path), "--t-skip", "0", "--no-plots", "--out", str(tmp_path)]) == 0
+    out = json.loads((tmp_path / "life.json").read_text())
+    assert sorted(c["name"] for c in out["cases"]) == ["dlc1.2_v08.00_s1", "dlc1.2_v08.00_s2", "dlc1.2_v14.00_s1"]
+    fat, _ = open_dlc(path)
+    dn = list(fat["damage"].values)
+    worst = {"bearing": 0.0, "gear": 0.0}
+    for c in L.read_cases([path], t_skip=0.0):
+        d = L.case_damage(c)
+        online = fat["online_damage"].sel(case=c.name).values
+        for comp, key in [(f"bearing{j}", k) for j in range(1, 5) for k in ("damage", "damage_balls")] + \
+                         [(f"gear{k}", s) for k in (1, 2) for s in ("damage_F", "damage_H")]:
+            ref = online[dn.index(f"{comp}.{key}")]
+            assert ref > 0
+            kind = comp.rstrip("1234")
+            worst[kind] = max(worst[kind], abs(d[comp][key] / ref - 1))
+    print(f"\nhgrbs life on the {fat.attrs['dt_out'] * 1e3:g} ms histories / online damage - 1, worst: bearings "
+          f"{worst['bearing']:.2e}, gears {worst['gear']:.2e} ({fat.sizes['case']} cases, {run['spec'].record:g} s "
+          "records)")
+    for kind, tol in DAMAGE_RTOL.items():
+        assert worst[kind] < tol, kind
+
+
+def test_figures_from_the_file_at_the_project_standard(run, tmp_path):
+    from PIL import Image
+
+    from hgrbs_tools.cli import main
+    assert main(["dlc", "--figures-only", str(run["path"]), "--fig-dir", str(tmp_path)]) == 0
+    man = json.loads((tmp_path / "figures_manifest.json").read_text())
+    assert set(man) == {"dlc_turbine.png", "dlc_stage.png", "dlc_timeseries.png"}
+    for name, m in man.items():
+        assert m["width_cm"] == 17.0 and m["min_font_pt"] >= 8.0
+        with Image.open(tmp_path / name) as im:
+            assert tuple(round(x) for x in im.info["dpi"]) == (300, 300)
+
+
+def test_a_file_of_other_settings_is_refused_naming_the_setting(run):
+    from hgrbs_tools.dlc import DLCSpec, run_dlc
+    with pytest.raises(ParameterError, match="record"):
+        run_dlc(DLCSpec(**{**TINY, "record": 10.0}), run["path"], progress=False)
+
+
+@pytest.mark.parametrize("kw, option", [(dict(bins=[2.0]), "--bins"), (dict(bins=[26.0]), "--bins"),
+                                        (dict(seeds=0), "--seeds"), (dict(record=0.0), "--record"),
+                                        (dict(dt_out=0.0015), "--dt-out"), (dict(bins=[8.0, 8.0]), "--bins")])
+def test_bad_input_is_refused_naming_the_option(kw, option):
+    from hgrbs_tools.dlc import DLCSpec
+    with pytest.raises(ParameterError, match=option):
+        DLCSpec(**{**TINY, **kw})
+
+
+def test_cli_refuses_bad_bins_and_seeds(capsys, tmp_path):
+    from hgrbs_tools.cli import main
+    assert main(["dlc", str(tmp_path / "x.nc"), "--bins", "2,8"]) == 2
+    assert "--bins" in capsys.readouterr().err
+    assert main(["dlc", str(tmp_path / "x.nc"), "--seeds", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "--seeds" in err and "0" in err
+    assert not (tmp_path / "x.nc").exists()
+
+
+def test_full_set_is_dlc_1_2():
+    from hgrbs_tools.cli_dlc import spec_from_args
+    from hgrbs_tools.cli import build_parser
+    spec = spec_from_args(build_parser().parse_args(["dlc", "--full"]))
+    assert spec.bins == [4.0 + 2 * k for k in range(11)] and spec.seeds == 6 and spec.record == 600.0
+    assert len(spec.cases()) == 67 and spec.cases()[-1].dlc == "EOG"
+    assert spec.t_turb() >= spec.t_end                   # the turbulence does not repeat inside a case
+    assert math.isclose(spec.gust_t0(), spec.transient + 10.0)
