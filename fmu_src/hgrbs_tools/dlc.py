@@ -319,6 +319,7 @@ def run_case(case: DLCCase, spec: DLCSpec, channels: dict) -> dict:
         with SSPRunner(spec.ssp, [ssv]) as r:
             t_load = time.perf_counter()
             t, res = r.run(spec.t_end, spec.step, record=record)
+            timing = dict(r.timing)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     wall_run = time.perf_counter() - t_load
@@ -341,7 +342,7 @@ def run_case(case: DLCCase, spec: DLCSpec, channels: dict) -> dict:
         if not np.all(np.isfinite(x)):
             raise FloatingPointError(f"channel {n} is not finite in the record")
     return {"stats": stats, "interval": np.array(interval), "damage": np.array(damage), "hist": hist,
-            "wall": time.perf_counter() - t0, "wall_run": wall_run, "values": values_text}
+            "wall": time.perf_counter() - t0, "wall_run": wall_run, "values": values_text, "timing": timing}
 
 
 # ---- the dataset -------------------------------------------------------------------------------------------
