@@ -99,7 +99,10 @@ def test_the_file_holds_the_life_contract_and_the_case_statistics(run):
     F_sampled_max = mx[:, ch.index("mesh.F")]
     F_step_max = fat["interval_statistics"].values[:, st.index("mesh.F_max")]
     assert np.all(F_step_max >= F_sampled_max) and np.all(F_step_max < 1.2 * F_sampled_max)
-    assert np.all(fat["interval_statistics"].values[:, st.index("mesh.F_min")] <= mn[:, ch.index("mesh.F")])
+    # (the two compiled paths, the interval statistics and the output at a communication point, may round
+    # differently: tests/_compare.py's 64 ulps)
+    assert np.all(fat["interval_statistics"].values[:, st.index("mesh.F_min")]
+                  <= mn[:, ch.index("mesh.F")] * (1 + 1e-12))
     # the 10 ms history is a sample of the 1 ms record: its mean is the record's to a small part of the std
     for n in ("mesh.F", "n_in", "Rotor.n_rotor", "Generator.T_gen"):
         j = ch.index(n)

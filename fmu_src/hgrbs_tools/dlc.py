@@ -235,28 +235,12 @@ def _sha1(path: Path) -> str:
     return hashlib.sha1(Path(path).read_bytes()).hexdigest()[:16]
 
 
-def _interim_case_values(v_mean, seed=1, i_ref=0.16, gust_V=0.0, gust_t0=5.0, T_turb=660.0) -> dict:
-    """INTERIM, for the system before ROSCO (no ``systems.turbine_case_values`` yet): the wind, and the rotor,
-    stage and generator starting at the rotor's optimal tip-speed ratio (capped at its rated speed)."""
-    from hgrbs import drivetrain as dt
-    from .systems import drivetrain_values
-    r = drivetrain_values()["Rotor"]
-    lam, _ = dt.optimal_tsr()
-    n_r = min(lam * v_mean / r["R"] / dt.RPM, r["n_rated"])
-    return {"Wind.v_mean": (v_mean, "m/s", "Real"), "Wind.i_ref": (i_ref, "1", "Real"),
-            "Wind.seed": (int(seed), "1", "Integer"), "Wind.T_turb": (T_turb, "s", "Real"),
-            "Wind.gust_V": (gust_V, "m/s", "Real"), "Wind.gust_t0": (gust_t0, "s", "Real"),
-            "Rotor.n_rotor0": (n_r, "rpm", "Real"), "GearStage.n_0": (n_r * r["ratio_up"], "rpm", "Real"),
-            "Generator.n_gen0": (n_r * r["ratio_up"] * dt.stage_ratio(), "rpm", "Real")}
-
-
 def case_values(case: DLCCase, spec: DLCSpec) -> dict:
     """System-level overrides of one case: the turbine's start values at the case's mean wind (the lead's
     ``systems.turbine_case_values``), then the case's own ``extra``."""
-    from . import systems
-    fn = getattr(systems, "turbine_case_values", None) or _interim_case_values
-    vals = dict(fn(case.wind_speed, seed=case.seed, i_ref=case.i_ref, gust_V=case.gust_V,
-                   gust_t0=case.gust_t0, T_turb=spec.t_turb()))
+    from .systems import turbine_case_values
+    vals = dict(turbine_case_values(case.wind_speed, seed=case.seed, i_ref=case.i_ref, gust_V=case.gust_V,
+                                    gust_t0=case.gust_t0, T_turb=spec.t_turb()))
     if case.gust_V:
         vals["Wind.gust_T"] = (EOG_T, "s", "Real")
     vals.update(case.extra)
