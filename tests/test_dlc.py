@@ -1,5 +1,5 @@
-"""``hgrbs dlc`` (hgrbs_tools.dlc): the DLC machinery on a tiny set (3 turbulent cases and the EOG, 20 s records
-after a 2 s transient, 2 dask workers): the file's layout (docs/life.md's contract), the extreme case kept out of
+"""``hgrbs dlc`` (hgrbs_tools.dlc): the DLC machinery on a tiny set (3 turbulent cases and the EOG, 12 s records
+after an 8 s transient, 2 dask workers): the file's layout (docs/life.md's contract), the extreme case kept out of
 the fatigue set, resume computes nothing twice and retries a failed case, a failed case recorded with its error,
 ``hgrbs life`` reading the file with damage equal to the FMU's online sums, the figures at the project's standard,
 bad input refused naming the option."""
@@ -15,13 +15,15 @@ from hgrbs import ParameterError
 distributed = pytest.importorskip("distributed", reason="dask.distributed is needed for hgrbs dlc")
 ROOT = Path(__file__).resolve().parents[1]
 SSP = ROOT / "build" / "Drivetrain.ssp"
-TINY = dict(bins=[8.0, 14.0], record=20.0, transient=2.0)
-# hgrbs life on the 10 ms histories against the FMU's online sums (at every internal step). A sample every 10 ms
-# estimates the time average of P^3 (bearings) and of the stress to the 8.7 / 13.2 (gears): its error is
-# sampling noise, falling with the record.  Measured on 60 s records at 8 and 14 m/s: all within 0.13 %; on
-# these 20 s records bearings within 0.25 %, gears within 1.03 % (docs/dlc.md).  Allowed here: bearings 0.5 %,
-# gears 2 % (0.23 % on S_F = D^(-1/8.7), 0.15 % on S_H).
-DAMAGE_RTOL = {"bearing": 5e-3, "gear": 2e-2}
+# 8 s of start-up transient: a turbulent start far from the mean wind (seed 2 at 8 m/s starts in a 5 m/s lull)
+# swings the mesh force to 3.7x its later mean in the first 2 s; those few peaks would dominate the gears' damage
+TINY = dict(bins=[8.0, 14.0], record=12.0, transient=8.0)
+# hgrbs life on the file's histories (the default 2 ms) against the FMU's online sums (at every internal step).
+# A sample every dt_out estimates the time average of P^3 (bearings) and of the stress to the 8.7 / 13.2 (gears):
+# sampling noise of the periodic stage loads against the sampling.  Measured on the 8 m/s case of this set:
+# 2 ms within 0.06 % (bearings) / 0.46 % (gears) for three sampling phases; 5 ms and 10 ms up to 0.6 % / 3.7 %
+# (docs/dlc.md), hence the 2 ms default.  Allowed: bearings 0.2 %, gears 1 % (0.11 % on S_F = D^(-1/8.7)).
+DAMAGE_RTOL = {"bearing": 2e-3, "gear": 1e-2}
 
 
 @pytest.fixture(scope="module")

@@ -34,7 +34,8 @@ def register(sub) -> None:
                     help=f"start-up transient discarded [s] (default {D.DEFAULT_TRANSIENT:g})")
     ap.add_argument("--dt-out", type=float, default=D.DEFAULT_DT_OUT,
                     help=f"interval of the stored histories [s] (default {D.DEFAULT_DT_OUT:g}: hgrbs life's damage "
-                         "within 0.5 %% of the FMU's online sums, docs/dlc.md)")
+                         "within 0.5 %% of the FMU's online sums; 0.01 gives a 5x smaller file and a few %% on the "
+                         "gears of short records, docs/dlc.md)")
     ap.add_argument("--i-ref", type=float, default=None, help="turbulence category I_ref (default: the turbine's)")
     ap.add_argument("--no-extreme", action="store_true", help="without the extreme operating gust case")
     ap.add_argument("--ssp", type=Path, default=D.DEFAULT_SSP, help="the system (default build/Drivetrain.ssp)")

@@ -52,7 +52,8 @@ DEFAULT_TRANSIENT = 30.0                   # [s] start-up transient discarded (b
 settle is ROSCO's filters and wind-speed estimator (seconds), the 5 Hz drivetrain mode (decays in < 1 s) and
 the rotor's speed against the turbulent wind's first seconds (the rotor's time constant ~10 s at rated):
 30 s is three of those, and the usual 30-60 s of OpenFAST DLC practice."""
-DEFAULT_DT_OUT = 0.01                      # [s] history interval (why: docs/dlc.md, tests/test_dlc.py)
+DEFAULT_DT_OUT = 0.002                     # [s] history interval: hgrbs life within 0.5 % of the online damage
+                                           # even on short records (docs/dlc.md, tests/test_dlc.py)
 STEP = 1e-3                                # [s] communication step of the runner
 
 # the stage's channels (FMU output names without the component: the names docs/life.md's contract uses)
@@ -285,14 +286,15 @@ def _full(name: str) -> str:
 
 
 # ---- one case (runs in a worker) -------------------------------------------------------------------------
-def run_case(case: DLCCase, spec: DLCSpec, channels: dict) -> dict:
+def run_case(case: DLCCase, spec: DLCSpec, channels: dict, values: dict | None = None) -> dict:
     """Run one case through the SSP runner and reduce it; returns plain data (pickles to any worker).
-    Raises on a failure (the client records it)."""
+    ``values``: the case's overrides (default ``case_values``; the client computes them, so that a worker
+    does not load rosco.toolbox for the start values).  Raises on a failure (the client records it)."""
     from hgrbs.ssv import write_ssv
 
     from .ssp_runner import SSPRunner
     t0 = time.perf_counter()
-    values = case_values(case, spec)
+    values = case_values(case, spec) if values is None else values
     tmp = Path(tempfile.mkdtemp(prefix="hgrbs_dlc_"))
     try:
         ssv = write_ssv(tmp / "case.ssv", values, name=case.name)
@@ -523,7 +525,7 @@ def run_dlc(spec: DLCSpec, path: str | Path, scheduler: str | None = None, n_wor
         client, own_client, own_cluster = open_client(scheduler, n_workers, client)
         try:
             tag = hashlib.sha1(repr(sorted(spec.settings().items())).encode()).hexdigest()[:10]
-            futures = {client.submit(run_case, c, spec, channels, pure=False,
+            futures = {client.submit(run_case, c, spec, channels, case_values(c, spec), pure=False,
                                      key=f"hgrbs-dlc-{tag}-{c.name}-{time.time_ns()}"): c for c in todo}
             bar = tqdm(total=len(todo), desc=f"dlc {path.name}", unit="case", disable=not progress)
             for fut in as_completed(futures):
