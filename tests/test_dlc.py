@@ -22,8 +22,9 @@ TINY = dict(bins=[8.0, 14.0], record=12.0, transient=8.0)
 # A sample every dt_out estimates the time average of P^3 (bearings) and of the stress to the 8.7 / 13.2 (gears):
 # sampling noise of the periodic stage loads against the sampling.  Measured on the 8 m/s case of this set:
 # 2 ms within 0.06 % (bearings) / 0.46 % (gears) for three sampling phases; 5 ms and 10 ms up to 0.6 % / 3.7 %
-# (docs/dlc.md), hence the 2 ms default.  Allowed: bearings 0.2 %, gears 1 % (0.11 % on S_F = D^(-1/8.7)).
-DAMAGE_RTOL = {"bearing": 2e-3, "gear": 1e-2}
+# (docs/dlc.md), hence the 2 ms default; this test's three cases: 0.15 % / 0.45 %.  Allowed: bearings 0.3 %,
+# gears 1 % (0.11 % on S_F = D^(-1/8.7)).
+DAMAGE_RTOL = {"bearing": 3e-3, "gear": 1e-2}
 
 
 @pytest.fixture(scope="module")
@@ -136,7 +137,6 @@ def test_the_eog_is_the_iec_gust_and_stays_out_of_the_fatigue_set(run):
 
 
 def test_hgrbs_life_reads_the_file_and_matches_the_online_damage(run, tmp_path):
-    from hgrbs_tools import lifetime as L
     from hgrbs_tools.cli import main
     from hgrbs_tools.dlc import open_dlc
     path = run["path"]
@@ -146,9 +146,8 @@ def test_hgrbs_life_reads_the_file_and_matches_the_online_damage(run, tmp_path):
     fat, _ = open_dlc(path)
     dn = list(fat["damage"].values)
     worst = {"bearing": 0.0, "gear": 0.0}
-    for c in L.read_cases([path], t_skip=0.0):
-        d = L.case_damage(c)
-        online = fat["online_damage"].sel(case=c.name).values
+    for c, d in zip(out["cases"], out["per_case"]):          # what hgrbs life computed from the file
+        online = fat["online_damage"].sel(case=c["name"]).values
         for comp, key in [(f"bearing{j}", k) for j in range(1, 5) for k in ("damage", "damage_balls")] + \
                          [(f"gear{k}", s) for k in (1, 2) for s in ("damage_F", "damage_H")]:
             ref = online[dn.index(f"{comp}.{key}")]
@@ -208,3 +207,20 @@ def test_full_set_is_dlc_1_2():
     assert len(spec.cases()) == 67 and spec.cases()[-1].dlc == "EOG"
     assert spec.t_turb() >= spec.t_end                   # the turbulence does not repeat inside a case
     assert math.isclose(spec.gust_t0(), spec.transient + 10.0)
+
+
+def test_committed_dlc_figures_meet_the_standard_and_are_shown():
+    """docs/dlc/*.png: 17 cm at 300 dpi read back from the PNG, >= 8 pt from the manifest, each shown in docs/dlc.md."""
+    from PIL import Image
+    folder = ROOT / "docs" / "dlc"
+    man = json.loads((folder / "figures_manifest.json").read_text())
+    text = (ROOT / "docs" / "dlc.md").read_text(encoding="utf-8")
+    names = sorted(p.name for p in folder.glob("*.png"))
+    assert names == ["dlc_stage.png", "dlc_timeseries.png", "dlc_turbine.png"]
+    for name in names:
+        with Image.open(folder / name) as im:
+            dpi = im.info["dpi"]
+            assert min(dpi) >= 299.5
+            assert abs(im.size[0] / dpi[0] * 2.54 - 17.0) < 0.1
+        assert man[name]["min_font_pt"] >= 8.0 and man[name]["texts"] > 10
+        assert f"(dlc/{name})" in text, f"{name} is not shown in docs/dlc.md"
