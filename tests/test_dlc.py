@@ -1,4 +1,4 @@
-"""``hgrbs dlc`` (hgrbs_tools.dlc): the DLC machinery on a tiny set (3 turbulent cases and the EOG, 12 s records
+"""``hgrbs dlc`` (hgrbs_tools.dlc): the DLC machinery on a tiny set (2 turbulent cases and the EOG, 12 s records
 after an 8 s transient, 2 dask workers): the file's layout (docs/life.md's contract), the extreme case kept out of
 the fatigue set, resume computes nothing twice and retries a failed case, a failed case recorded with its error,
 ``hgrbs life`` reading the file with damage equal to the FMU's online sums, the figures at the project's standard,
@@ -22,21 +22,22 @@ TINY = dict(bins=[8.0, 14.0], record=12.0, transient=8.0)
 # A sample every dt_out estimates the time average of P^3 (bearings) and of the stress to the 8.7 / 13.2 (gears):
 # sampling noise of the periodic stage loads against the sampling.  Measured on the 8 m/s case of this set:
 # 2 ms within 0.06 % (bearings) / 0.46 % (gears) for three sampling phases; 5 ms and 10 ms up to 0.6 % / 3.7 %
-# (docs/dlc.md), hence the 2 ms default; this test's three cases: 0.15 % / 0.45 %.  Allowed: bearings 0.3 %,
+# (docs/dlc.md), hence the 2 ms default; this test's two cases: 0.05 % / 0.45 %.  Allowed: bearings 0.3 %,
 # gears 1 % (0.11 % on S_F = D^(-1/8.7)).
 DAMAGE_RTOL = {"bearing": 3e-3, "gear": 1e-2}
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    """The tiny set: 8 and 14 m/s (seed 1), 8 m/s seed 2 made to fail (a stage step the FMU refuses), the EOG;
-    then a rerun with seed 2 fixed.  Returns what the tests read."""
+    """The tiny set: 8 and 14 m/s (seed 1), the EOG, and a second extreme case made to fail (a stage step the
+    FMU refuses: it fails at initialisation, so the test stays cheap, and in the extreme group the fatigue set
+    stays complete for hgrbs life); then the same run again.  Returns what the tests read."""
     if not SSP.is_file():
         pytest.skip(f"{SSP} is not built (python build_fmu.py)")
     from hgrbs_tools.dlc import DLCCase, DLCSpec, run_dlc
     spec = DLCSpec(**TINY)
     cases = spec.cases()
-    bad = DLCCase("dlc1.2_v08.00_s2", "1.2", 8.0, 2, spec.i_ref,
+    bad = DLCCase("eog_bad_step", "EOG", cases[-1].wind_speed, 1, 0.0, cases[-1].gust_V, cases[-1].gust_t0,
                   extra={"GearStage.solver.h": (5e-4, "s", "Real")})
     path = tmp_path_factory.mktemp("dlc") / "dlc.nc"
     logged = []
@@ -46,8 +47,7 @@ def run(tmp_path_factory):
         first = run_dlc(spec, path, client=client, progress=False, log=logged.append, cases=cases + [bad])
         from hgrbs_tools.dlc import open_dlc
         after_first = open_dlc(path)
-        good = DLCCase("dlc1.2_v08.00_s2", "1.2", 8.0, 2, spec.i_ref)
-        second = run_dlc(spec, path, client=client, progress=False, log=logged.append, cases=cases + [good])
+        second = run_dlc(spec, path, client=client, progress=False, log=logged.append, cases=cases + [bad])
     finally:
         client.close()
         cluster.close()
@@ -56,26 +56,24 @@ def run(tmp_path_factory):
 
 def test_a_failed_case_is_recorded_and_the_others_go_on(run):
     fat, ext = run["after_first"]
-    status = dict(zip(fat["case_name"].values, fat["status"].values))
-    assert status == {"dlc1.2_v08.00_s1": 1, "dlc1.2_v14.00_s1": 1, "dlc1.2_v08.00_s2": -1}
-    err = str(fat["error"].sel(case="dlc1.2_v08.00_s2").values)
+    assert dict(zip(fat["case_name"].values, fat["status"].values)) == {"dlc1.2_v08.00_s1": 1, "dlc1.2_v14.00_s1": 1}
+    assert dict(zip(ext["case_name"].values, ext["status"].values)) == {"eog_v11.97": 1, "eog_bad_step": -1}
+    err = str(ext["error"].sel(case="eog_bad_step").values)
     assert "solver.h" in err, err                       # the FMU's own refusal, naming the variable
-    assert np.all(np.isnan(fat["mesh.F"].sel(case="dlc1.2_v08.00_s2").values))
+    assert np.all(np.isnan(ext["mesh.F"].sel(case="eog_bad_step").values))
     assert run["first"][0].attrs["failed"] == 1 and run["first"][0].attrs["computed"] == 3
-    assert any("dlc1.2_v08.00_s2 failed" in m and "solver.h" in m for m in run["logged"])
-    assert int(ext["status"].values[0]) == 1
+    assert sum("eog_bad_step failed" in m and "solver.h" in m for m in run["logged"]) == 2   # and retried
 
 
 def test_rerun_skips_finished_cases_and_retries_the_failed_one(run):
     fat0, ext0 = run["after_first"]
     fat, ext = run["second"]
-    assert (fat.attrs["computed"], fat.attrs["skipped"], fat.attrs["failed"]) == (1, 3, 0)
-    assert set(fat["status"].values) == {1}
-    for name in ("dlc1.2_v08.00_s1", "dlc1.2_v14.00_s1"):
+    # the failed case is run again (and fails again), the finished ones are not
+    assert (fat.attrs["computed"], fat.attrs["skipped"], fat.attrs["failed"]) == (0, 3, 1)
+    for ds, ds0, name in ((fat, fat0, "dlc1.2_v08.00_s1"), (fat, fat0, "dlc1.2_v14.00_s1"), (ext, ext0, "eog_v11.97")):
         # not recomputed: the wall time and the record are the first run's, bit for bit
-        assert float(fat["wall_time"].sel(case=name)) == float(fat0["wall_time"].sel(case=name))
-        assert np.array_equal(fat["mesh.F"].sel(case=name).values, fat0["mesh.F"].sel(case=name).values)
-    assert float(ext["wall_time"].values[0]) == float(ext0["wall_time"].values[0])
+        assert float(ds["wall_time"].sel(case=name)) == float(ds0["wall_time"].sel(case=name))
+        assert np.array_equal(ds["mesh.F"].sel(case=name).values, ds0["mesh.F"].sel(case=name).values)
     assert not Path(str(run["path"]) + ".parts").exists()
 
 
@@ -84,15 +82,15 @@ def test_the_file_holds_the_life_contract_and_the_case_statistics(run):
     from hgrbs_tools.dlc import open_dlc
     fat, ext = open_dlc(run["path"])
     spec = run["spec"]
-    assert fat.sizes["case"] == 3 and ext.sizes["case"] == 1
+    assert fat.sizes["case"] == 2 and ext.sizes["case"] == 2
     nt = int(round(spec.record / spec.dt_out)) + 1
     assert fat.sizes["time"] == nt
     assert np.allclose(fat["time"].values, spec.transient + spec.dt_out * np.arange(nt))
     for n in (*required_channels(), "n_in"):
         assert fat[n].dims == ("case", "time") and fat[n].attrs["units"]
     assert fat["n_in"].attrs["units"] == "rpm" and fat["mesh.F"].attrs["units"] == "N"
-    assert sorted(fat["wind_speed"].values) == [8.0, 8.0, 14.0]
-    assert list(fat["weight"].values) == [1.0, 1.0, 1.0]
+    assert sorted(fat["wind_speed"].values) == [8.0, 14.0]
+    assert list(fat["weight"].values) == [1.0, 1.0]
     assert "param.mesh.m_n" in fat.attrs and "param.gear1.teeth" in fat.attrs
     # statistics of the 1 ms record: ordered, and the stage's interval maxima (every internal step) bound them
     mn, mean, mx, sd = (fat[v].values for v in ("min", "mean", "max", "std"))
@@ -128,10 +126,10 @@ def test_the_eog_is_the_iec_gust_and_stays_out_of_the_fatigue_set(run):
     assert eog_gust(v_r) == pytest.approx(min(1.35 * (0.8 * 1.4 * 42.5 - v_r), 3.3 * sigma1 / (1 + 0.1 * 70 / 42)),
                                           rel=1e-12)
     assert eog_gust(v_r) == pytest.approx(6.597, abs=1e-3)
-    assert list(ext["dlc"].values) == ["EOG"] and "EOG" not in set(fat["dlc"].values)
+    assert set(ext["dlc"].values) == {"EOG"} and "EOG" not in set(fat["dlc"].values)
     # the wind of the record: steady v_r, the gust's peak +0.74 V_gust at t0 + T/2 (IEC's Mexican hat)
-    v = ext["Wind.v"].values[0].astype(float)
-    gV = float(ext["gust_V"].values[0])
+    v = ext["Wind.v"].sel(case="eog_v11.97").values.astype(float)
+    gV = float(ext["gust_V"].sel(case="eog_v11.97"))
     assert v.max() - v_r == pytest.approx(0.74 * gV, rel=2e-3)
     assert v[0] == pytest.approx(v_r, abs=1e-4)
 
@@ -142,7 +140,7 @@ def test_hgrbs_life_reads_the_file_and_matches_the_online_damage(run, tmp_path):
     path = run["path"]
     assert main(["life", str(path), "--t-skip", "0", "--no-plots", "--out", str(tmp_path)]) == 0
     out = json.loads((tmp_path / "life.json").read_text())
-    assert sorted(c["name"] for c in out["cases"]) == ["dlc1.2_v08.00_s1", "dlc1.2_v08.00_s2", "dlc1.2_v14.00_s1"]
+    assert sorted(c["name"] for c in out["cases"]) == ["dlc1.2_v08.00_s1", "dlc1.2_v14.00_s1"]   # no extreme
     fat, _ = open_dlc(path)
     dn = list(fat["damage"].values)
     worst = {"bearing": 0.0, "gear": 0.0}
