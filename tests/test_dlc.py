@@ -1,0 +1,224 @@
+"""``hgrbs dlc`` (hgrbs_tools.dlc): the DLC machinery on a tiny set (2 turbulent cases and the EOG, 12 s records
+after an 8 s transient, 2 dask workers): the file's layout (docs/life.md's contract), the extreme case kept out of
+the fatigue set, resume computes nothing twice and retries a failed case, a failed case recorded with its error,
+``hgrbs life`` reading the file with damage equal to the FMU's online sums, the figures at the project's standard,
+bad input refused naming the option."""
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hgrbs import ParameterError
+
+distributed = pytest.importorskip("distributed", reason="dask.distributed is needed for hgrbs dlc")
+ROOT = Path(__file__).resolve().parents[1]
+SSP = ROOT / "build" / "Drivetrain.ssp"
+# 8 s of start-up transient: a turbulent start far from the mean wind (seed 2 at 8 m/s starts in a 5 m/s lull)
+# swings the mesh force to 3.7x its later mean in the first 2 s; those few peaks would dominate the gears' damage
+TINY = dict(bins=[8.0, 14.0], record=12.0, transient=8.0)
+# hgrbs life on the file's histories (the default 2 ms) against the FMU's online sums (at every internal step).
+# A sample every dt_out estimates the time average of P^3 (bearings) and of the stress to the 8.7 / 13.2 (gears):
+# sampling noise of the periodic stage loads against the sampling.  Measured on the 8 m/s case of this set:
+# 2 ms within 0.06 % (bearings) / 0.46 % (gears) for three sampling phases; 5 ms and 10 ms up to 0.6 % / 3.7 %
+# (docs/dlc.md), hence the 2 ms default; this test's two cases: 0.05 % / 0.45 %.  Allowed: bearings 0.3 %,
+# gears 1 % (0.11 % on S_F = D^(-1/8.7)).
+DAMAGE_RTOL = {"bearing": 3e-3, "gear": 1e-2}
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    """The tiny set: 8 and 14 m/s (seed 1), the EOG, and a second extreme case made to fail (a stage step the
+    FMU refuses: it fails at initialisation, so the test stays cheap, and in the extreme group the fatigue set
+    stays complete for hgrbs life); then the same run again.  Returns what the tests read."""
+    if not SSP.is_file():
+        pytest.skip(f"{SSP} is not built (python build_fmu.py)")
+    from hgrbs_tools.dlc import DLCCase, DLCSpec, run_dlc
+    spec = DLCSpec(**TINY)
+    cases = spec.cases()
+    bad = DLCCase("eog_bad_step", "EOG", cases[-1].wind_speed, 1, 0.0, cases[-1].gust_V, cases[-1].gust_t0,
+                  extra={"GearStage.solver.h": (5e-4, "s", "Real")})
+    path = tmp_path_factory.mktemp("dlc") / "dlc.nc"
+    logged = []
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    client = distributed.Client(cluster)
+    try:
+        first = run_dlc(spec, path, client=client, progress=False, log=logged.append, cases=cases + [bad])
+        from hgrbs_tools.dlc import open_dlc
+        after_first = open_dlc(path)
+        second = run_dlc(spec, path, client=client, progress=False, log=logged.append, cases=cases + [bad])
+    finally:
+        client.close()
+        cluster.close()
+    return dict(spec=spec, path=path, first=first, after_first=after_first, second=second, logged=logged)
+
+
+def test_a_failed_case_is_recorded_and_the_others_go_on(run):
+    fat, ext = run["after_first"]
+    assert dict(zip(fat["case_name"].values, fat["status"].values)) == {"dlc1.2_v08.00_s1": 1, "dlc1.2_v14.00_s1": 1}
+    assert dict(zip(ext["case_name"].values, ext["status"].values)) == {"eog_v11.97": 1, "eog_bad_step": -1}
+    err = str(ext["error"].sel(case="eog_bad_step").values)
+    assert "solver.h" in err, err                       # the FMU's own refusal, naming the variable
+    assert np.all(np.isnan(ext["mesh.F"].sel(case="eog_bad_step").values))
+    assert run["first"][0].attrs["failed"] == 1 and run["first"][0].attrs["computed"] == 3
+    assert sum("eog_bad_step failed" in m and "solver.h" in m for m in run["logged"]) == 2   # and retried
+
+
+def test_rerun_skips_finished_cases_and_retries_the_failed_one(run):
+    fat0, ext0 = run["after_first"]
+    fat, ext = run["second"]
+    # the failed case is run again (and fails again), the finished ones are not
+    assert (fat.attrs["computed"], fat.attrs["skipped"], fat.attrs["failed"]) == (0, 3, 1)
+    for ds, ds0, name in ((fat, fat0, "dlc1.2_v08.00_s1"), (fat, fat0, "dlc1.2_v14.00_s1"), (ext, ext0, "eog_v11.97")):
+        # not recomputed: the wall time and the record are the first run's, bit for bit
+        assert float(ds["wall_time"].sel(case=name)) == float(ds0["wall_time"].sel(case=name))
+        assert np.array_equal(ds["mesh.F"].sel(case=name).values, ds0["mesh.F"].sel(case=name).values)
+    assert not Path(str(run["path"]) + ".parts").exists()
+
+
+def test_the_file_holds_the_life_contract_and_the_case_statistics(run):
+    from hgrbs.life import required_channels
+    from hgrbs_tools.dlc import open_dlc
+    fat, ext = open_dlc(run["path"])
+    spec = run["spec"]
+    assert fat.sizes["case"] == 2 and ext.sizes["case"] == 2
+    nt = int(round(spec.record / spec.dt_out)) + 1
+    assert fat.sizes["time"] == nt
+    assert np.allclose(fat["time"].values, spec.transient + spec.dt_out * np.arange(nt))
+    for n in (*required_channels(), "n_in"):
+        assert fat[n].dims == ("case", "time") and fat[n].attrs["units"]
+    assert fat["n_in"].attrs["units"] == "rpm" and fat["mesh.F"].attrs["units"] == "N"
+    assert sorted(fat["wind_speed"].values) == [8.0, 14.0]
+    assert list(fat["weight"].values) == [1.0, 1.0]
+    assert "param.mesh.m_n" in fat.attrs and "param.gear1.teeth" in fat.attrs
+    # statistics of the 1 ms record: ordered, and the stage's interval maxima (every internal step) bound them
+    mn, mean, mx, sd = (fat[v].values for v in ("min", "mean", "max", "std"))
+    assert np.all(mn <= mean + 1e-9 * np.abs(mean)) and np.all(mean <= mx + 1e-9 * np.abs(mx)) and np.all(sd >= 0)
+    ch = list(fat["channel"].values)
+    st = list(fat["statistic"].values)
+    F_sampled_max = mx[:, ch.index("mesh.F")]
+    F_step_max = fat["interval_statistics"].values[:, st.index("mesh.F_max")]
+    assert np.all(F_step_max >= F_sampled_max) and np.all(F_step_max < 1.2 * F_sampled_max)
+    # (the two compiled paths, the interval statistics and the output at a communication point, may round
+    # differently: tests/_compare.py's 64 ulps)
+    assert np.all(fat["interval_statistics"].values[:, st.index("mesh.F_min")]
+                  <= mn[:, ch.index("mesh.F")] * (1 + 1e-12))
+    # the 10 ms history is a sample of the 1 ms record: its mean is the record's to a small part of the std
+    for n in ("mesh.F", "n_in", "Rotor.n_rotor", "Generator.T_gen"):
+        j = ch.index(n)
+        h = fat[n].values.astype(float)
+        assert np.all(np.abs(h.mean(axis=1) - mean[:, j]) < 0.05 * sd[:, j] + 1e-6 * np.abs(mean[:, j])), n
+    # the turbine: more power at 14 m/s than at 8
+    p = mean[:, ch.index("Generator.P_el")]
+    ws = fat["wind_speed"].values
+    assert p[ws == 14.0].min() > 1.5 * p[ws == 8.0].max()
+
+
+def test_the_eog_is_the_iec_gust_and_stays_out_of_the_fatigue_set(run):
+    from hgrbs_tools.dlc import eog_gust, open_dlc, rated_wind_speed
+    fat, ext = open_dlc(run["path"])
+    v_r = rated_wind_speed()
+    assert v_r == pytest.approx(11.97, abs=0.01)                   # docs/turbine.md: 11.97 m/s
+    # IEC 61400-1 6.3.3.2 by hand for this turbine: sigma_1 = 0.16 (0.75 V + 5.6), D = 70 m, Lambda_1 = 42 m,
+    # V_e1 = 0.8 x 1.4 x 42.5 m/s (the min is the turbulence term)
+    sigma1 = 0.16 * (0.75 * v_r + 5.6)
+    assert eog_gust(v_r) == pytest.approx(min(1.35 * (0.8 * 1.4 * 42.5 - v_r), 3.3 * sigma1 / (1 + 0.1 * 70 / 42)),
+                                          rel=1e-12)
+    assert eog_gust(v_r) == pytest.approx(6.597, abs=1e-3)
+    assert set(ext["dlc"].values) == {"EOG"} and "EOG" not in set(fat["dlc"].values)
+    # the wind of the record: steady v_r, the gust's peak +0.74 V_gust at t0 + T/2 (IEC's Mexican hat)
+    v = ext["Wind.v"].sel(case="eog_v11.97").values.astype(float)
+    gV = float(ext["gust_V"].sel(case="eog_v11.97"))
+    assert v.max() - v_r == pytest.approx(0.74 * gV, rel=2e-3)
+    assert v[0] == pytest.approx(v_r, abs=1e-4)
+
+
+def test_hgrbs_life_reads_the_file_and_matches_the_online_damage(run, tmp_path):
+    from hgrbs_tools.cli import main
+    from hgrbs_tools.dlc import open_dlc
+    path = run["path"]
+    assert main(["life", str(path), "--t-skip", "0", "--no-plots", "--out", str(tmp_path)]) == 0
+    out = json.loads((tmp_path / "life.json").read_text())
+    assert sorted(c["name"] for c in out["cases"]) == ["dlc1.2_v08.00_s1", "dlc1.2_v14.00_s1"]   # no extreme
+    fat, _ = open_dlc(path)
+    dn = list(fat["damage"].values)
+    worst = {"bearing": 0.0, "gear": 0.0}
+    for c, d in zip(out["cases"], out["per_case"]):          # what hgrbs life computed from the file
+        online = fat["online_damage"].sel(case=c["name"]).values
+        for comp, key in [(f"bearing{j}", k) for j in range(1, 5) for k in ("damage", "damage_balls")] + \
+                         [(f"gear{k}", s) for k in (1, 2) for s in ("damage_F", "damage_H")]:
+            ref = online[dn.index(f"{comp}.{key}")]
+            assert ref > 0
+            kind = comp.rstrip("1234")
+            worst[kind] = max(worst[kind], abs(d[comp][key] / ref - 1))
+    print(f"\nhgrbs life on the {fat.attrs['dt_out'] * 1e3:g} ms histories / online damage - 1, worst: bearings "
+          f"{worst['bearing']:.2e}, gears {worst['gear']:.2e} ({fat.sizes['case']} cases, {run['spec'].record:g} s "
+          "records)")
+    for kind, tol in DAMAGE_RTOL.items():
+        assert worst[kind] < tol, kind
+
+
+def test_figures_from_the_file_at_the_project_standard(run, tmp_path):
+    from PIL import Image
+
+    from hgrbs_tools.cli import main
+    assert main(["dlc", "--figures-only", str(run["path"]), "--fig-dir", str(tmp_path)]) == 0
+    man = json.loads((tmp_path / "figures_manifest.json").read_text())
+    assert set(man) == {"dlc_turbine.png", "dlc_stage.png", "dlc_timeseries.png"}
+    for name, m in man.items():
+        assert m["width_cm"] == 17.0 and m["min_font_pt"] >= 8.0
+        with Image.open(tmp_path / name) as im:
+            assert tuple(round(x) for x in im.info["dpi"]) == (300, 300)
+
+
+def test_a_file_of_other_settings_is_refused_naming_the_setting(run):
+    from hgrbs_tools.dlc import DLCSpec, run_dlc
+    with pytest.raises(ParameterError, match="record"):
+        run_dlc(DLCSpec(**{**TINY, "record": 10.0}), run["path"], progress=False)
+
+
+@pytest.mark.parametrize("kw, option", [(dict(bins=[2.0]), "--bins"), (dict(bins=[26.0]), "--bins"),
+                                        (dict(seeds=0), "--seeds"), (dict(record=0.0), "--record"),
+                                        (dict(dt_out=0.0015), "--dt-out"), (dict(bins=[8.0, 8.0]), "--bins")])
+def test_bad_input_is_refused_naming_the_option(kw, option):
+    from hgrbs_tools.dlc import DLCSpec
+    with pytest.raises(ParameterError, match=option):
+        DLCSpec(**{**TINY, **kw})
+
+
+def test_cli_refuses_bad_bins_and_seeds(capsys, tmp_path):
+    from hgrbs_tools.cli import main
+    assert main(["dlc", str(tmp_path / "x.nc"), "--bins", "2,8"]) == 2
+    assert "--bins" in capsys.readouterr().err
+    assert main(["dlc", str(tmp_path / "x.nc"), "--seeds", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "--seeds" in err and "0" in err
+    assert not (tmp_path / "x.nc").exists()
+
+
+def test_full_set_is_dlc_1_2():
+    from hgrbs_tools.cli_dlc import spec_from_args
+    from hgrbs_tools.cli import build_parser
+    spec = spec_from_args(build_parser().parse_args(["dlc", "--full"]))
+    assert spec.bins == [4.0 + 2 * k for k in range(11)] and spec.seeds == 6 and spec.record == 600.0
+    assert len(spec.cases()) == 67 and spec.cases()[-1].dlc == "EOG"
+    assert spec.t_turb() >= spec.t_end                   # the turbulence does not repeat inside a case
+    assert math.isclose(spec.gust_t0(), spec.transient + 10.0)
+
+
+def test_committed_dlc_figures_meet_the_standard_and_are_shown():
+    """docs/dlc/*.png: 17 cm at 300 dpi read back from the PNG, >= 8 pt from the manifest, each shown in docs/dlc.md."""
+    from PIL import Image
+    folder = ROOT / "docs" / "dlc"
+    man = json.loads((folder / "figures_manifest.json").read_text())
+    text = (ROOT / "docs" / "dlc.md").read_text(encoding="utf-8")
+    names = sorted(p.name for p in folder.glob("*.png"))
+    assert names == ["dlc_stage.png", "dlc_timeseries.png", "dlc_turbine.png"]
+    for name in names:
+        with Image.open(folder / name) as im:
+            dpi = im.info["dpi"]
+            assert min(dpi) >= 299.5
+            assert abs(im.size[0] / dpi[0] * 2.54 - 17.0) < 0.1
+        assert man[name]["min_font_pt"] >= 8.0 and man[name]["texts"] > 10
+        assert f"(dlc/{name})" in text, f"{name} is not shown in docs/dlc.md"
