@@ -27,6 +27,20 @@ def ref_static(ref_model):
     return ref_model.static_equilibrium()
 
 
+@pytest.fixture(scope="session")
+def built_packages(tmp_path_factory):
+    """``build_fmu.py --no-warm`` into one folder for the session: every FMU and SSP package of this tree,
+    built once for the modules that run them (each module's ``built`` fixture returns it)."""
+    import importlib.util
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu_for_tests", root / "build_fmu.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    d = tmp_path_factory.mktemp("packages")
+    assert mod.main(["--build-dir", str(d), "--no-warm"]) == 0
+    return d
+
+
 @pytest.fixture
 def cosim():
     """libcosim executions, deleted deterministically at teardown (pass or fail), so that each test's FMU

@@ -11,7 +11,6 @@ and OSP libcosim (``CosimExecution.from_ssp_file``).
 """
 from __future__ import annotations
 
-import importlib.util
 import math
 import os
 import shutil
@@ -27,18 +26,12 @@ import pytest
 fmpy = pytest.importorskip("fmpy", reason="fmpy is not installed: no FMU host")
 pytest.importorskip("pythonfmu", reason="pythonfmu is not installed: the FMUs cannot be built")
 
-ROOT = Path(__file__).resolve().parents[1]
 FMUS = ("HelicalGearStage", "HelicalGearStageDrivetrain", "DrivetrainWind", "DrivetrainRotor", "DrivetrainGenerator")
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu_for_variant_tests", ROOT / "build_fmu.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    d = tmp_path_factory.mktemp("variantbuild")
-    assert mod.main(["--build-dir", str(d), "--no-warm"]) == 0
-    return d
+def built(built_packages):
+    return built_packages
 
 
 def _slave(fmu: Path):

@@ -2,7 +2,6 @@
 against libcosim, the drivetrain's physics in co-simulation, and bad packages."""
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import os
@@ -119,15 +118,11 @@ def test_drivetrain_is_the_reference_turbine_of_turbine_yaml():
 
 # ---- building the packages ------------------------------------------------------------------------------
 @pytest.fixture(scope="session")
-def built(tmp_path_factory):
+def built(request):
     script = ROOT / "build_fmu.py"
     if not script.exists() or not (ROOT / "fmu_src" / "models" / "HelicalGearStage" / "HelicalGearStage.py").exists():
         pytest.skip("build_fmu.py / the gear stage slave is not in this tree (FMU work not landed)")
-    spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu_for_ssp_tests", script)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    d = tmp_path_factory.mktemp("sspbuild")
-    assert mod.main(["--build-dir", str(d), "--no-warm"]) == 0
+    d = request.getfixturevalue("built_packages")
     for f in ("HelicalGearStage.fmu", "GearStage.ssp", "Drivetrain.ssp"):
         assert (d / f).exists()
     return d

@@ -3,24 +3,16 @@ long runs: steady winds against ROSCO's own simulator and the energy budget of 6
 Studies tier: these run the system for minutes (the short checks are in tests/test_ssp.py)."""
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu_for_turbine_tests", ROOT / "build_fmu.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    d = tmp_path_factory.mktemp("turbinebuild")
-    assert mod.main(["--build-dir", str(d), "--no-warm"]) == 0
-    return d
+def built(built_packages):
+    return built_packages
 
 
 def _case(tmp_path, v, **kw):
