@@ -1,8 +1,8 @@
 """Build the project's FMUs and SSP packages: ``python build_fmu.py`` -> build/*.fmu, build/*.ssp (paths printed).
 
-Every model folder of ``fmu_src/models/`` becomes an FMU (``hgrbs_tools.build.MODELS``), each carrying the
+Every model folder of ``fmu_src/models/`` becomes an FMU (``hgrbs_tools.build.fmus.MODELS``), each carrying the
 physics package ``hgrbs``, the slave glue ``hgrbs_fmi`` and its own slave script; then the SSP systems of
-``ssp/`` are packed with them (``hgrbs_tools.systems``); then every FMU runs once through fmpy in a fresh
+``ssp/`` are packed with them (``hgrbs_tools.systems.ssp``); then every FMU runs once through fmpy in a fresh
 process, so that the first use on this machine does not wait for numba's compile (``--no-warm`` skips it).
 """
 from __future__ import annotations
@@ -18,8 +18,8 @@ if str(SRC) not in sys.path:
 
 
 def main(argv=None) -> int:
-    from hgrbs_tools.build import build_all, warm, warm_systems
-    from hgrbs_tools.systems import build_systems
+    from hgrbs_tools.build.fmus import build_all, warm, warm_systems
+    from hgrbs_tools.systems.ssp import build_systems
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--build-dir", type=Path, default=ROOT / "build", help="output folder (default: build/)")

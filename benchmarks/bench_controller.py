@@ -1,6 +1,6 @@
 """ROSCO in the drivetrain: the cost of one DISCON call through the wrapper (hgrbs_fmi.discon), of the
 DrivetrainController FMU's doStep at a 1 ms communication step (ROSCO sampled every 10 ms), and the real-time
-factor of the plain turbine closed by ROSCO (hgrbs_tools.turbine_sim, parts exchanged every 1 ms), measured
+factor of the plain turbine closed by ROSCO (hgrbs_tools.studies.turbine_sim, parts exchanged every 1 ms), measured
 side by side in one run.
 
     .venv/bin/python benchmarks/bench_controller.py [--seconds 10]
@@ -21,9 +21,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated time of each measurement")
     a = ap.parse_args(argv)
     from hgrbs_fmi.discon import Discon
-    from hgrbs_tools import turbine as tu
-    from hgrbs_tools.build import build_model
-    from hgrbs_tools.turbine_sim import simulate_turbine, steady_start
+    from hgrbs_tools.turbine import definition as tu
+    from hgrbs_tools.build.fmus import build_model
+    from hgrbs_tools.studies.turbine_sim import simulate_turbine, steady_start
 
     Ng = 24.4347 * 4.0
     inp = {"pitch": 0.0, "P_gen": 0.95 * 6000 * 1.9 * Ng, "w_gen": 1.9 * Ng, "w_rotor": 1.9, "T_gen": 6000.0,

@@ -20,7 +20,7 @@ def main(argv=None) -> int:
     ap.add_argument("--record", type=float, default=60.0, help="record after the transient [s]")
     ap.add_argument("--transient", type=float, default=30.0, help="start-up transient [s]")
     a = ap.parse_args(argv)
-    from hgrbs_tools.dlc import DLCSpec, run_case, system_channels
+    from hgrbs_tools.loads.dlc import DLCSpec, run_case, system_channels
     spec = DLCSpec(bins=[a.wind], record=a.record, transient=a.transient, extreme=False)
     ch = system_channels(spec.ssp)
     case = spec.cases()[0]

@@ -38,7 +38,7 @@ sys.path.insert(0, str(SRC))
 
 def build(tmp: Path) -> tuple[Path, Path]:
     """The FMU as build_fmu.py makes it, and the default-getter variant for comparison."""
-    from hgrbs_tools.build import MODELS, REQUIREMENTS, SHIPPED, build_fmu, build_model, model_script
+    from hgrbs_tools.build.fmus import MODELS, REQUIREMENTS, SHIPPED, build_fmu, build_model, model_script
     fmu = build_model("HelicalGearStage", tmp / "fast")
     # the variant: same slave, class and module renamed (unique module name), the base's vectorised get_real
     # replaced by pythonfmu's default (one getter call per variable); the committed value references are
@@ -116,7 +116,7 @@ def bench_host_overhead(fmu: Path, n: int) -> dict:
     """Per doStep + getReal(all outputs), through fmpy's FMU2Slave methods and through the raw FMI calls,
     and the physics of that step alone (model.advance + outputs in-process)."""
     import hgrbs
-    from hgrbs_tools.fmu_host import GearStageInstance
+    from hgrbs_tools.hosts.fmpy_host import GearStageInstance
     h = 2e-5                                        # exactly one internal RK4 step per doStep
     res = {}
     with GearStageInstance(fmu) as g:
@@ -171,7 +171,7 @@ def bench_host_overhead(fmu: Path, n: int) -> dict:
 def bench_python_getters(n: int) -> dict:
     """The Python side of getReal in-process (what the C wrapper calls), both getters."""
     from pythonfmu.fmi2slave import Fmi2Slave
-    from hgrbs_tools.build import model_dir
+    from hgrbs_tools.build.fmus import model_dir
     if str(model_dir("HelicalGearStage")) not in sys.path:
         sys.path.insert(0, str(model_dir("HelicalGearStage")))    # the script lives in its model folder
     import HelicalGearStage as hs
@@ -277,7 +277,7 @@ def bench_after_drivetrain(fmus: list[Path]) -> dict:
 
 
 def bench_memory(fmu: Path, n: int) -> dict:
-    from hgrbs_tools.fmu_host import GearStageInstance
+    from hgrbs_tools.hosts.fmpy_host import GearStageInstance
     h = 2e-5
     samples = []
     with GearStageInstance(fmu) as g:
@@ -320,7 +320,7 @@ def main(argv=None) -> int:
               f"init+first doStep {w['init_first_step_s']:.2f} s; process incl. interpreter start "
               f"{w['process_wall_s']:.2f} s); target <= 2 s -> {'OK' if w['total_s'] <= 2 else 'MISSED'}; "
               f"same cache folder across {len(fr['warm']) + 1} extractions: {fr['same_cache_folder']}")
-        from hgrbs_tools.build import build_model
+        from hgrbs_tools.build.fmus import build_model
         dt = {c: build_model(f"Drivetrain{c}", Path(tmp) / "drivetrain") for c in ("Wind", "Rotor", "Generator")}
         out["after_drivetrain"] = ad = bench_after_drivetrain([dt["Wind"], dt["Rotor"], dt["Generator"], fmu])
         print(f"[fresh process, drivetrain FMUs loaded first] gear stage extract+instantiate+first doStep "

@@ -42,7 +42,7 @@ def main(argv=None) -> int:
         from hgrbs.ssv import write_ssv
         extra = [write_ssv(Path(tempfile.mkdtemp()) / "nolife.ssv", {"GearStage.life.online": (0, "1", "Integer")},
                            name="nolife")]
-    from hgrbs_tools.ssp_runner import SSPRunner
+    from hgrbs_tools.hosts.ssp_runner import SSPRunner
     with tempfile.TemporaryDirectory() as tmp:
         ssp = _packages(args.ssp, Path(tmp))
         with SSPRunner(ssp, extra) as r:               # warm-up: numba JIT and caches

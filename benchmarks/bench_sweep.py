@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from dask.distributed import Client, LocalCluster, wait
 
-from hgrbs_tools.sweep import SweepSpec, run_case, run_sweep
+from hgrbs_tools.studies.sweep import SweepSpec, run_case, run_sweep
 
 
 def spec_dict(t_end: float) -> dict:

@@ -68,11 +68,11 @@ def cosim():
 def _fmpy_logger_proxy():
     """After every test, fmpy's logger proxy points at the project's permanent dispatcher again: a test's own
     ``simulate_fmu(..., logger=...)`` leaves it at a callback that is freed after the call, and the next
-    message of an FMU on fmpy's default callbacks would call freed memory (hgrbs_tools.fmu_host)."""
+    message of an FMU on fmpy's default callbacks would call freed memory (hgrbs_tools.hosts.fmpy_host)."""
     yield
     import sys
     if "fmpy" in sys.modules:
-        from hgrbs_tools.fmu_host import rearm_logger_proxy
+        from hgrbs_tools.hosts.fmpy_host import rearm_logger_proxy
         rearm_logger_proxy()
 
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from hgrbs import GearStage, ParameterError, Parameters
-from hgrbs_tools.campbell import BEARING_LINES, campbell, excitation_frequency, natural_frequencies
+from hgrbs_tools.studies.campbell import BEARING_LINES, campbell, excitation_frequency, natural_frequencies
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hgrbs_tools import claims as C
+from hgrbs_tools.studies import claims as C
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 

@@ -38,7 +38,7 @@ def test_input_series_columns_are_converted_to_the_fmu_units(tmp_path):
 
     import pytest
     from hgrbs.params import ParameterError
-    from hgrbs_tools.fmu_host import _plain, read_input_series
+    from hgrbs_tools.hosts.fmpy_host import _plain, read_input_series
     fv = {"T_in": V(causality="input", unit="N.m"), "n_in": V(causality="input", unit="rpm"),
           "rho_1": V(causality="input", unit="m"), "mesh.F": V(causality="output", unit="N")}
     p = tmp_path / "series.csv"

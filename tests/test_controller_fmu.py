@@ -19,7 +19,7 @@ import pytest
 pytest.importorskip("rosco", reason="rosco (NREL ROSCO, its compiled DISCON library) is not installed")
 
 from hgrbs_fmi.discon import Discon, DisconError, library_path  # noqa: E402
-from hgrbs_tools.turbine import DISCON_IN, ROSCO_DIR  # noqa: E402
+from hgrbs_tools.turbine.definition import DISCON_IN, ROSCO_DIR  # noqa: E402
 
 INFILE = ROSCO_DIR / DISCON_IN
 NG = 24.4347 * 4.0
@@ -29,7 +29,7 @@ START = {"n_gen": 1900.0, "n_rotor": 19.44, "v": 9.0, "T_gen": 6000.0, "pitch": 
 @pytest.fixture(scope="module")
 def fmu(tmp_path_factory):
     from pythonfmu.builder import FmuBuilder
-    from hgrbs_tools.build import build_model
+    from hgrbs_tools.build.fmus import build_model
     if not FmuBuilder.has_binary():
         pytest.skip("pythonfmu has no FMI binary for this platform")
     return build_model("DrivetrainController", tmp_path_factory.mktemp("ctl"))

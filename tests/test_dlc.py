@@ -1,4 +1,4 @@
-"""``hgrbs dlc`` (hgrbs_tools.dlc): the DLC machinery on a tiny set (2 turbulent cases and the EOG, 12 s records
+"""``hgrbs dlc`` (hgrbs_tools.loads.dlc): the DLC machinery on a tiny set (2 turbulent cases and the EOG, 12 s records
 after an 8 s transient, 2 dask workers): the file's layout (docs/life.md's contract), the extreme case kept out of
 the fatigue set, resume computes nothing twice and retries a failed case, a failed case recorded with its error,
 ``hgrbs life`` reading the file with damage equal to the FMU's online sums, the figures at the project's standard,
@@ -34,7 +34,7 @@ def run(tmp_path_factory):
     stays complete for hgrbs life); then the same run again.  Returns what the tests read."""
     if not SSP.is_file():
         pytest.skip(f"{SSP} is not built (python build_fmu.py)")
-    from hgrbs_tools.dlc import DLCCase, DLCSpec, run_dlc
+    from hgrbs_tools.loads.dlc import DLCCase, DLCSpec, run_dlc
     spec = DLCSpec(**TINY)
     cases = spec.cases()
     bad = DLCCase("eog_bad_step", "EOG", cases[-1].wind_speed, 1, 0.0, cases[-1].gust_V, cases[-1].gust_t0,
@@ -45,7 +45,7 @@ def run(tmp_path_factory):
     client = distributed.Client(cluster)
     try:
         first = run_dlc(spec, path, client=client, progress=False, log=logged.append, cases=cases + [bad])
-        from hgrbs_tools.dlc import open_dlc
+        from hgrbs_tools.loads.dlc import open_dlc
         after_first = open_dlc(path)
         second = run_dlc(spec, path, client=client, progress=False, log=logged.append, cases=cases + [bad])
     finally:
@@ -79,7 +79,7 @@ def test_rerun_skips_finished_cases_and_retries_the_failed_one(run):
 
 def test_the_file_holds_the_life_contract_and_the_case_statistics(run):
     from hgrbs.life import required_channels
-    from hgrbs_tools.dlc import open_dlc
+    from hgrbs_tools.loads.dlc import open_dlc
     fat, ext = open_dlc(run["path"])
     spec = run["spec"]
     assert fat.sizes["case"] == 2 and ext.sizes["case"] == 2
@@ -116,7 +116,7 @@ def test_the_file_holds_the_life_contract_and_the_case_statistics(run):
 
 
 def test_the_eog_is_the_iec_gust_and_stays_out_of_the_fatigue_set(run):
-    from hgrbs_tools.dlc import eog_gust, open_dlc, rated_wind_speed
+    from hgrbs_tools.loads.dlc import eog_gust, open_dlc, rated_wind_speed
     fat, ext = open_dlc(run["path"])
     v_r = rated_wind_speed()
     assert v_r == pytest.approx(11.97, abs=0.01)                   # docs/turbine.md: 11.97 m/s
@@ -136,7 +136,7 @@ def test_the_eog_is_the_iec_gust_and_stays_out_of_the_fatigue_set(run):
 
 def test_hgrbs_life_reads_the_file_and_matches_the_online_damage(run, tmp_path):
     from hgrbs_tools.cli import main
-    from hgrbs_tools.dlc import open_dlc
+    from hgrbs_tools.loads.dlc import open_dlc
     path = run["path"]
     assert main(["life", str(path), "--t-skip", "0", "--no-plots", "--out", str(tmp_path)]) == 0
     out = json.loads((tmp_path / "life.json").read_text())
@@ -173,7 +173,7 @@ def test_figures_from_the_file_at_the_project_standard(run, tmp_path):
 
 
 def test_a_file_of_other_settings_is_refused_naming_the_setting(run):
-    from hgrbs_tools.dlc import DLCSpec, run_dlc
+    from hgrbs_tools.loads.dlc import DLCSpec, run_dlc
     with pytest.raises(ParameterError, match="record"):
         run_dlc(DLCSpec(**{**TINY, "record": 10.0}), run["path"], progress=False)
 
@@ -182,7 +182,7 @@ def test_a_file_of_other_settings_is_refused_naming_the_setting(run):
                                         (dict(seeds=0), "--seeds"), (dict(record=0.0), "--record"),
                                         (dict(dt_out=0.0015), "--dt-out"), (dict(bins=[8.0, 8.0]), "--bins")])
 def test_bad_input_is_refused_naming_the_option(kw, option):
-    from hgrbs_tools.dlc import DLCSpec
+    from hgrbs_tools.loads.dlc import DLCSpec
     with pytest.raises(ParameterError, match=option):
         DLCSpec(**{**TINY, **kw})
 
@@ -198,7 +198,7 @@ def test_cli_refuses_bad_bins_and_seeds(capsys, tmp_path):
 
 
 def test_full_set_is_dlc_1_2():
-    from hgrbs_tools.cli_dlc import spec_from_args
+    from hgrbs_tools.cli.dlc import spec_from_args
     from hgrbs_tools.cli import build_parser
     spec = spec_from_args(build_parser().parse_args(["dlc", "--full"]))
     assert spec.bins == [4.0 + 2 * k for k in range(11)] and spec.seeds == 6 and spec.record == 600.0

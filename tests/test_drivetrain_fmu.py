@@ -47,7 +47,7 @@ def _slave(fmu: Path):
 def _disturbed(tmp_path, J=None):
     """A 1 % rotor-speed disturbance at 11 m/s steady wind (the stage starts at the undisturbed speed)."""
     from hgrbs.ssv import write_ssv
-    from hgrbs_tools.systems import turbine_case_values
+    from hgrbs_tools.systems.ssp import turbine_case_values
     vals = turbine_case_values(11.0, i_ref=0.0)
     vals["Rotor.n_rotor0"] = (1.01 * vals["Rotor.n_rotor0"][0], "rpm", "Real")
     if J is not None:
@@ -56,7 +56,7 @@ def _disturbed(tmp_path, J=None):
 
 
 def _ratio_up():
-    from hgrbs_tools import turbine as tu
+    from hgrbs_tools.turbine import definition as tu
     return tu.read_turbine()["ratio_up"]
 
 
@@ -208,7 +208,7 @@ def _fmpy_parameter_set(ssp: Path, extra: dict | None = None):
 
 def test_fmpy_simulate_ssp_runs_the_gear_stage_package_and_lags_the_runner_by_one_step(built):
     from fmpy.ssp.simulation import simulate_ssp
-    from hgrbs_tools.ssp_runner import run_ssp
+    from hgrbs_tools.hosts.ssp_runner import run_ssp
     ssp = built / "GearStage.ssp"
     res = simulate_ssp(str(ssp), stop_time=0.01, step_size=1e-3, parameter_set=_fmpy_parameter_set(ssp))
     t, r = run_ssp(ssp, 0.01, 1e-3, record=["GearStage.mesh.F", "GearStage.n_out"])
@@ -223,7 +223,7 @@ def test_fmpy_simulate_ssp_runs_the_gear_stage_package_and_lags_the_runner_by_on
 def three_hosts(built, tmp_path_factory):
     """ssp/Drivetrain with a 1 % rotor-speed disturbance, 3 s at 1 ms, in the three hosts."""
     from fmpy.ssp.simulation import simulate_ssp
-    from hgrbs_tools.ssp_runner import SSPRunner
+    from hgrbs_tools.hosts.ssp_runner import SSPRunner
     tmp = tmp_path_factory.mktemp("hosts")
     ssv, vals = _disturbed(tmp)
     names = ["Rotor.n_rotor", "GearStage.n_in", "Rotor.T_in", "Generator.T_gen", "GearStage.mesh.F"]

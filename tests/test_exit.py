@@ -5,7 +5,7 @@ exit, decrements a counter inside a block it has already freed (its global ``sha
 by exit()'s C++ destructors, then assigned by its ``__attribute__((destructor))`` from ``_dl_fini``).  The
 process then aborted now and then with "corrupted double-linked list" (SIGABRT, exit code 134) after every
 result had been written.  The C loader empties that pointer after each instantiation
-(``release_pythonfmu_state`` in hgrbs_tools/native/loader.c).
+(``release_pythonfmu_state`` in hgrbs_tools/build/native/loader.c).
 
 Each run is a fresh Python process running ``SCRIPT``: one ``fmpy.simulate_fmu`` run of the built
 ``HelicalGearStage.fmu``, ``COPIES`` fmpy ``FMU2Slave`` instantiate/free cycles, each of a fresh extraction
@@ -77,8 +77,8 @@ def libc_malloc_debug() -> Path | None:
 @pytest.fixture(scope="module")
 def fmu(tmp_path_factory):
     from pythonfmu.builder import FmuBuilder
-    from hgrbs_tools.build import build_model
-    from hgrbs_tools.native import find_compiler
+    from hgrbs_tools.build.fmus import build_model
+    from hgrbs_tools.build.native import find_compiler
     if not FmuBuilder.has_binary():
         pytest.skip("pythonfmu has no FMI binary for this platform")
     if find_compiler() is None:
@@ -115,7 +115,7 @@ LOGGER_SCRIPT = textwrap.dedent("""\
     import gc, shutil, sys
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
-    from hgrbs_tools.fmu_host import GearStageInstance
+    from hgrbs_tools.hosts.fmpy_host import GearStageInstance
     fmu = sys.argv[1]
     with GearStageInstance(fmu, instance_name="own") as g:    # its own callbacks through fmpy's logger proxy
         g.initialize({"n_in": 500.0})
@@ -140,7 +140,7 @@ LOGGER_SCRIPT = textwrap.dedent("""\
 def test_a_freed_host_logger_never_crashes_a_later_fmu(fmu, tmp_path):
     """fmpy's logger proxy forwards to one process-wide target, the last callbacks given to it: a host's
     callbacks freed, the next message of an FMU on fmpy's default callbacks called freed memory (a segfault
-    seen in the suite).  The project's hosts route through one permanent dispatcher (hgrbs_tools.fmu_host),
+    seen in the suite).  The project's hosts route through one permanent dispatcher (hgrbs_tools.hosts.fmpy_host),
     so a message after a freed host instance is printed, not a crash."""
     script = tmp_path / "logger_script.py"
     script.write_text(LOGGER_SCRIPT)

@@ -92,7 +92,7 @@ def test_campbell_entry_point(tmp_path):
 def test_sweep_subcommand_on_an_existing_scheduler(tmp_path, capsys):
     """hgrbs sweep --scheduler ADDRESS: a grid of two names on a cluster started elsewhere."""
     import distributed
-    from hgrbs_tools.sweep import open_sweep
+    from hgrbs_tools.studies.sweep import open_sweep
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                                   dashboard_address=":0") as cluster:
         out = tmp_path / "g.nc"
@@ -121,7 +121,7 @@ def _f1(n):
 
 def test_spread_moves_labels_apart_and_keeps_them_near():
     import numpy as np
-    from hgrbs_tools.plotting import spread
+    from hgrbs_tools.common.plotting import spread
     want = np.array([5.0, 1.0, 1.1, 1.2, 9.0])
     got = spread(want, 0.5)
     s = np.sort(got)
@@ -135,7 +135,7 @@ def test_committed_report_is_the_template_rendered_with_the_committed_numbers():
     """Every number the report quotes comes from numbers.json: docs/reproduction.md must be exactly
     docs/figures/reproduction.template.md rendered with docs/figures/numbers.json (regenerate both with
     `hgrbs figures docs/figures --report docs/reproduction.md`)."""
-    from hgrbs_tools.claims import render_report
+    from hgrbs_tools.studies.claims import render_report
     numbers = json.loads((DOCS / "figures" / "numbers.json").read_text(encoding="utf-8"))
     template = (DOCS / "figures" / "reproduction.template.md").read_text(encoding="utf-8")
     assert render_report(template, numbers) == (DOCS / "reproduction.md").read_text(encoding="utf-8")
@@ -149,7 +149,7 @@ def test_committed_report_is_the_template_rendered_with_the_committed_numbers():
 def _check_journal_standard(folder, names):
     """Every figure's printed width (17 or 8.5 cm) and resolution (>= 300 dpi) read back from the PNG, and its
     smallest text (>= 8 pt at that size) from the manifest written when the figure objects were drawn."""
-    from hgrbs_tools.plotting import MANIFEST
+    from hgrbs_tools.common.plotting import MANIFEST
     man = json.loads((folder / MANIFEST).read_text())
     for name in names:
         with Image.open(folder / f"{name}.png") as im:
@@ -173,7 +173,7 @@ def test_committed_figures_meet_the_journal_standard():
 
 
 def test_save_figure_refuses_a_small_font_or_a_free_width(tmp_path):
-    from hgrbs_tools.plotting import journal_figure, save_figure
+    from hgrbs_tools.common.plotting import journal_figure, save_figure
     fig, ax = journal_figure(6.0)
     ax.text(0.5, 0.5, "tiny", fontsize=6)
     with pytest.raises(ValueError, match="6 pt"):

@@ -30,7 +30,7 @@ from lxml import etree  # noqa: E402
 
 import hgrbs  # noqa: E402
 from hgrbs import GearStage, OUTPUT_NAMES, SPECS  # noqa: E402
-from hgrbs_tools.fmu_host import GearStageInstance, simulate, start_values  # noqa: E402
+from hgrbs_tools.hosts.fmpy_host import GearStageInstance, simulate, start_values  # noqa: E402
 from hgrbs.units import UNITS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -42,7 +42,7 @@ FMI2_DISCARD, FMI2_ERROR = 2, 3
 @pytest.fixture(scope="module")
 def fmu(tmp_path_factory):
     from pythonfmu.builder import FmuBuilder
-    from hgrbs_tools.build import build_model
+    from hgrbs_tools.build.fmus import build_model
     if not FmuBuilder.has_binary():
         pytest.skip("pythonfmu has no FMI binary for this platform")
     return build_model("HelicalGearStage", tmp_path_factory.mktemp("fmu"))
@@ -492,7 +492,7 @@ def test_cli_simulate_reports_bad_values(fmu, tmp_path, capsys):
     assert rc == 1 and "n_in" in err and "4000" in err and "[0, 3000]" in err
 
 
-# ---- the generic builder (hgrbs_tools.build), as the drivetrain slaves use it --------------------------------
+# ---- the generic builder (hgrbs_tools.build.fmus), as the drivetrain slaves use it --------------------------------
 TOY = '''
 from pythonfmu import Fmi2Slave
 from hgrbs_fmi import Var, register_all
@@ -520,7 +520,7 @@ class ToyBuildSlave(Fmi2Slave):
 def test_build_fmu_generic_slave(tmp_path):
     from fmpy import simulate_fmu
     from fmpy.validation import validate_fmu
-    from hgrbs_tools.build import build_fmu
+    from hgrbs_tools.build.fmus import build_fmu
     script = tmp_path / "ToyBuildSlave.py"
     script.write_text(TOY)
     out = build_fmu(script, tmp_path / "out", requirements=["numpy"],
@@ -541,7 +541,7 @@ def test_build_fmu_generic_slave(tmp_path):
 
 
 def test_build_fmu_refuses_a_real_without_unit(tmp_path):
-    from hgrbs_tools.build import BuildError, build_fmu
+    from hgrbs_tools.build.fmus import BuildError, build_fmu
     script = tmp_path / "ToyNoUnitSlave.py"
     script.write_text(TOY.replace('unit="rpm", ', "").replace("ToyBuildSlave", "ToyNoUnitSlave"))
     with pytest.raises(BuildError, match="speed.*unit"):

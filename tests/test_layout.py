@@ -4,6 +4,8 @@
   function, and ``import hgrbs`` in a fresh interpreter loads none of them;
 - ``hgrbs_fmi`` (the glue inside FMUs) imports no host, plotting or study library and never ``hgrbs_tools``;
 - no import cycle anywhere in ``fmu_src`` (module level and function level alike);
+- the tools stand in rooms by capability (``ROOMS``, lowest first), each room's docstring lists its modules,
+  and a room imports only the rooms below it;
 - a built FMU carries the physics package, the glue and its own slave script, nothing of the tools;
 - the FMU's cache key hashes the physics package only, so an edit of a study or CLI file keeps it.
 """
@@ -112,6 +114,44 @@ def test_no_import_cycle_in_fmu_src():
     assert not cycles, f"import cycles: {cycles}"
 
 
+# The tools' rooms, lowest first: a room imports only rooms below it (and itself), never one above or beside.
+ROOMS = ("common", "build", "hosts", "models", "turbine", "systems", "loads", "studies", "cli")
+
+
+def _room(mod: str) -> str | None:
+    parts = mod.split(".")
+    return parts[1] if parts[0] == "hgrbs_tools" and len(parts) > 1 else None
+
+
+def test_tools_stand_in_rooms_listed_by_their_docstrings():
+    """Every tool module lives in a room (no flat drawer), each room a package whose docstring names each of its
+    modules, and the tools' own docstring names each room."""
+    tools = SRC / "hgrbs_tools"
+    loose = sorted(f.name for f in tools.glob("*.py") if f.name != "__init__.py")
+    assert not loose, f"modules outside a room: {loose}"
+    rooms = sorted(d.name for d in tools.iterdir() if d.is_dir() and (d / "__init__.py").exists())
+    assert sorted(ROOMS) == rooms, rooms
+    top = ast.get_docstring(ast.parse((tools / "__init__.py").read_text()))
+    for room in ROOMS:
+        assert f"``{room}``" in top, f"hgrbs_tools' docstring does not name the room {room}"
+        doc = ast.get_docstring(ast.parse((tools / room / "__init__.py").read_text())) or ""
+        members = sorted({f.stem for f in (tools / room).glob("*.py") if f.stem != "__init__"}
+                         | {d.name for d in (tools / room).iterdir() if (d / "__init__.py").exists()})
+        missing = [m for m in members if f"``{m}``" not in doc]
+        assert not missing, f"hgrbs_tools.{room}'s docstring does not list {missing}"
+
+
+@pytest.mark.parametrize("name", [m for m in MODULES if _room(m)])
+def test_a_room_imports_only_the_rooms_below_it(name):
+    own = _room(name)
+    assert own in ROOMS, f"{name} is in no room"
+    bad = sorted(m for m in _imports(name, MODULES[name])
+                 if _room(m) and _room(m) != own and ROOMS.index(_room(m)) > ROOMS.index(own))
+    side = sorted(m for m in _imports(name, MODULES[name])
+                  if _room(m) and _room(m) != own and ROOMS.index(_room(m)) == ROOMS.index(own))
+    assert not bad and not side, f"{name} (room {own}) imports {bad + side}, at or above its own floor"
+
+
 def test_import_hgrbs_in_a_fresh_interpreter_loads_no_host_library():
     mods = [m for m in MODULES if _top(m) == "hgrbs"]
     code = ("import importlib, sys\n"
@@ -126,14 +166,14 @@ def test_import_hgrbs_in_a_fresh_interpreter_loads_no_host_library():
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     from pythonfmu.builder import FmuBuilder
-    from hgrbs_tools.build import build_all
+    from hgrbs_tools.build.fmus import build_all
     if not FmuBuilder.has_binary():
         pytest.skip("pythonfmu has no FMI binary for this platform")
     return build_all(tmp_path_factory.mktemp("layout"))
 
 
 def test_fmus_carry_only_physics_glue_and_their_own_script(built):
-    from hgrbs_tools.build import MODEL_RESOURCES, SHIPPED
+    from hgrbs_tools.build.fmus import MODEL_RESOURCES, SHIPPED
     shipped = {p.name for p in SHIPPED}
     for model_id, fmu in built.items():
         # a model's own data, declared in the build (the controller's DISCON.IN and rotor table), and only that
@@ -173,7 +213,7 @@ def test_cache_key_hashes_the_physics_only(tmp_path):
     shutil.copytree(SRC, copy, ignore=shutil.ignore_patterns("__pycache__"))
     key = content_key(copy / "hgrbs")
     assert key == content_key(SRC / "hgrbs")
-    for f in ("hgrbs_tools/figures.py", "hgrbs_tools/cli.py", "hgrbs_tools/sweep.py", "hgrbs_tools/build.py"):
+    for f in ("hgrbs_tools/studies/figures.py", "hgrbs_tools/cli/__init__.py", "hgrbs_tools/studies/sweep.py", "hgrbs_tools/build/fmus.py"):
         (copy / f).write_text((copy / f).read_text() + "\n# edited\n")
         assert content_key(copy / "hgrbs") == key, f
     (copy / "hgrbs/kernel.py").write_text((copy / "hgrbs/kernel.py").read_text() + "\n# edited\n")

@@ -7,7 +7,7 @@ import pytest
 
 from hgrbs import Parameters
 from hgrbs import life
-from hgrbs_tools import lifetime as L
+from hgrbs_tools.loads import lifetime as L
 
 pytestmark = pytest.mark.studies
 

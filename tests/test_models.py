@@ -3,9 +3,9 @@
 - value references are append-only: every row of the model folder's ``value_references.csv`` keeps its number
   and causality in the slave's table and in the BUILT model description; new variables come after them;
 - each BUILT FMU (built once per session) reproduces its committed ``reference.csv`` within
-  ``hgrbs_tools.references.RTOL`` of each column's peak-to-peak: the gate that catches physics regressions
+  ``hgrbs_tools.models.references.RTOL`` of each column's peak-to-peak: the gate that catches physics regressions
   (test_fmu_built compares with a library run in the same process, which a kernel regression would pass).
-  A deliberate change of the response: ``python -m hgrbs_tools.references`` and a commit of the CSVs alone.
+  A deliberate change of the response: ``python -m hgrbs_tools.models.references`` and a commit of the CSVs alone.
 """
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ pytest.importorskip("pythonfmu", reason="pythonfmu is not installed: the FMUs ca
 
 from hgrbs_fmi import Var  # noqa: E402
 from hgrbs_fmi import value_references as base  # noqa: E402
-from hgrbs_tools import references  # noqa: E402
-from hgrbs_tools.build import MODELS, load_variables, model_dir, model_script  # noqa: E402
+from hgrbs_tools.models import references  # noqa: E402
+from hgrbs_tools.build.fmus import MODELS, load_variables, model_dir, model_script  # noqa: E402
 
 IDS = list(MODELS)
 
@@ -25,7 +25,7 @@ IDS = list(MODELS)
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):
     from pythonfmu.builder import FmuBuilder
-    from hgrbs_tools.build import build_all
+    from hgrbs_tools.build.fmus import build_all
     if not FmuBuilder.has_binary():
         pytest.skip("pythonfmu has no FMI binary for this platform")
     return build_all(tmp_path_factory.mktemp("models"))
@@ -101,7 +101,7 @@ def test_gear_stage_kernel_slices_may_be_split(monkeypatch, tmp_path):
         import HelicalGearStage as gs
     finally:
         sys.path.remove(str(model_dir("HelicalGearStage")))
-    from hgrbs_tools.build import SRC
+    from hgrbs_tools.build.fmus import SRC
 
     def run(table):
         monkeypatch.setattr(gs.HelicalGearStage, "_TABLE", table)
@@ -135,7 +135,7 @@ def test_built_fmu_reproduces_its_committed_reference(built, model):
     worst = max(dev, key=dev.get)
     assert dev[worst] <= references.RTOL, (
         f"{model}: {worst} deviates {dev[worst]:.3g} of its peak-to-peak from fmu_src/models/{model}/"
-        "reference.csv; if the change is intended: python -m hgrbs_tools.references, then commit the CSVs")
+        "reference.csv; if the change is intended: python -m hgrbs_tools.models.references, then commit the CSVs")
 
 
 # ---- the shipped READMEs cannot go stale -------------------------------------------------------------------
@@ -143,12 +143,12 @@ def test_built_fmu_reproduces_its_committed_reference(built, model):
 def test_readme_states_what_the_code_has(model_id):
     """The generated part (every variable, the default experiment, the reference case) equals what the code
     gives, and every variable-like dotted name in the prose is a variable of the model."""
-    from hgrbs_tools import readmes
+    from hgrbs_tools.models import readmes
     assert readmes.check(model_id) == []
 
 
 def test_a_stale_readme_is_caught(tmp_path, monkeypatch):
-    from hgrbs_tools import readmes
+    from hgrbs_tools.models import readmes
     p = tmp_path / "README.md"
     text = readmes.readme_path("HelicalGearStage").read_text()
     monkeypatch.setattr(readmes, "readme_path", lambda m: p)

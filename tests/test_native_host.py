@@ -1,4 +1,4 @@
-"""The C loader (hgrbs_tools.native) in front of pythonfmu's binary, through a plain C host and fmpy.
+"""The C loader (hgrbs_tools.build.native) in front of pythonfmu's binary, through a plain C host and fmpy.
 
 - tests/c_host/fmi2_host.c, compiled here, is a process without Python: it dlopens the extracted FMU's
   binaries/linux64/<id>.so with a clean environment (no PYTHONPATH/PYTHONHOME), so the loader must load
@@ -29,7 +29,7 @@ from fmpy import read_model_description, simulate_fmu  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 
-from hgrbs_tools.native import CONFIG_SUFFIX, INNER_SUFFIX, find_compiler, install_loader  # noqa: E402
+from hgrbs_tools.build.native import CONFIG_SUFFIX, INNER_SUFFIX, find_compiler, install_loader  # noqa: E402
 import hgrbs  # noqa: E402
 from hgrbs import OUTPUT_NAMES, GearStage  # noqa: E402
 
@@ -55,7 +55,7 @@ def fmus(tmp_path_factory, cc):
     from pythonfmu.builder import FmuBuilder
     if not FmuBuilder.has_binary():
         pytest.skip("pythonfmu has no FMI binary for this platform")
-    from hgrbs_tools.build import build_model
+    from hgrbs_tools.build.fmus import build_model
     d = tmp_path_factory.mktemp("native")
     raw = build_model("HelicalGearStage", d / "raw", loader=False)
     with_loader = d / "loader" / "HelicalGearStage.fmu"
@@ -426,8 +426,8 @@ def test_without_a_compiler_the_fmu_is_left_alone(fmus, tmp_path):
 def test_without_a_c_compiler_the_fmu_keeps_pythonfmus_binary_and_says_so_once(tmp_path, monkeypatch, capsys):
     """build_fmu.py on a machine without cc/gcc: the FMUs are built as pythonfmu makes them (no loader, no
     recorded environment), and one line says so for the whole build."""
-    import hgrbs_tools.build as build
-    import hgrbs_tools.native as native
+    import hgrbs_tools.build.fmus as build
+    import hgrbs_tools.build.native as native
     monkeypatch.setattr(native, "find_compiler", lambda cc=None: None)
     monkeypatch.setattr(build, "_SAID_NO_COMPILER", [])
     a = build.build_model("HelicalGearStage", tmp_path)

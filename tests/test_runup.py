@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hgrbs import Parameters
-from hgrbs_tools.runup import load_torque, order_maps, run_up
+from hgrbs_tools.studies.runup import load_torque, order_maps, run_up
 
 RPM = math.pi / 30.0
 

@@ -55,9 +55,9 @@ def test_schema_valid(path):
 
 
 def test_sources_equal_what_the_parameters_produce():
-    from hgrbs_tools.systems import check_sources
+    from hgrbs_tools.systems.ssp import check_sources
     stale = check_sources(SSP)
-    assert stale == [], f"ssp/ is out of date ({stale}): run python -m hgrbs_tools.systems --write-sources ssp"
+    assert stale == [], f"ssp/ is out of date ({stale}): run python -m hgrbs_tools.systems.ssp --write-sources ssp"
 
 
 def test_reference_ssv_is_all_of_parameters_csv():
@@ -173,7 +173,7 @@ def test_gear_stage_ssp_equals_fmu_run_directly(built):
     from fmpy import simulate_fmu
 
     from hgrbs.params import Parameters, SPEC
-    from hgrbs_tools.ssp_runner import run_ssp
+    from hgrbs_tools.hosts.ssp_runner import run_ssp
     case = SSP / "cases" / "n700_e100_c30_m1.ssv"
     names = ["GearStage.mesh.F", "GearStage.gear1.y", "GearStage.bearing3.F_x", "GearStage.n_out"]
     t, res = run_ssp(built / "GearStage.ssp", 0.04, 1e-3, ssv=[case], record=names)
@@ -221,7 +221,7 @@ def _libcosim_run(cosim, ssp: Path, steps: int, step: float, names):
                     "Wind.v", "GearStage.energy.port_work"], 0.05),
 ])
 def test_libcosim_agrees_with_runner(built, cosim, system, names, stop):
-    from hgrbs_tools.ssp_runner import run_ssp
+    from hgrbs_tools.hosts.ssp_runner import run_ssp
     step = 1e-3
     t, res = run_ssp(built / f"{system}.ssp", stop, step, record=names)
     lc = _libcosim_run(cosim, built / f"{system}.ssp", len(t) - 1, step, names)
@@ -239,7 +239,7 @@ def test_initial_values_are_settled_before_exit_and_the_extra_pass_changes_nothi
     exitInitializationMode: the outputs after exit equal those read in initialization mode, and the
     runner's extra set/get pass after exit (kept for FMUs that only compute outputs at exit) changes
     nothing.  The generator filter's n_gen0 agrees with the speed the gear stage reports."""
-    from hgrbs_tools.ssp_runner import SSPRunner
+    from hgrbs_tools.hosts.ssp_runner import SSPRunner
     with SSPRunner(built / "Drivetrain.ssp") as r:
         t, res = r.run(0.002, 1e-3, record=["GearStage.n_out", "GearStage.mesh.F", "Generator.n_filt",
                                             "Generator.P_gen", "Generator.T_gen", "GearStage.n_in", "Rotor.n_rotor",
@@ -317,7 +317,7 @@ def _binding(ssv, name, unit):
 def _steady(tmp_path, v, n_rotor0=None, TI=0.0, gust=0.0, name="steady.ssv"):
     """A case of the turbine at mean wind v (systems.turbine_case_values: the start matched across the parts),
     without turbulence unless TI; optionally another rotor start speed (the stage and generator follow it)."""
-    from hgrbs_tools.systems import turbine_case_values
+    from hgrbs_tools.systems.ssp import turbine_case_values
     vals = turbine_case_values(v, i_ref=TI, gust_V=gust, gust_t0=0.5)
     vals["Wind.gust_T"] = (1.5, "s", "Real")
     if n_rotor0 is not None:
@@ -338,8 +338,8 @@ DT_REC = ["Wind.v", "Rotor.n_rotor", "Rotor.T_in", "Rotor.T_shaft", "Rotor.tsr",
 @pytest.fixture(scope="module")
 def below_rated(built, tmp_path_factory):
     from hgrbs import drivetrain as dt
-    from hgrbs_tools import turbine as tu
-    from hgrbs_tools.ssp_runner import run_ssp
+    from hgrbs_tools.turbine import definition as tu
+    from hgrbs_tools.hosts.ssp_runner import run_ssp
     tb = tu.rosco_turbine()
     n0 = 0.9 * tb.TSR_operational * 8.0 / 35.0 / dt.RPM              # 10 % below the optimal speed
     ssv = _steady(tmp_path_factory.mktemp("below"), 8.0, n0)
@@ -348,11 +348,11 @@ def below_rated(built, tmp_path_factory):
 
 def test_drivetrain_below_rated_follows_the_turbine_without_fmi(below_rated):
     """From 10 % below the optimal speed at 8 m/s, ROSCO brings the rotor up; the co-simulated turbine (the
-    22-DOF stage, five FMUs, the runner) follows hgrbs_tools.turbine_sim (the same rotor, generator and DISCON
+    22-DOF stage, five FMUs, the runner) follows hgrbs_tools.studies.turbine_sim (the same rotor, generator and DISCON
     wrapper without FMI, the stage one rigid body) and settles at ROSCO's tip-speed ratio."""
     from hgrbs import drivetrain as dt
-    from hgrbs_tools import turbine as tu
-    from hgrbs_tools.turbine_sim import simulate_turbine
+    from hgrbs_tools.turbine import definition as tu
+    from hgrbs_tools.studies.turbine_sim import simulate_turbine
     (t, r), n0 = below_rated
     plain = simulate_turbine(lambda _t: 8.0, 25.0, n0, 0.0, h=1e-3)
     assert r["Rotor.tsr"][0] == pytest.approx(0.9 * tu.rosco_turbine().TSR_operational, rel=1e-6)
@@ -372,7 +372,7 @@ def test_drivetrain_below_rated_follows_the_turbine_without_fmi(below_rated):
 def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_rated, built, tmp_path):
     from hgrbs import GearStage
     from hgrbs.dofs import OUTPUT
-    from hgrbs_tools.ssp_runner import run_ssp
+    from hgrbs_tools.hosts.ssp_runner import run_ssp
     (t, r), _ = below_rated
     eta = _binding("rotor.ssv", "eta_up", "1")
     # T_in is the shaft torque through the upstream stages (one communication step later: Jacobi)
@@ -404,8 +404,8 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
 def test_drivetrain_above_rated_holds_rated_power(built, tmp_path):
     """At 16 m/s from the table's steady state (rated speed, the pitch for rated power), ROSCO holds the
     electrical power at rated (1 %) and the rotor at rated speed."""
-    from hgrbs_tools import turbine as tu
-    from hgrbs_tools.ssp_runner import run_ssp
+    from hgrbs_tools.turbine import definition as tu
+    from hgrbs_tools.hosts.ssp_runner import run_ssp
     y = tu.read_turbine()
     t, r = run_ssp(built / "Drivetrain.ssp", 3.0, 1e-3, ssv=[_steady(tmp_path, 16.0)], record=DT_REC)
     w = t > 0.2
@@ -422,7 +422,7 @@ def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
     the rotor's kinetic energy + the stage's intake (its port work: kinetic and elastic energy, its dampers,
     less ball-pass work, from the variant's energy outputs)."""
     from hgrbs import drivetrain as dt
-    from hgrbs_tools.ssp_runner import run_ssp
+    from hgrbs_tools.hosts.ssp_runner import run_ssp
     ssv = _steady(tmp_path, 10.0, TI=0.15, gust=4.0)
     t, r = run_ssp(built / "Drivetrain.ssp", 2.0, 1e-3, ssv=[ssv], record=DT_REC)
     assert np.ptp(r["Wind.v"]) > 3.0
@@ -484,7 +484,7 @@ BAD = {
 
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_package_clear_error_nothing_written(built, tmp_path, monkeypatch, case):
-    from hgrbs_tools.ssp_runner import SSPError, run_ssp
+    from hgrbs_tools.hosts.ssp_runner import SSPError, run_ssp
     kw, pattern = BAD[case]
     bad = _rewrite(built / "GearStage.ssp", tmp_path / f"{case}.ssp", **kw)
     tmp, cwd = tmp_path / "tmp", tmp_path / "cwd"
@@ -501,7 +501,7 @@ def test_bad_package_clear_error_nothing_written(built, tmp_path, monkeypatch, c
 
 
 def test_bad_extra_ssv(built, tmp_path):
-    from hgrbs_tools.ssp_runner import SSPError, run_ssp
+    from hgrbs_tools.hosts.ssp_runner import SSPError, run_ssp
     with pytest.raises(SSPError, match=r"'R' is not a variable of any component"):
         run_ssp(built / "GearStage.ssp", 0.01, 1e-3, ssv=[SSP / "Drivetrain" / "rotor.ssv"])
     amb = _ssv(tmp_path / "amb.ssv", {"v": (8.0, "m/s", "Real")})          # the Rotor's and the Controller's input
@@ -517,7 +517,7 @@ def test_bad_extra_ssv(built, tmp_path):
 
 def test_ssv_units_are_converted(built, tmp_path):
     """A value in another unit of the same dimension is converted to the FMU's unit (rad/s -> rpm)."""
-    from hgrbs_tools.ssp_runner import run_ssp
+    from hgrbs_tools.hosts.ssp_runner import run_ssp
     ssv = _ssv(tmp_path / "rads.ssv", {"n_in": (700 * math.pi / 30, "rad/s", "Real")})
     t, r = run_ssp(built / "GearStage.ssp", 0.002, 1e-3, ssv=[ssv], record=["GearStage.n_out"])
     assert r["GearStage.n_out"][0] == pytest.approx(2800.0, rel=1e-12)
@@ -527,7 +527,7 @@ def test_refused_step_is_a_run_error_naming_the_reason(built, tmp_path):
     """The gear stage's RK4 step above its stability limit (h_stab 9.4e-5 s): the stage refuses it when it
     leaves initialization, naming solver.h, its value and the limit, and the runner reports that reason; no
     result file is written."""
-    from hgrbs_tools.ssp_runner import SSPRunError, run_ssp
+    from hgrbs_tools.hosts.ssp_runner import SSPRunError, run_ssp
     ssv = _ssv(tmp_path / "h.ssv", {"GearStage.solver.h": (2e-4, "s", "Real")})
     out = tmp_path / "r.csv"
     with pytest.raises(SSPRunError, match=r"GearStage.*solver\.h' = 0\.0002 s is above the RK4 stability limit"):
@@ -539,7 +539,7 @@ def test_a_failure_during_the_run_writes_what_was_recorded(built, tmp_path):
     """An unstable coupling (input.J = 2 kg.m2 at the rotor's compliant shaft, 1 ms: docs/ssp.md) diverges
     after a few hundred steps: the runner's error names the component and the likely causes (the coupling
     first), and the result file holds every sample up to the last completed step, finite, for inspection."""
-    from hgrbs_tools.ssp_runner import SSPRunError, run_ssp
+    from hgrbs_tools.hosts.ssp_runner import SSPRunError, run_ssp
     ssv = _ssv(tmp_path / "j.ssv", {"GearStage.input.J": (2.0, "kg.m2", "Real")})
     out = tmp_path / "grow.csv"
     with pytest.raises(SSPRunError) as ei:
@@ -553,7 +553,7 @@ def test_a_failure_during_the_run_writes_what_was_recorded(built, tmp_path):
 
 
 def test_refused_parameter_is_a_run_error(built, tmp_path):
-    from hgrbs_tools.ssp_runner import SSPRunError, run_ssp
+    from hgrbs_tools.hosts.ssp_runner import SSPRunError, run_ssp
     ssv = _ssv(tmp_path / "neg.ssv", {"Rotor.J_rotor": (-1.0, "kg.m2", "Real")})
     with pytest.raises(SSPRunError, match=r"J_rotor"):
         run_ssp(built / "Drivetrain.ssp", 0.01, 1e-3, ssv=[ssv])

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from hgrbs import ParameterError, Parameters
-from hgrbs_tools.sweep import SweepSpec, open_sweep, parse_values, run_sweep
+from hgrbs_tools.common.values import parse_values
+from hgrbs_tools.studies.sweep import SweepSpec, open_sweep, run_sweep
 
 distributed = pytest.importorskip("distributed", reason="dask.distributed is needed for the sweeps")
 
@@ -167,7 +168,7 @@ def test_default_frequency_range_follows_the_highest_mesh_frequency():
 def test_cases_hold_the_interval_statistics_of_the_window(client, tmp_path):
     """Each case stores the interval statistics of (t_skip, t_end] at every internal step: the largest mesh
     force is at least the largest recorded sample, and the rms lies between the mean and the maximum."""
-    from hgrbs_tools.sweep import STAT_NAMES
+    from hgrbs_tools.studies.sweep import STAT_NAMES
     spec = SweepSpec({"n_in": [500.0]}, t_end=0.25, t_skip=0.05, signals=("mesh.F", "bearing1.F_y"))
     ds = run_sweep(spec, tmp_path / "st.nc", client=client, progress=False)
     st = ds["statistics"].sel(n_in=500.0)

@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("rosco", reason="rosco (NREL ROSCO and its toolbox) is not installed")
 
 from hgrbs import Parameters  # noqa: E402
-from hgrbs_tools import turbine as tu  # noqa: E402
+from hgrbs_tools.turbine import definition as tu  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -97,7 +97,7 @@ def test_rated_wind_gives_rated_power(t):
 def test_rotor_table_equals_rosco_interpolation(t):
     """The physics rotor's compiled Cp lookup (cp_model 1: bilinear on the bicubic spline refined 8x) equals
     rosco.toolbox's RotorPerformance.interp_surface (the interpolation rosco.toolbox.sim.Sim uses) to 2e-4 of
-    Cp over the operating range, and its packaged table is the turbine's (hgrbs_tools.turbine regenerates it)."""
+    Cp over the operating range, and its packaged table is the turbine's (hgrbs_tools.turbine.definition regenerates it)."""
     from rosco.toolbox.turbine import RotorPerformance
     from hgrbs import drivetrain as dt
     from hgrbs.rotor import read_table, rotor_cp

@@ -17,7 +17,7 @@ import pytest
 
 pytest.importorskip("rosco", reason="rosco (NREL ROSCO, its compiled DISCON library) is not installed")
 
-from hgrbs_tools import turbine_sim as ts  # noqa: E402
+from hgrbs_tools.studies import turbine_sim as ts  # noqa: E402
 
 
 def test_steady_winds_equal_rosco_sim():

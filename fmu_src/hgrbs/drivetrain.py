@@ -36,7 +36,7 @@ All values are SI (rpm at the speed connectors, as the gear stage's n_in/n_out).
 (drivetrain_parameters.csv) are a generic 1.5 MW, 70 m rotor turbine (R = 35 m, rotor inertia 3e6 kg.m2,
 upstream ratio 20: the gear stage input at ~500 r/min at rated, the paper's speed) that the library's own
 studies use; the reference turbine of ``ssp/Drivetrain`` (the WindPACT rotor, shaft and ROSCO) is
-``ssp/Drivetrain/turbine.yaml``'s, set by hgrbs_tools.systems.
+``ssp/Drivetrain/turbine.yaml``'s, set by hgrbs_tools.systems.ssp.
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Results: plain arrays in a small object.  Plots over them live with the tools (``hgrbs_tools.plotting``),
+"""Results: plain arrays in a small object.  Plots over them live with the tools (``hgrbs_tools.common.plotting``),
 not in the physics package."""
 from __future__ import annotations
 

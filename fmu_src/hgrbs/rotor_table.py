@@ -1,10 +1,10 @@
 """The reference turbine's rotor performance table for the rotor (cp_model 1): read from the packaged CSV
-(written by hgrbs_tools.turbine from the turbine's table with rosco.toolbox's reader) and refined for the
+(written by hgrbs_tools.turbine.definition from the turbine's table with rosco.toolbox's reader) and refined for the
 compiled bilinear lookup (rotor.cp_table).  Imports nothing of the package: layout.pack_rotor and rotor.py both
 use it without a cycle."""
 from __future__ import annotations
 
-ROTOR_TABLE = "rotor_performance.csv"     # written by hgrbs_tools.turbine from the turbine's table (rosco's reader)
+ROTOR_TABLE = "rotor_performance.csv"     # written by hgrbs_tools.turbine.definition from the turbine's table (rosco's reader)
 REFINE = 8                                # the compiled lookup is bilinear on the spline refined REFINE times
 
 

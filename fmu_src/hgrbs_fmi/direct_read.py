@@ -1,4 +1,4 @@
-"""The C loader's direct read (hgrbs_tools/native/loader.c): pythonfmu reads every Real through a Python call;
+"""The C loader's direct read (hgrbs_tools/build/native/loader.c): pythonfmu reads every Real through a Python call;
 the loader reads the Reals that are up to date straight from the slave's arrays instead.
 
 A slave offers its arrays here under the constructing thread (:func:`offer`); the loader takes them right

@@ -1,7 +1,7 @@
 """The metadata table every slave script declares at module level as ``VARIABLES``.
 
 One row per FMU variable.  The slave registers the rows with pythonfmu in one loop in its ``__init__``
-(``hgrbs_fmi.register_all``), and ``hgrbs_tools.build.build_fmu`` reads the same rows to write what
+(``hgrbs_fmi.register_all``), and ``hgrbs_tools.build.fmus.build_fmu`` reads the same rows to write what
 pythonfmu 0.7 cannot: units, min/max, descriptions and ``initial`` attributes in modelDescription.xml.
 This module imports nothing from pythonfmu, so the table can be read without the FMU runtime.
 """

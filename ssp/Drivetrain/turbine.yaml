@@ -1,5 +1,5 @@
 # The reference turbine around the gear stage: defined once, here.  Every value has its source.
-# Read by hgrbs_tools.turbine (python -m hgrbs_tools.turbine regenerates everything derived from it:
+# Read by hgrbs_tools.turbine.definition (python -m hgrbs_tools.turbine.definition regenerates everything derived from it:
 # ssp/Drivetrain/rosco/tuning.yaml, DISCON.IN and Cp_Ct_Cq.txt; docs/turbine.md says what the turbine is).
 #
 # Sources:

@@ -1,4 +1,4 @@
-# rosco.toolbox tuning input of the hgrbs reference turbine: written by python -m hgrbs_tools.turbine from ssp/Drivetrain/turbine.yaml (edit that file, not this one)
+# rosco.toolbox tuning input of the hgrbs reference turbine: written by python -m hgrbs_tools.turbine.definition from ssp/Drivetrain/turbine.yaml (edit that file, not this one)
 path_params:
   FAST_InputFile: none (turbine.yaml; no OpenFAST model)
   FAST_directory: .

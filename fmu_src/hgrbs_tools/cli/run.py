@@ -40,7 +40,7 @@ def register(sub) -> None:
 
 def _overrides(items):
     from hgrbs.params import SPEC, Parameters
-    from .assignments import parse_number
+    from hgrbs_tools.common.values import parse_number
     out = {}
     for it in items:
         name, value = parse_number(it)
@@ -54,7 +54,7 @@ def _overrides(items):
 def run(args) -> int:
     from hgrbs import GearStage, Parameters
     from hgrbs.analysis import PRESENCE_RULE, find_lines, lines_table
-    from hgrbs_tools.plotting import plot_spectra, plot_waveforms
+    from hgrbs_tools.common.plotting import plot_spectra, plot_waveforms
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -74,7 +74,7 @@ def run(args) -> int:
         res = model.simulate(args.stop, args.step, u=u)
         host = "library (hgrbs.GearStage.simulate)"
     else:
-        from .fmu_host import ensure_fmu, simulate
+        from hgrbs_tools.hosts.fmpy_host import ensure_fmu, simulate
         fmu = ensure_fmu(args.fmu)
         res = simulate(fmu, stop=args.stop, step=args.step, start_values=ov)
         host = f"fmpy simulate_fmu on {fmu}"

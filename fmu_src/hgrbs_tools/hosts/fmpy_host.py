@@ -1,7 +1,7 @@
 """Run the built gear stage FMU through fmpy (a host, not the physics: nothing here is imported by the
 model or the FMU).
 
-    >>> from hgrbs_tools.fmu_host import simulate, start_values
+    >>> from hgrbs_tools.hosts.fmpy_host import simulate, start_values
     >>> res = simulate(stop=0.1, step=1e-4, start_values=start_values(sets={"n_in": 700}))
     >>> res["mesh.F"]                     # a hgrbs.results.Result, as GearStage.simulate returns
 
@@ -20,7 +20,7 @@ import numpy as np
 from hgrbs.dofs import INPUT_NAMES, OUTPUT_NAMES
 from hgrbs.params import ParameterError, Parameters
 
-ROOT = Path(__file__).resolve().parents[2]
+from hgrbs_tools.common.paths import ROOT
 DEFAULT_FMU = ROOT / "build" / "HelicalGearStage.fmu"
 
 
@@ -168,14 +168,15 @@ def read_input_series(path: Path | str, fmu_vars: Mapping) -> np.ndarray:
 
 # ---- the FMU file ----------------------------------------------------------------------------------
 def build(build_dir: Path | None = None) -> Path:
-    """Build build/HelicalGearStage.fmu with the project's recipe (hgrbs_tools.build)."""
-    from hgrbs_tools.build import build_model
+    """Build build/HelicalGearStage.fmu with the project's recipe (hgrbs_tools.build.fmus)."""
+    from hgrbs_tools.build.fmus import build_model
     return build_model("HelicalGearStage", Path(build_dir) if build_dir else ROOT / "build")
 
 
 def _sources_mtime() -> float:
-    from hgrbs_tools.build import SHIPPED, model_dir
-    files = [*model_dir("HelicalGearStage").rglob("*.py"), Path(__file__).with_name("build.py")]
+    from hgrbs_tools.build import fmus
+    from hgrbs_tools.build.fmus import SHIPPED, model_dir
+    files = [*model_dir("HelicalGearStage").rglob("*.py"), Path(fmus.__file__)]
     for pkg in SHIPPED:
         files += [f for f in pkg.rglob("*") if f.suffix in (".py", ".csv")]
     return max((f.stat().st_mtime for f in files if f.exists()), default=0.0)
@@ -200,7 +201,7 @@ def variables(fmu: Path | str) -> dict:
 
 
 # ---- start values ------------------------------------------------------------------------------------
-from .assignments import parse_set  # noqa: E402,F401  (NAME=VALUE items: the one parser)
+from hgrbs_tools.common.values import parse_set  # noqa: E402,F401  (NAME=VALUE items: the one parser)
 
 
 def start_values(params: Parameters | None = None, ssv: Path | str | None = None,

@@ -1,8 +1,8 @@
 """The reference turbine around the gear stage, defined once in ``ssp/Drivetrain/turbine.yaml`` (every value
 with its source; docs/turbine.md says what the turbine is), and its ROSCO controller tuned by rosco.toolbox.
 
-    python -m hgrbs_tools.turbine            # regenerate ssp/Drivetrain/rosco/{tuning.yaml, DISCON.IN, Cp_Ct_Cq.txt}
-    python -m hgrbs_tools.turbine --check    # regenerate into a temporary folder and compare (exit 1 if off)
+    python -m hgrbs_tools.turbine.definition            # regenerate ssp/Drivetrain/rosco/{tuning.yaml, DISCON.IN, Cp_Ct_Cq.txt}
+    python -m hgrbs_tools.turbine.definition --check    # regenerate into a temporary folder and compare (exit 1 if off)
 
 This is tooling (it imports rosco); the physics package never does.  The rotor performance table is read with
 rosco.toolbox's own reader (``utilities.load_from_txt``) and its optimum with ``turbine.RotorPerformance``.
@@ -20,8 +20,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-ROOT = Path(__file__).resolve().parent.parent.parent
-TURBINE_DIR = ROOT / "ssp" / "Drivetrain"
+from hgrbs_tools.common.paths import ROOT, TURBINE_DIR
 TURBINE_YAML = TURBINE_DIR / "turbine.yaml"
 ROSCO_DIR = TURBINE_DIR / "rosco"
 TUNING_YAML = "tuning.yaml"
@@ -231,7 +230,7 @@ def write_physics_table(t: dict | None = None, path: Path = PHYSICS_TABLE) -> Pa
     rows = [",".join(["nan"] + [repr(float(x)) for x in p])]
     rows += [",".join([repr(float(tsr[i]))] + [repr(float(x)) for x in cp[i]]) for i in range(len(tsr))]
     head = (f"# Cp(tsr, pitch) of {t['rotor_performance']['file']} (first row: pitch [rad]; then tsr, Cp...), "
-            "written by python -m hgrbs_tools.turbine from ssp/Drivetrain/turbine.yaml\n")
+            "written by python -m hgrbs_tools.turbine.definition from ssp/Drivetrain/turbine.yaml\n")
     Path(path).write_text(head + "\n".join(rows) + "\n")
     return Path(path)
 
@@ -246,7 +245,7 @@ def tune(t: dict | None = None, dest: Path = ROSCO_DIR, quiet: bool = True):
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     header = ("# rosco.toolbox tuning input of the hgrbs reference turbine: written by python -m "
-              "hgrbs_tools.turbine from ssp/Drivetrain/turbine.yaml (edit that file, not this one)\n")
+              "hgrbs_tools.turbine.definition from ssp/Drivetrain/turbine.yaml (edit that file, not this one)\n")
     (dest / TUNING_YAML).write_text(header + yaml.safe_dump(tuning_yaml(t), sort_keys=False))
     sink = io.StringIO()
     with contextlib.redirect_stdout(sink) if quiet else contextlib.nullcontext():
@@ -261,7 +260,7 @@ def tune(t: dict | None = None, dest: Path = ROSCO_DIR, quiet: bool = True):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m hgrbs_tools.turbine", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m hgrbs_tools.turbine.definition", description=__doc__.split("\n\n")[0])
     ap.add_argument("--check", action="store_true", help="regenerate into a temporary folder and compare")
     a = ap.parse_args(argv)
     if not a.check:

@@ -20,7 +20,7 @@ connected inputs are declared as connectors (fmpy sets every declared input from
 and its resolver fails on an unconnected one).  No LinearTransformation: connected connectors carry the same
 unit.
 
-    python -m hgrbs_tools.systems --write-sources ssp     # regenerate the committed sources
+    python -m hgrbs_tools.systems.ssp --write-sources ssp     # regenerate the committed sources
     python build_fmu.py                                 # builds the FMUs, then calls build_systems()
 """
 from __future__ import annotations
@@ -32,10 +32,9 @@ import zipfile
 from pathlib import Path
 
 from hgrbs.ssv import SSC_NS, SSD_NS, SSV_NS  # noqa: F401  (the one place of the SSP namespaces)
-from hgrbs_tools.build import MODELS
+from hgrbs_tools.build.fmus import MODELS
 
-SRC = Path(__file__).resolve().parent.parent          # fmu_src/
-ROOT = SRC.parent
+from hgrbs_tools.common.paths import ROOT, SRC
 SSP_SOURCES = ROOT / "ssp"
 
 FMU_TYPE = "application/x-fmu-sharedlibrary"
@@ -99,7 +98,7 @@ def drivetrain_stage_connectors():
 def _model_connectors(model_id: str, component: str):
     """(name, kind, unit) of a drivetrain part's connected inputs and all its outputs, from its VARIABLES table
     (fmpy sets every declared input from its connection each step, so only connected inputs are declared)."""
-    from hgrbs_tools.build import load_variables, model_script
+    from hgrbs_tools.build.fmus import load_variables, model_script
     connected = {bc for _, _, b, bc in CONNECTIONS if b == component}
     out = [(v.name, v.causality, v.unit or "1") for v in load_variables(model_script(model_id))
            if (v.causality == "input" and v.name in connected) or v.causality == "output"]
@@ -121,13 +120,13 @@ def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: f
                         gust_V: float = 0.0, gust_t0: float = 5.0, T_turb: float = 660.0, t: dict | None = None):
     """Every system-level value (``Component.variable`` -> (value, unit, kind)) of a run of the turbine at the
     mean wind ``v_mean``: the wind (turbulence seed, the class's i_ref unless given, the extreme operating
-    gust), and a start near the steady state at v_mean (hgrbs_tools.turbine.steady_start: the rotor at the
+    gust), and a start near the steady state at v_mean (hgrbs_tools.turbine.definition.steady_start: the rotor at the
     table's optimal tip-speed ratio below rated speed, else rated speed at the pitch that gives rated power),
     the gear stage's n_0 and the generator's filter matched to it (n_0 must be n_rotor0 * ratio_up), and the
     generator's torque at the start, the table's aerodynamic torque there through the gearbox (eta_up / G:
     ROSCO's first sample measures it, so the run starts without a torque step).  The
     design load cases (``hgrbs dlc``) write these into an .ssv next to the system."""
-    from hgrbs_tools import turbine as tu
+    from hgrbs_tools.turbine import definition as tu
     t = t or tu.read_turbine()
     n0, b0 = tu.steady_start(float(v_mean), t)
     n0, b0 = round(n0, 6), round(b0, 6)
@@ -154,9 +153,9 @@ def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: f
 
 def drivetrain_values():
     """The turbine's parameter values per component (name -> (value, unit, kind, description)): the parts of
-    turbine.yaml (hgrbs_tools.turbine.turbine_parts), the default case's wind and start
+    turbine.yaml (hgrbs_tools.turbine.definition.turbine_parts), the default case's wind and start
     (:func:`turbine_case_values` at DRIVETRAIN_WIND), over the defaults of hgrbs.drivetrain's tables."""
-    from hgrbs_tools import turbine as tu
+    from hgrbs_tools.turbine import definition as tu
     from hgrbs.params import SPEC
     t = tu.read_turbine()
     rp, stage, gp = tu.turbine_parts(t)
@@ -218,7 +217,7 @@ def _ssd_root(name: str, description: str):
     return etree.Element(f"{{{SSD_NS}}}SystemStructureDescription",
                          nsmap={"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS},
                          version="1.0", name=name, description=description,
-                         generationTool="hgrbs_tools.systems")
+                         generationTool="hgrbs_tools.systems.ssp")
 
 
 def _component(elements, name: str, source: str, connectors, binding: str, description: str):
@@ -436,7 +435,7 @@ def build_systems(build_dir: Path, fmus: dict[str, Path], sources: Path = SSP_SO
     stale = check_sources(sources)
     if stale:
         raise RuntimeError(f"ssp/ sources are out of date with the parameters ({', '.join(stale)}): run "
-                           "python -m hgrbs_tools.systems --write-sources ssp")
+                           "python -m hgrbs_tools.systems.ssp --write-sources ssp")
     gs = Path(fmus["HelicalGearStage"])
     dt = [Path(fmus["HelicalGearStageDrivetrain"] if c == "GearStage" else fmus[DRIVETRAIN_MODELS[c]])
           for c in DRIVETRAIN_ORDER]

@@ -12,7 +12,7 @@
   ``hgrbs life`` (which reads the root group) never counts it as fatigue.
 
 Each case runs ``build/Drivetrain.ssp`` through the project's SSP runner (``SSPRunner``, 1 ms communication
-step) with its system-level start values (``hgrbs_tools.systems.turbine_case_values``) in an extra .ssv.
+step) with its system-level start values (``hgrbs_tools.systems.ssp.turbine_case_values``) in an extra .ssv.
 Inside the worker the whole 1 ms record is reduced: mean, std, min, max of every turbine and stage channel
 after the transient, the stage's interval statistics over the record (the FMU's per-interval maxima, minima
 and rms combined), the stage's online damage sums over the record (the FMU integrates them at every internal
@@ -39,7 +39,7 @@ import numpy as np
 from hgrbs.params import ParameterError
 
 FORMAT_VERSION = 1
-ROOT = Path(__file__).resolve().parents[2]
+from hgrbs_tools.common.paths import ROOT
 DEFAULT_SSP = ROOT / "build" / "Drivetrain.ssp"
 EXTREME_GROUP = "extreme"          # the netCDF group of the extreme cases (hgrbs life reads the root only)
 
@@ -93,12 +93,12 @@ def _online_damage() -> tuple[str, ...]:
 
 # ---- the turbine and IEC 61400-1 --------------------------------------------------------------------------
 def turbine():
-    from .turbine import read_turbine
+    from hgrbs_tools.turbine.definition import read_turbine
     return read_turbine()
 
 
 def rated_wind_speed() -> float:
-    from .turbine import rated_wind_speed as rws
+    from hgrbs_tools.turbine.definition import rated_wind_speed as rws
     return round(rws(turbine()), 2)
 
 
@@ -239,7 +239,7 @@ def _sha1(path: Path) -> str:
 def case_values(case: DLCCase, spec: DLCSpec) -> dict:
     """System-level overrides of one case: the turbine's start values at the case's mean wind (the lead's
     ``systems.turbine_case_values``), then the case's own ``extra``."""
-    from .systems import turbine_case_values
+    from hgrbs_tools.systems.ssp import turbine_case_values
     vals = dict(turbine_case_values(case.wind_speed, seed=case.seed, i_ref=case.i_ref, gust_V=case.gust_V,
                                     gust_t0=case.gust_t0, T_turb=spec.t_turb()))
     if case.gust_V:
@@ -253,7 +253,7 @@ def system_channels(ssp: Path) -> dict:
     """The channels of the system (read from the package without running it): ``turbine`` (every Real output
     of the components other than the stage, Component.name), ``stage`` (summary), ``history`` (the stage's
     life channels, its speed and shaft torques, and the turbine's), ``interval``, ``damage`` (online)."""
-    from .ssp_runner import SSPRunner
+    from hgrbs_tools.hosts.ssp_runner import SSPRunner
     with SSPRunner(ssp) as r:
         turb = [f"{c.name}.{n}" for c in r.components if c.name != STAGE
                 for n, (kind, _) in c.connectors.items() if kind == "output"
@@ -276,7 +276,7 @@ def system_channels(ssp: Path) -> dict:
 
 
 def _unit(v) -> str:
-    from .ssp_runner import _fmu_unit
+    from hgrbs_tools.hosts.ssp_runner import _fmu_unit
     return _fmu_unit(v) or "1"
 
 
@@ -292,7 +292,7 @@ def run_case(case: DLCCase, spec: DLCSpec, channels: dict, values: dict | None =
     does not load rosco.toolbox for the start values).  Raises on a failure (the client records it)."""
     from hgrbs.ssv import write_ssv
 
-    from .ssp_runner import SSPRunner
+    from hgrbs_tools.hosts.ssp_runner import SSPRunner
     t0 = time.perf_counter()
     values = case_values(case, spec) if values is None else values
     tmp = Path(tempfile.mkdtemp(prefix="hgrbs_dlc_"))
@@ -511,7 +511,7 @@ def run_dlc(spec: DLCSpec, path: str | Path, scheduler: str | None = None, n_wor
     from dask.distributed import as_completed
     from tqdm import tqdm
 
-    from .sweep import open_client
+    from hgrbs_tools.common.cluster import open_client
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     channels = system_channels(spec.ssp)
@@ -604,7 +604,7 @@ def _against_wind(ax, fat, ext, channel, scale, color="C0", label=None, extreme=
 def figures(fat, ext, out_dir: str | Path) -> list[Path]:
     """The DLC figures of a file's datasets into ``out_dir``: the turbine against wind speed, the stage's
     loads against wind speed, and the time series of one turbulent case."""
-    from .plotting import journal_figure, save_figure
+    from hgrbs_tools.common.plotting import journal_figure, save_figure
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     ok = fat["status"].values == 1

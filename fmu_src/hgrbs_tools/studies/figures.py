@@ -1,7 +1,7 @@
 """The paper's figures at a journal's standard (``plotting.save_figure``: 17 cm wide, text >= 8 pt at that
 size, 300 dpi recorded in the PNG, the paper's symbols from ``plotting.SYMBOLS``, no titles: the captions
 are the report's), drawn from library runs and sweep datasets.  Plots only: the runs that feed them are in
-``hgrbs_tools.study``, the verdict rules in ``hgrbs_tools.claims``.
+``hgrbs_tools.studies.report``, the verdict rules in ``hgrbs_tools.studies.claims``.
 
 - Figs. 5-10: waveform, 0-250 Hz and full-range spectrum of each signal; the lines present by
   ``hgrbs.analysis.PRESENCE_RULE`` labelled on the plot.
@@ -23,7 +23,7 @@ import numpy as np
 
 from hgrbs.analysis import (FLOOR_DB, WITHIN_DB, INTERFERERS, base_frequencies, candidate_lines, derived_signal,
                             find_lines, hann_line, line_reading, signal_unit, spectrum_of)
-from hgrbs_tools.plotting import (_plt, apply_style, coord_display, display, fine_display, journal_figure,
+from hgrbs_tools.common.plotting import (_plt, apply_style, coord_display, display, fine_display, journal_figure,
                                   line_symbol, plain_ticks, save_figure, save_png, spread, symbol)  # noqa: F401
 
 LATERAL_DRIVING = ("gear1.x", "gear1.y", "gear1.z", "bearing1.x", "bearing1.y", "bearing1.z")
@@ -203,7 +203,7 @@ def eccentricity_bars(res_a, res_b, names, path, t_skip: float = 0.5,
 
 def _waterfall_axis(ax, ds, signal: str, dim: str, sel: dict, fmax: float, fmin: float = 0.5, log: bool = True,
                     decades: float = 3.0):
-    from .sweep import unit_of
+    from hgrbs_tools.studies.sweep import unit_of
     da = ds["spectrum"].sel(signal=signal, **sel)
     unit = ds.attrs["signal_units"].split(",")[list(ds["signal"].values).index(signal)]
     scale, dunit = display(unit)
@@ -318,7 +318,7 @@ def _sig_unit(ds, signal):
 
 
 def _x_of(ds, dim):
-    from .sweep import unit_of
+    from hgrbs_tools.studies.sweep import unit_of
     cs, cunit = coord_display(dim, unit_of(dim))
     return ds[dim].values * cs, cunit
 

@@ -1,5 +1,12 @@
-"""``hgrbs`` command line: one dispatcher; each group of subcommands lives in its own module, which
-exposes ``register(subparsers)`` and sets ``func`` on its parsers."""
+"""The ``hgrbs`` command line: the dispatcher here, a module a group of subcommands.
+
+- ``run``: ``hgrbs run``: the main job;
+- ``simulate``: ``hgrbs simulate``: the FMU through fmpy;
+- ``ssp``: ``hgrbs ssp run``;
+- ``studies``: ``hgrbs sweep | waterfall | campbell | figures | runup``;
+- ``life``: ``hgrbs life``;
+- ``dlc``: ``hgrbs dlc``.
+"""
 from __future__ import annotations
 
 import argparse
@@ -7,8 +14,8 @@ import importlib
 import sys
 
 # modules that contribute subcommands
-SUBCOMMAND_MODULES = ("hgrbs_tools.cli_run", "hgrbs_tools.cli_simulate", "hgrbs_tools.cli_ssp", "hgrbs_tools.cli_study",
-                      "hgrbs_tools.cli_life", "hgrbs_tools.cli_dlc")
+SUBCOMMAND_MODULES = ("hgrbs_tools.cli.run", "hgrbs_tools.cli.simulate", "hgrbs_tools.cli.ssp", "hgrbs_tools.cli.studies",
+                      "hgrbs_tools.cli.life", "hgrbs_tools.cli.dlc")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -121,8 +121,8 @@ def make(out_dir, params=None, t_ramp: float = 20.0, log=print, campbell=None) -
     torque of ``operating_torque`` at each speed, every 25 r/min); the reference-torque diagram's crossings
     are kept beside it (``crossings_ref``) to show how far the load moves them."""
     from hgrbs import Parameters
-    from hgrbs_tools.campbell import campbell as make_campbell
-    from hgrbs_tools.figures import excitation_orders, order_map_figure
+    from hgrbs_tools.studies.campbell import campbell as make_campbell
+    from hgrbs_tools.studies.figures import excitation_orders, order_map_figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

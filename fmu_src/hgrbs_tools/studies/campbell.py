@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hgrbs.params import ParameterError, Parameters
-from hgrbs_tools.plotting import _plt  # noqa: F401
+from hgrbs_tools.common.plotting import _plt  # noqa: F401
 
 # excitation lines: label -> (base, harmonic); frequencies proportional to speed except f_t
 EXCITATIONS: tuple[tuple[str, str, int], ...] = (
@@ -104,8 +104,8 @@ class Campbell:
         standard of ``plotting.save_figure``; no title: the caption is the report's).  Mode labels sit in
         the right margin, spread so that none collide; each excitation line is labelled on the line itself,
         inside the axes.  Crossings: open circles, bearing-line crossings filled."""
-        from hgrbs_tools.figures import LINE_COLORS
-        from hgrbs_tools.plotting import journal_figure, line_symbol, plain_ticks, save_figure, spread, symbol
+        from hgrbs_tools.studies.figures import LINE_COLORS
+        from hgrbs_tools.common.plotting import journal_figure, line_symbol, plain_ticks, save_figure, spread, symbol
         if fmax is None:
             fmax = max(2000.0, 1.1 * float(self.excitation("f_m", np.array([self.speeds[-1]]))[0]))
         labels = [e[0] for e in EXCITATIONS] if labels is None else list(labels)

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hgrbs.analysis import PRESENCE_RULE
-from hgrbs_tools.plotting import fine_display
+from hgrbs_tools.common.plotting import fine_display
 
 LATERAL_DRIVING = ("gear1.x", "gear1.y", "gear1.z", "bearing1.x", "bearing1.y", "bearing1.z")
 LATERAL_DRIVEN = ("gear2.x", "gear2.y", "gear2.z", "bearing3.x", "bearing3.y", "bearing3.z")

@@ -9,20 +9,20 @@ from hgrbs.params import ParameterError
 
 
 def _values(text):
-    from .sweep import parse_values
+    from hgrbs_tools.common.values import parse_values
     return parse_values(text)
 
 
 def _set(text, option="--set"):
-    from .assignments import parse_number
+    from hgrbs_tools.common.values import parse_number
     return parse_number(text, option)
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import SweepSpec, run_sweep
+    from hgrbs_tools.studies.sweep import SweepSpec, run_sweep
     grid = {}
     for item in args.param:
-        from .assignments import split_assignment
+        from hgrbs_tools.common.values import split_assignment
         k, v = split_assignment(item, "--param", "NAME=VALUES, e.g. n_in=300:900:20 or rho=5e-5,1e-4")
         grid[k] = _values(v)
     spec = SweepSpec(grid, t_end=args.t_end, t_skip=args.t_skip, dt_out=args.dt_out, fmax=args.fmax,
@@ -34,8 +34,8 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_waterfall(args) -> int:
-    from .figures import waterfall
-    from .sweep import open_sweep
+    from hgrbs_tools.studies.figures import waterfall
+    from hgrbs_tools.studies.sweep import open_sweep
     ds = open_sweep(args.file)
     select = {}
     for s in args.select:
@@ -54,7 +54,7 @@ def cmd_waterfall(args) -> int:
 
 
 def cmd_campbell(args) -> int:
-    from .campbell import BEARING_LINES, campbell
+    from hgrbs_tools.studies.campbell import BEARING_LINES, campbell
     from hgrbs.params import Parameters
     p = Parameters.from_ssv(args.ssv) if args.ssv else Parameters()
     speeds = _values(args.speeds)
@@ -67,8 +67,8 @@ def cmd_campbell(args) -> int:
 
 
 def cmd_figures(args) -> int:
-    from .study import make_all
-    from .runup import SIGNALS, make as make_runup
+    from hgrbs_tools.studies.report import make_all
+    from hgrbs_tools.studies.runup import SIGNALS, make as make_runup
     runup = None
     if not args.no_runup:             # the run-up study first: the report quotes its numbers
         runup = make_runup(args.output, t_ramp=args.runup_ramp)
@@ -87,7 +87,7 @@ def cmd_figures(args) -> int:
 def cmd_runup(args) -> int:
     import json
     from hgrbs.params import Parameters
-    from .runup import make
+    from hgrbs_tools.studies.runup import make
     p = Parameters.from_ssv(args.ssv) if args.ssv else Parameters()
     numbers = make(args.output, p, t_ramp=args.t_ramp)
     path = Path(args.output) / "runup.json"

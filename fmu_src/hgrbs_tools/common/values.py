@@ -1,7 +1,11 @@
-"""The one parser of the command line's NAME=VALUE items (``--set``, ``--param``, ``--select``)."""
+"""The one parser of the command line's values: NAME=VALUE items (``--set``, ``--param``, ``--select``) and value
+lists and ranges (``300,500``, ``300:900:20``, ``0:1e-4:11j``)."""
 from __future__ import annotations
 
+import math
 from typing import Mapping
+
+import numpy as np
 
 from hgrbs.params import ParameterError
 
@@ -54,3 +58,30 @@ def parse_set(items: list[str] | None, fmu_vars: Mapping | None = None) -> dict:
                 else:
                     raise ParameterError(name, raw, "a number", reason="not a number") from None
     return out
+
+
+def parse_values(text: str) -> list[float]:
+    """'300,500,700' (a list) or '300:900:20' (start:stop:step, stop included) or '0:1e-4:11j'
+    (start:stop:count, numpy's linspace notation)."""
+    text = text.strip()
+    try:
+        if ":" in text:
+            parts = text.split(":")
+            if len(parts) != 3:
+                raise ValueError
+            a, b, c = parts
+            a, b = float(a), float(b)
+            if c.endswith("j"):
+                n = int(c[:-1])
+                if n < 1:
+                    raise ValueError
+                return [float(v) for v in np.linspace(a, b, n)]
+            step = float(c)
+            if step <= 0 or b < a:
+                raise ValueError
+            n = int(math.floor((b - a) / step + 1e-9)) + 1
+            return [float(a + k * step) for k in range(n)]
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ParameterError("values", text, "a list 'v1,v2,...', a range 'start:stop:step' (stop included, "
+                             "step > 0) or 'start:stop:Nj' (N points)", reason="not understood") from None

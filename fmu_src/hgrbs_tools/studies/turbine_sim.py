@@ -24,8 +24,8 @@ import numpy as np
 from hgrbs import Parameters
 from hgrbs import drivetrain as dt
 from hgrbs_fmi.discon import Discon, library_path
-from hgrbs_tools import turbine as tu
-from hgrbs_tools.turbine import steady_start, turbine_parts  # noqa: F401  (public here as before)
+from hgrbs_tools.turbine import definition as tu
+from hgrbs_tools.turbine.definition import steady_start, turbine_parts  # noqa: F401  (public here as before)
 
 RPM = math.pi / 30.0
 
@@ -121,8 +121,8 @@ def simulate_system(ssp, v: float, t_end: float, dt_: float = 0.01, step: float 
     v from the table's steady state (systems.turbine_case_values), recorded every ``dt_``: t, n_rotor,
     pitch, T_gen, P_el (the keys of :func:`simulate_turbine`)."""
     from hgrbs.ssv import write_ssv
-    from hgrbs_tools.ssp_runner import run_ssp
-    from hgrbs_tools.systems import turbine_case_values
+    from hgrbs_tools.hosts.ssp_runner import run_ssp
+    from hgrbs_tools.systems.ssp import turbine_case_values
     vals = turbine_case_values(v, i_ref=0.0)
     vals["GearStage.life.online"] = (0, "1", "Integer")          # not what a steady comparison reads
     with tempfile.TemporaryDirectory() as tmp:
@@ -162,7 +162,7 @@ def compare_steady(winds=STEADY_WINDS, t_ours: float = 30.0, t_sim: float = 150.
 
 def main(argv=None) -> int:
     import argparse
-    ap = argparse.ArgumentParser(prog="python -m hgrbs_tools.turbine_sim",
+    ap = argparse.ArgumentParser(prog="python -m hgrbs_tools.studies.turbine_sim",
                                  description="steady winds: the turbine with ROSCO against rosco.toolbox.sim.Sim")
     ap.add_argument("--winds", type=float, nargs="+", default=list(STEADY_WINDS))
     ap.add_argument("--t-ours", type=float, default=60.0)

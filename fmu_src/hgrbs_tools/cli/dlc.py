@@ -15,7 +15,7 @@ DEFAULT_OUT = Path("results/dlc/dlc.nc")
 
 
 def register(sub) -> None:
-    from . import dlc as D
+    from hgrbs_tools.loads import dlc as D
     ap = sub.add_parser("dlc", help="IEC 61400-1 DLC 1.2 (normal turbulence) + the EOG at rated on Dask: one netCDF "
                                     "and its figures", description=__doc__.split("\n\n")[0])
     ap.add_argument("output", nargs="?", type=Path, default=DEFAULT_OUT,
@@ -52,8 +52,8 @@ def register(sub) -> None:
 
 
 def spec_from_args(args):
-    from . import dlc as D
-    from .sweep import parse_values
+    from hgrbs_tools.loads import dlc as D
+    from hgrbs_tools.common.values import parse_values
     bins = parse_values(args.bins) if args.bins else (D.full_bins() if args.full else list(D.DEFAULT_BINS))
     seeds = args.seeds if args.seeds is not None else (D.FULL_SEEDS if args.full else 1)
     record = args.record if args.record is not None else (D.FULL_RECORD if args.full else D.DEFAULT_RECORD)
@@ -62,7 +62,7 @@ def spec_from_args(args):
 
 
 def cmd_dlc(args) -> int:
-    from . import dlc as D
+    from hgrbs_tools.loads import dlc as D
     if args.figures_only is not None:
         fat, ext = D.open_dlc(args.figures_only)
         out = args.fig_dir or args.figures_only.with_name(args.figures_only.stem + "_figures")

@@ -328,7 +328,7 @@ class SSPRunner:
 
     # ---- running -------------------------------------------------------------------------------------
     def _logger(self):
-        from .fmu_host import fmi2_callbacks
+        from hgrbs_tools.hosts.fmpy_host import fmi2_callbacks
 
         def log(instance, label, message):
             c = self.by_name.get(instance)

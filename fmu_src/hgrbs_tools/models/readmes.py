@@ -1,8 +1,8 @@
 """The model READMEs (``fmu_src/models/<Id>/README.md``, shipped in every FMU's documentation/): the part that
 states facts of the code is generated from the code, so that it cannot go stale.
 
-    python -m hgrbs_tools.readmes            # rewrite the generated part of every model README
-    python -m hgrbs_tools.readmes --check    # exit 1 if a README differs from what the code gives
+    python -m hgrbs_tools.models.readmes            # rewrite the generated part of every model README
+    python -m hgrbs_tools.models.readmes --check    # exit 1 if a README differs from what the code gives
 
 A README is hand-written prose (what the model is, its behaviour and limits, what the host needs) above the
 line ``MARKER``; everything below it is generated: every variable of the FMU's table (name, causality, type,
@@ -19,7 +19,7 @@ import re
 import sys
 from pathlib import Path
 
-MARKER = ("<!-- Generated from the code by `python -m hgrbs_tools.readmes` (tests/test_models.py checks it): edit "
+MARKER = ("<!-- Generated from the code by `python -m hgrbs_tools.models.readmes` (tests/test_models.py checks it): edit "
           "the tables and the code, not the text below this line. -->")
 
 # dotted names in prose that are not variables: modules, files, folders, hosts
@@ -55,8 +55,8 @@ def _cell(text) -> str:
 
 def generated(model_id: str) -> str:
     """The generated part of the README of ``model_id`` (after MARKER)."""
-    from hgrbs_tools.build import MODELS, load_variables, model_script
-    from hgrbs_tools.references import CASES, RTOL
+    from hgrbs_tools.build.fmus import MODELS, load_variables, model_script
+    from hgrbs_tools.models.references import CASES, RTOL
     from hgrbs_fmi.value_references import committed_path
 
     table = load_variables(model_script(model_id))
@@ -81,10 +81,10 @@ def generated(model_id: str) -> str:
                   f"`reference.csv`: {case['stop']:g} s at the defaults{sv}, communication "
                   f"step {case['step']:g} s, the outputs {cols}, floats at full precision (`repr`). "
                   f"tests/test_models.py gates the BUILT FMU against it at {RTOL:g} of each column's "
-                  "peak-to-peak. Regenerate (all models) with `PYTHONPATH=fmu_src python -m hgrbs_tools.references` "
+                  "peak-to-peak. Regenerate (all models) with `PYTHONPATH=fmu_src python -m hgrbs_tools.models.references` "
                   "(`--check` compares only), and commit the CSVs alone, saying why the response changed."]
     vr_file = committed_path(model_id)
-    root = Path(__file__).resolve().parents[2]
+    from hgrbs_tools.common.paths import ROOT as root
     try:
         shown = vr_file.resolve().relative_to(root)
     except ValueError:
@@ -95,7 +95,7 @@ def generated(model_id: str) -> str:
 
 
 def readme_path(model_id: str) -> Path:
-    from hgrbs_tools.build import model_dir
+    from hgrbs_tools.build.fmus import model_dir
     return model_dir(model_id) / "README.md"
 
 
@@ -115,7 +115,7 @@ def write(model_id: str) -> Path:
 def check_prose(model_id: str) -> list[str]:
     """Backticked dotted names of the hand-written part that look like variables and are not variables of
     the model (``bearingJ``/``gearK`` stand for every bearing/gear)."""
-    from hgrbs_tools.build import load_variables, model_script
+    from hgrbs_tools.build.fmus import load_variables, model_script
     names = {v.name for v in load_variables(model_script(model_id))}
     prose, _ = split(readme_path(model_id).read_text(encoding="utf-8"))
     bad = []
@@ -144,15 +144,15 @@ def check(model_id: str) -> list[str]:
     _, gen = split(p.read_text(encoding="utf-8"))
     out = []
     if gen is None:
-        out.append(f"{p}: no generated part (run python -m hgrbs_tools.readmes)")
+        out.append(f"{p}: no generated part (run python -m hgrbs_tools.models.readmes)")
     elif gen != generated(model_id):
-        out.append(f"{p}: the generated part differs from the code (run python -m hgrbs_tools.readmes)")
+        out.append(f"{p}: the generated part differs from the code (run python -m hgrbs_tools.models.readmes)")
     out += [f"{p}: `{t}` is not a variable of {model_id}" for t in check_prose(model_id)]
     return out
 
 
 def main(argv=None) -> int:
-    from hgrbs_tools.build import MODELS
+    from hgrbs_tools.build.fmus import MODELS
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="compare only; exit 1 if a README is stale")
     args = ap.parse_args(argv)

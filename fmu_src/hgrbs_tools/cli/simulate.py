@@ -73,10 +73,10 @@ def write_results(res, out: Path) -> Path:
 
 def cmd_simulate(args) -> int:
     from hgrbs.analysis import PRESENCE_RULE, find_lines, lines_table
-    from .fmu_host import (FMUHostError, _plain, ensure_fmu, parse_set, read_input_series, simulate, start_values,
+    from hgrbs_tools.hosts.fmpy_host import (FMUHostError, _plain, ensure_fmu, parse_set, read_input_series, simulate, start_values,
                            variables)
     from hgrbs.params import ParameterError
-    from hgrbs_tools.plotting import display, plot_spectra, plot_waveforms
+    from hgrbs_tools.common.plotting import display, plot_spectra, plot_waveforms
 
     try:
         _check_grid(args.stop, args.step)

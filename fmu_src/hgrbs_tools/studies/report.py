@@ -1,6 +1,6 @@
 """The studies behind the reproduction report: the library runs and sweeps, their numbers (``numbers.json``)
-and the figure set (``hgrbs figures``).  The plots are ``hgrbs_tools.figures``, the verdict rules
-``hgrbs_tools.claims``; every line reading here is ``hgrbs.analysis.find_lines`` (the one presence rule).
+and the figure set (``hgrbs figures``).  The plots are ``hgrbs_tools.studies.figures``, the verdict rules
+``hgrbs_tools.studies.claims``; every line reading here is ``hgrbs.analysis.find_lines`` (the one presence rule).
 """
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ import numpy as np
 from hgrbs.analysis import (FLOOR_DB, WITHIN_DB, base_frequencies, candidate_lines, derived_signal, find_lines,
                             find_lines_in_spectrum, hann_line, line_reading, signal_unit, skip_transient,
                             spectrum_of)
-from hgrbs_tools.claims import claims, render_report, rounded
-from hgrbs_tools.figures import (BAR_LINES, LATERAL_ALL, LATERAL_DRIVEN, LATERAL_DRIVING, TORSION,
+from hgrbs_tools.studies.claims import claims, render_report, rounded
+from hgrbs_tools.studies.figures import (BAR_LINES, LATERAL_ALL, LATERAL_DRIVEN, LATERAL_DRIVING, TORSION,
                                  eccentricity_bars, line_curves, spectrum_map, waveforms_and_spectra)
 
 CURVE_SIGNALS = LATERAL_ALL + TORSION + ("gear2.theta",)
@@ -103,7 +103,7 @@ def sweep_curves(ds, dim, params, signals=CURVE_SIGNALS, labels=CURVE_LINES, sel
 
 
 def _fmt(v, unit=None, sig=3):
-    from hgrbs_tools.claims import fmt
+    from hgrbs_tools.studies.claims import fmt
     return fmt(v, unit, sig)
 
 
@@ -131,10 +131,10 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
     verdicts) and ``campbell_crossings.txt``; renders ``template`` (default ``out_dir/
     reproduction.template.md`` when it exists) into ``report``.  Returns the PNG paths."""
     import time
-    from .campbell import campbell
+    from hgrbs_tools.studies.campbell import campbell
     from hgrbs.model import GearStage
     from hgrbs.params import Parameters
-    from .sweep import SweepSpec, run_sweep
+    from hgrbs_tools.studies.sweep import SweepSpec, run_sweep
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -301,10 +301,10 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
     numbers = rounded(numbers)      # the claims read what numbers.json holds, so a reader can recompute them
     (out / "numbers.json").write_text(json.dumps(numbers, indent=1, ensure_ascii=False))   # kept if claims fail
     numbers["claims"] = claims(numbers, p0)
-    from hgrbs_tools.claims import rules_table
+    from hgrbs_tools.studies.claims import rules_table
     numbers["rules_table"] = rules_table()
     if runup is not None:
-        from .runup import cuts_table, steady_state_check
+        from hgrbs_tools.studies.runup import cuts_table, steady_state_check
         numbers["runup"]["steady"] = steady_state_check(numbers)
         numbers["runup"]["cuts_table"] = cuts_table(numbers["runup"])
     numbers = rounded(numbers)

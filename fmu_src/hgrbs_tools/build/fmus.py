@@ -14,7 +14,7 @@ result ``reference.csv``; the build finds the folders.  Every FMU carries the sa
 (``SHIPPED``: the physics ``hgrbs`` and the slave glue ``hgrbs_fmi``), its own script, a requirements.txt and a
 ``documentation/`` folder (the model's README and ``docs/model.md``).
 
-    >>> from hgrbs_tools.build import build_model
+    >>> from hgrbs_tools.build.fmus import build_model
     >>> build_model("HelicalGearStage", Path("build"))      # -> build/HelicalGearStage.fmu
 """
 from __future__ import annotations
@@ -36,8 +36,7 @@ _EXPERIMENT_KEYS = {"startTime": "startTime", "start_time": "startTime", "start"
                     "tolerance": "tolerance"}
 
 
-SRC = Path(__file__).resolve().parent.parent          # fmu_src/
-ROOT = SRC.parent
+from hgrbs_tools.common.paths import ROOT, SRC
 MODELS_DIR = SRC / "models"
 SHIPPED = (SRC / "hgrbs", SRC / "hgrbs_fmi")         # what every FMU carries besides its own slave script
 REQUIREMENTS = ("numpy>=1.26", "scipy>=1.11", "numba>=0.59")
@@ -81,7 +80,7 @@ def model_script(model_id: str) -> Path:
 
 def build_model(model_id: str, build_dir: Path, loader: bool = True) -> Path:
     """Build ``build_dir/<model_id>.fmu`` from ``fmu_src/models/<model_id>/``; with ``loader``, the C loader
-    goes in front of pythonfmu's binary (``hgrbs_tools.native``: C hosts without Python load the FMU; without
+    goes in front of pythonfmu's binary (``hgrbs_tools.build.native``: C hosts without Python load the FMU; without
     a C compiler the FMU stays as pythonfmu built it, said in one line)."""
     if model_id not in MODELS:
         raise BuildError(f"unknown model {model_id!r}; one of {', '.join(MODELS)}")
@@ -98,7 +97,7 @@ def build_model(model_id: str, build_dir: Path, loader: bool = True) -> Path:
                         experiment=MODELS[model_id], documentation=doc,
                         fmu_state=model_id not in NO_FMU_STATE)
     if loader:
-        from hgrbs_tools.native import find_compiler, install_loader
+        from hgrbs_tools.build.native import find_compiler, install_loader
         if find_compiler() is not None:
             install_loader(fmu)
         elif not _SAID_NO_COMPILER:
@@ -347,7 +346,7 @@ def warm_systems(build_dir: Path, timeout: float = 900.0) -> None:
     import subprocess
     import sys
     import time
-    code = ("import sys; from hgrbs_tools.ssp_runner import run_ssp; "
+    code = ("import sys; from hgrbs_tools.hosts.ssp_runner import run_ssp; "
             f"run_ssp(sys.argv[1], {WARM_RUN['stop_time']!r}, 1e-3, record=[])")
     for name in WARM_SYSTEMS:
         path = Path(build_dir) / name

@@ -1,8 +1,8 @@
 """The committed reference results of the models: ``fmu_src/models/<Id>/reference.csv``.
 
-    python -m hgrbs_tools.references                 # build every FMU (temp dir), run, write every CSV
-    python -m hgrbs_tools.references --check         # run and compare with the committed CSVs (exit 1 if off)
-    python -m hgrbs_tools.references --fmu-dir build --models HelicalGearStage     # prebuilt FMUs, one model
+    python -m hgrbs_tools.models.references                 # build every FMU (temp dir), run, write every CSV
+    python -m hgrbs_tools.models.references --check         # run and compare with the committed CSVs (exit 1 if off)
+    python -m hgrbs_tools.models.references --fmu-dir build --models HelicalGearStage     # prebuilt FMUs, one model
 
 Each model has one case (``CASES``, from its folder's ``model.json``): the defaults (plus the listed start values), a fixed communication step,
 a few outputs, run through fmpy's ``simulate_fmu`` on the BUILT FMU.  The CSV holds ``time`` and the outputs
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hgrbs_tools.build import MODEL_FILES, MODELS, build_model, model_dir
+from hgrbs_tools.build.fmus import MODEL_FILES, MODELS, build_model, model_dir
 
 RTOL = 1e-6          # of each column's peak-to-peak (its largest |value| when the column is constant)
 
@@ -46,7 +46,7 @@ def simulate(model_id: str, fmu: Path) -> tuple[list[str], np.ndarray]:
     res = simulate_fmu(str(fmu), stop_time=case["stop"], step_size=case["step"], output_interval=case["step"],
                        output=list(case["outputs"]), start_values=dict(case["start_values"]),
                        debug_logging=True, logger=lambda *a: messages.append(a[-1]))
-    from hgrbs_tools.fmu_host import rearm_logger_proxy
+    from hgrbs_tools.hosts.fmpy_host import rearm_logger_proxy
     rearm_logger_proxy()                     # simulate_fmu pointed fmpy's logger proxy at its own logger
     n = int(round(case["stop"] / case["step"])) + 1
     if len(res) != n or abs(res["time"][-1] - case["stop"]) > 1e-9 * case["stop"]:

@@ -16,6 +16,7 @@ amplitude-correct, see analysis.py) of the record after ``t_skip``, and its peak
 """
 from __future__ import annotations
 
+
 import itertools
 import math
 import os
@@ -25,6 +26,8 @@ from pathlib import Path
 from typing import Mapping
 
 import numpy as np
+
+from hgrbs_tools.common.cluster import open_client
 
 from hgrbs.dofs import INPUT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS
 from hgrbs.statistics import STATISTICS as _STATISTICS
@@ -281,23 +284,6 @@ def _merge_existing(spec: SweepSpec, path: Path):
     return ds
 
 
-def open_client(scheduler: str | None = None, n_workers: int | None = None, client=None):
-    """The dask client of a study (shared by ``run_sweep`` and ``hgrbs dlc``): ``client`` if given, else a
-    client of the cluster at ``scheduler``, else a LocalCluster of ``n_workers`` processes (default: all
-    cores), one thread each (the kernels are compiled, single threaded; processes avoid the GIL).  Returns
-    ``(client, own_client, own_cluster)``; the caller closes the two it owns (None when not its own)."""
-    from dask.distributed import Client, LocalCluster
-    own_cluster = own_client = None
-    if client is None:
-        if scheduler:
-            client = own_client = Client(scheduler)
-        else:
-            n = n_workers or os.cpu_count() or 1
-            own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
-            client = own_client = Client(own_cluster)
-    return client, own_client, own_cluster
-
-
 def run_sweep(spec: SweepSpec, path: str | Path, scheduler: str | None = None, n_workers: int | None = None,
               progress: bool = True, client=None, log=print, write_every: float = 2.0):
     """Run every case of ``spec`` not yet in ``path`` on dask.distributed; returns the dataset.
@@ -382,32 +368,3 @@ def _case_key(case: dict) -> str:
 
 def _case_str(case: dict) -> str:
     return ", ".join(f"{k} = {v:.6g} {unit_of(k)}" for k, v in case.items())
-
-
-# ---- values from the command line ------------------------------------------------------------------
-
-def parse_values(text: str) -> list[float]:
-    """'300,500,700' (a list) or '300:900:20' (start:stop:step, stop included) or '0:1e-4:11j'
-    (start:stop:count, numpy's linspace notation)."""
-    text = text.strip()
-    try:
-        if ":" in text:
-            parts = text.split(":")
-            if len(parts) != 3:
-                raise ValueError
-            a, b, c = parts
-            a, b = float(a), float(b)
-            if c.endswith("j"):
-                n = int(c[:-1])
-                if n < 1:
-                    raise ValueError
-                return [float(v) for v in np.linspace(a, b, n)]
-            step = float(c)
-            if step <= 0 or b < a:
-                raise ValueError
-            n = int(math.floor((b - a) / step + 1e-9)) + 1
-            return [float(a + k * step) for k in range(n)]
-        return [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise ParameterError("values", text, "a list 'v1,v2,...', a range 'start:stop:step' (stop included, "
-                             "step > 0) or 'start:stop:Nj' (N points)", reason="not understood") from None

@@ -47,7 +47,7 @@ def _floats(text, name):
 
 def cmd_life(args) -> int:
     from hgrbs.life import LifeInputError
-    from . import lifetime as L
+    from hgrbs_tools.loads import lifetime as L
     try:
         files = list(args.files)
         if args.steady:
@@ -87,7 +87,7 @@ def cmd_life(args) -> int:
 
 
 def _del_table(lt) -> str:
-    from .lifetime import DEL_EXPONENTS
+    from hgrbs_tools.loads.lifetime import DEL_EXPONENTS
     lines = ["1 Hz damage-equivalent loads per case (rainflow, ASTM E1049-85), exponents "
              + ", ".join(f"m = {m:g}" for m in DEL_EXPONENTS) + " [N or N.m]", "",
              "| case | v [m/s] | channel | " + " | ".join(f"DEL m={m:g}" for m in DEL_EXPONENTS) + " |",
@@ -118,7 +118,7 @@ def _jsonable(lt):
 
 
 def _plt():
-    from .plotting import _plt as base
+    from hgrbs_tools.common.plotting import _plt as base
     plt = base()
     plt.rcParams.update({"font.size": FONT_PT, "axes.titlesize": FONT_PT + 0.5, "axes.labelsize": FONT_PT,
                          "xtick.labelsize": FONT_PT, "ytick.labelsize": FONT_PT, "legend.fontsize": FONT_PT})
@@ -128,7 +128,7 @@ def _plt():
 def life_figures(lt, out: Path) -> list[Path]:
     """Damage contribution per wind-speed bin, the load duration distribution of the input torque, the
     rainflow matrix of the input torque; 17 cm wide, >= 8 pt, 300 dpi (recorded in the PNG)."""
-    from .lifetime import load_duration, rainflow_matrix_cycles
+    from hgrbs_tools.loads.lifetime import load_duration, rainflow_matrix_cycles
     plt = _plt()
     paths = []
     # 1. damage per wind-speed bin

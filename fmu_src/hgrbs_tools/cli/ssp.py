@@ -1,4 +1,4 @@
-"""``hgrbs ssp run``: run an SSP package (.ssp) with the hgrbs fixed-step Jacobi master (hgrbs_tools.ssp_runner).
+"""``hgrbs ssp run``: run an SSP package (.ssp) with the hgrbs fixed-step Jacobi master (hgrbs_tools.hosts.ssp_runner).
 
     hgrbs ssp run build/Drivetrain.ssp --stop 20 --step 1e-3 --out /tmp/dt.nc
     hgrbs ssp run build/GearStage.ssp --stop 0.5 --ssv ssp/cases/n700_e100_c30_m0.ssv --record GearStage.mesh.F
@@ -33,7 +33,7 @@ def register(subparsers) -> None:
 
 
 def cmd_run(args) -> int:
-    from .ssp_runner import SSPError, SSPRunError, run_ssp
+    from hgrbs_tools.hosts.ssp_runner import SSPError, SSPRunError, run_ssp
     if args.plot is not None and (args.plot.suffix.lower() != ".png" or not args.plot.parent.is_dir()):
         print(f"hgrbs ssp run: --plot {args.plot}: must be a .png in an existing folder", file=sys.stderr)
         return 2

@@ -1,0 +1,4 @@
+"""The reference turbine around the stage, defined once in ``ssp/Drivetrain/turbine.yaml``.
+
+- ``definition``: reading turbine.yaml, the parts' values, the steady start, ROSCO's tuning (``python -m``).
+"""
