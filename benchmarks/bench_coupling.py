@@ -1,7 +1,7 @@
 """Stability of the cut at the compliant low-speed shaft for each way a host evaluates its shaft damper, and what a
 forgotten ``n_0`` does (docs/coupling.md records the tables this prints).
 
-The host is the project's own drivetrain (hgrbs.drivetrain: Wind, Rotor with its shaft, Generator) around the
+The host is the project's own drivetrain (hgrbs.turbine: Wind, Rotor with its shaft, Generator) around the
 22-DOF drivetrain variant (hgrbs.GearStageDrivetrain, the same ``communication_step`` the FMU's doStep calls),
 exchanged as the SSP runner and libcosim do (fixed-step Jacobi: every part steps from the same inputs, then
 every output is handed over).  The three ways a host can evaluate its damper:
@@ -37,12 +37,12 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu_src"))
 
 from hgrbs import GearStageDrivetrain, Parameters, SolverSettings  # noqa: E402
-from hgrbs import drivetrain as dt  # noqa: E402
+from hgrbs import turbine as tb  # noqa: E402
 from hgrbs.dofs import DRIVETRAIN_OUTPUT as O, N_OUTPUT_DRIVETRAIN  # noqa: E402
 from hgrbs.model import IntegrationError  # noqa: E402
 from hgrbs.statistics import N_STAT  # noqa: E402
 
-RPM = math.pi / 30.0
+from hgrbs.units import RPM  # noqa: E402
 V = 11.0
 N_R = 8.1 * V / 35.0 / RPM          # the rotor at lambda_opt of 11 m/s (ssp/Drivetrain's start), 24.31 rpm
 MODES = ("a", "b", "c", "d", "c'", "d'")
@@ -55,10 +55,10 @@ def run(J: float, H: float, mode: str, T: float = 2.0, disturb: float = 1.01, n_
     undisturbed rotor's N_R * ratio_up)."""
     rotor = {"n_rotor0": disturb * N_R, "shaft_coupling": 0 if mode in ("a", "b") else 1}
     w_port = O["omega_in"] if mode.startswith("d") else O["omega_in_mean"]
-    W = dt.Wind({"v_mean": V, "TI": 0.0, "gust_V": 0.0})
-    R = dt.Rotor(rotor)
+    W = tb.Wind({"v_mean": V, "TI": 0.0, "gust_V": 0.0})
+    R = tb.Rotor(rotor)
     n0 = N_R * R.p["ratio_up"] if n_0 is None else float(n_0)
-    G = dt.Generator({"k_opt": dt.k_optimal(), "n_gen0": n0 * 4.0})
+    G = tb.Generator({"k_opt": tb.k_optimal(), "n_gen0": n0 * 4.0})
     S = GearStageDrivetrain(Parameters({"input.J": J, "torque.T_r": 0.0}), SolverSettings(h=5e-5))
     v = W.speed(0.0)
     # the start as the runner's initialization propagates it: the stage at its n_0, the rotor's shaft twisted

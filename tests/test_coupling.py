@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from hgrbs import GearStageDrivetrain, Parameters, SolverSettings, kernel
-from hgrbs import drivetrain as dt
+from hgrbs import turbine as tb
 from hgrbs.dofs import DRIVETRAIN_OUTPUT as O, N_OUTPUT_DRIVETRAIN
 from hgrbs.statistics import N_STAT
 
-RPM = math.pi / 30.0
+from hgrbs.units import RPM
 EPS = np.finfo(float).eps
 
 
@@ -164,7 +164,7 @@ def test_rotor_angle_coupling_twists_by_the_angle_difference():
     """Rotor shaft_coupling 1: after initialize(v, phi0) the twist is the aerodynamic preload; a step re-anchors
     the twist to rotor angle - phi_in / ratio_up and moves the gearbox side at omega_in_mean; the torque read
     with the angle the step started from is the state's (extrapolated) twist, with a new angle the difference."""
-    r = dt.Rotor({"shaft_coupling": 1})
+    r = tb.Rotor({"shaft_coupling": 1})
     G = r.p["ratio_up"]
     x0 = r.initialize(11.0, 0.25).copy()
     th0 = x0[1]
@@ -181,10 +181,10 @@ def test_rotor_angle_coupling_twists_by_the_angle_difference():
 
 
 def test_rotor_start_check_names_a_forgotten_n0():
-    r = dt.Rotor({"n_rotor0": 24.31})
+    r = tb.Rotor({"n_rotor0": 24.31})
     assert r.start_speed_mismatch(486.2) is None
     assert r.start_speed_mismatch(486.2 * 1.009) is None
     msg = r.start_speed_mismatch(500.0)
     assert msg is not None and "n_in = 500 rpm" in msg and "486.2 rpm" in msg and "n_0" in msg
     assert "n_in_tol = 0.01" in msg
-    assert dt.Rotor({"n_rotor0": 24.31, "n_in_tol": 0.05}).start_speed_mismatch(500.0) is None
+    assert tb.Rotor({"n_rotor0": 24.31, "n_in_tol": 0.05}).start_speed_mismatch(500.0) is None

@@ -1,4 +1,4 @@
-"""The drivetrain components' physics without FMI (hgrbs.drivetrain): Cp curve, wind, controllers, energy."""
+"""The drivetrain components' physics without FMI (hgrbs.turbine): Cp curve, wind, controllers, energy."""
 import math
 
 import numpy as np
@@ -6,21 +6,21 @@ from scipy.integrate import trapezoid
 import pytest
 
 from hgrbs import ParameterError
-from hgrbs import drivetrain as dt
+from hgrbs import turbine as tb
 
 
 def test_cp_curve_optimum_and_pitch():
-    lam, cpm = dt.optimal_tsr()
+    lam, cpm = tb.optimal_tsr()
     # Heier / Slootweg curve: Cp_max 0.48 at lambda 8.1 (published values), below Betz
     assert lam == pytest.approx(8.1, abs=0.05)
     assert cpm == pytest.approx(0.48, abs=0.005)
     assert cpm < 16 / 27
-    assert dt.cp(lam, math.radians(10)) < 0.6 * cpm   # pitching sheds power
-    assert dt.cp(lam, 0.0) > dt.cp(0.7 * lam, 0.0) and dt.cp(lam, 0.0) > dt.cp(1.3 * lam, 0.0)
+    assert tb.cp(lam, math.radians(10)) < 0.6 * cpm   # pitching sheds power
+    assert tb.cp(lam, 0.0) > tb.cp(0.7 * lam, 0.0) and tb.cp(lam, 0.0) > tb.cp(1.3 * lam, 0.0)
 
 
 def test_gust_shape():
-    w = dt.Wind({"v_mean": 10.0, "i_ref": 0.0, "gust_V": 4.0, "gust_t0": 2.0, "gust_T": 10.5})
+    w = tb.Wind({"v_mean": 10.0, "i_ref": 0.0, "gust_V": 4.0, "gust_t0": 2.0, "gust_T": 10.5})
     assert w.speed(1.9) == 10.0 and w.speed(12.6) == 10.0
     assert w.speed(2.0 + 10.5 / 2) == pytest.approx(10.0 + 0.74 * 4.0, rel=1e-9)   # IEC EOG peak
     ts = np.linspace(2.0, 12.5, 2001)
@@ -30,8 +30,8 @@ def test_gust_shape():
 
 
 def test_below_rated_settles_at_optimal_tip_speed_ratio():
-    lam, _ = dt.optimal_tsr()
-    r = dt.simulate_plain(120.0, 2e-3, wind={"v_mean": 8.0, "i_ref": 0.0}, rotor={"n_rotor0": 14.0})
+    lam, _ = tb.optimal_tsr()
+    r = tb.simulate_plain(120.0, 2e-3, wind={"v_mean": 8.0, "i_ref": 0.0}, rotor={"n_rotor0": 14.0})
     assert r["tsr"][0] < 0.85 * lam                    # starts well off the optimum
     assert r["tsr"][-1] == pytest.approx(lam, rel=2e-3)
     assert r["pitch"].max() == 0.0
@@ -44,7 +44,7 @@ def test_below_rated_settles_at_optimal_tip_speed_ratio():
 
 
 def test_above_rated_power_and_speed_hold():
-    r = dt.simulate_plain(90.0, 2e-3, wind={"v_mean": 16.0, "i_ref": 0.0}, rotor={"n_rotor0": 24.0})
+    r = tb.simulate_plain(90.0, 2e-3, wind={"v_mean": 16.0, "i_ref": 0.0}, rotor={"n_rotor0": 24.0})
     last = r["t"] > 60.0
     assert np.all(np.abs(r["P_gen"][last] / 1.5e6 - 1.0) < 1e-3)
     assert np.all(np.abs(r["n_rotor"][last] / 25.0 - 1.0) < 5e-3)
@@ -56,10 +56,10 @@ def test_above_rated_power_and_speed_hold():
 def test_energy_balance_in_turbulence():
     """The rotor's kinetic energy, the shaft's strain energy and damping, the upstream loss, the stage's
     kinetic energy (rigid, RigidStage) and the generator's power account for the aerodynamic work."""
-    r = dt.simulate_plain(300.0, 2e-3, wind={"v_mean": 9.0, "i_ref": 0.15, "seed": 3}, rotor={"n_rotor0": 19.0})
+    r = tb.simulate_plain(300.0, 2e-3, wind={"v_mean": 9.0, "i_ref": 0.15, "seed": 3}, rotor={"n_rotor0": 19.0})
     t = r["t"]
-    p = dt.check_params(dt.ROTOR_PARAMS, None, "Rotor")
-    wr = r["n_rotor"] * dt.RPM
+    p = tb.check_params(tb.ROTOR_PARAMS, None, "Rotor")
+    wr = r["n_rotor"] * tb.RPM
     dke = 0.5 * p["J_rotor"] * (wr[-1] ** 2 - wr[0] ** 2) + (r["E_stage"][-1] - r["E_stage"][0])
     e_aero = trapezoid(r["P_aero"], t)
     e_out = (trapezoid(r["P_gen"], t) + trapezoid(r["P_loss"], t) + trapezoid(r["P_damp"], t) + dke
@@ -71,19 +71,19 @@ def test_energy_balance_in_turbulence():
 def test_the_rotor_holds_no_gearbox_side_inertia():
     """The loop is closed through the stage: J_hs is gone (the stage's input.J and load.J hold the upstream
     stages and the generator rotor), and the rotor reads the stage's speed."""
-    assert "J_hs" not in {p.name for p in dt.ROTOR_PARAMS}
+    assert "J_hs" not in {p.name for p in tb.ROTOR_PARAMS}
     with pytest.raises(ParameterError, match=r"Rotor\.J_hs.*input\.J"):
-        dt.Rotor({"J_hs": 2.4e5})
-    st = dt.RigidStage()
+        tb.Rotor({"J_hs": 2.4e5})
+    st = tb.RigidStage()
     assert st.J == pytest.approx(73.0 + 40.0 + 16.0 * (0.31 + 30.0))      # ~ the old J_hs / ratio_up^2
-    r = dt.Rotor()
+    r = tb.Rotor()
     r.initialize(11.0)
     o = r.outputs(11.0, r.n_in0())
     assert o["T_in"] == pytest.approx(0.97 * o["T_shaft"] / 20.0) and o["P_damp"] == 0.0
 
 
 def test_generator_torque_law_continuous_at_rated():
-    g = dt.Generator()
+    g = tb.Generator()
     w = g.w_rated
     assert g.torque(w * (1 - 1e-9)) == pytest.approx(g.torque(w * (1 + 1e-9)), rel=1e-6)
     assert g.torque(0.5 * w) == pytest.approx(g.k * (0.5 * w) ** 2)
@@ -91,14 +91,14 @@ def test_generator_torque_law_continuous_at_rated():
 
 
 @pytest.mark.parametrize("cls,name,value", [
-    (dt.Wind, "i_ref", -0.1), (dt.Wind, "seed", 1.5), (dt.Rotor, "R", 0.0), (dt.Rotor, "eta_up", 1.2),
-    (dt.Generator, "P_rated", float("nan")), (dt.Rotor, "no_such", 1.0)])
+    (tb.Wind, "i_ref", -0.1), (tb.Wind, "seed", 1.5), (tb.Rotor, "R", 0.0), (tb.Rotor, "eta_up", 1.2),
+    (tb.Generator, "P_rated", float("nan")), (tb.Rotor, "no_such", 1.0)])
 def test_bad_parameters_named(cls, name, value):
     with pytest.raises(ParameterError, match=name):
         cls({name: value})
 
 
-# ---- the component tables (drivetrain_parameters.csv) ------------------------------------------------------
+# ---- the component tables (turbine/parameters.csv) ------------------------------------------------------
 import csv  # noqa: E402
 import os  # noqa: E402
 import subprocess  # noqa: E402
@@ -107,30 +107,30 @@ from pathlib import Path  # noqa: E402
 
 from hgrbs import Parameters  # noqa: E402
 
-DT_CSV = Path(__file__).resolve().parents[1] / "fmu_src" / "hgrbs" / "drivetrain_parameters.csv"
+DT_CSV = Path(__file__).resolve().parents[1] / "fmu_src" / "hgrbs" / "turbine" / "parameters.csv"
 
 
 def test_tables_are_the_data_file():
     rows = list(csv.DictReader(DT_CSV.open(encoding="utf-8")))
-    tables = {"Wind": dt.WIND_PARAMS, "Rotor": dt.ROTOR_PARAMS, "Generator": dt.GENERATOR_PARAMS}
+    tables = {"Wind": tb.WIND_PARAMS, "Rotor": tb.ROTOR_PARAMS, "Generator": tb.GENERATOR_PARAMS}
     assert [(r["component"], r["name"]) for r in rows] == [(c, p.name) for c, t in tables.items() for p in t]
     for r in rows:
         p = {q.name: q for q in tables[r["component"]]}[r["name"]]
         assert (p.kind, p.rule.text, p.unit, p.description) == (r["type"], r["range"], r["unit"], r["description"])
         assert p.default == float(r["default"]) and p.group == r["component"]
-    assert isinstance({p.name: p for p in dt.WIND_PARAMS}["seed"].default, int)
-    assert {p.name: p for p in dt.ROTOR_PARAMS}["eta_up"].rule.text == "(0, 1]"
+    assert isinstance({p.name: p for p in tb.WIND_PARAMS}["seed"].default, int)
+    assert {p.name: p for p in tb.ROTOR_PARAMS}["eta_up"].rule.text == "(0, 1]"
 
 
 def test_messages_name_component_variable_value_unit_and_range():
     with pytest.raises(ParameterError) as ei:
-        dt.Rotor({"R": 0.0})
+        tb.Rotor({"R": 0.0})
     assert str(ei.value) == "parameter 'Rotor.R' = 0.0 m is out of range; allowed: finite, in (0, inf)"
     with pytest.raises(ParameterError, match=r"^parameter 'Wind\.v_mean' = 60\.0 m/s is out of range; allowed: "
                                              r"finite, in \[0, 50\]$"):
-        dt.Wind({"v_mean": 60.0})
+        tb.Wind({"v_mean": 60.0})
     with pytest.raises(ParameterError, match=r"'Wind\.seed' = 1\.5 is not an integer"):
-        dt.Wind({"seed": 1.5})
+        tb.Wind({"seed": 1.5})
 
 
 def test_import_runs_no_optimisation():
@@ -138,29 +138,29 @@ def test_import_runs_no_optimisation():
             "def trap(*a, **k):\n"
             "    raise SystemExit('scipy.optimize.minimize_scalar called at import')\n"
             "scipy.optimize.minimize_scalar = trap\n"
-            "import hgrbs.drivetrain as dt\n"
-            "assert dt.GENERATOR_PARAMS[0].name == 'k_opt' and dt.GENERATOR_PARAMS[0].default > 0\n"
+            "import hgrbs.turbine as tb\n"
+            "assert tb.GENERATOR_PARAMS[0].name == 'k_opt' and tb.GENERATOR_PARAMS[0].default > 0\n"
             "print('ok')\n")
-    env = {**os.environ, "PYTHONPATH": str(Path(dt.__file__).resolve().parents[1])}
+    env = {**os.environ, "PYTHONPATH": str(Path(tb.__file__).resolve().parents[2])}
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
 
 
 def test_k_opt_default_is_k_optimal():
-    k = {p.name: p for p in dt.GENERATOR_PARAMS}["k_opt"].default
-    assert k == pytest.approx(dt.k_optimal(), rel=1e-6)
-    assert dt.Generator().k == k
+    k = {p.name: p for p in tb.GENERATOR_PARAMS}["k_opt"].default
+    assert k == pytest.approx(tb.k_optimal(), rel=1e-6)
+    assert tb.Generator().k == k
 
 
 def test_the_gear_ratio_belongs_to_the_gear_stage():
-    assert "ratio_gs" not in {p.name for p in dt.ROTOR_PARAMS}
+    assert "ratio_gs" not in {p.name for p in tb.ROTOR_PARAMS}
     with pytest.raises(ParameterError, match=r"Rotor\.ratio_gs.*gear stage"):
-        dt.Rotor({"ratio_gs": 4.0})
-    assert dt.stage_ratio() == Parameters().ratio == 4.0
-    assert dt.Rotor().G == 20.0 * Parameters().ratio
+        tb.Rotor({"ratio_gs": 4.0})
+    assert tb.stage_ratio() == Parameters().ratio == 4.0
+    assert tb.Rotor().G == 20.0 * Parameters().ratio
     stage = Parameters({"gear2.teeth": 20})                       # z1/z2 = 5
-    assert dt.Rotor(stage=stage).G == pytest.approx(100.0)
-    assert dt.k_optimal(stage=stage) == pytest.approx(dt.k_optimal() * (4.0 / 5.0) ** 3, rel=1e-12)
-    assert dt.k_optimal(stage={"gear2.teeth": 20}) == dt.k_optimal(stage=stage)
-    r = dt.simulate_plain(2.0, 1e-3, wind={"v_mean": 8.0, "i_ref": 0.0}, rotor={"n_rotor0": 14.0}, stage=stage)
+    assert tb.Rotor(stage=stage).G == pytest.approx(100.0)
+    assert tb.k_optimal(stage=stage) == pytest.approx(tb.k_optimal() * (4.0 / 5.0) ** 3, rel=1e-12)
+    assert tb.k_optimal(stage={"gear2.teeth": 20}) == tb.k_optimal(stage=stage)
+    r = tb.simulate_plain(2.0, 1e-3, wind={"v_mean": 8.0, "i_ref": 0.0}, rotor={"n_rotor0": 14.0}, stage=stage)
     assert r["n_filt"][0] == pytest.approx(14.0 * 20.0 * 5.0)

@@ -1,4 +1,4 @@
-"""The generator (hgrbs.drivetrain.Generator): the air-gap torque follows the controller's demand through a
+"""The generator (hgrbs.turbine.Generator): the air-gap torque follows the controller's demand through a
 first-order lag (exact update: the same response at any step), electrical power at the stated efficiency, the
 generator's own law unchanged when no lag is asked."""
 import math
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hgrbs import ParameterError
-from hgrbs import drivetrain as dt
+from hgrbs import turbine as tb
 
 
 def _run(g, T_d, n_gen, dt_, t_end):
@@ -21,13 +21,13 @@ def _run(g, T_d, n_gen, dt_, t_end):
 def test_first_order_lag_behind_the_demand():
     tau = 0.02
     T_d = lambda t: 7000.0                                          # noqa: E731
-    g = dt.Generator({"torque_source": 1, "tau_T": tau})
+    g = tb.Generator({"torque_source": 1, "tau_T": tau})
     g.start(5000.0)                                                 # the lag starts at the demand of t = 0
     assert g.outputs(2000.0, 5000.0)["T_gen"] == 5000.0
     fine = _run(g, T_d, 2000.0, 1e-3, 0.1)
     t = np.arange(1, 101) * 1e-3
     np.testing.assert_allclose(fine, 7000.0 - 2000.0 * np.exp(-t / tau), rtol=1e-12)
-    g2 = dt.Generator({"torque_source": 1, "tau_T": tau})
+    g2 = tb.Generator({"torque_source": 1, "tau_T": tau})
     g2.start(5000.0)
     coarse = _run(g2, T_d, 2000.0, 5e-3, 0.1)                     # another step: the same torque at common times
     np.testing.assert_allclose(coarse, fine[4::5], rtol=1e-12)
@@ -35,7 +35,7 @@ def test_first_order_lag_behind_the_demand():
 
 
 def test_electrical_power_and_efficiency():
-    g = dt.Generator({"torque_source": 1, "tau_T": 0.0, "eta_gen": 0.95})
+    g = tb.Generator({"torque_source": 1, "tau_T": 0.0, "eta_gen": 0.95})
     g.start(7539.0)
     o = g.outputs(2000.0, 7539.0)
     w = 2000.0 * math.pi / 30.0
@@ -45,7 +45,7 @@ def test_electrical_power_and_efficiency():
 
 
 def test_own_law_unchanged_without_lag():
-    g = dt.Generator({"n_gen0": 1800.0})
+    g = tb.Generator({"n_gen0": 1800.0})
     assert g.p["torque_source"] == 0 and g.p["tau_T"] == 0.0
     g.advance(1e-3, 1800.0)
     w = 1800.0 * math.pi / 30.0
@@ -54,8 +54,8 @@ def test_own_law_unchanged_without_lag():
 
 def test_refusals_name_the_value():
     with pytest.raises(ParameterError, match="Generator.torque_source"):
-        dt.Generator({"torque_source": 2})
+        tb.Generator({"torque_source": 2})
     with pytest.raises(ParameterError, match="Generator.tau_T"):
-        dt.Generator({"tau_T": -0.1})
+        tb.Generator({"tau_T": -0.1})
     with pytest.raises(ParameterError, match="Generator.eta_gen"):
-        dt.Generator({"eta_gen": 1.2})
+        tb.Generator({"eta_gen": 1.2})

@@ -65,9 +65,9 @@ def test_rk4_advance_is_the_fixed_step_rk4(setup):
 def test_rotor_runs_through_the_same_rk4():
     """The drivetrain rotor (model ROTOR) steps with the package's RK4: one step of it equals the classic RK4
     formula applied to the rotor's right-hand side by hand (in numpy), pitch end stops included."""
-    from hgrbs import drivetrain as dt
+    from hgrbs import turbine as tb
     from hgrbs.integrators import ROTOR
-    r = dt.Rotor()
+    r = tb.Rotor()
     x0 = r.initialize(12.0).copy()
     U = np.array([12.0, 8000.0])
     h = 1e-3
@@ -93,12 +93,12 @@ def test_steps_never_pass_the_output_point_for_any_model():
     are held: a pure check of where the integrator stopped).  State [omega_r, theta, pitch, integral], the
     gearbox side's speed omega_g = n_in / ratio_up an input (the loop closed through the gear stage)."""
     import math
-    from hgrbs import drivetrain as dt
+    from hgrbs import turbine as tb
     from hgrbs.integrators import ROTOR
-    r = dt.Rotor()
+    r = tb.Rotor()
     x0 = np.array([2.0, 0.0, 0.0, 0.0, 0.0])
     P = r.P.copy()
-    from hgrbs.layout import R_AR3, R_KSHAFT, R_CSHAFT, R_KP, R_KI
+    from hgrbs.turbine.rotor_model import R_AR3, R_KSHAFT, R_CSHAFT, R_KP, R_KI
     P[[R_AR3, R_KSHAFT, R_CSHAFT, R_KP, R_KI]] = 0.0          # nothing accelerates: omega held
     n_in = 1.5 * r.p["ratio_up"] * 30.0 / math.pi              # omega_g = 1.5 rad/s
     y, n, ok = rk4_advance(ROTOR, x0, 0.0, 1.234567e-3, 5e-4, P, np.array([0.0, n_in]))

@@ -13,7 +13,7 @@ import hgrbs
 from hgrbs._jitcache import STAMP, invalidate_stale, sources
 
 _PKG = Path(hgrbs.__file__).parent
-_FILES = sorted(p.name for p in sources(_PKG))
+_FILES = sorted(p.relative_to(_PKG).as_posix() for p in sources(_PKG))
 
 
 def _copy_package(dst: Path) -> Path:
@@ -44,9 +44,27 @@ def test_stale_caches_are_dropped_when_a_source_changes(tmp_path, monkeypatch):
 
 def test_every_module_and_table_is_hashed():
     """The hash covers every module and data table of the package (no hand-kept list to go stale)."""
-    on_disk = sorted(p.name for p in _PKG.iterdir() if p.suffix in (".py", ".csv"))
+    on_disk = sorted(p.relative_to(_PKG).as_posix() for p in _PKG.rglob("*")
+                     if p.suffix in (".py", ".csv") and "__pycache__" not in p.parts)
     assert _FILES == on_disk
     assert "statistics.py" in _FILES and "rules.csv" in _FILES
+    assert "turbine/rotor_model.py" in _FILES and "turbine/rotor_performance.csv" in _FILES   # sub-packages too
+
+
+def test_a_sub_package_cache_is_dropped_too(tmp_path, monkeypatch):
+    """The turbine's compiled rotor caches in turbine/__pycache__; an edit anywhere drops it as well (it reads
+    the package's compile-time constants, and the integrators inline it)."""
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    pkg = _copy_package(tmp_path)
+    sub = pkg / "turbine" / "__pycache__"
+    sub.mkdir(parents=True)
+    invalidate_stale(pkg)
+    (sub / "rotor_model.rotor_rhs_into-1.py311.nbi").write_text("x")
+    assert not invalidate_stale(pkg)
+    with open(pkg / "numerics.py", "a") as f:
+        f.write("\n# edited\n")
+    assert invalidate_stale(pkg)
+    assert not (sub / "rotor_model.rotor_rhs_into-1.py311.nbi").exists()
 
 
 @pytest.mark.parametrize("name", _FILES)
@@ -70,11 +88,14 @@ _FLOAT_CONST = re.compile(r"^([A-Z][A-Z0-9_]*) = (-?(?:\d+\.\d*|\d*\.\d+|\d+)(?:
 
 def _float_constants():
     """The first float constant of every module that a compiled module imports from (and holds one)."""
-    compiled = [p for p in _PKG.glob("*.py") if "@njit" in p.read_text()]
+    compiled = [p for p in _PKG.rglob("*.py") if "@njit" in p.read_text() and "__pycache__" not in p.parts]
     deps = set()
     for p in compiled:
-        deps.add(p.stem)
-        deps.update(re.findall(r"^from \.(\w+) import", p.read_text(), re.M))
+        if p.parent == _PKG:
+            deps.add(p.stem)
+        for dots, mod in re.findall(r"^from (\.+)(\w+) import", p.read_text(), re.M):
+            if (p.parent == _PKG and dots == ".") or (p.parent.parent == _PKG and dots == ".."):
+                deps.add(mod)                     # a top-level module of the package
     out = {}
     for m in sorted(deps):
         for name, value, _ in _FLOAT_CONST.findall((_PKG / f"{m}.py").read_text()):

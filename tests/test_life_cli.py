@@ -5,6 +5,8 @@ import math
 import numpy as np
 import pytest
 
+from hgrbs.errors import ParameterError
+
 from hgrbs import Parameters
 from hgrbs import life
 from hgrbs_tools.loads import lifetime as L
@@ -85,11 +87,11 @@ def test_lifetime_weighting_by_hand():
 
 
 def test_bad_input_refused(tmp_path):
-    with pytest.raises(life.LifeInputError, match="Weibull shape k"):
+    with pytest.raises(ParameterError, match="Weibull shape k"):
         L.weibull_cdf(5.0, 0.0, 8.0)
-    with pytest.raises(life.LifeInputError, match="Weibull shape k"):
+    with pytest.raises(ParameterError, match="Weibull shape k"):
         L.weibull_cdf(5.0, -1.0, 8.0)
-    with pytest.raises(life.LifeInputError, match="turbine class"):
+    with pytest.raises(ParameterError, match="turbine class"):
         L.class_weibull("IV")
     p = Parameters()
     bad = _constant_case(p, "neg", 8.0, 20e3, 5e3, 30e3, -100.0)

@@ -8,7 +8,7 @@ import pytest
 from hgrbs import Parameters
 from hgrbs_tools.studies.runup import load_torque, order_maps, run_up
 
-RPM = math.pi / 30.0
+from hgrbs.units import RPM
 
 
 @pytest.fixture(scope="module")

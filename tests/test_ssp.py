@@ -85,16 +85,16 @@ def test_drivetrain_is_the_reference_turbine_of_turbine_yaml():
     across the parts (the stage's n_0 and the generator's filter at the rotor's start speed), and rated rotor
     speed through the upstream stages is the paper's 500 r/min at the stage."""
     import yaml
-    from hgrbs import drivetrain as dt
+    from hgrbs import turbine as tb
     from hgrbs.params import Parameters
     from hgrbs.ssv import read_ssv
     raw = yaml.safe_load((SSP / "Drivetrain" / "turbine.yaml").read_text())
     y = {k: float(v["value"]) for k, v in raw.items() if isinstance(v, dict) and "value" in v
          and not isinstance(v["value"], str)}
     rotor = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "rotor.ssv",
-                                             {p.name: p.unit for p in dt.ROTOR_PARAMS}).items()}
+                                             {p.name: p.unit for p in tb.ROTOR_PARAMS}).items()}
     gen = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "generator.ssv",
-                                           {p.name: p.unit for p in dt.GENERATOR_PARAMS}).items()}
+                                           {p.name: p.unit for p in tb.GENERATOR_PARAMS}).items()}
     stage = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "gearstage.ssv",
                                              {"solver.h": "s", "n_0": "rpm", "load.J": "kg.m2"}).items()}
     ctl = {k: v for k, (v, u) in read_ssv(SSP / "Drivetrain" / "controller.ssv",
@@ -259,7 +259,7 @@ def test_initial_values_are_settled_before_exit_and_the_extra_pass_changes_nothi
 
 
 def test_gear_stage_loads_its_physics_from_the_stable_cache_after_the_drivetrain_fmus(built, tmp_path):
-    """A process that loads the drivetrain FMUs first (their scripts import hgrbs.drivetrain at module
+    """A process that loads the drivetrain FMUs first (their scripts import hgrbs.turbine at module
     import) and then the gear stage: every FMU uses the stable per-user copy of hgrbs (never an extraction
     folder), so with a warm cache the gear stage's kernel is not compiled again: the second process writes
     no numba cache file (the time to the first step is measured in benchmarks/bench_fmu.py, not here)."""
@@ -337,11 +337,11 @@ DT_REC = ["Wind.v", "Rotor.n_rotor", "Rotor.T_in", "Rotor.T_shaft", "Rotor.tsr",
 
 @pytest.fixture(scope="module")
 def below_rated(built, tmp_path_factory):
-    from hgrbs import drivetrain as dt
+    from hgrbs.units import RPM
     from hgrbs_tools.turbine import definition as tu
     from hgrbs_tools.hosts.ssp_runner import run_ssp
     tb = tu.rosco_turbine()
-    n0 = 0.9 * tb.TSR_operational * 8.0 / 35.0 / dt.RPM              # 10 % below the optimal speed
+    n0 = 0.9 * tb.TSR_operational * 8.0 / 35.0 / RPM              # 10 % below the optimal speed
     ssv = _steady(tmp_path_factory.mktemp("below"), 8.0, n0)
     return run_ssp(built / "Drivetrain.ssp", 25.0, 1e-3, ssv=[ssv], record=DT_REC, record_every=10), n0
 
@@ -350,7 +350,7 @@ def test_drivetrain_below_rated_follows_the_turbine_without_fmi(below_rated):
     """From 10 % below the optimal speed at 8 m/s, ROSCO brings the rotor up; the co-simulated turbine (the
     22-DOF stage, five FMUs, the runner) follows hgrbs_tools.studies.turbine_sim (the same rotor, generator and DISCON
     wrapper without FMI, the stage one rigid body) and settles at ROSCO's tip-speed ratio."""
-    from hgrbs import drivetrain as dt
+    from hgrbs import turbine as tb
     from hgrbs_tools.turbine import definition as tu
     from hgrbs_tools.studies.turbine_sim import simulate_turbine
     (t, r), n0 = below_rated
@@ -363,7 +363,7 @@ def test_drivetrain_below_rated_follows_the_turbine_without_fmi(below_rated):
     assert r["GearStage.T_in"][0] == r["Rotor.T_in"][0] and r["GearStage.n_out"][0] == pytest.approx(
         4 * r["GearStage.n_in"][0], rel=1e-12)
     assert r["GearStage.T_load"][0] == r["Generator.T_gen"][0]
-    assert r["Generator.P_gen"][0] == pytest.approx(r["Generator.T_gen"][0] * r["GearStage.n_out"][0] * dt.RPM,
+    assert r["Generator.P_gen"][0] == pytest.approx(r["Generator.T_gen"][0] * r["GearStage.n_out"][0] * tb.RPM,
                                                     rel=1e-12)
     # the generator runs at the gear stage's output speed: ratio z1/z2 = 4 on the rotor's n_in
     np.testing.assert_allclose(r["GearStage.n_out"][100:].mean(), 4 * r["GearStage.n_in"][100:].mean(), rtol=1e-4)
@@ -421,12 +421,12 @@ def test_drivetrain_energy_balance_with_turbulence_and_gust(built, tmp_path):
     """The aerodynamic work = the generator's + the upstream loss + the shaft's damping and strain energy +
     the rotor's kinetic energy + the stage's intake (its port work: kinetic and elastic energy, its dampers,
     less ball-pass work, from the variant's energy outputs)."""
-    from hgrbs import drivetrain as dt
+    from hgrbs import turbine as tb
     from hgrbs_tools.hosts.ssp_runner import run_ssp
     ssv = _steady(tmp_path, 10.0, TI=0.15, gust=4.0)
     t, r = run_ssp(built / "Drivetrain.ssp", 2.0, 1e-3, ssv=[ssv], record=DT_REC)
     assert np.ptp(r["Wind.v"]) > 3.0
-    wr = r["Rotor.n_rotor"] * dt.RPM
+    wr = r["Rotor.n_rotor"] * tb.RPM
     ke = 0.5 * _binding("rotor.ssv", "J_rotor", "kg.m2") * wr ** 2
     e_in = trapezoid(r["Rotor.P_aero"], t)
     stage = r["GearStage.energy.port_work"][-1] - r["GearStage.energy.port_work"][0]

@@ -99,15 +99,15 @@ def test_rotor_table_equals_rosco_interpolation(t):
     rosco.toolbox's RotorPerformance.interp_surface (the interpolation rosco.toolbox.sim.Sim uses) to 2e-4 of
     Cp over the operating range, and its packaged table is the turbine's (hgrbs_tools.turbine.definition regenerates it)."""
     from rosco.toolbox.turbine import RotorPerformance
-    from hgrbs import drivetrain as dt
-    from hgrbs.rotor import read_table, rotor_cp
+    from hgrbs import turbine as tb
+    from hgrbs.turbine.rotor_model import read_table, rotor_cp
     p, tsr, cp, _, _ = tu.rotor_performance(t)
     pp, tt, cc = read_table()
     np.testing.assert_array_equal(pp, p)
     np.testing.assert_array_equal(tt, tsr)
     np.testing.assert_array_equal(cc, cp)
     rp = RotorPerformance(cp, p, tsr)
-    r = dt.Rotor({"cp_model": 1})
+    r = tb.Rotor({"cp_model": 1})
     rng = np.random.default_rng(4)
     lam = rng.uniform(3.0, 11.5, 300)
     beta = rng.uniform(0.0, np.radians(25.0), 300)
@@ -121,8 +121,8 @@ def test_rotor_table_equals_rosco_interpolation(t):
 
 
 def test_rotor_pitch_follows_the_demand_through_the_actuator():
-    from hgrbs import drivetrain as dt
-    r = dt.Rotor({"cp_model": 1, "pitch_source": 1, "n_rotor0": 20.0, "pitch0": 0.05, "R": 35.0})
+    from hgrbs import turbine as tb
+    r = tb.Rotor({"cp_model": 1, "pitch_source": 1, "n_rotor0": 20.0, "pitch0": 0.05, "R": 35.0})
     r.initialize(12.0)
     dx = r.rhs(r.x, 12.0, 400.0, pitch_demand=0.06)
     assert dx[2] == pytest.approx((0.06 - 0.05) / r.p["pitch_tau"], rel=1e-12)   # first order, below the rate limit
@@ -134,9 +134,9 @@ def test_rotor_pitch_follows_the_demand_through_the_actuator():
 def test_off_the_table_cp_is_extrapolated_in_tsr_counted_and_reported_once():
     """A turbulent lull takes the tip-speed ratio past the table's 12: Cp goes on linearly from the table's
     last cell (per pitch), stays >= 0, and the rotor counts the time off the table and reports it once."""
-    from hgrbs import drivetrain as dt
-    from hgrbs.rotor import cp_grid, cp_table
-    r = dt.Rotor({"cp_model": 1, "pitch_source": 1, "n_rotor0": 20.0, "R": 35.0})
+    from hgrbs import turbine as tb
+    from hgrbs.turbine.rotor_model import cp_grid, cp_table
+    r = tb.Rotor({"cp_model": 1, "pitch_source": 1, "n_rotor0": 20.0, "R": 35.0})
     r.initialize(10.0)
     fp, ft, g = cp_grid()
     for beta in (0.0, 0.05, 0.2):
@@ -150,7 +150,7 @@ def test_off_the_table_cp_is_extrapolated_in_tsr_counted_and_reported_once():
         assert cp_table(ft[-1], beta, r.P) == pytest.approx(max(0.0, edge[1]), abs=1e-12)   # continuous
     assert cp_table(40.0, 0.0, r.P) == 0.0                                   # the rotor idles far off the table
     assert r.off_table(10.0) is None and r.t_off_table == 0.0
-    r.x[0] = 60.0 * dt.RPM                                                   # tsr 22 at 10 m/s
+    r.x[0] = 60.0 * tb.RPM                                                   # tsr 22 at 10 m/s
     assert "off the rotor table" in r.off_table(10.0) and "21.99" in r.off_table(10.0)
     for k in range(3):
         r.advance(0.01 * k, 0.01, 10.0, 400.0, pitch_demand=0.0)

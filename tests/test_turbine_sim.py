@@ -55,8 +55,8 @@ def test_turbulent_energy_balance():
     work equals the electrical energy + the losses (upstream stages, shaft damper, generator) + the change of
     kinetic (rotor, rigid stage with the generator) and strain energy to 1e-4 (measured 1.1e-5; trapezoid integrals of the
     exchanged powers at 1 ms; 600 s runs belong to the studies)."""
-    from hgrbs import drivetrain as dt
-    w = dt.Wind({"v_mean": 15.0, "i_ref": 0.16, "seed": 2, "T_turb": 60.0})
+    from hgrbs import turbine as tb
+    w = tb.Wind({"v_mean": 15.0, "i_ref": 0.16, "seed": 2, "T_turb": 60.0})
     n0, b0 = ts.steady_start(w.speed(0.0))
     r = ts.simulate_turbine(w.speed, 20.0, n0, b0)
     out = r["W_el"][-1] + r["W_loss"][-1] + (r["E_kin"][-1] - r["E_kin"][0]) + (r["E_shaft"][-1] - r["E_shaft"][0])

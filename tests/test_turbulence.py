@@ -14,7 +14,7 @@ from scipy.signal import welch
 
 pytest.importorskip("pyconturb", reason="pyconturb (IEC turbulence) is not installed")
 
-from hgrbs import drivetrain as dt  # noqa: E402
+from hgrbs import turbine as tb  # noqa: E402
 
 V, IREF, SEEDS, DT = 11.0, 0.16, range(1, 9), 0.05
 
@@ -23,7 +23,7 @@ V, IREF, SEEDS, DT = 11.0, 0.16, range(1, 9), 0.05
 def series():
     out = []
     for s in SEEDS:
-        w = dt.Wind({"v_mean": V, "i_ref": IREF, "seed": s, "dt_turb": DT, "T_turb": 660.0})
+        w = tb.Wind({"v_mean": V, "i_ref": IREF, "seed": s, "dt_turb": DT, "T_turb": 660.0})
         x = V + np.asarray(w._u)                                    # the samples ...
         assert [w.speed(k * DT) for k in (0, 1, 777, 13199)] == [x[k] for k in (0, 1, 777, 13199)]   # ... are speed
         out.append(x)
@@ -32,7 +32,7 @@ def series():
 
 def test_sigma_is_the_normal_turbulence_model(series):
     sigma1 = IREF * (0.75 * V + 5.6)
-    assert dt.ntm_sigma(IREF, V) == pytest.approx(2.216, rel=1e-12)
+    assert tb.ntm_sigma(V, IREF) == pytest.approx(2.216, rel=1e-12)
     stds = series.std(axis=1)
     print(f"\nsigma_u over {len(stds)} seeds: {stds.mean():.4f} (each {stds.min():.4f}..{stds.max():.4f}), "
           f"sigma_1 {sigma1:.4f}")
@@ -47,12 +47,12 @@ def test_spectrum_is_iec_kaimal(series):
     periodic: no window) is c x the IEC Kaimal spectrum in every 1/3-decade band, c = sigma_1^2 / sum over the
     resolved frequencies of S_Kaimal df (1.103 at T_turb = 660 s: the Kaimal variance below 1/660 Hz given back
     to the resolved band); the band is stated: within 1 % of c S_Kaimal, within 12 % of S_Kaimal itself."""
-    sigma1 = dt.ntm_sigma(IREF, V)
+    sigma1 = tb.ntm_sigma(V, IREF)
     n = series.shape[1]
     f = np.fft.rfftfreq(n, DT)
     p = (np.abs(np.fft.rfft(series - V, axis=1)) ** 2).mean(axis=0) * 2.0 * DT / n
     k = slice(1, n // 2)                              # 1/T .. below Nyquist (the Nyquist bin is one-sided)
-    sk = dt.kaimal_psd(f, sigma1, V, 84.0)
+    sk = tb.kaimal_psd(f, sigma1, V, 84.0)
     c = sigma1 ** 2 / (sk[k].sum() * (f[1] - f[0]))
     edges = 10.0 ** np.arange(np.log10(2e-3), np.log10(10.0) + 1e-9, 1.0 / 3.0)
     ratios = []
@@ -69,13 +69,13 @@ def test_spectrum_is_iec_kaimal(series):
     fw, pw = welch(series - V, fs=1.0 / DT, nperseg=4096, axis=1)
     pw = pw.mean(axis=0)
     m = (fw >= 0.01) & (fw <= 1.0)
-    assert np.all(np.abs(pw[m] / (c * dt.kaimal_psd(fw[m], sigma1, V, 84.0)) - 1.0) < 0.35)   # single bins
-    assert dt.kaimal_length(84.0) == pytest.approx(340.2)
+    assert np.all(np.abs(pw[m] / (c * tb.kaimal_psd(fw[m], sigma1, V, 84.0)) - 1.0) < 0.35)   # single bins
+    assert tb.kaimal_length(84.0) == pytest.approx(340.2)
 
 
 def test_same_seed_same_wind_on_any_step_and_periodic():
     p = {"v_mean": 9.0, "i_ref": 0.14, "seed": 5, "T_turb": 60.0}
-    a, b = dt.Wind(p), dt.Wind(p)
+    a, b = tb.Wind(p), tb.Wind(p)
     t1 = np.arange(0.0, 30.0, 1e-3)
     va = np.array([a.speed(t) for t in t1])
     t7 = np.arange(0.0, 30.0, 7e-3)
@@ -83,7 +83,7 @@ def test_same_seed_same_wind_on_any_step_and_periodic():
     common = np.searchsorted(t1, t7[::1])
     np.testing.assert_array_equal(vb, np.array([a.speed(t) for t in t7]))
     assert np.abs(va[common] - vb).max() < 1e-12
-    c = dt.Wind({**p, "seed": 6})
+    c = tb.Wind({**p, "seed": 6})
     assert np.abs(np.array([c.speed(t) for t in t7]) - vb).max() > 0.5
     # periodic past T_turb, continuous at the wrap
     assert a.speed(60.0 + 12.345) == pytest.approx(a.speed(12.345), abs=1e-12)
@@ -93,15 +93,15 @@ def test_same_seed_same_wind_on_any_step_and_periodic():
 def test_global_random_state_untouched():
     np.random.seed(123)
     before = np.random.get_state()[1].copy()
-    dt.Wind({"v_mean": 12.0, "i_ref": 0.16, "seed": 99, "T_turb": 30.0})
+    tb.Wind({"v_mean": 12.0, "i_ref": 0.16, "seed": 99, "T_turb": 30.0})
     np.testing.assert_array_equal(np.random.get_state()[1], before)
 
 
 def test_no_turbulence_and_refusals():
-    w = dt.Wind({"v_mean": 10.0, "i_ref": 0.0})
+    w = tb.Wind({"v_mean": 10.0, "i_ref": 0.0})
     assert w.speed(3.3) == 10.0 and w.sigma == 0.0
     from hgrbs import ParameterError
     with pytest.raises(ParameterError, match="Wind.TI.*i_ref"):
-        dt.Wind({"TI": 0.1})
+        tb.Wind({"TI": 0.1})
     with pytest.raises(ParameterError, match="Wind.i_ref"):
-        dt.Wind({"i_ref": 0.7})
+        tb.Wind({"i_ref": 0.7})

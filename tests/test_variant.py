@@ -11,7 +11,7 @@ from hgrbs.dofs import (BEARING_LOAD_NAMES, DOF, DOF_NAMES, DRIVETRAIN_OUTPUT, D
                         PHI, TH1, TH2, TH_D, TH_L)
 from hgrbs.reference import forces_ref, rhs_drivetrain_ref
 
-RPM = math.pi / 30.0
+from hgrbs.units import RPM
 TORSION = ("input.theta", "gear1.theta", "gear2.theta", "load.theta")   # frame-dependent outputs
 
 

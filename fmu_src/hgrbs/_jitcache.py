@@ -22,14 +22,16 @@ def sources(pkg: Path) -> list[Path]:
     ``statistics.py``, the indices of ``layout.py`` and ``dofs.py``, ...), and listing the right ones by hand
     went stale once (``statistics.py`` was missing, so a changed ``MAX_DISPLACEMENT`` stayed compiled in).
     Hashing the whole package, as the FMU's content key does (``hgrbs_fmi/physics.py``), cannot miss one; an
-    edit of a module with no compiled code costs one recompilation (~25 s), which is the honest price."""
-    return sorted(q for q in Path(pkg).iterdir() if q.is_file() and q.suffix in (".py", ".csv"))
+    edit of a module with no compiled code costs one recompilation (~25 s), which is the honest price.
+    Sub-packages (``turbine/``, whose compiled rotor the integrators inline) are hashed with the rest."""
+    return sorted(q for q in Path(pkg).rglob("*") if q.is_file() and q.suffix in (".py", ".csv")
+                  and "__pycache__" not in q.relative_to(pkg).parts)
 
 
 def sources_hash(pkg: Path) -> str:
     h = hashlib.sha256()
     for p in sources(pkg):
-        h.update(p.name.encode())
+        h.update(p.relative_to(pkg).as_posix().encode())
         h.update(b"\0")
         h.update(p.read_bytes())
         h.update(b"\0")
@@ -50,10 +52,11 @@ def invalidate_stale(pkg: Path | None = None) -> bool:
             return False
         cache.mkdir(exist_ok=True)
         removed = False
-        for f in cache.iterdir():
-            if f.suffix in (".nbi", ".nbc", ".warm"):      # .warm: hgrbs_fmi's first-compile markers
-                f.unlink()
-                removed = True
+        for folder in [cache, *(d for d in pkg.rglob("__pycache__") if d != cache)]:   # sub-packages' too
+            for f in folder.iterdir():
+                if f.suffix in (".nbi", ".nbc", ".warm"):      # .warm: hgrbs_fmi's first-compile markers
+                    f.unlink()
+                    removed = True
         stamp.write_text(digest + "\n")
         return removed
     except OSError:

@@ -24,7 +24,7 @@ from .layout import B_CAGE, B_OFF, NBP, P_B0, P_RATIO, P_RB1, P_Z1
 from .statistics import (BALL_LOAD_BOUND, DISPLACEMENT_BOUND, MAX_CONTACT_DEFLECTION, MAX_DISPLACEMENT,
                          NOT_FINITE, OK, STEP_COLLAPSED, TOO_MANY_STEPS)
 from .numerics import JIT, JIT_INLINE
-from .rotor import rotor_after_step, rotor_rhs_into
+from .turbine.rotor_model import rotor_after_step, rotor_rhs_into   # the one import of the turbine (turbine/rotor_model.py says why)
 from .life_online import life_add
 from .dofs import N_OUTPUT, N_OUTPUT_DRIVETRAIN
 
@@ -32,7 +32,7 @@ N_OUT_MAX = max(N_OUTPUT, N_OUTPUT_DRIVETRAIN)
 
 # ---- models ---------------------------------------------------------------------------------------
 GEAR_STAGE = 0        # the 22-DOF gear stage (kernel.py): U = [T_in, n_in, rho_1, rho_2], P = layout.pack
-ROTOR = 1             # the drivetrain rotor (rotor.py): 5 states, U = [v, T_gen], P = layout.pack_rotor
+ROTOR = 1             # the turbine's rotor (turbine/rotor_model.py): 5 states, U = [v, n_in, pitch], P = pack_rotor
 GEAR_STAGE_DRIVETRAIN = 2   # the gear stage's drivetrain variant (kernel.rhs_drivetrain_into): the same 22 DOFs
 #                             plus frame speed and energy states (dofs.N_STATE_DRIVETRAIN), U = [T_in, T_load,
 #                             rho_1, rho_2], P = layout.pack; the frame is rebased between calls (kernel.rebase)

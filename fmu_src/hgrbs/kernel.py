@@ -37,7 +37,7 @@ from .statistics import (S_B0, S_F_MAX, S_F_MIN, S_F_RMS, S_FR, S_FR_MAX, S_FR_R
                          S_N_LOADED, S_NB, S_Q_MAX, S_T_MAX, S_T_MIN)
 from .numerics import FASTMATH, JIT, JIT_INLINE, sincos  # noqa: F401  (JIT, FASTMATH: the package's options)
 
-RPM = math.pi / 30.0
+from .units import RPM
 
 
 # the excitation switch of the shared element code (a compile-time constant at every call site below: after

@@ -70,36 +70,3 @@ def pack(p: Parameters) -> np.ndarray:
         P[o + B_SIN:o + B_SIN + NB_MAX] = np.where(k < nb, np.sin(ang), 0.0)
         P[o + B_MASK:o + B_MASK + NB_MAX] = (k < nb).astype(float)
     return P
-
-
-# ---- the drivetrain rotor (drivetrain.Rotor, compiled in rotor.py): its own packed vector -----------------
-(R_RADIUS, R_AR3, R_KSHAFT, R_CSHAFT, R_IJROT, R_RPM_LSS, R_ETA, R_RATIO_UP, R_WRATED, R_KP, R_KI, R_PITCHMAX,
- R_PITCHRATE, R_IPITCHTAU, R_CPMODE, R_PITCHSRC, R_TAB_NP, R_TAB_NT, R_TAB_P0, R_TAB_IDP, R_TAB_T0,
- R_TAB_IDT) = range(22)
-N_R = 22            # the Cp table (cp_model 1: tsr-major, R_TAB_NT x R_TAB_NP on uniform axes) follows at P[N_R:]
-
-
-def pack_rotor(r: dict) -> np.ndarray:
-    """Packed parameters of the rotor model from its validated parameter dict (drivetrain.ROTOR_PARAMS
-    names): the reciprocals of the rotor inertia and the pitch time constant (the compiled right-hand side
-    multiplies), and the factor from the gear stage's n_in [rpm] to the gearbox-side low-speed shaft speed
-    [rad/s] (pi/30 / ratio_up).  The rotor holds no inertia of the gearbox side: the gear stage does."""
-    R = np.zeros(N_R)
-    R[R_RADIUS] = r["R"]
-    R[R_AR3] = 0.5 * r["rho_air"] * math.pi * r["R"] ** 3
-    R[R_KSHAFT], R[R_CSHAFT] = r["k_shaft"], r["c_shaft"]
-    R[R_IJROT] = 1.0 / r["J_rotor"]
-    R[R_RPM_LSS] = math.pi / 30.0 / r["ratio_up"]
-    R[R_ETA], R[R_RATIO_UP] = r["eta_up"], r["ratio_up"]
-    R[R_WRATED] = r["n_rated"] * math.pi / 30.0
-    R[R_KP], R[R_KI] = r["Kp"], r["Ki"]
-    R[R_PITCHMAX], R[R_PITCHRATE], R[R_IPITCHTAU] = r["pitch_max"], r["pitch_rate"], 1.0 / r["pitch_tau"]
-    R[R_CPMODE], R[R_PITCHSRC] = r["cp_model"], r["pitch_source"]
-    if r["cp_model"] == 1:
-        from .rotor_table import cp_grid
-        pitch, tsr, cp = cp_grid()
-        R[R_TAB_NP], R[R_TAB_NT] = len(pitch), len(tsr)
-        R[R_TAB_P0], R[R_TAB_IDP] = pitch[0], 1.0 / (pitch[1] - pitch[0])
-        R[R_TAB_T0], R[R_TAB_IDT] = tsr[0], 1.0 / (tsr[1] - tsr[0])
-        R = np.concatenate([R, cp.ravel()])
-    return R

@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .units import RPM
+
 # ================================================================================================
 # ISO 281: basic dynamic load rating and basic rating life of a single-row angular contact ball bearing
 # ================================================================================================
@@ -489,7 +491,6 @@ def safety_factors_for_life(damage: float, p: float, scale: float) -> float:
 # ================================================================================================
 # A recorded history -> the damage of every component (the offline and the library entry)
 # ================================================================================================
-RPM_TO_RAD = math.pi / 30.0
 
 
 def required_channels() -> tuple[str, ...]:
@@ -544,7 +545,7 @@ def history_damage(p, t, signals, n_in, with_balls: bool = True) -> dict:
            "revolutions2": float(rev1.sum() * ratio)}
     if with_balls:
         P = pack(p)
-        phi = np.cumsum(n_held * RPM_TO_RAD * dt)       # the integrated input angle Phi (0 at the start)
+        phi = np.cumsum(n_held * RPM * dt)       # the integrated input angle Phi (0 at the start)
     for j in range(4):
         geo = BearingGeometry.of(p, j)
         b = f"bearing{j + 1}."

@@ -3,7 +3,7 @@
 
 Every rule is data: ``rules.csv`` states for every row of ``parameters.csv`` its type and valid range, and
 holds the FMU-level settings (``n_max``, ``solver.*``) with default, unit and description.  The drivetrain
-components' tables (``drivetrain_parameters.csv``) are read by the same code (:func:`load_table`).
+components' tables (``turbine/parameters.csv``) are read by the same code (:func:`load_table`).
 
 Range notation (the ``range`` column): an interval ``(lo, hi)``, ``[lo, hi]``, ``(lo, hi]`` or ``[lo, hi)``
 whose bounds are numbers, ``inf``/``-inf``, arithmetic on numbers and ``pi`` (``pi/2``), or the name of another
@@ -221,7 +221,7 @@ def resolve_refs(specs: Iterable[ParamSpec], where: str = "table") -> tuple[Para
 
 def load_table(source, group_column: str = "group", where: str | None = None) -> tuple[ParamSpec, ...]:
     """Specs of a self-contained table (name, <group_column>, type, range, default, unit, description;
-    optional symbol, causality, source), e.g. ``drivetrain_parameters.csv`` with group column ``component``.
+    optional symbol, causality, source), e.g. ``turbine/parameters.csv`` with group column ``component``.
     Named bounds are resolved within each group."""
     where = where or str(source)
     specs = []

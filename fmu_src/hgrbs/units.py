@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+RPM = math.pi / 30.0          # [rad/s] per rpm: the one conversion of the project (speed connectors are in rpm)
+
 BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 # name -> (exponents, factor, offset); None for a unit declared without BaseUnit.

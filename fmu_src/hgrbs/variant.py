@@ -26,7 +26,7 @@ from .integrators import GEAR_STAGE_DRIVETRAIN
 from .model import GearStage, IntegrationError, Modes, SolverSettings, StaticState, stiffness_damping  # noqa: F401  (IntegrationError: raised through base.integrate)
 from .params import Parameters, check_spec, check_value, load_table
 
-RPM = math.pi / 30.0
+from .units import RPM
 
 # the variant's own values and defaults (T_load, n_0, input.J): their rules are data (variant_parameters.csv,
 # read by the same code as every table), the one source of the library's and the FMU's defaults.  T_load's

@@ -1,4 +1,4 @@
-"""The slave base of the drivetrain components (``hgrbs.drivetrain``: wind, rotor, generator): a
+"""The slave base of the drivetrain components (``hgrbs.turbine``: wind, rotor, generator): a
 ``DrivetrainSlave`` is a ``Slave`` over one physics object, its table built by ``variables`` from the
 component's rule rows."""
 from __future__ import annotations
@@ -9,7 +9,7 @@ from .variables import Var
 
 def variables(inputs, outputs, params) -> list[Var]:
     """Rows of a drivetrain component: ``inputs`` (name, unit, start, description), ``outputs`` (name, unit,
-    description), ``params`` its rule rows (hgrbs.drivetrain tables)."""
+    description), ``params`` its rule rows (hgrbs.turbine tables)."""
     rows = [Var(n, "input", "continuous", "Real", float(s), u, description=d) for n, u, s, d in inputs]
     rows += [Var(n, "output", "continuous", "Real", None, u, description=d) for n, u, d in outputs]
     return rows + [spec_var(p, "parameter") for p in params]
@@ -19,7 +19,7 @@ _OUT = 1
 
 
 class DrivetrainSlave(Slave):
-    """A slave over one ``hgrbs.drivetrain`` class.  Subclasses set ``VARIABLES``, ``PARAMS`` (the
+    """A slave over one ``hgrbs.turbine`` class.  Subclasses set ``VARIABLES``, ``PARAMS`` (the
     component's DTParam table), ``COMPONENT`` (its name in messages) and implement ``make(params)``,
     ``start(obj, inputs)``, ``step(obj, t, dt, inputs)``, ``outputs(obj, inputs) -> dict`` and the state
     adapters ``physics_state(obj) -> JSON-able`` / ``restore_physics(obj, data)``.

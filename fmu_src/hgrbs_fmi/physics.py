@@ -8,7 +8,7 @@ kept) to a stable per-user folder keyed by their content hash, ``~/.cache/hgrbs-
 them survives extraction folders.
 
 Every slave calls it before anything imports ``hgrbs``: the gear stage in its ``__init__``, the drivetrain
-slaves at module import (their ``VARIABLES`` tables need ``hgrbs.drivetrain``), with their own resources
+slaves at module import (their ``VARIABLES`` tables need ``hgrbs.turbine``), with their own resources
 folder.  Whichever FMU a process loads first decides the copy; later loads reuse ``sys.modules``, so all
 FMUs of one process share one ``hgrbs`` (Python has one module per name).  An ``hgrbs`` already imported by
 the host (e.g. the installed package in a Python host) is used as is, but compared with the packaged one:

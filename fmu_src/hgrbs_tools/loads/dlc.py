@@ -37,15 +37,16 @@ from pathlib import Path
 import numpy as np
 
 from hgrbs.params import ParameterError
+from hgrbs.turbine.iec61400 import DLC12_SEEDS, EOG_T, RECORD, eog_magnitude
+from hgrbs_tools.common.paths import ROOT
 
 FORMAT_VERSION = 1
-from hgrbs_tools.common.paths import ROOT
 DEFAULT_SSP = ROOT / "build" / "Drivetrain.ssp"
 EXTREME_GROUP = "extreme"          # the netCDF group of the extreme cases (hgrbs life reads the root only)
 
 DEFAULT_BINS = (6.0, 10.0, 14.0, 20.0)     # region 2, below rated, above rated, high wind
-FULL_SEEDS = 6                             # IEC 61400-1 7.5.3: at least six 10-min seeds per bin (DLC 1.2)
-FULL_RECORD = 600.0                        # [s] IEC's 10-minute record
+FULL_SEEDS = DLC12_SEEDS                   # IEC 61400-1 7.5.3: at least six 10-min seeds per bin (DLC 1.2)
+FULL_RECORD = RECORD                       # [s] IEC's 10-minute record
 DEFAULT_RECORD = 60.0                      # [s] the laptop default (--record; --full: 600 s)
 DEFAULT_TRANSIENT = 30.0                   # [s] start-up transient discarded (below: why)
 """The turbine starts near its steady state at the mean wind (turbine_case_values), so what is left to
@@ -110,23 +111,12 @@ def full_bins() -> list[float]:
     return [lo + 1.0 + 2.0 * k for k in range(n)]
 
 
-def ntm_sigma(v_hub: float, i_ref: float) -> float:
-    """IEC 61400-1 normal turbulence model sigma_1 = I_ref (0.75 V_hub + 5.6 m/s)."""
-    return i_ref * (0.75 * v_hub + 5.6)
-
-
 def eog_gust(v_hub: float, t: dict | None = None) -> float:
-    """IEC 61400-1:2019 6.3.3.2 extreme operating gust magnitude [m/s] at hub height:
-    V_gust = min(1.35 (V_e1 - V_hub), 3.3 sigma_1 / (1 + 0.1 D / Lambda_1)), V_e1 = 0.8 V_e50 = 0.8 x 1.4 V_ref,
-    sigma_1 of the normal turbulence model, Lambda_1 = 0.7 min(z_hub, 60 m), D the rotor diameter."""
+    """IEC 61400-1's extreme operating gust magnitude [m/s] at hub height for the turbine (``iec61400.eog_magnitude``
+    with its V_ref, I_ref, rotor diameter and hub height)."""
     t = t or turbine()
-    v_e1 = 0.8 * 1.4 * float(t["v_ref"])
-    lam1 = 0.7 * min(float(t["hub_height"]), 60.0)
-    D = 2.0 * float(t["rotor_radius"])
-    return min(1.35 * (v_e1 - v_hub), 3.3 * ntm_sigma(v_hub, float(t["i_ref"])) / (1.0 + 0.1 * D / lam1))
-
-
-EOG_T = 10.5            # [s] IEC 61400-1 EOG duration
+    return eog_magnitude(v_hub, float(t["v_ref"]), float(t["i_ref"]), 2.0 * float(t["rotor_radius"]),
+                         float(t["hub_height"]))
 
 
 # ---- the cases --------------------------------------------------------------------------------------------

@@ -17,18 +17,16 @@ import numpy as np
 from hgrbs import life
 from hgrbs.life import LifeInputError
 
-# ---- IEC 61400-1 wind conditions and the design lifetime -------------------------------------------------
-IEC_V_REF = {"I": 50.0, "II": 42.5, "III": 37.5}
-"""[m/s] Reference wind speed of the turbine class, IEC 61400-1:2019 Table 1; the annual mean at hub height
-is V_ave = 0.2 V_ref (6.3.2.1), and the normal wind distribution of the fatigue load calculation is the
-Rayleigh distribution P_R(V) = 1 - exp(-pi (V / (2 V_ave))^2) (6.3.2.2, eq. 8): a Weibull of shape k = 2 and
-scale C = 2 V_ave / sqrt(pi)."""
-DESIGN_YEARS = 20.0                 # IEC 61400-1:2019 6.2: design lifetime at least 20 years
+# ---- IEC 61400-1 wind conditions and the design lifetime: hgrbs.turbine.iec61400; the turbine's range: turbine.yaml
+from hgrbs.errors import ParameterError
+from hgrbs.turbine.iec61400 import DESIGN_YEARS, V_REF, rayleigh, weibull_cdf  # noqa: F401  (weibull_cdf: the CLI's check)
+from hgrbs_tools.turbine.definition import read_turbine
+
 HOURS_PER_YEAR = 8766.0             # 365.25 days
 AVAILABILITY = 0.97
 """Fraction of the hours with the wind between cut-in and cut-out that the turbine produces (assumed: the
 value commonly used for a land-based turbine; idle and parked time is counted as no damage)."""
-V_CUT_IN, V_CUT_OUT = 3.0, 25.0     # [m/s] the 1.5 MW turbine of the project's drivetrain (assumed)
+V_CUT_IN, V_CUT_OUT = (float(read_turbine()[k]) for k in ("cut_in", "cut_out"))   # [m/s] turbine.yaml's
 
 # ---- IEC 61400-4 requirements the table compares against ---------------------------------------------------
 REQUIREMENTS = {
@@ -44,21 +42,11 @@ shafts), 10 (cast iron and the flat curves of gear steels; ISO 6336-6 root 8.7, 
 DEL_F_EQ = 1.0          # [Hz] the DEL is the 1 Hz equivalent: N_eq = 1 cycle per second of the history
 
 
-def weibull_cdf(v, k: float, C: float):
-    if not (k > 0 and math.isfinite(k)):
-        raise LifeInputError("Weibull shape k", k, "> 0 (IEC 61400-1 Rayleigh: k = 2)")
-    if not (C > 0 and math.isfinite(C)):
-        raise LifeInputError("Weibull scale C", C, "> 0 m/s")
-    v = np.maximum(np.asarray(v, float), 0.0)
-    return 1.0 - np.exp(-(v / C) ** k)
-
-
 def class_weibull(turbine_class: str) -> tuple[float, float]:
     """(k, C) of the Rayleigh distribution of an IEC 61400-1 class (I, II, III)."""
-    if turbine_class not in IEC_V_REF:
-        raise LifeInputError("turbine class", turbine_class, "I, II or III (IEC 61400-1 Table 1)")
-    v_ave = 0.2 * IEC_V_REF[turbine_class]
-    return 2.0, 2.0 * v_ave / math.sqrt(math.pi)
+    if turbine_class not in V_REF:
+        raise ParameterError("turbine class", turbine_class, "I, II or III (IEC 61400-1 Table 1)")
+    return rayleigh(V_REF[turbine_class])
 
 
 def bin_probabilities(wind_speeds, k: float, C: float, v_in: float = V_CUT_IN, v_out: float = V_CUT_OUT):
@@ -358,9 +346,10 @@ def format_table(lt: Lifetime) -> str:
 # ---- steady operating points of the project's 1.5 MW turbine (cases until ``hgrbs dlc`` lands) -----------
 def operating_point(v: float) -> tuple[float, float]:
     """(n_in [rpm], T_in [N.m]) of the stage in steady wind v [m/s] for the project's rotor
-    (drivetrain_parameters.csv: R 35 m, optimal tip-speed ratio tracking below rated, rated rotor speed 25 rpm,
+    (turbine/parameters.csv: R 35 m, optimal tip-speed ratio tracking below rated, rated rotor speed 25 rpm,
     upstream ratio 20, efficiency 0.97, 1.5 MW rated): P = eta 1/2 rho pi R^2 v^3 Cp_max, capped at rated."""
-    from hgrbs.drivetrain import ROTOR_PARAMS, check_params, optimal_tsr
+    from hgrbs.turbine.parameters import ROTOR_PARAMS, check_params
+    from hgrbs.turbine.rotor import optimal_tsr
     if not (V_CUT_IN <= v <= V_CUT_OUT):
         raise LifeInputError("wind speed", v, f"{V_CUT_IN}..{V_CUT_OUT} m/s")
     r = check_params(ROTOR_PARAMS, None, "Rotor")

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-RPM = math.pi / 30.0
+from hgrbs.units import RPM
 SIGNALS = (("mesh.F", "N"), ("bearing3.F_z", "N"), ("mesh.DTE", "m"), ("bearing3.x", "m"), ("gear2.z", "m"))
 BLEND = 4.0         # sharpness of the load law's blend
 

@@ -1,7 +1,7 @@
 """The reference turbine closed by ROSCO without FMI, and the same turbine in ``rosco.toolbox.sim.Sim``.
 
 ``simulate_turbine``: the physics package's rotor (the turbine's Cp table, the compliant low-speed shaft, the
-pitch actuator), the gear stage as one rigid body (``hgrbs.drivetrain.RigidStage``, the generator rotor as its
+pitch actuator), the gear stage as one rigid body (``hgrbs.turbine.RigidStage``, the generator rotor as its
 ``load.J``), the generator (first-order torque lag, efficiency) and ROSCO through the DrivetrainController's
 own DISCON wrapper (``hgrbs_fmi.discon``), exchanged every ROSCO sample (0.01 s).
 
@@ -22,12 +22,12 @@ from pathlib import Path
 import numpy as np
 
 from hgrbs import Parameters
-from hgrbs import drivetrain as dt
+from hgrbs import turbine as tb
 from hgrbs_fmi.discon import Discon, library_path
 from hgrbs_tools.turbine import definition as tu
 from hgrbs_tools.turbine.definition import steady_start, turbine_parts  # noqa: F401  (public here as before)
 
-RPM = math.pi / 30.0
+from hgrbs.units import RPM
 
 
 def simulate_turbine(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0, dt_: float = 0.01,
@@ -39,9 +39,9 @@ def simulate_turbine(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0, d
     t = t or tu.read_turbine()
     rp, stage, gp = turbine_parts(t)
     rp = {**rp, "n_rotor0": n_rotor0, "pitch0": pitch0}
-    Rt = dt.Rotor(rp, stage)
-    St = dt.RigidStage(stage, Rt.n_in0())
-    Gn = dt.Generator({**gp, "n_gen0": n_rotor0 * Rt.G})
+    Rt = tb.Rotor(rp, stage)
+    St = tb.RigidStage(stage, Rt.n_in0())
+    Gn = tb.Generator({**gp, "n_gen0": n_rotor0 * Rt.G})
     v = float(wind(0.0))
     Rt.initialize(v)
     tmp = tempfile.mkdtemp(prefix="hgrbs_turbine_") if log_dir is None else None

@@ -34,7 +34,7 @@ from pathlib import Path
 from hgrbs.ssv import SSC_NS, SSD_NS, SSV_NS  # noqa: F401  (the one place of the SSP namespaces)
 from hgrbs_tools.build.fmus import MODELS
 
-from hgrbs_tools.common.paths import ROOT, SRC
+from hgrbs_tools.common.paths import ROOT
 SSP_SOURCES = ROOT / "ssp"
 
 FMU_TYPE = "application/x-fmu-sharedlibrary"
@@ -110,8 +110,8 @@ def _model_connectors(model_id: str, component: str):
 
 def drivetrain_tables():
     """Component name -> (connectors [(name, kind, unit)], DTParam table or None) of the drivetrain parts."""
-    from hgrbs import drivetrain as dt
-    tables = {"Wind": dt.WIND_PARAMS, "Rotor": dt.ROTOR_PARAMS, "Generator": dt.GENERATOR_PARAMS,
+    from hgrbs import turbine as tb
+    tables = {"Wind": tb.WIND_PARAMS, "Rotor": tb.ROTOR_PARAMS, "Generator": tb.GENERATOR_PARAMS,
               "Controller": None}
     return {c: (_model_connectors(m, c), tables[c]) for c, m in DRIVETRAIN_MODELS.items()}
 
@@ -132,8 +132,8 @@ def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: f
     n0, b0 = round(n0, 6), round(b0, 6)
     G = tu.gearbox_ratio(t)
     rp, stage, _ = tu.turbine_parts(t)
-    from hgrbs import drivetrain as dt
-    T_a, _, _ = dt.Rotor({**rp, "n_rotor0": n0, "pitch0": b0}, stage).aero_torque(n0 * dt.RPM, float(v_mean), b0)
+    from hgrbs import turbine as tb
+    T_a, _, _ = tb.Rotor({**rp, "n_rotor0": n0, "pitch0": b0}, stage).aero_torque(n0 * tb.RPM, float(v_mean), b0)
     T_gen0 = round(T_a * t["eta_up"] / G, 3)           # the air-gap torque that holds the start speed at v_mean
     return {
         "Wind.v_mean": (float(v_mean), "m/s", "Real"),
@@ -154,7 +154,7 @@ def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: f
 def drivetrain_values():
     """The turbine's parameter values per component (name -> (value, unit, kind, description)): the parts of
     turbine.yaml (hgrbs_tools.turbine.definition.turbine_parts), the default case's wind and start
-    (:func:`turbine_case_values` at DRIVETRAIN_WIND), over the defaults of hgrbs.drivetrain's tables."""
+    (:func:`turbine_case_values` at DRIVETRAIN_WIND), over the defaults of hgrbs.turbine's tables."""
     from hgrbs_tools.turbine import definition as tu
     from hgrbs.params import SPEC
     t = tu.read_turbine()

@@ -20,14 +20,14 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from hgrbs_tools.common.paths import ROOT, TURBINE_DIR
+from hgrbs_tools.common.paths import SRC, TURBINE_DIR
 TURBINE_YAML = TURBINE_DIR / "turbine.yaml"
 ROSCO_DIR = TURBINE_DIR / "rosco"
 TUNING_YAML = "tuning.yaml"
 DISCON_IN = "DISCON.IN"
 PERF_TXT = "Cp_Ct_Cq.txt"
-PHYSICS_TABLE = ROOT / "fmu_src" / "hgrbs" / "rotor_performance.csv"   # the rotor's copy (no rosco in hgrbs)
-RPM = math.pi / 30.0
+PHYSICS_TABLE = SRC / "hgrbs" / "turbine" / "rotor_performance.csv"   # the rotor's copy (no rosco in hgrbs)
+from hgrbs.units import RPM
 
 
 def _number(x):
@@ -135,9 +135,9 @@ def rated_wind_speed(t: dict) -> float:
     return float(brentq(surplus, 6.0, 20.0, xtol=1e-6))
 
 
-# ---- the turbine's parts for hgrbs.drivetrain and its steady start (the SSP system and the checks) ----
+# ---- the turbine's parts for hgrbs.turbine and its steady start (the SSP system and the checks) ----
 def turbine_parts(t: dict | None = None):
-    """(rotor params, stage Parameters, generator params) of the turbine for hgrbs.drivetrain."""
+    """(rotor params, stage Parameters, generator params) of the turbine for hgrbs.turbine."""
     t = t or read_turbine()
     rotor = {"R": t["rotor_radius"], "rho_air": t["rho_air"], "J_rotor": t["rotor_inertia"],
              "k_shaft": t["lss_stiffness"], "c_shaft": t["lss_damping"], "ratio_up": t["ratio_up"],
@@ -223,7 +223,7 @@ def tuning_yaml(t: dict | None = None) -> dict:
 
 
 def write_physics_table(t: dict | None = None, path: Path = PHYSICS_TABLE) -> Path:
-    """The Cp surface for the physics package's rotor (hgrbs.rotor.read_table: CSV, first row the pitch
+    """The Cp surface for the physics package's rotor (hgrbs.turbine.rotor_model.read_table: CSV, first row the pitch
     angles [rad], then per tip-speed ratio its Cp row), read from the turbine's table by rosco.toolbox."""
     t = t or read_turbine()
     p, tsr, cp, _, _ = rotor_performance(t)

@@ -17,8 +17,8 @@ hgrbs_fmi.start(__file__)
 from hgrbs_fmi.slave import Slave, SlaveError  # noqa: E402
 from hgrbs_fmi.value_references import committed_order  # noqa: E402
 from hgrbs_fmi.variables import Var  # noqa: E402
+from hgrbs.units import RPM  # noqa: E402
 
-RPM = math.pi / 30.0
 SAMPLE_EPS = 1e-9          # relative to DT: a sample instant within this of a step's end belongs to the next step
 
 VARIABLES = committed_order("DrivetrainController", [

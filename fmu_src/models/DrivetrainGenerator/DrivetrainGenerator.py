@@ -1,4 +1,4 @@
-"""pythonfmu slave: the generator (hgrbs.drivetrain.Generator): its air-gap torque follows a demand through a
+"""pythonfmu slave: the generator (hgrbs.turbine.Generator): its air-gap torque follows a demand through a
 first-order lag ``tau_T``; the demand is the input ``T_demand`` (``torque_source`` 1: the controller) or its own
 law (k omega^2 below rated speed, constant power above, on the low-pass filtered speed).  Inputs ``n_gen``
 [rpm] (the gear stage's n_out) and ``T_demand`` [N.m]; outputs ``T_gen`` [N.m], ``P_gen`` [W] (air-gap power),
@@ -9,7 +9,8 @@ import hgrbs_fmi
 # process may come from a deleted extraction folder), its committed value references, the physics
 hgrbs_fmi.start(__file__)
 
-from hgrbs.drivetrain import GENERATOR_PARAMS, Generator  # noqa: E402
+from hgrbs.turbine.generator import Generator
+from hgrbs.turbine.parameters import GENERATOR_PARAMS  # noqa: E402
 
 from hgrbs_fmi.components import DrivetrainSlave, variables  # noqa: E402
 from hgrbs_fmi.value_references import committed_order  # noqa: E402

@@ -1,5 +1,5 @@
 """pythonfmu slave: the rotor with its compliant low-speed shaft, upstream stages and pitch controller
-(hgrbs.drivetrain.Rotor).  Inputs wind speed ``v`` and the gear stage's input speed ``n_in`` (the gearbox
+(hgrbs.turbine.Rotor).  Inputs wind speed ``v`` and the gear stage's input speed ``n_in`` (the gearbox
 side of the shaft, through the upstream ratio); outputs the gear stage's input torque ``T_in`` and the rotor's
 own signals (speed, aerodynamic torque and power, shaft torque, losses, tip-speed ratio, Cp, pitch).  It holds
 no gearbox-side inertia: the gear stage (HelicalGearStageDrivetrain) does."""
@@ -11,7 +11,8 @@ import hgrbs_fmi
 # process may come from a deleted extraction folder), its committed value references, the physics
 hgrbs_fmi.start(__file__)
 
-from hgrbs.drivetrain import ROTOR_PARAMS, Rotor  # noqa: E402
+from hgrbs.turbine.parameters import ROTOR_PARAMS
+from hgrbs.turbine.rotor import Rotor  # noqa: E402
 
 from hgrbs_fmi.components import DrivetrainSlave, variables  # noqa: E402
 from hgrbs_fmi.value_references import committed_order  # noqa: E402

@@ -1,4 +1,4 @@
-"""pythonfmu slave: the wind source of the drivetrain (hgrbs.drivetrain.Wind): hub-height wind speed,
+"""pythonfmu slave: the wind source of the drivetrain (hgrbs.turbine.Wind): hub-height wind speed,
 mean plus pyconturb's seeded IEC 61400-1 Kaimal turbulence (normal turbulence model) plus an IEC extreme
 operating gust.  No inputs; output ``v`` [m/s]."""
 import hgrbs_fmi
@@ -7,7 +7,8 @@ import hgrbs_fmi
 # process may come from a deleted extraction folder), its committed value references, the physics
 hgrbs_fmi.start(__file__)
 
-from hgrbs.drivetrain import WIND_PARAMS, Wind  # noqa: E402
+from hgrbs.turbine.parameters import WIND_PARAMS
+from hgrbs.turbine.wind import Wind  # noqa: E402
 
 from hgrbs_fmi.components import DrivetrainSlave, variables  # noqa: E402
 from hgrbs_fmi.value_references import committed_order  # noqa: E402

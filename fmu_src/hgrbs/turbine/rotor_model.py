@@ -1,4 +1,4 @@
-"""Compiled right-hand side of the drivetrain rotor (drivetrain.Rotor): the rotor inertia, the compliant
+"""Compiled right-hand side of the turbine's rotor (turbine.rotor.Rotor): the rotor inertia, the compliant
 low-speed shaft and the PI pitch controller, stepped by the package's one RK4 (integrators.py, model id ROTOR).
 The gearbox side of the shaft is the gear stage's input terminal: its speed is an input (the stage's n_in
 through the upstream ratio), the shaft torque an output (drivetrain.Rotor.outputs).
@@ -7,7 +7,10 @@ State ``x = [omega_r, theta, pitch, integral of the speed error, rotor angle]`` 
 of omega_r, is counted from theta_0 + phi_in(0) / ratio_up, so that the shaft's twist is rotor angle - phi_in /
 ratio_up with the gear stage's terminal angle phi_in: the angle coupling of drivetrain.Rotor), inputs
 ``U = [v, n_in]`` (n_in in rpm: the speed the gearbox side turns at over the step, ratio_up times it),
-parameters packed by ``layout.pack_rotor`` (slots R_*).
+parameters packed by :func:`pack_rotor` (slots R_*), its Cp table (cp_model 1) read from
+``rotor_performance.csv`` beside this module.  The one RK4 (integrators.py) dispatches on the model id ROTOR to
+:func:`rotor_rhs_into`: numba caches no integrator that takes a compiled function as an argument (measured: a
+cache miss at every start), so this right-hand side is what the integrators import of the turbine, nothing more.
 """
 from __future__ import annotations
 
@@ -15,12 +18,68 @@ import math
 
 from numba import njit
 
-from .layout import (N_R, R_AR3, R_CPMODE, R_CSHAFT, R_IJROT, R_IPITCHTAU, R_KI, R_KP, R_KSHAFT, R_PITCHMAX,
-                     R_PITCHRATE, R_PITCHSRC, R_RADIUS, R_RPM_LSS, R_TAB_IDP, R_TAB_IDT, R_TAB_NP, R_TAB_NT,
-                     R_TAB_P0, R_TAB_T0, R_WRATED)
-from .numerics import JIT
-from .rotor_table import REFINE, ROTOR_TABLE, cp_grid, read_table  # noqa: F401  (public here)
+import numpy as np
 
+from ..numerics import JIT
+
+# ---- the rotor performance table (cp_model 1) ---------------------------------------------------------
+ROTOR_TABLE = "rotor_performance.csv"     # beside this module, written by hgrbs_tools.turbine.definition (rosco's reader)
+REFINE = 8                                # the compiled lookup is bilinear on the spline refined REFINE times
+
+
+def read_table(path=None):
+    """(pitch [rad], tsr, Cp[tsr, pitch]) of the packaged table (CSV: first row pitch, then tsr and a Cp row)."""
+    from pathlib import Path
+    path = Path(path) if path is not None else Path(__file__).with_name(ROTOR_TABLE)
+    a = np.loadtxt(path, delimiter=",", comments="#")
+    return a[0, 1:], a[1:, 0], a[1:, 1:]
+
+
+def cp_grid(path=None):
+    """The table on a uniform grid REFINE times finer, from scipy's bicubic ``RectBivariateSpline`` of the
+    published points (what ``rosco.toolbox.turbine.RotorPerformance.interp_surface`` evaluates, so that the
+    compiled bilinear lookup on it equals rosco's interpolation to ~1e-4 of Cp)."""
+    from scipy.interpolate import RectBivariateSpline
+    pitch, tsr, cp = read_table(path)
+    fp = np.linspace(pitch[0], pitch[-1], (len(pitch) - 1) * REFINE + 1)
+    ft = np.linspace(tsr[0], tsr[-1], (len(tsr) - 1) * REFINE + 1)
+    spl = RectBivariateSpline(pitch, tsr, cp.T)
+    return fp, ft, np.ascontiguousarray(spl(fp, ft).T)
+
+
+# ---- the rotor's own packed vector (slots R_*) -----------------
+(R_RADIUS, R_AR3, R_KSHAFT, R_CSHAFT, R_IJROT, R_RPM_LSS, R_ETA, R_RATIO_UP, R_WRATED, R_KP, R_KI, R_PITCHMAX,
+ R_PITCHRATE, R_IPITCHTAU, R_CPMODE, R_PITCHSRC, R_TAB_NP, R_TAB_NT, R_TAB_P0, R_TAB_IDP, R_TAB_T0,
+ R_TAB_IDT) = range(22)
+N_R = 22            # the Cp table (cp_model 1: tsr-major, R_TAB_NT x R_TAB_NP on uniform axes) follows at P[N_R:]
+
+
+def pack_rotor(r: dict) -> np.ndarray:
+    """Packed parameters of the rotor model from its validated parameter dict (turbine.parameters.ROTOR_PARAMS
+    names): the reciprocals of the rotor inertia and the pitch time constant (the compiled right-hand side
+    multiplies), and the factor from the gear stage's n_in [rpm] to the gearbox-side low-speed shaft speed
+    [rad/s] (pi/30 / ratio_up).  The rotor holds no inertia of the gearbox side: the gear stage does."""
+    R = np.zeros(N_R)
+    R[R_RADIUS] = r["R"]
+    R[R_AR3] = 0.5 * r["rho_air"] * math.pi * r["R"] ** 3
+    R[R_KSHAFT], R[R_CSHAFT] = r["k_shaft"], r["c_shaft"]
+    R[R_IJROT] = 1.0 / r["J_rotor"]
+    R[R_RPM_LSS] = math.pi / 30.0 / r["ratio_up"]
+    R[R_ETA], R[R_RATIO_UP] = r["eta_up"], r["ratio_up"]
+    R[R_WRATED] = r["n_rated"] * math.pi / 30.0
+    R[R_KP], R[R_KI] = r["Kp"], r["Ki"]
+    R[R_PITCHMAX], R[R_PITCHRATE], R[R_IPITCHTAU] = r["pitch_max"], r["pitch_rate"], 1.0 / r["pitch_tau"]
+    R[R_CPMODE], R[R_PITCHSRC] = r["cp_model"], r["pitch_source"]
+    if r["cp_model"] == 1:
+        pitch, tsr, cp = cp_grid()
+        R[R_TAB_NP], R[R_TAB_NT] = len(pitch), len(tsr)
+        R[R_TAB_P0], R[R_TAB_IDP] = pitch[0], 1.0 / (pitch[1] - pitch[0])
+        R[R_TAB_T0], R[R_TAB_IDT] = tsr[0], 1.0 / (tsr[1] - tsr[0])
+        R = np.concatenate([R, cp.ravel()])
+    return R
+
+
+# ---- the compiled right-hand side ------------------------------------------------------------------------
 N_ROTOR_STATE = 5
 X_ANGLE = 4
 U_V, U_N_IN, U_PITCH = 0, 1, 2
@@ -41,7 +100,7 @@ def _cp(tsr, pitch):
     return max(0.0, c1 * (c2 * inv - c3 * b - c4) * math.exp(-c5 * inv) + c6 * lam)
 
 
-# ---- the published rotor table (cp_model 1): read and refined in rotor_table.py (no layout import there) ----
+# ---- the published rotor table (cp_model 1): the bilinear lookup of the refined grid (cp_grid above) ----------
 @njit(cache=True)
 def cp_table(tsr, pitch, P):
     """Bilinear lookup of the packed table.  The pitch is held at the table's edges; beyond the table's
