@@ -23,7 +23,8 @@ def main(argv=None) -> int:
     from hgrbs_fmi.discon import Discon
     from hgrbs_tools.turbine import definition as tu
     from hgrbs_tools.build.fmus import build_model
-    from hgrbs_tools.studies.turbine_sim import simulate_turbine, steady_start
+    from hgrbs_tools.studies.turbine_sim import simulate_turbine
+    from hgrbs_tools.turbine.definition import steady_start
 
     Ng = 24.4347 * 4.0
     inp = {"pitch": 0.0, "P_gen": 0.95 * 6000 * 1.9 * Ng, "w_gen": 1.9 * Ng, "w_rotor": 1.9, "T_gen": 6000.0,

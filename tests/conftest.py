@@ -32,6 +32,10 @@ def built_packages(tmp_path_factory):
     """``build_fmu.py --no-warm`` into one folder for the session: every FMU and SSP package of this tree,
     built once for the modules that run them (each module's ``built`` fixture returns it)."""
     import importlib.util
+    pytest.importorskip("pythonfmu", reason="pythonfmu is not installed: the FMUs cannot be built")
+    from pythonfmu.builder import FmuBuilder
+    if not FmuBuilder.has_binary():
+        pytest.skip("pythonfmu has no FMI binary for this platform")
     root = Path(__file__).resolve().parents[1]
     spec = importlib.util.spec_from_file_location("_hgrbs_build_fmu_for_tests", root / "build_fmu.py")
     mod = importlib.util.module_from_spec(spec)

@@ -27,12 +27,8 @@ START = {"n_gen": 1900.0, "n_rotor": 19.44, "v": 9.0, "T_gen": 6000.0, "pitch": 
 
 
 @pytest.fixture(scope="module")
-def fmu(tmp_path_factory):
-    from pythonfmu.builder import FmuBuilder
-    from hgrbs_tools.build.fmus import build_model
-    if not FmuBuilder.has_binary():
-        pytest.skip("pythonfmu has no FMI binary for this platform")
-    return build_model("DrivetrainController", tmp_path_factory.mktemp("ctl"))
+def fmu(built_packages):
+    return built_packages / "DrivetrainController.fmu"
 
 
 class Host:

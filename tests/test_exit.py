@@ -75,16 +75,12 @@ def libc_malloc_debug() -> Path | None:
 
 
 @pytest.fixture(scope="module")
-def fmu(tmp_path_factory):
-    from pythonfmu.builder import FmuBuilder
-    from hgrbs_tools.build.fmus import build_model
+def fmu(built_packages):
     from hgrbs_tools.build.native import find_compiler
-    if not FmuBuilder.has_binary():
-        pytest.skip("pythonfmu has no FMI binary for this platform")
     if find_compiler() is None:
         pytest.skip("no C compiler: the FMU keeps pythonfmu's binary alone, whose exit corrupts the heap "
                     "(docs/hosts.md); the fix is in the C loader")
-    return build_model("HelicalGearStage", tmp_path_factory.mktemp("exit"))
+    return built_packages / "HelicalGearStage.fmu"
 
 
 def test_fmpy_and_libcosim_in_one_process_exit_normally(fmu, tmp_path):

@@ -40,12 +40,8 @@ FMI2_DISCARD, FMI2_ERROR = 2, 3
 
 
 @pytest.fixture(scope="module")
-def fmu(tmp_path_factory):
-    from pythonfmu.builder import FmuBuilder
-    from hgrbs_tools.build.fmus import build_model
-    if not FmuBuilder.has_binary():
-        pytest.skip("pythonfmu has no FMI binary for this platform")
-    return build_model("HelicalGearStage", tmp_path_factory.mktemp("fmu"))
+def fmu(built_packages):
+    return built_packages / "HelicalGearStage.fmu"
 
 
 @pytest.fixture(scope="module")

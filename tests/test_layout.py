@@ -7,7 +7,8 @@
 - the tools stand in rooms by capability (``ROOMS``, lowest first), each room's docstring lists its modules,
   and a room imports only the rooms below it;
 - a built FMU carries the physics package, the glue and its own slave script, nothing of the tools;
-- the FMU's cache key hashes the physics package only, so an edit of a study or CLI file keeps it.
+- the FMU's cache key hashes what an FMU can load of the physics package only, so an edit of a study, the CLI
+  or the spectra (``hgrbs.analysis``, loaded by no FMU) keeps it.
 """
 from __future__ import annotations
 
@@ -164,12 +165,9 @@ def test_import_hgrbs_in_a_fresh_interpreter_loads_no_host_library():
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    from pythonfmu.builder import FmuBuilder
-    from hgrbs_tools.build.fmus import build_all
-    if not FmuBuilder.has_binary():
-        pytest.skip("pythonfmu has no FMI binary for this platform")
-    return build_all(tmp_path_factory.mktemp("layout"))
+def built(built_packages):
+    from hgrbs_tools.build.fmus import MODELS
+    return {m: built_packages / f"{m}.fmu" for m in MODELS}
 
 
 def test_fmus_carry_only_physics_glue_and_their_own_script(built):
@@ -213,7 +211,8 @@ def test_cache_key_hashes_the_physics_only(tmp_path):
     shutil.copytree(SRC, copy, ignore=shutil.ignore_patterns("__pycache__"))
     key = content_key(copy / "hgrbs")
     assert key == content_key(SRC / "hgrbs")
-    for f in ("hgrbs_tools/studies/figures.py", "hgrbs_tools/cli/__init__.py", "hgrbs_tools/studies/sweep.py", "hgrbs_tools/build/fmus.py"):
+    for f in ("hgrbs_tools/studies/figures.py", "hgrbs_tools/cli/__init__.py", "hgrbs_tools/studies/sweep.py", "hgrbs_tools/build/fmus.py",
+              "hgrbs/analysis.py", "hgrbs/results.py"):        # the spectra and results no FMU loads: key kept
         (copy / f).write_text((copy / f).read_text() + "\n# edited\n")
         assert content_key(copy / "hgrbs") == key, f
     (copy / "hgrbs/kernel.py").write_text((copy / "hgrbs/kernel.py").read_text() + "\n# edited\n")

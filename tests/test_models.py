@@ -22,13 +22,9 @@ from hgrbs_tools.build.fmus import MODELS, load_variables, model_dir, model_scri
 IDS = list(MODELS)
 
 
-@pytest.fixture(scope="session")
-def built(tmp_path_factory):
-    from pythonfmu.builder import FmuBuilder
-    from hgrbs_tools.build.fmus import build_all
-    if not FmuBuilder.has_binary():
-        pytest.skip("pythonfmu has no FMI binary for this platform")
-    return build_all(tmp_path_factory.mktemp("models"))
+@pytest.fixture(scope="module")
+def built(built_packages):
+    return {m: built_packages / f"{m}.fmu" for m in MODELS}
 
 
 # ---- the folders -------------------------------------------------------------------------------------------
@@ -158,3 +154,28 @@ def test_a_stale_readme_is_caught(tmp_path, monkeypatch):
     bad = readmes.check("HelicalGearStage")
     assert any("`solver.rampp`" in e for e in bad) and any("`bearingJ.F_x/F_q`" in e for e in bad), bad
     assert not any("differs" in e for e in bad)
+
+
+# ---- the FMU's cache key: over what an FMU can load --------------------------------------------------------
+_LOADED = """
+import sys
+from fmpy import simulate_fmu
+simulate_fmu(sys.argv[1], stop_time=0.002, output_interval=1e-3)
+print(sorted(m for m in sys.modules if m == "hgrbs" or m.startswith("hgrbs.")))
+"""
+
+
+@pytest.mark.parametrize("model", IDS)
+def test_no_fmu_loads_what_its_cache_key_leaves_out(built, model):
+    """The content key of the FMU's stable cache leaves out hgrbs_fmi.physics.NOT_LOADED_BY_FMUS (spectra and
+    results): run in a fresh process, the FMU loads none of them, so an edit of one cannot change what it runs."""
+    import subprocess
+    import sys
+    from hgrbs_fmi.physics import NOT_LOADED_BY_FMUS
+    r = subprocess.run([sys.executable, "-c", _LOADED, str(built[model])], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    loaded = eval(r.stdout.strip().splitlines()[-1])
+    assert "hgrbs.kernel" in loaded, loaded                      # the run did load the physics
+    left_out = {"hgrbs." + f[:-3].replace("/", ".") for f in NOT_LOADED_BY_FMUS}
+    assert not left_out & set(loaded), (model, sorted(left_out & set(loaded)))

@@ -192,6 +192,55 @@ def test_gear_stage_ssp_equals_fmu_run_directly(built):
     assert ref["GearStage.n_out"][0] == pytest.approx(500 * 4)
 
 
+# ---- values in memory: the same rules as a parameter set, no file between -------------------------------------
+def test_values_in_memory_equal_the_same_values_in_an_ssv(built, tmp_path):
+    """SSPRunner(values=...) runs what the same values written to an .ssv run, bit for bit; a unit is converted
+    as a parameter set's is (rpm given in rad/s), a bare number is in the FMU variable's unit."""
+    import math
+    from hgrbs_tools.hosts.ssp_runner import run_ssp
+    names = ["GearStage.mesh.F", "GearStage.n_out"]
+    vals = {"GearStage.n_in": (2 * math.pi * 650 / 60, "rad/s", "Real"), "GearStage.rho_1": (7e-5, "m", "Real")}
+    t1, by_file = run_ssp(built / "GearStage.ssp", 0.01, 1e-3, ssv=[_ssv(tmp_path / "v.ssv", vals)], record=names)
+    t2, in_memory = run_ssp(built / "GearStage.ssp", 0.01, 1e-3, values=vals, record=names)
+    t3, bare = run_ssp(built / "GearStage.ssp", 0.01, 1e-3, values={"GearStage.n_in": 650.0, "rho_1": 7e-5},
+                       record=names)
+    for n in names:
+        assert np.array_equal(by_file[n], in_memory[n]) and np.array_equal(by_file[n], bare[n]), n
+    assert in_memory["GearStage.n_out"][0] == pytest.approx(650 * 4, rel=1e-12)
+
+
+@pytest.mark.parametrize("values, says", [
+    ({"GearStage.no_such": 1.0}, "not a variable of"),
+    ({"no_such": 1.0}, "not a variable of any component"),
+    ({"GearStage.n_in": (650.0, "N.m", "Real")}, "unit mismatch"),
+    ({"GearStage.n_in": "fast"}, "is not a number"),
+    ({"GearStage.gear1.teeth": 20.5}, "must be an integer"),
+])
+def test_bad_values_in_memory_are_refused_naming_them(built, values, says):
+    from hgrbs_tools.hosts.ssp_runner import SSPError, SSPRunner
+    with pytest.raises(SSPError, match=says):
+        SSPRunner(built / "GearStage.ssp", values=values)
+
+
+def test_a_connected_input_refuses_a_value_in_memory(built):
+    from hgrbs_tools.hosts.ssp_runner import SSPError, SSPRunner
+    with pytest.raises(SSPError, match="driven by a connection"):
+        SSPRunner(built / "Drivetrain.ssp", values={"GearStage.T_in": 1.0})
+
+
+def test_the_runner_says_its_channels_without_unpacking_an_fmu(built):
+    """Loading a system (its structure, units, bindings and every FMU's variables) writes no FMU to disk; a
+    run writes them."""
+    from hgrbs_tools.hosts.ssp_runner import SSPRunner
+    with SSPRunner(built / "Drivetrain.ssp", keep_dir=True) as r:
+        outputs = [f"{c.name}.{n}" for c in r.components for n, (k, _) in c.connectors.items() if k == "output"]
+        assert "Rotor.T_in" in outputs and "GearStage.n_in" in outputs
+        assert "mesh.F" in r.by_name["GearStage"].variables
+        assert not list(r._tmp.rglob("*.fmu")), sorted(r._tmp.rglob("*.fmu"))
+        r.run(0.002, 1e-3, record=["GearStage.n_in"])
+        assert len(list(r._tmp.rglob("*.fmu"))) == len(r.components)
+
+
 # ---- libcosim: same packages, same Jacobi fixed-step algorithm ---------------------------------------------
 
 def _libcosim_run(cosim, ssp: Path, steps: int, step: float, names):

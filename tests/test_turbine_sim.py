@@ -15,6 +15,8 @@ import math
 import numpy as np
 import pytest
 
+from hgrbs_tools.turbine.definition import steady_start
+
 pytest.importorskip("rosco", reason="rosco (NREL ROSCO, its compiled DISCON library) is not installed")
 
 from hgrbs_tools.studies import turbine_sim as ts  # noqa: E402
@@ -37,7 +39,7 @@ def test_steady_winds_equal_rosco_sim():
 
 def test_wind_step_follows_rosco_sim():
     step = lambda t0: (lambda t: 7.0 if t < t0 else 9.0)      # noqa: E731
-    n0, _ = ts.steady_start(7.0)
+    n0, _ = steady_start(7.0)
     ours = ts.simulate_turbine(step(10.0), 40.0, n0, 0.0)
     sim = ts.simulate_rosco_sim(step(110.0), 140.0, n0, 0.0)
     a = ours["n_rotor"][1000:]                                 # from the step on, 30 s
@@ -57,7 +59,7 @@ def test_turbulent_energy_balance():
     exchanged powers at 1 ms; 600 s runs belong to the studies)."""
     from hgrbs import turbine as tb
     w = tb.Wind({"v_mean": 15.0, "i_ref": 0.16, "seed": 2, "T_turb": 60.0})
-    n0, b0 = ts.steady_start(w.speed(0.0))
+    n0, b0 = steady_start(w.speed(0.0))
     r = ts.simulate_turbine(w.speed, 20.0, n0, b0)
     out = r["W_el"][-1] + r["W_loss"][-1] + (r["E_kin"][-1] - r["E_kin"][0]) + (r["E_shaft"][-1] - r["E_shaft"][0])
     rel = abs(r["W_aero"][-1] - out) / r["W_aero"][-1]

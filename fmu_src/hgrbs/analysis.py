@@ -297,11 +297,6 @@ def lines_table(lines: list[Line], scale: float = 1.0, unit: str = "") -> str:
     return "\n".join(rows)
 
 
-def peak_to_peak(t: np.ndarray, x: np.ndarray, t_skip: float = 0.5) -> float:
-    _, xs = skip_transient(t, x, t_skip)
-    return float(np.ptp(xs))
-
-
 # ---- derived signals: shaft twist and dynamic transmission error ------------------------------------
 
 # name -> (unit, description).  The absolute angles carry the train's rigid-body rotation (the chain has
@@ -348,12 +343,6 @@ PRESENCE_RULE = (f"a line is present when its peak is a local maximum within 0.3
 # line's frequency is theirs as much as its own
 INTERFERERS: tuple[tuple[str, dict], ...] = tuple(
     (f"|f_t-{'' if k == 1 else k}{b}|", {"f_t": 1, b: -k}) for b in ("f3", "f4") for k in (1, 2, 3, 4))
-
-
-def db(x, ref):
-    """20 log10(x / ref); -inf for x = 0."""
-    with np.errstate(divide="ignore"):
-        return 20.0 * np.log10(np.asarray(x, dtype=float) / ref)
 
 
 def relevant_lines(lines: list[Line], floor_db: float = FLOOR_DB, within_db: float = WITHIN_DB) -> list[Line]:

@@ -481,18 +481,6 @@ def gear_damage(F_mesh, rev_gear1, gf: GearFactors) -> dict:
     return {k: (tuple(v) if isinstance(v, list) else v) for k, v in out.items()}
 
 
-def safety_factors_for_life(damage: float, p: float, scale: float) -> float:
-    """Safety factor on stress when a damage D over some duration is extrapolated by ``scale`` (e.g. to 20
-    years): S = (D scale)^(-1/p)."""
-    D = damage * scale
-    return D ** (-1.0 / p) if D > 0 else math.inf
-
-
-# ================================================================================================
-# A recorded history -> the damage of every component (the offline and the library entry)
-# ================================================================================================
-
-
 def required_channels() -> tuple[str, ...]:
     """The channels ``history_damage`` needs (the FMU's output names): the bearing loads of Eq. 20 (ISO 281),
     the bearing-mass displacements (every ball's load), the mesh force (ISO 6336)."""

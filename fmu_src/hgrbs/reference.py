@@ -1,4 +1,6 @@
-"""Plain numpy reference of the right-hand side, written apart from the compiled kernel for tests.
+"""Plain numpy reference of the right-hand side, written apart from the compiled kernel: the tests check the
+kernel against it, and the linearisation (``GearStage.linearize``) and the energy outputs take its mass matrix
+and energies (run once per linearisation, not per step, so its speed does not matter).
 
 It reads the :class:`Parameters` directly (not the packed vector), assembles the full 22x22 mass matrix and
 solves it with ``numpy.linalg.solve``, and evaluates all balls of a bearing as arrays: the same equations

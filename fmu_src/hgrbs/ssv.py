@@ -65,14 +65,15 @@ def read_ssv(path: str | Path, expected_units: Mapping[str, str] | None = None) 
         unit = vel.get("unit")
         want = exp_units.get(name)
         if unit is not None and want is not None and unit != want:
-            value = _convert(path.name, name, value, unit, want, defined)
+            value = convert_unit(name, value, unit, want, path.name, defined)
         out[name] = (value, want or unit or "")
     return out
 
 
-def _convert(fname, name, value, unit, want, defined):
-    """Convert ``value`` in ``unit`` to ``want`` through both units' BaseUnit definitions."""
-    src = defined.get(unit) or _units.UNITS.get(unit)
+def convert_unit(name, value, unit, want, fname="values", defined=None):
+    """Convert ``value`` in ``unit`` to ``want`` through both units' BaseUnit definitions (``defined``: a
+    parameter set's own unit definitions, else the project's table); a ParameterError naming ``name``."""
+    src = (defined or {}).get(unit) or _units.UNITS.get(unit)
     dst = _units.UNITS.get(want)
     if src is None or dst is None:
         raise ParameterError(name, f"{value!r} {unit}", f"a value in {want}",

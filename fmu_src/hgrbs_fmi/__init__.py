@@ -2,7 +2,7 @@
 
 - ``Var`` (variables.py): the module-level metadata table every slave script declares as ``VARIABLES``;
 - ``start(__file__)``: the one start-up call of every model script;
-- ``slave.Slave``: the one slave base every FMU's script subclasses (``components.DrivetrainSlave`` for the
+- ``slave.Slave``: the one slave base every FMU's script subclasses (``components.TurbineComponentSlave`` for the
   drivetrain components); ``value_references.committed_order``: a table in its committed value-reference
   order (the model folder's ``value_references.csv``, append-only);
 - ``register_all(slave, VARIABLES, getter, setter)``: the one registration loop (the base runs it);

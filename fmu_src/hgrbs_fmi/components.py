@@ -1,5 +1,5 @@
 """The slave base of the drivetrain components (``hgrbs.turbine``: wind, rotor, generator): a
-``DrivetrainSlave`` is a ``Slave`` over one physics object, its table built by ``variables`` from the
+``TurbineComponentSlave`` is a ``Slave`` over one physics object, its table built by ``variables`` from the
 component's rule rows."""
 from __future__ import annotations
 
@@ -18,9 +18,9 @@ def variables(inputs, outputs, params) -> list[Var]:
 _OUT = 1
 
 
-class DrivetrainSlave(Slave):
+class TurbineComponentSlave(Slave):
     """A slave over one ``hgrbs.turbine`` class.  Subclasses set ``VARIABLES``, ``PARAMS`` (the
-    component's DTParam table), ``COMPONENT`` (its name in messages) and implement ``make(params)``,
+    component's ParamSpec table), ``COMPONENT`` (its name in messages) and implement ``make(params)``,
     ``start(obj, inputs)``, ``step(obj, t, dt, inputs)``, ``outputs(obj, inputs) -> dict`` and the state
     adapters ``physics_state(obj) -> JSON-able`` / ``restore_physics(obj, data)``.
 

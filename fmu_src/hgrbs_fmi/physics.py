@@ -29,6 +29,10 @@ from pathlib import Path
 CACHE_KEEP_DAYS = 14
 _VERSION_RE = re.compile(r"""^__version__\s*=\s*["']([^"']+)["']""", re.M)
 _KEYS: dict[str, str] = {}          # folder -> content key (each folder is hashed once per process)
+NOT_LOADED_BY_FMUS = ("analysis.py", "results.py")
+"""Modules of ``hgrbs`` that no FMU imports (spectra, line identification and the library's result object: a
+host's business), left out of the content key, so that editing a spectrum function keeps every FMU's cache.
+``tests/test_fmu_built.py`` runs every built FMU in a fresh process and checks that none of them is loaded."""
 
 
 def cache_root() -> Path:
@@ -40,9 +44,11 @@ def cache_root() -> Path:
 
 
 def content_key(src: Path) -> str:
-    """Hash of every file of the package folder ``src`` (names and bytes; ``__pycache__`` left out)."""
+    """Hash of every file of the package folder ``src`` (names and bytes) that an FMU can load: ``__pycache__``
+    and :data:`NOT_LOADED_BY_FMUS` left out."""
     h = hashlib.sha256()
-    for p in sorted(q for q in Path(src).rglob("*") if q.is_file() and "__pycache__" not in q.parts):
+    for p in sorted(q for q in Path(src).rglob("*") if q.is_file() and "__pycache__" not in q.parts
+                    and q.relative_to(src).as_posix() not in NOT_LOADED_BY_FMUS):
         h.update(p.relative_to(src).as_posix().encode())
         h.update(b"\0")
         h.update(p.read_bytes())

@@ -7,7 +7,7 @@ A slave script (``fmu_src/models/<Id>/<Id>.py``) declares
 - ``VARIABLES = committed_order("<Id>", rows)`` (``hgrbs_fmi.value_references``): its ``Var`` rows, ordered
   so that every value reference committed in the model folder's ``value_references.csv`` keeps its number and
   new rows come after (the value reference of a row is its index in the table);
-- a subclass of :class:`Slave` (or of :class:`DrivetrainSlave` for a ``hgrbs.turbine`` component) with
+- a subclass of :class:`Slave` (or of :class:`TurbineComponentSlave` for a ``hgrbs.turbine`` component) with
   ``VARIABLES = VARIABLES`` and the component's hooks:
 
   ``setup()``            after the table is in place, before registration: index arrays, read flags

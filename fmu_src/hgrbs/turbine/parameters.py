@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..params import ParameterError, ParamSpec, Parameters, check_spec, load_table
 
-DTParam = ParamSpec       # a row: .name .default .unit .description .rule .kind, .group = the component
+
 
 TURBINE_CSV = Path(__file__).with_name("parameters.csv")
 COMPONENTS = ("Wind", "Rotor", "Generator")

@@ -25,6 +25,7 @@ elsewhere is the requested output (CSV, or netCDF through xarray), after a succe
 """
 from __future__ import annotations
 
+import io
 import math
 import os
 import shutil
@@ -33,6 +34,7 @@ import time
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
+from typing import Mapping
 
 import numpy as np
 
@@ -83,11 +85,12 @@ def _parse_valid(path: Path, xsd: str, label: str):
     return tree
 
 
-def _resolve(root: Path, source: str, label: str) -> Path:
+def _resolve(root: Path, source: str, label: str, packed: set[str] = frozenset()) -> Path:
+    """The path of a package member; ``packed``: members still inside the zip (they need not exist yet)."""
     if "://" in source or source.startswith("/") or ".." in PurePosixPath(source).parts:
         raise SSPError(f"{label}: source {source!r} must be a relative path inside the package")
     p = root / source
-    if not p.is_file():
+    if PurePosixPath(source).as_posix() not in packed and not p.is_file():
         raise SSPError(f"{label}: missing resource {source!r} (not in the package)")
     return p
 
@@ -116,11 +119,18 @@ def _fmu_unit(v) -> str | None:
 
 
 class SSPRunner:
-    """Load, check and run one .ssp.  Use as a context manager (or call ``close``)."""
+    """Load, check and run one .ssp.  Use as a context manager (or call ``close``).
 
-    def __init__(self, ssp: str | Path, ssv: list[str | Path] = (), keep_dir: bool = False):
+    ``ssv``: extra parameter sets (files); ``values``: system-level values in memory, ``{"Component.variable":
+    value or (value, unit[, type])}`` (or a variable of exactly one component), checked by the same rules as a
+    parameter set's (causality, connected inputs, integers, units converted to the FMU's) and applied after
+    the files, so a study sets a case's values without writing them to a file first."""
+
+    def __init__(self, ssp: str | Path, ssv: list[str | Path] = (), keep_dir: bool = False,
+                 values: Mapping[str, object] | None = None):
         self.ssp = Path(ssp)
         self.extra_ssv = [Path(p) for p in ssv]
+        self.extra_values = dict(values or {})
         self._tmp = Path(tempfile.mkdtemp(prefix="hgrbs_ssp_"))
         self._keep = keep_dir
         try:
@@ -167,7 +177,10 @@ class SSPRunner:
             if "SystemStructure.ssd" not in members:
                 raise SSPError(f"{name}: missing resource 'SystemStructure.ssd'")
             root = self._tmp / "ssp"
-            zf.extractall(root)
+            # the XML (structure, parameter sets) only: an FMU is read in memory for its model description
+            # here, and written out at run (so listing a system's channels unpacks no FMU)
+            zf.extractall(root, [m for m in members if not m.lower().endswith(".fmu")])
+            self._fmu_members = {m for m in members if m.lower().endswith(".fmu")}
         tree = _parse_valid(root / "SystemStructure.ssd", "SystemStructureDescription.xsd",
                             f"{name}/SystemStructure.ssd")
         # every referenced file must be there before fmpy opens them
@@ -175,7 +188,7 @@ class SSPRunner:
         for el in tree.getroot().iter(f"{{{SSD_NS}}}Component"):
             cname = el.get("name")
             label = f"{name}/SystemStructure.ssd: component {cname!r}"
-            fmu = _resolve(root, el.get("source"), label)
+            fmu = _resolve(root, el.get("source"), label, self._fmu_members)
             c = Component(cname, el.get("source"), fmu)
             for con in el.iterfind(f"{{{SSD_NS}}}Connectors/{{{SSD_NS}}}Connector"):
                 real = con.find(f"{{{SSC_NS}}}Real")
@@ -221,7 +234,9 @@ class SSPRunner:
         self.by_name = {c.name: c for c in self.components}
         for c in self.components:
             try:
-                c.md = read_model_description(str(c.fmu_path), validate=False)
+                with zipfile.ZipFile(self.ssp) as zf:
+                    c.md = read_model_description(io.BytesIO(zf.read(PurePosixPath(c.source).as_posix())),
+                                                  validate=False)
             except Exception as exc:
                 raise SSPError(f"{name}: component {c.name!r}: {c.source} is not a readable FMU: {exc}") from None
             if c.md.coSimulation is None:
@@ -260,6 +275,8 @@ class SSPRunner:
                 self._bind(c, ssv, prefix, label)
         for p in self.extra_ssv:
             self._bind_extra(p)
+        if self.extra_values:
+            self._bind_values(self.extra_values, "values")
 
     def _bind(self, c: Component, ssv: Path, prefix: str, label: str, only: set | None = None):
         from lxml import etree
@@ -273,17 +290,7 @@ class SSPRunner:
                 continue
             if prefix and not n.startswith(prefix):
                 raise SSPError(f"{label}: parameter {n!r} does not start with the binding prefix {prefix!r}")
-            var = n[len(prefix):]
-            v = c.variables.get(var)
-            if v is None:
-                raise SSPError(f"{label}: parameter {n!r} is not a variable of component {c.name!r} "
-                               f"({c.source})")
-            if v.causality not in ("parameter", "input"):
-                raise SSPError(f"{label}: {c.name}.{var} has causality {v.causality!r}; only parameters and "
-                               "inputs can be bound")
-            if (c.name, var) in self._connected_inputs:
-                raise SSPError(f"{label}: {c.name}.{var} is an input driven by a connection; it cannot be "
-                               "set by a parameter set")
+            v = self._bindable(c, n[len(prefix):], n, label)
             expected[n] = _fmu_unit(v) or "1"
         try:
             vals = read_ssv(ssv, expected_units=expected)
@@ -292,15 +299,65 @@ class SSPRunner:
         except ValueError as exc:
             raise SSPError(f"{label}: {exc}") from None
         for n in expected:
-            value, unit = vals[n]
-            var = n[len(prefix):]
-            v = c.variables[var]
-            if v.type == "Integer" or v.type == "Enumeration":
-                if value != int(value):
-                    raise SSPError(f"{label}: {c.name}.{var} = {value!r} must be an integer")
-            elif v.type != "Real":
-                raise SSPError(f"{label}: {c.name}.{var} has type {v.type}, not supported")
-            self.values[c.name][var] = (value, v)
+            self._store(c, n[len(prefix):], vals[n][0], label)
+
+    def _bindable(self, c: Component, var: str, name: str, label: str):
+        """The FMU variable ``var`` of ``c`` if a parameter set may set it (the rules of every binding)."""
+        v = c.variables.get(var)
+        if v is None:
+            raise SSPError(f"{label}: parameter {name!r} is not a variable of component {c.name!r} "
+                           f"({c.source})")
+        if v.causality not in ("parameter", "input"):
+            raise SSPError(f"{label}: {c.name}.{var} has causality {v.causality!r}; only parameters and "
+                           "inputs can be bound")
+        if (c.name, var) in self._connected_inputs:
+            raise SSPError(f"{label}: {c.name}.{var} is an input driven by a connection; it cannot be "
+                           "set by a parameter set")
+        return v
+
+    def _store(self, c: Component, var: str, value, label: str):
+        v = c.variables[var]
+        if v.type == "Integer" or v.type == "Enumeration":
+            if value != int(value):
+                raise SSPError(f"{label}: {c.name}.{var} = {value!r} must be an integer")
+        elif v.type != "Real":
+            raise SSPError(f"{label}: {c.name}.{var} has type {v.type}, not supported")
+        self.values[c.name][var] = (value, v)
+
+    def _owner(self, n: str, label: str) -> tuple[Component, str, str]:
+        """(component, variable, prefix) of a system-level name: ``Component.variable``, or a variable that
+        exactly one component can take."""
+        comp, _, rest = n.partition(".")
+        if comp in self.by_name and rest in self.by_name[comp].variables:
+            return self.by_name[comp], rest, f"{comp}."
+        owners = [c.name for c in self.components if n in c.variables
+                  and c.variables[n].causality in ("parameter", "input")]
+        if not owners:
+            raise SSPError(f"{label}: parameter {n!r} is not a variable of any component "
+                           f"({', '.join(self.by_name)})")
+        if len(owners) > 1:
+            raise SSPError(f"{label}: parameter {n!r} is ambiguous (a variable of {', '.join(owners)}): "
+                           f"write it as Component.{n}")
+        return self.by_name[owners[0]], n, ""
+
+    def _bind_values(self, values: Mapping[str, object], label: str):
+        """Values in memory: ``{name: value}`` in the FMU variable's unit, or ``(value, unit[, type])`` with
+        the unit converted to the FMU's as a parameter set's is."""
+        from hgrbs.params import ParameterError
+        from hgrbs.ssv import convert_unit
+        for n, spec in values.items():
+            c, var, _ = self._owner(n, label)
+            v = self._bindable(c, var, n, label)
+            value, unit = (spec[0], spec[1] if len(spec) > 1 else None) if isinstance(spec, tuple) else (spec, None)
+            want = _fmu_unit(v) or "1"
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise SSPError(f"{label}: {n} = {value!r} is not a number")
+            if unit not in (None, "", want):
+                try:
+                    value = convert_unit(n, float(value), unit, want, label)
+                except ParameterError as exc:
+                    raise SSPError(f"{label}: unit mismatch for {c.name}: {exc}") from None
+            self._store(c, var, value, label)
 
     def _bind_extra(self, path: Path):
         """An extra parameter set: names ``Component.variable``, or a variable of exactly one component."""
@@ -308,19 +365,8 @@ class SSPRunner:
         names = [p.get("name") for p in etree.parse(str(path)).getroot().iter(f"{{{SSV_NS}}}Parameter")]
         groups: dict[str, list[str]] = {}
         for n in names:
-            comp, _, rest = n.partition(".")
-            if comp in self.by_name and rest in self.by_name[comp].variables:
-                groups.setdefault(comp + "|prefixed", []).append(n)
-                continue
-            owners = [c.name for c in self.components if n in c.variables
-                      and c.variables[n].causality in ("parameter", "input")]
-            if not owners:
-                raise SSPError(f"{path}: parameter {n!r} is not a variable of any component "
-                               f"({', '.join(self.by_name)})")
-            if len(owners) > 1:
-                raise SSPError(f"{path}: parameter {n!r} is ambiguous (a variable of {', '.join(owners)}): "
-                               f"write it as Component.{n}")
-            groups.setdefault(owners[0], []).append(n)
+            c, _, prefix = self._owner(n, str(path))
+            groups.setdefault(c.name + ("|prefixed" if prefix else ""), []).append(n)
         for key, ns in groups.items():
             comp, _, pre = key.partition("|")
             c = self.by_name[comp]
@@ -379,6 +425,10 @@ class SSPRunner:
 
         self._ran = True
         self._cb = self._logger()
+        with zipfile.ZipFile(self.ssp) as zf:
+            for c in self.components:
+                if not c.fmu_path.is_file():
+                    zf.extract(PurePosixPath(c.source).as_posix(), self._tmp / "ssp")
         for c in self.components:
             c.unzipdir = extract(str(c.fmu_path), unzipdir=str(self._tmp / "fmu" / c.name))
             c.fmu = FMU2Slave(guid=c.md.guid, unzipDirectory=c.unzipdir,
@@ -539,14 +589,15 @@ class SSPRunner:
 
 
 def run_ssp(ssp, stop: float, step: float, ssv=(), record=None, out=None, start: float = 0.0,
-            record_every: int = 1):
-    """Load, run and (optionally) write the result; returns ``(t, {name: array})``."""
+            record_every: int = 1, values=None):
+    """Load, run and (optionally) write the result; returns ``(t, {name: array})``.  ``values``: system-level
+    values in memory (:class:`SSPRunner`)."""
     out = None if out is None else Path(out)
     if out is not None and out.suffix.lower() not in (".csv", ".nc"):
         raise SSPError(f"--out {out}: the output must be a .csv or a .nc (netCDF) file")
     if out is not None and not out.parent.is_dir():
         raise SSPError(f"--out {out}: folder {out.parent} does not exist")
-    with SSPRunner(ssp, ssv) as r:
+    with SSPRunner(ssp, ssv, values=values) as r:
         try:
             t, res = r.run(stop, step, start, record, record_every)
         except SSPRunError as exc:

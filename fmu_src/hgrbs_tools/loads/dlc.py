@@ -29,7 +29,6 @@ import hashlib
 import math
 import os
 import shutil
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -280,24 +279,17 @@ def run_case(case: DLCCase, spec: DLCSpec, channels: dict, values: dict | None =
     """Run one case through the SSP runner and reduce it; returns plain data (pickles to any worker).
     ``values``: the case's overrides (default ``case_values``; the client computes them, so that a worker
     does not load rosco.toolbox for the start values).  Raises on a failure (the client records it)."""
-    from hgrbs.ssv import write_ssv
-
     from hgrbs_tools.hosts.ssp_runner import SSPRunner
     t0 = time.perf_counter()
     values = case_values(case, spec) if values is None else values
-    tmp = Path(tempfile.mkdtemp(prefix="hgrbs_dlc_"))
-    try:
-        ssv = write_ssv(tmp / "case.ssv", values, name=case.name)
-        summary = channels["turbine"] + channels["stage"]
-        record = list(dict.fromkeys([*(_full(n) for n in summary), *(_full(n) for n in channels["history"]),
-                                     *(_full(n) for n in channels["interval"]),
-                                     *(_full(n) for n in channels["damage"])]))
-        with SSPRunner(spec.ssp, [ssv]) as r:
-            t_load = time.perf_counter()
-            t, res = r.run(spec.t_end, spec.step, record=record)
-            timing = dict(r.timing)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    summary = channels["turbine"] + channels["stage"]
+    record = list(dict.fromkeys([*(_full(n) for n in summary), *(_full(n) for n in channels["history"]),
+                                 *(_full(n) for n in channels["interval"]),
+                                 *(_full(n) for n in channels["damage"])]))
+    with SSPRunner(spec.ssp, values=values) as r:          # the case's values in memory, no .ssv file
+        t_load = time.perf_counter()
+        t, res = r.run(spec.t_end, spec.step, record=record)
+        timing = dict(r.timing)
     wall_run = time.perf_counter() - t_load
     i0 = int(round(spec.transient / spec.step))          # the sample at the end of the transient
     win = slice(i0, None)                                 # [transient, t_end]: the record's points

@@ -25,7 +25,7 @@ from hgrbs import Parameters
 from hgrbs import turbine as tb
 from hgrbs_fmi.discon import Discon, library_path
 from hgrbs_tools.turbine import definition as tu
-from hgrbs_tools.turbine.definition import steady_start, turbine_parts  # noqa: F401  (public here as before)
+from hgrbs_tools.turbine.definition import steady_start, turbine_parts
 
 from hgrbs.units import RPM
 
@@ -120,15 +120,12 @@ def simulate_system(ssp, v: float, t_end: float, dt_: float = 0.01, step: float 
     """The SSP system (build/Drivetrain.ssp: five FMUs, the 22-DOF stage, the project's runner) at steady wind
     v from the table's steady state (systems.turbine_case_values), recorded every ``dt_``: t, n_rotor,
     pitch, T_gen, P_el (the keys of :func:`simulate_turbine`)."""
-    from hgrbs.ssv import write_ssv
     from hgrbs_tools.hosts.ssp_runner import run_ssp
     from hgrbs_tools.systems.ssp import turbine_case_values
     vals = turbine_case_values(v, i_ref=0.0)
     vals["GearStage.life.online"] = (0, "1", "Integer")          # not what a steady comparison reads
-    with tempfile.TemporaryDirectory() as tmp:
-        ssv = write_ssv(Path(tmp) / "steady.ssv", vals, name="steady")
-        rec = {"Rotor.n_rotor": "n_rotor", "Rotor.pitch": "pitch", "Generator.T_gen": "T_gen", "Generator.P_el": "P_el"}
-        t, r = run_ssp(ssp, t_end, step, ssv=[ssv], record=list(rec), record_every=int(round(dt_ / step)))
+    rec = {"Rotor.n_rotor": "n_rotor", "Rotor.pitch": "pitch", "Generator.T_gen": "T_gen", "Generator.P_el": "P_el"}
+    t, r = run_ssp(ssp, t_end, step, values=vals, record=list(rec), record_every=int(round(dt_ / step)))
     return {"t": t, **{k: r[n] for n, k in rec.items()}}
 
 

@@ -109,7 +109,7 @@ def _model_connectors(model_id: str, component: str):
 
 
 def drivetrain_tables():
-    """Component name -> (connectors [(name, kind, unit)], DTParam table or None) of the drivetrain parts."""
+    """Component name -> (connectors [(name, kind, unit)], ParamSpec table or None) of the drivetrain parts."""
     from hgrbs import turbine as tb
     tables = {"Wind": tb.WIND_PARAMS, "Rotor": tb.ROTOR_PARAMS, "Generator": tb.GENERATOR_PARAMS,
               "Controller": None}

@@ -12,7 +12,7 @@ hgrbs_fmi.start(__file__)
 from hgrbs.turbine.generator import Generator
 from hgrbs.turbine.parameters import GENERATOR_PARAMS  # noqa: E402
 
-from hgrbs_fmi.components import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.components import TurbineComponentSlave, variables  # noqa: E402
 from hgrbs_fmi.value_references import committed_order  # noqa: E402
 
 VARIABLES = committed_order("DrivetrainGenerator", variables(
@@ -26,7 +26,7 @@ VARIABLES = committed_order("DrivetrainGenerator", variables(
     params=GENERATOR_PARAMS))
 
 
-class DrivetrainGenerator(DrivetrainSlave):
+class DrivetrainGenerator(TurbineComponentSlave):
     description = ("Generator: air-gap torque through a first-order lag behind the controller's demand (or its own "
                    "k*omega^2 / constant-power law), electrical power at a constant efficiency")
     VARIABLES = VARIABLES

@@ -14,7 +14,7 @@ hgrbs_fmi.start(__file__)
 from hgrbs.turbine.parameters import ROTOR_PARAMS
 from hgrbs.turbine.rotor import Rotor  # noqa: E402
 
-from hgrbs_fmi.components import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.components import TurbineComponentSlave, variables  # noqa: E402
 from hgrbs_fmi.value_references import committed_order  # noqa: E402
 
 _DESC = {
@@ -49,8 +49,8 @@ VARIABLES = committed_order("DrivetrainRotor", variables(
     params=ROTOR_PARAMS))
 
 
-class DrivetrainRotor(DrivetrainSlave):
-    description = ("Rotor (Cp(lambda, pitch) aerodynamics, PI pitch control) with the compliant low-speed shaft "
+class DrivetrainRotor(TurbineComponentSlave):
+    description = ("Rotor (Cp(lambda, pitch) aerodynamics; pitch by its own PI loop or, pitch_source 1, by the controller's demand: ROSCO in Drivetrain.ssp) with the compliant low-speed shaft "
                    "and the upstream stages: reads the gear stage's input speed, hands it the shaft torque")
     VARIABLES = VARIABLES
     PARAMS = ROTOR_PARAMS

@@ -10,7 +10,7 @@ hgrbs_fmi.start(__file__)
 from hgrbs.turbine.parameters import WIND_PARAMS
 from hgrbs.turbine.wind import Wind  # noqa: E402
 
-from hgrbs_fmi.components import DrivetrainSlave, variables  # noqa: E402
+from hgrbs_fmi.components import TurbineComponentSlave, variables  # noqa: E402
 from hgrbs_fmi.value_references import committed_order  # noqa: E402
 
 VARIABLES = committed_order("DrivetrainWind", variables(
@@ -19,7 +19,7 @@ VARIABLES = committed_order("DrivetrainWind", variables(
     params=WIND_PARAMS))
 
 
-class DrivetrainWind(DrivetrainSlave):
+class DrivetrainWind(TurbineComponentSlave):
     description = ("Wind source: mean speed + seeded IEC 61400-1 Kaimal turbulence (pyconturb, normal turbulence "
                    "model) + IEC extreme operating gust")
     VARIABLES = VARIABLES
