@@ -115,6 +115,35 @@ def test_no_import_cycle_in_fmu_src():
     assert not cycles, f"import cycles: {cycles}"
 
 
+# What the physics package may import from outside the standard library, as README states it; pyconturb (the
+# IEC turbulence) only in the turbine's wind, whose FMU declares it in its requirements.txt (model.json), and lxml
+# only in the SSV reader (no FMU loads it).
+PHYSICS_DEPENDENCIES = {"numpy", "scipy", "numba"}
+PHYSICS_ONLY_IN = {"pyconturb": ("hgrbs.turbine.wind",), "lxml": ("hgrbs.ssv",)}
+
+
+def test_the_physics_package_imports_what_readme_says_and_nothing_else():
+    std = set(sys.stdlib_module_names)
+    found = {}
+    for name, path in MODULES.items():
+        if _top(name) != "hgrbs":
+            continue
+        for m in _imports(name, path):
+            top = _top(m)
+            if top not in std and top != "hgrbs":
+                found.setdefault(top, set()).add(name)
+    extra = {t: sorted(ms) for t, ms in found.items() if t not in PHYSICS_DEPENDENCIES
+             and not set(ms) <= set(PHYSICS_ONLY_IN.get(t, ()))}
+    assert not extra, f"the physics package imports {extra}, which README does not say"
+    readme = (SRC.parent / "README.md").read_text()
+    row = next(line for line in readme.splitlines() if line.startswith("| physics | `fmu_src/hgrbs/` |"))
+    for lib in (*PHYSICS_DEPENDENCIES, *PHYSICS_ONLY_IN):
+        assert lib in row, f"README's physics row does not name {lib}"
+    for lib, where in PHYSICS_ONLY_IN.items():
+        assert found.get(lib, set()) <= set(where)
+        assert f"`{where[0].split('.', 1)[1].replace('.', '/')}.py`" in row
+
+
 # The tools' rooms, lowest first: a room imports only rooms below it (and itself), never one above or beside.
 ROOMS = ("common", "build", "hosts", "models", "turbine", "systems", "loads", "studies", "cli")
 
