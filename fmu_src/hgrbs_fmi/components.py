@@ -58,7 +58,7 @@ class TurbineComponentSlave(Slave):
     def _new_object(self):
         hg = self._hg
         try:
-            params = hg.drivetrain.check_params(self.PARAMS, self._param_dict(), self.COMPONENT)
+            params = hg.turbine.check_params(self.PARAMS, self._param_dict(), self.COMPONENT)
             return self.make(params)
         except hg.ParameterError as exc:
             raise SlaveError(str(exc)) from None

@@ -1,11 +1,11 @@
 """Compiled right-hand side of the turbine's rotor (turbine.rotor.Rotor): the rotor inertia, the compliant
 low-speed shaft and the PI pitch controller, stepped by the package's one RK4 (integrators.py, model id ROTOR).
 The gearbox side of the shaft is the gear stage's input terminal: its speed is an input (the stage's n_in
-through the upstream ratio), the shaft torque an output (drivetrain.Rotor.outputs).
+through the upstream ratio), the shaft torque an output (turbine.rotor.Rotor.outputs).
 
 State ``x = [omega_r, theta, pitch, integral of the speed error, rotor angle]`` (the rotor angle, the integral
 of omega_r, is counted from theta_0 + phi_in(0) / ratio_up, so that the shaft's twist is rotor angle - phi_in /
-ratio_up with the gear stage's terminal angle phi_in: the angle coupling of drivetrain.Rotor), inputs
+ratio_up with the gear stage's terminal angle phi_in: the angle coupling of turbine.rotor.Rotor), inputs
 ``U = [v, n_in]`` (n_in in rpm: the speed the gearbox side turns at over the step, ratio_up times it),
 parameters packed by :func:`pack_rotor` (slots R_*), its Cp table (cp_model 1) read from
 ``rotor_performance.csv`` beside this module.  The one RK4 (integrators.py) dispatches on the model id ROTOR to
