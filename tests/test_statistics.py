@@ -187,3 +187,66 @@ def test_a_default_run_starts_clean(variant):
           f"({fmax_off[:500].max() / fmax_off[1000:].max() - 1:+.2%} over its steady max)")
     assert abs(F0_off / F_static - 1.0) > 0.02
     assert fmax_off[:500].max() > 1.04 * fmax_off[1000:].max()
+
+
+# ---- the clean-start ramp: the statistics do not depend on the communication step --------------------------
+def _fine_statistics(fine: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """The statistics of one interval from those of its sub-intervals (lengths w), as the table defines them:
+    max of the maxima, min of the minima, the time-weighted rms, the values at the point of the last one."""
+    s = np.empty(N_STAT)
+    for i, name in enumerate(STAT_NAMES):
+        col = fine[:, i]
+        if name.endswith("_max"):
+            s[i] = col.max()
+        elif name.endswith("_min"):
+            s[i] = col.min()
+        elif name.endswith("_rms"):
+            s[i] = math.sqrt(np.sum(w * col ** 2) / w.sum())
+        else:
+            s[i] = col[-1]
+    return s
+
+
+@pytest.mark.parametrize("variant", [False, True], ids=["base", "drivetrain"])
+def test_ramp_statistics_do_not_depend_on_the_communication_step(variant):
+    """Inside the clean-start ramp (solver.ramp, here 10 ms so that the factor changes fast) the statistics of
+    a 1 ms communication step equal those of the same run stepped at the internal step h and folded into 1 ms
+    (1e-9 relative): each sample point sees the excitation of its own instant, as the state at a fine run's
+    communication point does, not the factor the integrator holds over the step that starts there."""
+    from hgrbs import GearStageDrivetrain
+    from hgrbs.dofs import DRIVETRAIN_OUTPUT_NAMES, OUTPUT_NAMES
+    runs = []
+    for fine in (False, True):
+        solver = SolverSettings(ramp=0.01)
+        m = GearStageDrivetrain(solver=solver) if variant else GearStage(Parameters({"rho_1": 1e-4}), solver)
+        u = m.inputs()
+        y = m.start(None, u) if variant else m.static_equilibrium(u).y.copy()
+        h = m.step_size(y, u) if variant else m.step_size(u)
+        q = int(round(H_COMM / h))
+        assert q * h == pytest.approx(H_COMM, rel=1e-12) and q > 10
+        out = np.zeros(len(DRIVETRAIN_OUTPUT_NAMES if variant else OUTPUT_NAMES))
+        st = m.new_statistics()
+        S = []
+        for k in range(10):
+            if not fine:
+                m.communication_step(y, k * H_COMM, (k + 1) * H_COMM, u, out, st)
+                S.append(st.copy())
+                continue
+            sub = np.empty((q, N_STAT))
+            for j in range(q):
+                m.communication_step(y, k * H_COMM + j * h, k * H_COMM + (j + 1) * h if j < q - 1
+                                     else (k + 1) * H_COMM, u, out, st)
+                sub[j] = st
+            S.append(_fine_statistics(sub, np.full(q, h)))
+        runs.append((np.array(S), y.copy()))
+    (coarse, y_c), (fine, y_f) = runs
+    if not variant:     # the same run, to the rounding of the step times (k h against k H + j h) over 10 ms
+        np.testing.assert_allclose(y_c, y_f, rtol=1e-9, atol=1e-12 * np.abs(y_f).max())   # (the variant's
+    #                                                   state moves with its frame, rebased at every step end)
+    for k in range(10):
+        for name in STAT_NAMES:
+            got, want = coarse[k, STAT[name]], fine[k, STAT[name]]
+            if name.endswith("n_loaded"):
+                assert got == want, (k, name)
+            else:
+                assert got == pytest.approx(want, rel=1e-9, abs=0.0), (k, name, got / want - 1.0)

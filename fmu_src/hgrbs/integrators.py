@@ -305,8 +305,10 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
     guarded, with the interval statistics and the clean-start ramp.
 
     stats (N_STAT, statistics.py) is filled when want_stats: the forces at y_k are those of the first stage
-    of step k + 1 (one extra evaluation at t_end).  ramp_T > 0 scales the excitations by the ramp factor at
-    every stage time (clean start from ramp_t0).  trace (m x (1 + n), m may be 0): a test hook, the time and
+    of step k + 1 (one extra evaluation at t_end).  ramp_T > 0 scales the excitations by the ramp factor of
+    each step's middle, held over its stages (clean start from ramp_t0); while it ramps, a sample's forces are
+    evaluated once more with the factor of the sample's own instant, so the statistics are those of a run
+    stepped at every internal step, whatever the communication step (one evaluation a step, in the ramp only).  trace (m x (1 + n), m may be 0): a test hook, the time and
     state at the end of each of the first m steps.
     Returns (y, n_steps, status, t_fail, i_fail, v_fail, n_trace): status OK, or NOT_FINITE /
     DISPLACEMENT_BOUND (i_fail the state index, v_fail its value) / BALL_LOAD_BOUND (i_fail the bearing,
@@ -325,13 +327,15 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
     wsum = 0.0
     ntr = 0
     nsteps = _step_count(t0, t_end, h)
+    rm = 1.0
     for k in range(nsteps):
         t = t0 + k * h
         hk = h if k < nsteps - 1 else t_end - t
         if ramping:
             # the clean start's factor at the step's middle, held over the step: the stages then call the
             # right-hand side plainly (a ramp test at every stage made every step ~9 % slower)
-            ramp_into(_ramp_factor(t + 0.5 * hk, ramp_t0, ramp_T), P, U, Pr, Ur)
+            rm = _ramp_factor(t + 0.5 * hk, ramp_t0, ramp_T)
+            ramp_into(rm, P, U, Pr, Ur)
         # stage 0 of every explicit tableau (c_0 = 0, A[0, :] = 0): f(t_k, y_k), whose forces are the
         # statistics' sample of the end of step k - 1 (length h)
         if model == GEAR_STAGE:
@@ -343,6 +347,12 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
             model_rhs(model, t, y, Pr, Ur, K[0], f, fb)
             F = 0.0
         if want_stats and k > 0:
+            if ramping and _ramp_factor(t, ramp_t0, ramp_T) < rm:
+                # during the ramp the sample y_k takes the forces with the excitation of its own instant t_k,
+                # as a communication point's sample does (below) -- not the factor held over step k, which
+                # made the statistics depend on the communication step; then the step's factor again
+                F = _eval(model, t, y, P, U, Pr, Ur, True, ramp_t0, ramp_T, K[1], f, fb, True)
+                ramp_into(rm, P, U, Pr, Ur)
             st, j = _sample(model, y, P, F, fb, cs, pt, s2b)
             if st != OK:
                 return y, k, st, t, j, sample_deflection(P, pt, j), ntr
