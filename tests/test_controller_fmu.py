@@ -6,11 +6,18 @@
 - ROSCO's .dbg files go to ``log_dir``, and nowhere in the working directory without it;
 - bad input refused with a message naming it, the host alive: a DISCON.IN that does not exist, a wind speed out
   of range, a communication step the controller cannot serve (> DT);
-- the model description declares no FMU state.
+- the model description declares no FMU state;
+- ROSCO's console text (banner, warnings) goes to the controller's log (``<log_dir>/<instance>.RO.log`` and
+  the FMU's logger) and never to the host's stdout, a FILE as a batch job's log is: fmpy's simulate_fmu and
+  simulate_ssp, the project's runner (``hgrbs ssp run`` and SSPRunner), libcosim, and two wrappers in threads.
 """
+import json
 import math
 import os
 import shutil
+import subprocess
+import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -232,3 +239,162 @@ def test_model_description_declares_no_fmu_state(fmu):
     md = read_model_description(str(fmu))
     assert md.coSimulation.canGetAndSetFMUstate is False
     assert md.coSimulation.canSerializeFMUstate is False
+
+
+# ---- ROSCO's console text: to the controller's log, never to the host's stdout ------------------------------
+ROSCO_TEXT = ("Running ROSCO", "ROSCO Warning")
+SRC = Path(__file__).resolve().parents[1] / "fmu_src"
+
+
+def _host(tmp_path, name, script, *args):
+    """``script`` in a fresh Python with stdout to a FILE (a batch job's log; libgfortran buffers its unit 6
+    then, and used to write ROSCO's text there at exit, after the host's last line).  The script prints
+    'HOST DONE' last; returns (stdout, the JSON the script wrote to log.json if any)."""
+    d = tmp_path / name
+    d.mkdir()
+    (d / "host.py").write_text(textwrap.dedent(script))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")]))
+    with open(d / "stdout.txt", "w") as f:
+        p = subprocess.run([sys.executable, str(d / "host.py"), *map(str, args)], stdout=f,
+                           stderr=subprocess.PIPE, text=True, cwd=d, env=env, timeout=900)
+    out = (d / "stdout.txt").read_text()
+    assert p.returncode == 0, (p.returncode, out[-2000:], p.stderr[-4000:])
+    assert out.rstrip().endswith("HOST DONE"), out[-2000:]
+    log = d / "log.json"
+    return out, (json.loads(log.read_text()) if log.is_file() else None)
+
+
+def _no_rosco_in(stdout):
+    for w in ROSCO_TEXT:
+        assert w not in stdout, stdout[-3000:]
+
+
+def _rosco_in(lines, n=1):
+    text = "\n".join(lines)
+    for w in ROSCO_TEXT:
+        assert text.count(w) >= n, (w, text[-3000:])
+
+
+def test_rosco_console_text_goes_to_each_wrappers_log_in_threads(tmp_path):
+    """Two wrappers stepped in two threads of one process that imported scipy first (its libgfortran has
+    ROSCO's soname: ROSCO's copy binds to it, initialised buffered long before), stdout a file: nothing of
+    ROSCO's on stdout, each wrapper's banner in its own log and its <root>.RO.log."""
+    out, logs = _host(tmp_path, "threads", """
+        import json, sys, threading
+        from pathlib import Path
+        import scipy.linalg                      # noqa: F401 (the shared Fortran runtime, loaded first)
+        from hgrbs_fmi.discon import Discon
+        inp = {"pitch": 0.0, "P_gen": 5e6, "w_gen": 200.0, "w_rotor": 2.0, "T_gen": 6000.0, "v": 9.0}
+        logs = {n: [] for n in ("a", "b")}
+        ctl = {n: Discon(sys.argv[1], Path.cwd() / n, 0.01, log=logs[n].append) for n in logs}
+
+        def run(c):
+            c.start(0.0, inp)
+            for k in range(1, 300):
+                c.sample(k * 0.01, inp)
+            c.close(3.0, inp)
+        th = [threading.Thread(target=run, args=(c,)) for c in ctl.values()]
+        [t.start() for t in th]
+        [t.join() for t in th]
+        logs["files"] = {n: Path(f"{n}.RO.log").read_text() for n in logs if n != "files"}
+        Path("log.json").write_text(json.dumps(logs))
+        print("HOST DONE")
+        """, INFILE)
+    _no_rosco_in(out)
+    for n in ("a", "b"):
+        _rosco_in(logs[n])
+        _rosco_in(logs["files"][n].splitlines())
+        assert logs[n][1].strip().startswith("Running ROSCO") and len(logs[n]) == len(logs["a"])
+
+
+def test_rosco_console_text_in_fmpy_simulate_fmu(fmu, tmp_path):
+    """fmpy's simulate_fmu, stdout a file: with logging on the text reaches the host's logger (and
+    log_dir/<instance>.RO.log), with logging off only the file; never stdout."""
+    for on in (1, 0):
+        out, log = _host(tmp_path, f"fmpy{on}", """
+            import json, sys
+            from pathlib import Path
+            from fmpy import simulate_fmu
+            log = []
+            def logger(env, name, status, category, message):
+                log.append(message.decode(errors="replace"))
+            Path("logs").mkdir()
+            simulate_fmu(sys.argv[1], stop_time=0.05, step_size=0.01, output_interval=0.01, logger=logger,
+                         debug_logging=sys.argv[2] == "1", start_values={"log_dir": str(Path("logs").resolve())})
+            Path("log.json").write_text(json.dumps({"logger": log, "file": [p.read_text() for p in
+                                                                            Path("logs").glob("*.RO.log")]}))
+            print("HOST DONE")
+            """, fmu, on)
+        _no_rosco_in(out)
+        assert len(log["file"]) == 1
+        _rosco_in(log["file"][0].splitlines())
+        if on:
+            _rosco_in(log["logger"])
+            assert any(m.endswith("ROSCO: Running ROSCO-" + m.rpartition("-")[2]) for m in log["logger"])
+        else:
+            assert not any("ROSCO:" in m for m in log["logger"])
+
+
+def test_rosco_console_text_in_the_ssp_hosts(built_packages, tmp_path):
+    """Drivetrain.ssp, stdout a file, in fmpy's simulate_ssp (FMU logging on, to the script's logger), the
+    project's runner (``hgrbs ssp run``; SSPRunner, whose log is the component's messages) and libcosim (the
+    controller's log_dir set): ROSCO's text in each log, never on stdout."""
+    ssp = built_packages / "Drivetrain.ssp"
+    out, _ = _host(tmp_path, "cli", """
+        import sys
+        from hgrbs_tools.cli import main
+        rc = main(["ssp", "run", sys.argv[1], "--stop", "0.03", "--step", "1e-3"])
+        print("HOST DONE")
+        sys.exit(rc)
+        """, ssp)
+    _no_rosco_in(out)
+    out, log = _host(tmp_path, "runner", """
+        import json, sys
+        from pathlib import Path
+        from hgrbs_tools.ssp_runner import SSPRunner
+        with SSPRunner(sys.argv[1]) as r:
+            r.run(0.03, 1e-3, record=["Controller.T_gen_demand"])
+            Path("log.json").write_text(json.dumps(r.by_name["Controller"].messages))
+        print("HOST DONE")
+        """, ssp)
+    _no_rosco_in(out)
+    _rosco_in(log)
+    out, log = _host(tmp_path, "simulate_ssp", """
+        import json, sys
+        from pathlib import Path
+        from fmpy.fmi2 import FMU2Slave
+        from fmpy.ssp.simulation import simulate_ssp
+        from hgrbs_tools.fmu_host import fmi2_callbacks
+        log = []
+        cb = fmi2_callbacks(lambda instance, label, message: log.append(message))
+        plain = FMU2Slave.instantiate
+        FMU2Slave.instantiate = lambda self, *a, **k: plain(self, loggingOn=True, callbacks=cb)
+        simulate_ssp(sys.argv[1], stop_time=0.03, step_size=1e-3)
+        Path("log.json").write_text(json.dumps(log))
+        print("HOST DONE")
+        """, ssp)
+    _no_rosco_in(out)
+    _rosco_in(log)
+    pytest.importorskip("libcosimpy", reason="libcosimpy (OSP libcosim) is not installed: second host missing")
+    out, log = _host(tmp_path, "libcosim", """
+        import json, sys
+        from pathlib import Path
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        log_output_level(CosimLogLevel.WARNING)      # a batch job's level (at trace it prints every FMU log
+        logs = Path("logs").resolve()                # record to stdout, ROSCO's lines among them: asked for)
+        logs.mkdir()
+        ex = CosimExecution.from_ssp_file(sys.argv[1], step_size=1_000_000)
+        i = ex.slave_index_from_instance_name("Controller")
+        vr = {v.name.decode(): v.reference for v in ex.slave_variables(i)}["log_dir"]
+        assert ex.string_initial_value(i, vr, str(logs))
+        for k in range(30):
+            assert ex.step(1)
+        ex.__del__()                     # the instances terminate and free here, before the text is read
+        ex._CosimExecution__ptr = None   # (libcosimpy's __del__ is not idempotent: tests/conftest.py cosim)
+        Path("log.json").write_text(json.dumps([p.read_text() for p in logs.glob("*.RO.log")]))
+        print("HOST DONE")
+        """, ssp)
+    _no_rosco_in(out)
+    assert len(log) == 1
+    _rosco_in(log[0].splitlines())

@@ -16,16 +16,18 @@ the Bladed interface as ROSCO reads them (ReadSetParameters.f90 ``ReadAvrSWAP``;
 ROSCO reads no sample time of its own: DISCON.IN holds none, it takes record 3 (the caller's).  So the sample
 time is the caller's choice (the FMU's parameter ``DT``), and every filter is discretised at it.
 
-ROSCO writes its ``.dbg`` files as ``<avcOUTNAME>.RO.dbg``: the caller chooses the folder (``root``).
+ROSCO writes its ``.dbg`` files as ``<avcOUTNAME>.RO.dbg``: the caller chooses the folder (``root``).  What it
+prints to the console (banner, warnings) goes to ``<root>.RO.log`` and the caller's ``log``, never to the
+process's stdout (:class:`_Console`).
 This module ships inside the DrivetrainController FMU (slave glue); the physics package never imports it.
 """
 from __future__ import annotations
 
-import contextlib
 import ctypes
 import os
 import shutil
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -50,32 +52,71 @@ def library_path() -> Path:
     return Path(p)
 
 
-@contextlib.contextmanager
-def _quiet_stdout(enabled: bool = True, flush=None):
-    """ROSCO prints its banner and notes with Fortran WRITE(*,*) to file descriptor 1: sent to /dev/null
-    (the host's console is not ours to fill); its errors come back in avcMSG.  ``flush`` empties gfortran's
-    buffer of unit 6 before the descriptor is given back (it buffers when fd 1 is no terminal)."""
-    if not enabled:
-        yield
-        return
-    try:
-        saved = os.dup(1)
-    except OSError:
-        yield
-        return
-    try:
-        null = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(null, 1)
-        os.close(null)
-        yield
-    finally:
-        if flush is not None:
+# One lock for every instance of the process, held over each DISCON call: file descriptor 1 is the process's,
+# so two captures must not interleave (libcosim steps its FMUs in several threads; ctypes releases the GIL in
+# DISCON).  It also keeps two copies' calls apart in the Fortran runtime they share (one libgfortran per
+# soname in a process, whatever the copies): two first calls at once both open DISCON.IN, and gfortran ends
+# the PROCESS with "Fortran runtime error: File already opened in another unit" (seen with two threads).
+_CONSOLE_LOCK = threading.Lock()
+_UNIT6 = ctypes.c_int32(6)
+
+
+class _Console:
+    """ROSCO's console, captured: ROSCO prints its banner, warnings and notes with Fortran WRITE(*,*), i.e.
+    gfortran's unit 6 on file descriptor 1, the HOST's stdout.  Around every DISCON call fd 1 points at
+    ``path`` (a file of the instance, opened once), gfortran's unit 6 is flushed into it before fd 1 is given
+    back, and the new text is returned for the instance's log.
+
+    The flush is what makes it work: libgfortran buffers unit 6 whenever fd 1 is no terminal (a batch job's
+    log, a pipe), and the runtime that ROSCO's copy binds to is often NOT the wheel's rosco.libs one but the
+    first library of its soname in the process -- scipy.libs ships the same libgfortran-8f1e9814.so.5, loaded
+    (and initialised, environment read) long before by ``import scipy``.  So GFORTRAN_UNBUFFERED_* set here
+    came too late, a flush looked up in rosco.libs emptied another runtime's buffer, and the text sat in the
+    buffer until exit, when libgfortran wrote it to the host's stdout after the host's last line.  Here the
+    flush is ``_gfortran_flush_i4(6)`` looked up THROUGH the loaded copy (dlsym on its handle searches its
+    dependencies: the runtime it really uses).  Cost: 5 system calls, ~15 us a call on the 2-core test machine
+    (a system call ~1.5 us there; DISCON's own call ~18 us), i.e. ~1.5 ms per simulated second at DT 10 ms."""
+
+    def __init__(self, lib, path: Path):
+        self.path = Path(path)
+        self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_TRUNC | os.O_APPEND | os.O_CLOEXEC, 0o644)
+        self._pos = 0
+        try:
+            fl = lib._gfortran_flush_i4
+            fl.argtypes, fl.restype = [ctypes.POINTER(ctypes.c_int32)], None
+        except AttributeError:              # a library without gfortran's runtime: nothing to flush
+            fl = None
+        self._flush = fl
+
+    def call(self, fn, *args) -> str:
+        """fn(*args) with fd 1 on the capture file; returns the text it printed (decoded, '' if none)."""
+        with _CONSOLE_LOCK:
             try:
-                flush(None)                # _gfortran_flush_i4(NULL): every unit
-            except Exception:
-                pass
-        os.dup2(saved, 1)
-        os.close(saved)
+                saved = os.dup(1)
+            except OSError:                 # fd 1 closed: capture all the same, and close it again after
+                saved = -1
+            os.dup2(self._fd, 1)
+            try:
+                fn(*args)
+            finally:
+                if self._flush is not None:
+                    self._flush(ctypes.byref(_UNIT6))
+                if saved >= 0:
+                    os.dup2(saved, 1)
+                    os.close(saved)
+                else:
+                    os.close(1)
+                end = os.lseek(self._fd, 0, os.SEEK_END)
+        if end <= self._pos:
+            return ""
+        data = os.pread(self._fd, end - self._pos, self._pos)
+        self._pos += len(data)
+        return data.decode(errors="replace")
+
+    def close(self) -> None:
+        fd, self._fd = self._fd, -1
+        if fd >= 0:
+            os.close(fd)
 
 
 class Discon:
@@ -83,20 +124,23 @@ class Discon:
 
     ``root``: the path stem of ROSCO's own files (``<root>.RO.dbg`` when DISCON.IN's LoggingLevel > 0);
     its folder must exist.  Call :meth:`start` once (iStatus 0: ROSCO reads DISCON.IN and the rotor table),
-    then :meth:`sample` once per sample time, then :meth:`close`."""
+    then :meth:`sample` once per sample time, then :meth:`close`.
+
+    ``quiet`` (default): ROSCO's console text never reaches the process's stdout; it goes to
+    ``<root>.RO.log`` (:class:`_Console`) and, line by line, to ``log(line)`` if given (the FMU's logger).
+    ``quiet=False`` leaves it on stdout."""
 
     def __init__(self, infile: str | os.PathLike, root: str | os.PathLike, dt: float, num_blades: int = 3,
-                 lib: str | os.PathLike | None = None, quiet: bool = True):
+                 lib: str | os.PathLike | None = None, quiet: bool = True, log=None):
         infile = Path(infile)
         if not infile.is_file():
             raise DisconError(f"DISCON.IN '{infile}' does not exist")
         if not (dt > 0.0):
             raise DisconError(f"sample time dt = {dt!r} s; allowed: > 0")
         self.infile, self.root, self.dt, self.quiet = infile.resolve(), Path(root), float(dt), quiet
+        self._log = log
+        self._console = None
         src = Path(lib) if lib is not None else library_path()
-        # gfortran buffers unit 6 when it is no terminal, and would flush ROSCO's banner after our redirect:
-        # unbuffered (read when libgfortran initialises, i.e. before the first copy loads)
-        os.environ.setdefault("GFORTRAN_UNBUFFERED_PRECONNECTED", "y")
         # the private copy: <tmp>/inst/lib/libdiscon.so, with <tmp>/rosco.libs -> the wheel's bundled runtime
         # (the library's RPATH is $ORIGIN/../../rosco.libs)
         self._dir = Path(tempfile.mkdtemp(prefix="hgrbs_rosco_"))
@@ -113,14 +157,12 @@ class Discon:
         except Exception as exc:
             self._cleanup()
             raise DisconError(f"cannot load ROSCO's library {src}: {exc}") from None
-        self._flush = None
-        for g in sorted(libs.glob("libgfortran*.so*")) if libs.is_dir() else ():
+        if quiet:
             try:
-                fl = ctypes.CDLL(str(g)).__getattr__("_gfortran_flush_i4")   # the runtime the copy uses
-                fl.argtypes, fl.restype = [ctypes.c_void_p], None
-                self._flush = fl
-            except Exception:
-                pass
+                self._console = _Console(self._lib, Path(str(self.root) + ".RO.log"))
+            except OSError as exc:
+                self._cleanup()
+                raise DisconError(f"cannot open the file for ROSCO's console text {self.root}.RO.log: {exc}") from None
         f.restype = None
         f.argtypes = [ctypes.POINTER(ctypes.c_float), ctypes.POINTER(ctypes.c_int32), ctypes.c_char_p,
                       ctypes.c_char_p, ctypes.c_char_p]
@@ -156,12 +198,21 @@ class Discon:
         a[60] = self.num_blades
         a[128] = AVR_SIZE
         self._fail.value = 0
-        # ROSCO prints at its first and last call (banner, warnings, summary) and, with LoggingLevel > 0, a
-        # status line at every multiple of 10 s: only those calls are redirected (the redirect costs ~0.1 ms)
-        loud = status != 1 or abs(t / 10.0 - round(t / 10.0)) < 1e-9
-        with _quiet_stdout(self.quiet and loud, self._flush):
-            self._f(a.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), ctypes.byref(self._fail), self._in,
-                    self._out, self._msg)
+        args = (a.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), ctypes.byref(self._fail), self._in, self._out,
+                self._msg)
+        if self._console is None:
+            self._f(*args)
+        else:
+            # every call captured: ROSCO prints at its first and last call (banner, warnings, summary), with
+            # LoggingLevel > 0 a status line every 10 s, and a warning whenever one arises
+            text = self._console.call(self._f, *args)
+            if text and self._log is not None:
+                for line in text.splitlines():
+                    if line.strip():
+                        try:
+                            self._log(line.rstrip())
+                        except Exception:
+                            pass
         self.calls += 1
         if self._fail.value < 0:
             msg = self._msg.value.decode(errors="replace").strip()
@@ -189,6 +240,9 @@ class Discon:
             self._cleanup()
 
     def _cleanup(self) -> None:
+        console, self._console = getattr(self, "_console", None), None
+        if console is not None:
+            console.close()
         lib, self._lib = self._lib, None
         if lib is not None:
             try:

@@ -47,7 +47,8 @@ VARIABLES = committed_order("DrivetrainController", [
         "2 also .dbg2 (local variables), 3 also .dbg3 (the avrSWAP array); files go to log_dir"),
     Var("log_dir", "parameter", "fixed", "String", "",
         description="An existing folder for ROSCO's own files (<instance name>.RO.dbg when DISCON.IN's "
-                    "LoggingLevel > 0); '' = a private temporary folder removed when the instance terminates"),
+                    "LoggingLevel > 0; <instance name>.RO.log, ROSCO's console text, which also goes to the FMU's "
+                    "logger); '' = a private temporary folder removed when the instance terminates"),
 ])
 
 
@@ -109,7 +110,10 @@ class DrivetrainController(Slave):
         if level >= 0:                       # a copy of DISCON.IN with that LoggingLevel, its table path absolute
             infile = self._with_logging(Path(infile), level)
         try:
-            self._ctl = Discon(infile, Path(log_dir) / name, self.value("DT"))
+            # ROSCO's console text (banner, warnings): to <log_dir>/<name>.RO.log and this FMU's logger, never
+            # to the host's stdout
+            self._ctl = Discon(infile, Path(log_dir) / name, self.value("DT"),
+                               log=lambda line: self._log(f"ROSCO: {line}", Fmi2Status.ok))
             self._t0 = self._t
             self._next = 1
             self._ctl.start(self._t, self._inputs())
