@@ -1,6 +1,8 @@
 """Interval statistics (hgrbs.statistics): what the integrators compute at every internal step of a
 communication interval equals the statistics of the same run recorded at every internal step, for RK4 (fixed
-and automatic step) and DP5; their table (their cost: benchmarks/bench_model.py, side by side)."""
+and automatic step) and DP5; inside the clean-start ramp a 1 ms communication step gives the statistics of the same run stepped at
+the internal step (base and drivetrain variant); their table (their cost: benchmarks/bench_model.py, side by
+side)."""
 import math
 
 import numpy as np
