@@ -8,6 +8,11 @@ Every test module belongs to one tier, given as a pytest marker (``pytest -m phy
 - ``studies``: sweeps, figures, the Campbell diagram, the command line.
 
 A module missing from ``TIERS`` is an error at collection: a new test file says which tier it is.
+
+Across the four, two speeds: README's test command runs the fast tier (``-m "not slow"``: every capability on
+small cases, <= 5 min warm on the project's 2-core machine); ``SLOW`` lists the long studies (600 s of
+turbulence, cold-cache compiles in fresh processes, full sweeps and figure sets), each with why, marked
+``slow``: ``.ci/run`` runs them after the fast tier (``pytest -m slow``).
 A tier whose host is missing skips with the reason (``pytest.importorskip``/``pytest.skip``), never silently.
 """
 from pathlib import Path
@@ -43,6 +48,14 @@ def built_packages(tmp_path_factory):
     d = tmp_path_factory.mktemp("packages")
     assert mod.main(["--build-dir", str(d), "--no-warm"]) == 0
     return d
+
+
+@pytest.fixture(scope="session")
+def fresh_fmu_cache(tmp_path_factory):
+    """One empty stable-cache folder (``HGRBS_FMU_CACHE``) for the session's tests that load FMUs in fresh
+    processes without the machine's cache: the first of them compiles the FMUs' physics into it (the one
+    cold-cache compile of the session), the others load what it wrote."""
+    return tmp_path_factory.mktemp("fmu-cache")
 
 
 @pytest.fixture
@@ -93,6 +106,34 @@ TIERS = {
 }
 _TIER_OF = {mod: tier for tier, mods in TIERS.items() for mod in mods}
 
+# the slow tier: node ids (a prefix of ``module::test``) -> why each is long.  What each proves on a small case
+# is in the fast tier beside it (the note after the colon says where).
+SLOW = {
+    "test_turbine_system.py::test_600_s_of_turbulence_balance_the_energy_to_1e_3":
+        "600 s of class-A turbulence through the five FMUs (the energy balance on 20 s: test_drivetrain.py)",
+    "test_turbine_system.py::test_steady_wind_through_the_system_equals_rosco_sim[5.0]": "six winds; 14 m/s is fast",
+    "test_turbine_system.py::test_steady_wind_through_the_system_equals_rosco_sim[8.0]": "six winds; 14 m/s is fast",
+    "test_turbine_system.py::test_steady_wind_through_the_system_equals_rosco_sim[11.0]": "six winds; 14 m/s is fast",
+    "test_turbine_system.py::test_steady_wind_through_the_system_equals_rosco_sim[18.0]": "six winds; 14 m/s is fast",
+    "test_turbine_system.py::test_steady_wind_through_the_system_equals_rosco_sim[22.0]": "six winds; 14 m/s is fast",
+    "test_fmu_built.py::test_physics_comes_from_a_stable_cache_folder_in_a_fresh_process":
+        "a fresh process and an empty FMU cache: the session's one cold compile (fresh_fmu_cache)",
+    "test_ssp.py::test_gear_stage_loads_its_physics_from_the_stable_cache_after_the_drivetrain_fmus":
+        "fresh processes on the session's cold FMU cache (fresh_fmu_cache)",
+    "test_drivetrain_fmu.py::test_drivetrain_fmus_load_after_the_gear_stage_in_one_process":
+        "fresh processes on the session's cold FMU cache (fresh_fmu_cache)",
+    "test_jitcache.py::test_a_changed_constant_is_compiled_in_without_deleting_a_cache":
+        "recompiles a copy of the package once per constant (the hash itself: the fast tests beside it)",
+    "test_exit.py::test_fmpy_and_libcosim_in_one_process_exit_normally":
+        "20 processes under glibc's malloc checks (the freed-logger crash: the fast test beside it)",
+    "test_sweep.py::test_sweep_dataset_coordinates_and_resume":
+        "a two-dimensional sweep on a LocalCluster run twice (small sweeps and a failed case: the fast tests)",
+    "test_figures_cli.py::test_figures_are_produced":
+        "the whole figure set from scratch (each figure kind on small data: the fast tests beside it)",
+    "test_dlc.py::test_a_failed_case_is_recorded_and_the_others_go_on":
+        "a second DLC set with a failing case, then its rerun (the set and the file: the fast tests beside it)",
+}
+
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
@@ -101,3 +142,6 @@ def pytest_collection_modifyitems(config, items):
         if tier is None:
             raise pytest.UsageError(f"{mod}.py is in no test tier: add it to TIERS in tests/conftest.py")
         item.add_marker(getattr(pytest.mark, tier))
+        node = item.nodeid.split("/")[-1]
+        if any(node == k or node.startswith(k + "[") for k in SLOW):
+            item.add_marker(pytest.mark.slow)

@@ -301,11 +301,11 @@ def test_a_one_percent_rotor_speed_disturbance_decays_at_1_ms(three_hosts):
 
 
 # ---- hgrbs_fmi loaded once per process, from a folder fmpy deleted ------------------------------------------
-def test_drivetrain_fmus_load_after_the_gear_stage_in_one_process(built, tmp_path):
+def test_drivetrain_fmus_load_after_the_gear_stage_in_one_process(built, tmp_path, fresh_fmu_cache):
     """fmpy.simulate_fmu extracts HelicalGearStage, runs it and deletes the folder its hgrbs_fmi was imported
     from; each drivetrain FMU then loads in the same process (its own resources attached), and the variant
     after a drivetrain component (whose process has not imported hgrbs_fmi.gear_stage yet) too."""
-    env = dict(os.environ, HGRBS_FMU_CACHE=str(tmp_path / "cache"), PYTHONNOUSERSITE="1")
+    env = dict(os.environ, HGRBS_FMU_CACHE=str(fresh_fmu_cache), PYTHONNOUSERSITE="1")
     script = textwrap.dedent(f"""
         import sys
         sys.path[:] = [p for p in sys.path if not p.rstrip("/").endswith("fmu_src")]

@@ -408,10 +408,10 @@ def test_percent_in_a_message_reaches_the_host_intact(fmu):
 
 
 # ---- loading: the JIT cache survives new extraction folders ----------------------------------------------
-def test_physics_comes_from_a_stable_cache_folder_in_a_fresh_process(fmu, tmp_path):
+def test_physics_comes_from_a_stable_cache_folder_in_a_fresh_process(fmu, tmp_path, fresh_fmu_cache):
     """A process that has not imported hgrbs loads the FMU twice from two extraction folders: both loads
     import the same cached copy of the packaged sources (so numba's cache next to it is reused)."""
-    env = dict(os.environ, HGRBS_FMU_CACHE=str(tmp_path / "cache"), PYTHONNOUSERSITE="1")
+    env = dict(os.environ, HGRBS_FMU_CACHE=str(fresh_fmu_cache), PYTHONNOUSERSITE="1")
     script = textwrap.dedent(f"""
         import shutil, sys
         # hide the editable install: hgrbs must come from the FMU's resources (via the cache copy)
@@ -440,7 +440,7 @@ def test_physics_comes_from_a_stable_cache_folder_in_a_fresh_process(fmu, tmp_pa
     paths = eval(r.stdout.strip().splitlines()[-1])
     (f1, d1), (f2, d2) = paths
     assert d1 != d2
-    assert f1 == f2 and f1.startswith(str(tmp_path / "cache"))
+    assert f1 == f2 and f1.startswith(str(fresh_fmu_cache))
     assert not f1.startswith(d1)
 
 

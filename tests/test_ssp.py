@@ -307,12 +307,12 @@ def test_initial_values_are_settled_before_exit_and_the_extra_pass_changes_nothi
     assert init["Controller.pitch_demand"] == init["Rotor.pitch"]
 
 
-def test_gear_stage_loads_its_physics_from_the_stable_cache_after_the_drivetrain_fmus(built, tmp_path):
+def test_gear_stage_loads_its_physics_from_the_stable_cache_after_the_drivetrain_fmus(built, tmp_path, fresh_fmu_cache):
     """A process that loads the drivetrain FMUs first (their scripts import hgrbs.turbine at module
     import) and then the gear stage: every FMU uses the stable per-user copy of hgrbs (never an extraction
     folder), so with a warm cache the gear stage's kernel is not compiled again: the second process writes
     no numba cache file (the time to the first step is measured in benchmarks/bench_fmu.py, not here)."""
-    env = dict(os.environ, HGRBS_FMU_CACHE=str(tmp_path / "cache"), PYTHONNOUSERSITE="1")
+    env = dict(os.environ, HGRBS_FMU_CACHE=str(fresh_fmu_cache), PYTHONNOUSERSITE="1")
     script = textwrap.dedent(f"""
         import json, shutil, sys, time
         # hide the editable install: hgrbs must come from the FMUs' resources (via the cache copy)
@@ -347,8 +347,8 @@ def test_gear_stage_loads_its_physics_from_the_stable_cache_after_the_drivetrain
                            cwd=str(tmp_path))
         assert r.returncode == 0, r.stderr[-3000:]
         runs.append(json.loads(r.stdout.strip().splitlines()[-1]))
-        jit_files.append({str(f): f.stat().st_mtime_ns for f in (tmp_path / "cache").rglob("*.nb[ic]")})
-    cache = str(tmp_path / "cache")
+        jit_files.append({str(f): f.stat().st_mtime_ns for f in fresh_fmu_cache.rglob("*.nb[ic]")})
+    cache = str(fresh_fmu_cache)
     for run in runs:
         files = {v["hgrbs"] for v in run.values()}
         assert len(files) == 1 and files.pop().startswith(cache), run
