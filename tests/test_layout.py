@@ -144,6 +144,17 @@ def test_the_physics_package_imports_what_readme_says_and_nothing_else():
         assert f"`{where[0].split('.', 1)[1].replace('.', '/')}.py`" in row
 
 
+def test_the_stage_core_knows_no_turbine():
+    """The gear stage's modules import nothing of the turbine's room; the one integrator of every model is the
+    one exception, for the rotor's compiled right-hand side alone (numba caches no integrator that takes the
+    model as a compiled-function argument: turbine/rotor_model.py)."""
+    stage = [m for m in MODULES if _top(m) == "hgrbs" and not m.startswith("hgrbs.turbine") and m != "hgrbs"]
+    for name in stage:
+        turbine = sorted(m for m in _imports(name, MODULES[name]) if m.startswith("hgrbs.turbine"))
+        allowed = ["hgrbs.turbine.rotor_model"] if name == "hgrbs.integrators" else []
+        assert turbine == allowed, f"{name} imports {turbine} of the turbine"
+
+
 # The tools' rooms, lowest first: a room imports only rooms below it (and itself), never one above or beside.
 ROOMS = ("common", "build", "hosts", "models", "turbine", "systems", "loads", "studies", "cli")
 

@@ -192,6 +192,22 @@ def test_gear_stage_ssp_equals_fmu_run_directly(built):
     assert ref["GearStage.n_out"][0] == pytest.approx(500 * 4)
 
 
+def test_packing_the_systems_needs_no_rosco_tooling(built, tmp_path):
+    """The SSP build packs the committed sources: in a fresh process it loads neither rosco nor its toolbox
+    (the turbine's tuning and steady start are tooling of their own, hgrbs_tools.turbine)."""
+    import subprocess
+    import sys
+    from hgrbs_tools.build.fmus import MODELS
+    fmus = {m: str(built / f"{m}.fmu") for m in MODELS}
+    code = (f"from hgrbs_tools.systems.ssp import build_systems\n"
+            f"import sys\n"
+            f"out = build_systems({str(tmp_path)!r}, {fmus!r})\n"
+            f"print(len(out), sorted(m for m in sys.modules if m.split('.')[0] == 'rosco'))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.split()[0] == "2" and r.stdout.strip().endswith("[]"), r.stdout
+
+
 # ---- values in memory: the same rules as a parameter set, no file between -------------------------------------
 def test_values_in_memory_equal_the_same_values_in_an_ssv(built, tmp_path):
     """SSPRunner(values=...) runs what the same values written to an .ssv run, bit for bit; a unit is converted

@@ -429,13 +429,11 @@ def pack(system_dir: Path, fmus: list[Path], dest: Path) -> Path:
 
 
 def build_systems(build_dir: Path, fmus: dict[str, Path], sources: Path = SSP_SOURCES) -> list[Path]:
-    """Pack ``build/GearStage.ssp`` and ``build/Drivetrain.ssp`` from the committed ``ssp/`` sources (checked
-    against what the parameters produce first) and the built FMUs (model identifier -> path)."""
+    """Pack ``build/GearStage.ssp`` and ``build/Drivetrain.ssp`` from the committed ``ssp/`` sources and the
+    built FMUs (model identifier -> path).  Packing reads the committed files only, so the build needs neither
+    rosco.toolbox nor the turbine's steady-state solve; that the sources equal what the parameters and
+    turbine.yaml produce is ``check_sources``' (run by tests/test_ssp.py; ``--write-sources`` regenerates)."""
     build_dir = Path(build_dir)
-    stale = check_sources(sources)
-    if stale:
-        raise RuntimeError(f"ssp/ sources are out of date with the parameters ({', '.join(stale)}): run "
-                           "python -m hgrbs_tools.systems.ssp --write-sources ssp")
     gs = Path(fmus["HelicalGearStage"])
     dt = [Path(fmus["HelicalGearStageDrivetrain"] if c == "GearStage" else fmus[DRIVETRAIN_MODELS[c]])
           for c in DRIVETRAIN_ORDER]
