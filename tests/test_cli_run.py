@@ -21,7 +21,7 @@ def test_run_library_writes_figures_and_summary(tmp_path):
     assert md.startswith("# Reference case")
     # the one presence rule (the report's and the figures'), not "5 x the local floor"
     from hgrbs.analysis import PRESENCE_RULE
-    assert PRESENCE_RULE in md and "5 x" not in md
+    assert PRESENCE_RULE in md and "5 x the local floor" not in md
     assert all(ln["present"] == (ln["ratio"] >= 10 and ln["level_db"] >= -40 and not ln["crossed"])
                or not ln["present"] for sig in summary["lines"].values() for ln in sig)
 

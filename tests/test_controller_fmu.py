@@ -347,7 +347,7 @@ def test_rosco_console_text_in_the_ssp_hosts(built_packages, tmp_path):
     out, log = _host(tmp_path, "runner", """
         import json, sys
         from pathlib import Path
-        from hgrbs_tools.ssp_runner import SSPRunner
+        from hgrbs_tools.hosts.ssp_runner import SSPRunner
         with SSPRunner(sys.argv[1]) as r:
             r.run(0.03, 1e-3, record=["Controller.T_gen_demand"])
             Path("log.json").write_text(json.dumps(r.by_name["Controller"].messages))
@@ -360,7 +360,7 @@ def test_rosco_console_text_in_the_ssp_hosts(built_packages, tmp_path):
         from pathlib import Path
         from fmpy.fmi2 import FMU2Slave
         from fmpy.ssp.simulation import simulate_ssp
-        from hgrbs_tools.fmu_host import fmi2_callbacks
+        from hgrbs_tools.hosts.fmpy_host import fmi2_callbacks
         log = []
         cb = fmi2_callbacks(lambda instance, label, message: log.append(message))
         plain = FMU2Slave.instantiate

@@ -17,6 +17,8 @@ import numpy as np
 from scipy.integrate import trapezoid
 import pytest
 
+from _compare import assert_ulps  # noqa: E402
+
 ROOT = Path(__file__).resolve().parent.parent
 SSP = ROOT / "ssp"
 
@@ -424,9 +426,11 @@ def test_drivetrain_below_rated_follows_the_turbine_without_fmi(below_rated):
     np.testing.assert_allclose(r["Rotor.n_rotor"], plain["n_rotor"], rtol=2e-3)
     np.testing.assert_allclose(r["Generator.T_gen"][100:], plain["T_gen"][100:], rtol=0, atol=2e-2 * plain["T_gen"].max())
     assert r["Rotor.n_rotor"][-1] > 1.08 * n0 and r["Rotor.pitch"].max() < 1e-3
-    # connectors start from the FMUs' initial outputs: the start-time record is consistent
-    assert r["GearStage.T_in"][0] == r["Rotor.T_in"][0] and r["GearStage.n_out"][0] == pytest.approx(
-        4 * r["GearStage.n_in"][0], rel=1e-12)
+    # connectors start from the FMUs' initial outputs: the start-time record is consistent, to rounding (the
+    # initialization passes iterate the rotor's shaft torque against the stage's terminal outputs to a fixed
+    # point; since the ramp's samples take their own instant's factor the last pass moves it by 1 ulp)
+    assert_ulps(r["GearStage.T_in"][0], r["Rotor.T_in"][0], 4)
+    assert r["GearStage.n_out"][0] == pytest.approx(4 * r["GearStage.n_in"][0], rel=1e-12)
     assert r["GearStage.T_load"][0] == r["Generator.T_gen"][0]
     assert r["Generator.P_gen"][0] == pytest.approx(r["Generator.T_gen"][0] * r["GearStage.n_out"][0] * tb.RPM,
                                                     rel=1e-12)
