@@ -30,6 +30,14 @@ TORSION_ALL = TORSION + ("gear1.theta", "gear2.theta")
 GEARS = ("gear1.x", "gear1.y", "gear1.z", "gear2.x", "gear2.y", "gear2.z")
 
 
+# the report's rules, stated once (the template quotes them; every row that uses one says so)
+APPEARS_RULE = ("a line *appears* (is *obvious*) in the signals a sentence names when it is present by the "
+                "presence rule in every one of them; 'partly' when in some, 'differs' when in none")
+TREND_RULE = ("a trend over a sweep is read from the present points only, and only when the line is present at "
+              "both ends and at three quarters of the points; a dip whose lowest point falls below the presence "
+              "rule has its minimum there (the level, not the amplitude, is read)")
+
+
 class AbsentLineError(ValueError):
     """A verdict or a trend read a line that is below the presence rule: an error of the report generator."""
 
@@ -237,35 +245,48 @@ def _r2(G, P):
 
 
 @rule(3, "Fig. 5: f1 and f2 appear in all directions (driving gear and bearing)", LATERAL_DRIVING,
-      "presence of f1 and f2 in each signal", "present (the presence rule) in all six")
+      "presence of f1 and f2 in each signal (the \"appears\" rule)", "present in all six")
 def _r3(G, P):
-    miss = [f"{lab} in {s} ({G.level('500', s, lab):+.0f} dB)" for s in LATERAL_DRIVING for lab in ("f1", "f2")
-            if not G.present("500", s, lab)]
+    word, miss = appears(G, "500", LATERAL_DRIVING, ("f1", "f2"))
     our = "; ".join(f"{lab}: " + ", ".join(f"{_short(s)} {G.level('500', s, lab):+.0f}" for s in LATERAL_DRIVING)
                     for lab in ("f1", "f2")) + " dB (re each signal's largest line)"
-    return our, "confirmed" if not miss else "differs: absent (below the presence rule) " + ", ".join(miss)
+    return our, word + ("" if word == "confirmed" else ": absent (below the presence rule) " + _missing_text(G, "500", miss))
 
 
 @rule(4, "Fig. 5: f_t and f3 appear in z of the driving shaft and bearing", ("gear1.z", "bearing1.z"),
-      "presence of f_t and f3", "present in both")
+      "presence of f_t and f3 (the \"appears\" rule)", "present in both")
 def _r4(G, P):
-    ok = all(G.present("500", s, lab) for s in ("gear1.z", "bearing1.z") for lab in ("f_t", "f3"))
+    word, miss = appears(G, "500", ("gear1.z", "bearing1.z"), ("f_t", "f3"))
     return ("; ".join(f"{s}: {G.text('500', s, 'f3')}, {G.text('500', s, 'f_t')}" for s in ("gear1.z", "bearing1.z")),
-            "confirmed" if ok else "differs")
+            word + ("" if word == "confirmed" else ": absent " + _missing_text(G, "500", miss)))
 
 
 _XY = ("gear1.x", "gear1.y", "gear2.x", "gear2.y", "bearing1.x", "bearing1.y", "bearing3.x", "bearing3.y")
 
 
 @rule(5, "Figs. 5-6: f2 − f1 (25 Hz), f2 + f1 (41.7 Hz) and 2f2 appear in x and y", _XY,
-      "presence of each of the three lines in each x and y signal", "each present in at least one signal")
+      "presence of each of the three lines in each x and y signal (the \"appears\" rule); where absent, the level "
+      "re the largest line and over the local floor says whether the line is in the spectrum at all",
+      "each present in all eight")
 def _r5(G, P):
-    pres = {lab: [s for s in _XY if G.present("500", s, lab)] for lab in ("f2-f1", "f2+f1", "2f2")}
-    best = {lab: max(G.level("500", s, lab) for s in _XY) for lab in pres}
-    our = "; ".join(f"{lab}: present in {', '.join(v) if v else 'none'} (strongest {best[lab]:+.0f} dB)"
-                    for lab, v in pres.items())
-    v = ("confirmed" if all(pres.values()) else ("partly: " if any(pres.values()) else "differs: ")
-         + "the combination lines need a nonlinearity (contact loss) the loaded model does not reach")
+    labs = ("f2-f1", "f2+f1", "2f2")
+    word, miss = appears(G, "500", _XY, labs)
+    pres = {lab: [s for s in _XY if G.present("500", s, lab)] for lab in labs}
+    best = {lab: max(_XY, key=lambda s: G.level("500", s, lab)) for lab in labs}
+    fl = {lab: G.line("500", best[lab], lab).get("floor_dB") for lab in labs}
+    our = "; ".join(f"{lab}: present in {', '.join(pres[lab]) or 'none'} (strongest {G.level('500', best[lab], lab):+.0f} dB "
+                    f"in {best[lab]}, {'n/a' if fl[lab] is None else format(fl[lab], '+.0f')} dB over its local floor)"
+                    for lab in labs)
+    # a line 14 dB (5x) over its local floor is in the spectrum: the model makes it, the 40 dB cut hides it
+    made = [lab for lab in labs if not pres[lab] and fl[lab] is not None and fl[lab] >= 14]
+    flat = [lab for lab in labs if not pres[lab] and lab not in made]
+    v = word
+    if made:
+        v += (": " + ", ".join(f"{lab} is in the spectrum ({G.level('500', best[lab], lab):+.0f} dB, "
+                                f"{fl[lab]:+.0f} dB over its floor) without contact loss, below the {-G.N['within_db']:g} dB cut"
+                                for lab in made))
+    if flat:
+        v += ("; " if made else ": ") + ", ".join(flat) + " not over the local floor (not in the spectrum)"
     return our, v
 
 
@@ -283,22 +304,29 @@ def _r7(G, P):
     return _y_largest(G, "gear2")
 
 
-@rule(8, "Fig. 6: f4 and f_t in the driven bearing (x)", ("bearing3.x",), "presence of f4 and f_t",
+@rule(8, "Fig. 6: f4 and f_t in the driven bearing (x)", ("bearing3.x",), "presence of f4 and f_t (the \"appears\" rule)",
       "both present")
 def _r8(G, P):
-    ok = all(G.present("500", "bearing3.x", lab) for lab in ("f4", "f_t"))
+    word, miss = appears(G, "500", ("bearing3.x",), ("f4", "f_t"))
     return (f"bearing3.x: {G.text('500', 'bearing3.x', 'f4')}, {G.text('500', 'bearing3.x', 'f_t')}",
-            "confirmed" if ok else "differs")
+            word + ("" if word == "confirmed" else ": absent " + _missing_text(G, "500", miss)))
 
 
-@rule(9, "Fig. 7: driving-gear torsion positive, driven negative", ("shaft1.twist", "shaft2.twist", "mesh.DTE"),
-      "sign of the mean twists", "opposite signs")
+@rule(9, "Fig. 7: driving-gear torsion positive, driven negative", ("gear1.theta", "gear2.theta", "shaft1.twist",
+                                                                    "shaft2.twist"),
+      "sign of the mean gear angles θ1, θ2 (the paper's Fig. 7 quantities); the twists beside them",
+      "θ1 > 0 > θ2",
+      by_construction="the mean angles are the static windup under the torque, measured from the nominal motion "
+      "with the input terminal as reference: their signs follow from that reference and the sense of the torque, "
+      "a convention (the paper's from its choice of meshing direction), whatever the dynamics")
 def _r9(G, P):
-    m1, m2 = G.sig("500", "shaft1.twist")["mean"], G.sig("500", "shaft2.twist")["mean"]
-    return (f"mean shaft1.twist {fmt(m1, 'rad')}, shaft2.twist {fmt(m2, 'rad')}, mesh.DTE "
-            f"{fmt(G.sig('500', 'mesh.DTE')['mean'], 'm')}",
-            "confirmed" if (m1 > 0) != (m2 > 0) else "differs: both shafts twist in the sense of the torque they "
-            "carry (a sign convention: the paper's sign comes from its choice of meshing direction)")
+    m1, m2 = G.sig("500", "gear1.theta")["mean"], G.sig("500", "gear2.theta")["mean"]
+    our = (f"mean θ1 (gear1.theta) {fmt(m1, 'rad')}, θ2 (gear2.theta) {fmt(m2, 'rad')}; twists shaft1.twist "
+           f"{fmt(G.sig('500', 'shaft1.twist')['mean'], 'rad')}, shaft2.twist {fmt(G.sig('500', 'shaft2.twist')['mean'], 'rad')}")
+    if m1 > 0 > m2:
+        return our, "confirmed"
+    return our, ("differs: θ1 and θ2 both " + ("negative" if m1 < 0 and m2 < 0 else "positive" if m1 > 0 and m2 > 0
+                                                 else "of the other signs") + " (a sign convention)")
 
 
 @rule(10, "Fig. 7: \"pinion torsional amplitude is bigger\"; same paragraph: \"the meshing frequency of driving "
@@ -368,26 +396,81 @@ def _at(t: str) -> float:
     return float(m.group(1)) if m else float("nan")
 
 
+def trend_readable(c: Curve) -> bool:
+    """``TREND_RULE``'s condition: present at both ends and at >= 3/4 of the points."""
+    return bool(c.present[0] and c.present[-1] and c.present.mean() >= 0.75)
+
+
 def _trend_or_absent(G, sweep, key, unit="r/min"):
-    """The trend of a sweep curve, read from its present points only: when the line is present at both ends
-    and at >= 75 % of the points (the absent ones named and left out), else no trend."""
+    """The trend of a sweep curve by ``TREND_RULE``: read from its present points only, when the line is
+    present at both ends and at >= 75 % of the points (the absent ones named and left out), else no trend.
+    A dip whose present minimum has an absent neighbour at a lower level (dB re the signal's largest line at
+    that point, ``top``) has its minimum at that absent point: the line falls below the rule there."""
     c = G.curve(sweep, key)
     if c.all_present:
         return trend(c.x, c, unit)
-    if c.present[0] and c.present[-1] and c.present.mean() >= 0.75:
-        x, y = c.present_part()
-        return trend(x, y, unit) + f" ({c.absent_text(unit)}: left out)"
-    return c.absent_text(unit) + ": no trend read"
+    if not trend_readable(c):
+        return c.absent_text(unit) + ": no trend read"
+    x, y = c.present_part()
+    t = trend(x, y, unit)
+    if t.startswith("dips"):
+        sig = key.split("@")[0]
+        top = np.array([np.nan if v is None else v for v in G.N[sweep]["top"].get(sig, [None] * c.x.size)], float)
+        lev = 20 * np.log10(np.maximum(c.y, 1e-300) / top)
+        k = int(np.argmin(np.where(c.present, c.y, np.inf)))
+        near = [j for j in (k - 1, k + 1) if 0 < j < c.x.size - 1 and not c.present[j]
+                and np.isfinite(lev[j]) and lev[j] < lev[k]]
+        if near:
+            j = min(near, key=lambda q: lev[q])
+            return (f"dips to a minimum at {c.x[j]:g}{' ' + unit if unit else ''}, where it falls below the presence "
+                    f"rule ({lev[j]:+.0f} dB; lowest present point {c.x[k]:g}, {lev[k]:+.0f} dB) "
+                    f"({c.absent_text(unit)}: left out)")
+    return t + f" ({c.absent_text(unit)}: left out)"
+
+
+def appears(G, run, signals, labels):
+    """``APPEARS_RULE`` for each of ``labels`` over ``signals``: (verdict word, {label: [signals lacking it]})."""
+    miss = {lab: [s for s in signals if not G.present(run, s, lab)] for lab in labels}
+    n_miss = sum(len(v) for v in miss.values())
+    word = ("confirmed" if n_miss == 0 else "differs" if n_miss == len(signals) * len(labels) else "partly")
+    return word, miss
+
+
+def _missing_text(G, run, miss):
+    return ", ".join(f"{lab} in {s} ({G.level(run, s, lab):+.0f} dB)" for lab, v in miss.items() for s in v)
 
 
 @rule(15, "Fig. 11: f_m decreases then increases with speed, minimum near 650 r/min (x, y, z)", GEARS,
-      "trend of the f_m line over the 31 speeds (present at every speed)", "a minimum in 600-700 r/min in >= 4 of 6")
+      "trend of the f_m line over the speeds (the trend rule); the end-to-end ratio against the ×(n_max/n_min)² a "
+      "force growing with ω² would give", "a minimum in 600-700 r/min in >= 4 of 6")
 def _r15(G, P):
     tr = {s: _trend_or_absent(G, "speed", f"{s}@f_m") for s in GEARS}
     ok = sum(t.startswith("dips") and 600 <= _at(t) <= 700 for t in tr.values())
-    return ("f_m line: " + "; ".join(f"{s} {t}" for s, t in tr.items()),
-            "confirmed" if ok >= 4 else "differs in trend (not only in location): the f_m line follows the mesh "
-            "excitation e_r ω² and the bearing-mass modes it crosses (Campbell table), not a dip at 650 r/min")
+    x = G.x("speed")
+    w2 = (x[-1] / x[0]) ** 2
+    ends = {s: G.curve("speed", f"{s}@f_m") for s in GEARS}
+    r = {s: c.y[-1] / c.y[0] for s, c in ends.items() if c.present[0] and c.present[-1]}
+    cr = sorted(c["n_in"] for c in G.N["campbell"]["crossings"] if c["excitation"] == "f_m")
+    our = ("f_m line: " + "; ".join(f"{s} {t}" for s, t in tr.items())
+           + f"; {x[0]:g} -> {x[-1]:g} r/min: " + ", ".join(f"{_short(s)} ×{v:.2f}" for s, v in r.items())
+           + f" (a force ∝ ω² would give ×{w2:.0f}); f_m crosses modes at n_in = "
+           + ", ".join(f"{v:.0f}" for v in cr))
+    if ok >= 4:
+        return our, "confirmed"
+    v = "differs in trend (not only in location): no minimum in 600-700 r/min"
+    if r:
+        lo, hi = min(r.values()), max(r.values())
+        # the explanation is checked against the row's own numbers: an ω² law only if the rise is near it
+        law = ("the rise follows a force ∝ ω²" if 0.7 * w2 <= lo and hi <= 1.3 * w2 else
+               f"the rise ×{lo:.2f}-{hi:.2f} is far from the ×{w2:.0f} of a force ∝ ω²: the mesh excitation (stiffness "
+               "variation under the static load) does not grow with speed, the response rises towards the modes f_m "
+               f"crosses ({cr[0]:.0f}-{cr[-1]:.0f} r/min, Campbell table)" if cr else
+               f"the rise ×{lo:.2f}-{hi:.2f} is far from the ×{w2:.0f} of a force ∝ ω²")
+        pk = {s: _at(t) for s, t in tr.items() if t.startswith("peaks")}
+        near = {s: min(cr, key=lambda q: abs(q - n)) for s, n in pk.items()} if cr else {}
+        v += "; " + law + "".join(f"; {_short(s)} peaks at {pk[s]:g} r/min, {abs(pk[s] - q):.0f} r/min from the f_m "
+                                  f"crossing at {q:.0f}" for s, q in near.items())
+    return our, v
 
 
 def _speed_trend(G, signal, line):
@@ -444,7 +527,7 @@ def _r18(G, P):
 
 
 @rule(19, "Fig. 12: the driven-torsion f2 line decreases then increases, minimum at 600 r/min",
-      ("gear2.theta", "shaft2.twist"), "trend of f2 over speed in the driven gear's angle and the driven twist",
+      ("gear2.theta", "shaft2.twist"), "trend of f2 over speed in the driven gear's angle and the driven twist (the trend rule)",
       "a minimum within 60 r/min of 600")
 def _r19(G, P):
     t_th = _trend_or_absent(G, "speed", "gear2.theta@f2")
@@ -453,14 +536,16 @@ def _r19(G, P):
     n_ar = 60 * f_ar / P.ratio
     our = (f"gear2.theta f2 (the paper's absolute angle θ2): {t_th}; shaft2.twist f2: {t_tw}; the load's "
            f"antiresonance √(k_t2/J_l)/2π = {f_ar:.1f} Hz puts f2 on it at n_in = {n_ar:.0f} r/min")
-    if t_th.startswith("dips"):
+    if t_th.startswith("dips") and abs(_at(t_th) - 600) <= 60:
+        v = f"confirmed in gear2.theta: minimum at {_at(t_th):g} r/min"
+    elif t_th.startswith("dips"):
         nmin = _at(t_th)
-        v = (f"shape confirmed in gear2.theta, minimum at {nmin:g} instead of 600 r/min"
-             + ("" if abs(nmin - 600) <= 60 else " (location differs)"))
+        v = (f"differs: gear2.theta has a minimum at {nmin:g} r/min, {abs(nmin - 600):.0f} r/min from 600 (threshold 60)"
+             + (f"; it is the load's antiresonance ({abs(nmin - n_ar):.0f} r/min from it), which a reconstructed k_t2 "
+                f"and J_l put there" if abs(nmin - n_ar) <= 20 else ""))
     else:
-        v = "differs"
-    return our, v + "; the agreement is the load's antiresonance (a coincidence of reconstructed k_t2 and J_l)" \
-        + ("" if t_tw.startswith("dips") else ", and the twist shows no dip")
+        v = "differs: no minimum in gear2.theta"
+    return our, v + ("" if t_tw.startswith("dips") else "; the twist shows no dip")
 
 
 @rule(32, "Fig. 11: driven x f2 peaks at n2 = 2000 r/min, driven z f1 peaks at n2 = 2600, driving z f2 peaks at "
@@ -485,12 +570,21 @@ def _r32(G, P):
                             "unless a mode intervenes")
 
 
-@rule(33, "Fig. 12: the torsional f1 line peaks at n2 = 2400 r/min", ("shaft1.twist", "shaft2.twist", "mesh.DTE"),
-      "trend of f1 over speed", "a peak in shaft1.twist")
+_R33 = ("gear1.theta", "gear2.theta", "shaft1.twist", "shaft2.twist", "mesh.DTE")
+
+
+@rule(33, "Fig. 12: the torsional f1 line peaks at n2 = 2400 r/min", _R33,
+      "trend of f1 over speed (the trend rule) in the gear angles θ1, θ2 (the paper's quantities), the twists and "
+      "the transmission error", "a peak within 60 r/min of n_in = 2400 / i in any of them")
 def _r33(G, P):
-    t = {s: _trend_or_absent(G, "speed", f"{s}@f1") for s in ("shaft1.twist", "shaft2.twist", "mesh.DTE")}
+    t = {s: _trend_or_absent(G, "speed", f"{s}@f1") for s in _R33 if f"{s}@f1" in G.N["speed"]["curves"]}
     our = "; ".join(f"{s} f1 {v}" for s, v in t.items()) + f" (paper: peak at n2 = 2400, n_in = {2400 / P.ratio:g})"
     read = {s: v for s, v in t.items() if "no trend" not in v}
+    for s in read:
+        c = G.curve("speed", f"{s}@f1")
+        x, y = c.present_part()
+        read[s] = read[s].split(" (")[0] + f" {fmt(y[0], c.unit)} -> {fmt(y[-1], c.unit)}"
+    our += "; read: " + (", ".join(f"{s} f1 {v}" for s, v in read.items()) or "none")
     if any(v.startswith("peaks") and abs(_at(v) - 2400 / P.ratio) <= 60 for v in read.values()):
         return our, "confirmed in " + ", ".join(s for s, v in read.items() if v.startswith("peaks"))
     return our, ("differs where read (" + ", ".join(f"{s} {v.split(' (')[0]}" for s, v in read.items()) + ")"
@@ -540,7 +634,9 @@ def _r21(G, P):
 
 
 @rule(22, "Sec. 3.2: torsional rotational, f_t and f_m lines increase, even double", TORSION,
-      "ratios 100/50 µm of f1, f2, f_t, f_m (present at both)", "f_t and f_m > ×1.3")
+      "ratios 100/50 µm of f1, f2, f_t, f_m (present at both)", "f_t and f_m > ×1.3",
+      by_construction="the rotational lines f1, f2 are driven by the eccentric forces, proportional to ρ in a model "
+      "that stays close to linear in them: their doubling is automatic; f_t and f_m are not")
 def _r22(G, P):
     txt, up = [], []
     for s in TORSION:
@@ -556,23 +652,29 @@ def _r22(G, P):
 
 
 @rule(23, "Figs. 16-17: the lines do not rise monotonically with eccentricity; in x the rotational lines are "
-          "smallest at 60 µm", ("gear1.x", "gear2.x"), "trend over ρ = 0-100 µm of f1 and f2 in x (present points)",
-      "a minimum (dips)")
+          "smallest at 60 µm", ("gear1.x", "gear2.x"), "trend over ρ = 0-100 µm of f1 and f2 in x (the trend rule)",
+      "a minimum (dips) where a trend is read",
+      by_construction="the eccentric forces (the f1, f2 sources) are proportional to ρ and the loaded model stays "
+      "close to linear in them (row 20): the f1, f2 lines vanish at ρ = 0 and grow with ρ, they cannot have a "
+      "minimum at 60 µm")
 def _r23(G, P):
-    out, dips = [], False
+    out, dips, read = [], False, 0
     for s, lab in (("gear1.x", "f1"), ("gear1.x", "f2"), ("gear2.x", "f1"), ("gear2.x", "f2")):
         c = G.curve("eccentricity", f"{s}@{lab}")
-        x, y = c.present_part()
-        if y.size < 3:
-            out.append(f"{s} {lab} present at {y.size} of {c.x.size} ρ")
+        t = _trend_or_absent(G, "eccentricity", f"{s}@{lab}", "µm")
+        if "no trend" in t:
+            out.append(f"{s} {lab}: {t}")
             continue
-        t = trend(x, y, "µm")
+        read += 1
         dips |= t.startswith("dips")
+        x, y = c.present_part()
         lin = float(np.max(np.abs(y - np.polyval(np.polyfit(x, y, 1), x))) / y.max())
-        out.append(f"{s} {lab} {t} over the {y.size} ρ where present ({x[0]:g}-{x[-1]:g} µm), {100 * lin:.2f} % "
-                   "off a straight line")
-    return "; ".join(out), ("confirmed" if dips else "differs: the eccentric forces are linear in ρ and no contact "
-                            "is lost")
+        out.append(f"{s} {lab} {t}, {100 * lin:.2f} % off a straight line")
+    if dips:
+        return "; ".join(out), "confirmed"
+    return "; ".join(out), ("differs" + (f": no minimum in the {read} trends read" if read else
+                                         ": no trend read by the rule (each line absent at ρ = 0, where it has no "
+                                         "source)"))
 
 
 @rule(24, "Figs. 16-17: f_m and f_t fluctuate little, no significant effect of eccentricity", _ECC_SIGNALS,
@@ -610,12 +712,11 @@ def _r34(G, P):
     our = ("new at 100 µm, named in the sentence: " + ("; ".join(f"{s}: {', '.join(v)}" for s, v in new_named.items()) or "none")
            + "; other new lines: " + ("; ".join(f"{s}: {', '.join(v)}" for s, v in new_other.items()) or "none")
            + "; main line in z at 50 / 100 µm: " + ", ".join(f"{s} {G.main('500', s)} / {G.main('500_rho100', s)}" for s in zs))
-    if new_named:
-        v = "partly confirmed: " + ", ".join(sorted({lab for v in new_named.values() for lab in v})) + " newly present"
-    elif new_other:
-        v = "partly: none of the named lines becomes present, other combination lines do"
+    if new_named:       # the threshold: any named line newly present
+        v = "confirmed: " + ", ".join(sorted({lab for v in new_named.values() for lab in v})) + " newly present"
     else:
-        v = "differs: no line becomes present"
+        v = "differs: none of the named lines becomes present" + (
+            " (other combination lines, not in the sentence, do)" if new_other else "")
     v += "; f1 main in z at 100 µm: " + ("yes" if any(G.main("500_rho100", s) == "f1" for s in zs) else "no")
     return our, v
 
@@ -644,7 +745,10 @@ _CL_SIGNALS = LATERAL_ALL + TORSION
 @rule(25, "Sec. 3.3, Figs. 18-19, Conclusion 3: the response is not sensitive to bearing clearance; it needs little "
           "attention in design", _CL_SIGNALS,
       "max/min over γ0 = 0-100 µm of every signal's p-p, and of every named line present at every γ0",
-      "all < ×1.5")
+      "all < ×1.5",
+      by_construction="clearance model 1 (the paper's formula as printed) sets A = A0 + γ0 and δ = S − A: the balls "
+      "touch at zero displacement for any γ0, so the clearance is almost inert there; model 0's result is not by "
+      "construction")
 def _r25(G, P):
     parts, verd = [], []
     for cm in (0, 1):
@@ -670,7 +774,8 @@ def _r25(G, P):
                      + "; over γ0 > 0 only (a gap at all), largest: "
                      + ", ".join(f"{k} ×{v:.3g}" for k, v in sorted(ln_gap.items(), key=lambda kv: -kv[1])[:3]))
         sens = max(list(pp.values()) + list(ln.values()))
-        verd.append(f"cm {cm}: " + ("confirmed (nothing changes by ×1.5 or more)" if sens < 1.5 else
+        verd.append(f"cm {cm}: " + (("confirmed (nothing changes by ×1.5 or more)"
+                                     + (", true by construction" if cm == 1 else "")) if sens < 1.5 else
                                     f"differs: up to ×{sens:.3g} (clearance changes the bearing stiffness)"))
     return "; ".join(parts), "; ".join(verd)
 
@@ -744,14 +849,18 @@ def _r28(G, P):
 
 
 @rule(29, "Conclusion 2: the driven shaft's rotational frequency appears in the driving shaft and vice versa",
-      GEARS, "presence of f2 in gear1 x, y, z and of f1 in gear2 x, y, z", "present in at least one of each")
+      GEARS, "presence of f2 in gear1 x, y, z and of f1 in gear2 x, y, z (the \"appears\" rule: the sentence's "
+      "\"obvious\")", "present in all six",
+      by_construction="the mesh couples the two shafts, so each shaft's rotational excitation reaches the other "
+      "in any coupled model; whether it is obvious (present by the rule) is what the numbers decide")
 def _r29(G, P):
-    a = [s for s in GEARS[:3] if G.present("500", s, "f2")]
-    b = [s for s in GEARS[3:] if G.present("500", s, "f1")]
+    wa, ma = appears(G, "500", GEARS[:3], ("f2",))
+    wb, mb = appears(G, "500", GEARS[3:], ("f1",))
     our = "gear1: " + ", ".join(f"{_short(s)} {G.text('500', s, 'f2')}" for s in GEARS[:3]) + "; gear2: " + \
         ", ".join(f"{_short(s)} {G.text('500', s, 'f1')}" for s in GEARS[3:])
-    return our, ("confirmed" if a and b else "partly: f2 is in the driving shaft, f1 is below the presence rule in "
-                 "the driven gear" if a else "differs")
+    word = wa if wa == wb else "partly"
+    miss = {**{k: v for k, v in ma.items() if v}, **{k: v for k, v in mb.items() if v}}
+    return our, word + ("" if word == "confirmed" else ": absent " + _missing_text(G, "500", miss))
 
 
 @rule(30, "Conclusion 2: the bearing's variable-stiffness frequency should be avoided in design",

@@ -17,7 +17,7 @@ from hgrbs_tools.claims import claims, render_report, rounded
 from hgrbs_tools.figures import (BAR_LINES, LATERAL_ALL, LATERAL_DRIVEN, LATERAL_DRIVING, TORSION,
                                  eccentricity_bars, line_curves, spectrum_map, waveforms_and_spectra)
 
-CURVE_SIGNALS = LATERAL_ALL + TORSION + ("gear2.theta",)
+CURVE_SIGNALS = LATERAL_ALL + TORSION + ("gear1.theta", "gear2.theta")
 CURVE_LINES = BAR_LINES
 
 
