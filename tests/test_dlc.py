@@ -222,3 +222,65 @@ def test_committed_dlc_figures_meet_the_standard_and_are_shown():
             assert abs(im.size[0] / dpi[0] * 2.54 - 17.0) < 0.1
         assert man[name]["min_font_pt"] >= 8.0 and man[name]["texts"] > 10
         assert f"(dlc/{name})" in text, f"{name} is not shown in docs/dlc.md"
+
+
+def _synthetic_dlc(n_t: int = 400):
+    """A DLC file's datasets in miniature (the fields ``dlc.figures`` reads), with a pitch whose mean − std
+    falls below 0 in the lowest bins (the committed figure's defect) and bearings of distinct loads."""
+    import xarray as xr
+    rng = np.random.default_rng(1)
+    ws = np.array([6.0, 8.0, 10.0, 12.0, 14.0, 18.0, 22.0])
+    chans = (["Generator.P_el", "Rotor.n_rotor", "Rotor.pitch", "Generator.T_gen", "mesh.F"]
+             + [f"bearing{j}.F_{c}" for j in range(1, 5) for c in "rz"])
+    vr = 11.4
+    mean = np.zeros((ws.size, len(chans)))
+    for i, v in enumerate(ws):
+        frac = min(1.0, (v / vr) ** 3)
+        pitch = 0.002 if v < vr else 0.02 * (v - vr)
+        mean[i] = [1.5e6 * frac, 18 * min(1, v / vr) + 7, pitch, 6e5 * frac, 4e5 * frac]\
+            + [1e4 * (j + 1) * frac + 2e3 for j in range(4) for _ in "rz"]
+    std = np.abs(mean) * 0.08
+    std[:, chans.index("Rotor.pitch")] = 0.01          # mean - std < 0 below rated
+    t = np.arange(n_t) * 0.01
+    data = {"status": ("case", np.ones(ws.size, int)), "wind_speed": ("case", ws), "seed": ("case", np.ones(ws.size, int)),
+            "case_name": ("case", np.array([f"dlc12_{v:g}ms_s1" for v in ws])),
+            "mean": (("case", "channel"), mean), "std": (("case", "channel"), std),
+            "min": (("case", "channel"), mean - 2 * std), "max": (("case", "channel"), mean + 2 * std),
+            "interval_statistics": (("case", "statistic"), mean[:, [chans.index("mesh.F")]] * 1.3)}
+    for n, base in (("Wind.v", 14.0), ("Rotor.n_rotor", 25.0), ("Rotor.pitch", 0.05), ("Generator.T_gen", 6e5),
+                    ("bearing3.F_x", 3e4), ("bearing3.F_y", 1e4)):
+        data[n] = (("case", "time"), base * (1 + 0.05 * rng.standard_normal((ws.size, n_t))))
+    ds = xr.Dataset(data, coords={"channel": chans, "statistic": ["mesh.F_max"], "time": t})
+    ds.attrs.update(record=4.0, transient=8.0, dt_out=0.01, v_rated=vr)
+    return ds
+
+
+def test_dlc_figures_pass_the_style_checks_on_a_synthetic_file(tmp_path):
+    """The DLC figures under the figure standard's style checks (``plotting.style_findings``, run by
+    ``save_figure``: it refuses a figure with a finding): numeric wind axes, a rated-speed line, the pitch's
+    bars clipped at 0, every series telling itself apart in greyscale.  A synthetic file: the committed
+    docs/dlc PNGs need the turbine run (not regenerated here)."""
+    from hgrbs_tools.dlc import figures
+    ds = _synthetic_dlc()
+    paths = figures(ds, None, tmp_path)
+    man = json.loads((tmp_path / "figures_manifest.json").read_text())
+    assert {p.name for p in paths} == {"dlc_turbine.png", "dlc_stage.png", "dlc_timeseries.png"}
+    for p in paths:
+        assert man[p.name]["style_findings"] == [] and man[p.name]["min_font_pt"] >= 8.0, p.name
+
+
+def test_dlc_pitch_bars_stop_at_zero_and_rated_line_is_drawn():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from hgrbs_tools.dlc import _against_wind
+    ds = _synthetic_dlc()
+    fig, ax = plt.subplots()
+    _against_wind(ax, ds, None, "Rotor.pitch", 1.0, lower=0.0)
+    from matplotlib.collections import LineCollection
+    segs = [s for c in ax.collections if isinstance(c, LineCollection) for s in c.get_segments()]
+    assert segs and min(float(np.min(s[:, 1])) for s in segs) >= 0.0        # no bar below 0
+    m = ds["mean"].sel(channel="Rotor.pitch").values
+    sd = ds["std"].sel(channel="Rotor.pitch").values
+    assert np.any(m - sd < 0)            # the data would have gone below: the clip is what keeps it
+    plt.close(fig)

@@ -17,7 +17,10 @@ FIGS = ["fig05_500rpm_gear1", "fig06_500rpm_gear2", "fig07_500rpm_torsion", "fig
         "fig16_map_eccentricity_lateral", "fig17_map_eccentricity_torsion", "fig16_lines_eccentricity",
         "fig18_map_clearance_lateral", "fig18_map_clearance_lateral_cm1", "fig19_map_clearance_torsion",
         "fig18_lines_clearance", "campbell", "runup_order_map_mesh_F", "runup_order_map_bearing3_F_z",
-        "runup_order_map_mesh_DTE", "runup_order_map_bearing3_x", "runup_order_map_gear2_z"]
+        "runup_order_map_mesh_DTE", "runup_order_map_bearing3_x", "runup_order_map_gear2_z",
+        # the paper's own form of Figs. 11, 12, 16-19: 3-D spectra, linear amplitude
+        "fig11_3d_speed_lateral", "fig12_3d_speed_torsion", "fig16_3d_eccentricity_lateral",
+        "fig17_3d_eccentricity_torsion", "fig18_3d_clearance_lateral", "fig19_3d_clearance_torsion"]
 DOCS = __import__("pathlib").Path(__file__).resolve().parents[1] / "docs"
 
 
@@ -161,6 +164,8 @@ def _check_journal_standard(folder, names):
         m = man[f"{name}.png"]
         assert m["width_cm"] == pytest.approx(w_cm, abs=0.05) and m["height_cm"] == pytest.approx(h_cm, abs=0.05)
         assert m["min_font_pt"] >= 8.0 and m["texts"] > 10, (name, m)
+        # the style checks ran when the figure was drawn, and found nothing
+        assert m.get("style_findings") == [], (name, m.get("style_findings"))
 
 
 def test_committed_figures_meet_the_journal_standard():
@@ -182,3 +187,52 @@ def test_save_figure_refuses_a_small_font_or_a_free_width(tmp_path):
     fig.set_figwidth(5.0)
     with pytest.raises(ValueError, match="width"):
         save_figure(fig, tmp_path / "b.png")
+
+
+def test_style_checks_catch_each_print_defect(tmp_path):
+    """Each rule of ``plotting.style_findings`` on a figure that breaks it (the defects the review listed),
+    and ``save_figure`` refuses such a figure."""
+    from matplotlib.lines import Line2D
+    from hgrbs_tools.plotting import journal_figure, save_figure, style_findings
+    import numpy as np
+    x = np.linspace(0, 1, 20)
+    # overlapping labels (fig11's "|f_t − |f_t − 3f3|"), a label under a boxed tag (fig06's f4+f_t)
+    fig, ax = journal_figure(6.0)
+    ax.plot(x, x, color="k")
+    ax.text(0.5, 0.5, "first label", transform=ax.transAxes)
+    ax.text(0.52, 0.5, "second label", transform=ax.transAxes)
+    assert any("overlap" in f for f in style_findings(fig))
+    # a panel tag running into the next panel (fig18's titles), a text leaving the figure
+    fig, (a1, a2) = journal_figure(6.0, ncols=2)
+    a1.text(0.02, 0.9, "a very long panel tag that runs on and on", transform=a1.transAxes)
+    fig.text(0.99, 0.5, "outside the figure")
+    got = style_findings(fig)
+    assert any("frame" in f for f in got) and any("leaves the figure" in f for f in got)
+    # three series told apart by colour only (f2, f_m, f_t: the same grey) and a legend without a series' marker
+    fig, ax = journal_figure(6.0)
+    for c in ("#E69F00", "#56B4E9", "#CC79A7"):
+        ax.plot(x, x + len(c), color=c)
+    got = style_findings(fig)
+    assert sum("colour only" in f for f in got) >= 2
+    fig, ax = journal_figure(6.0)
+    ax.plot(x, x, "o-", color="k", label="with marker")
+    ax.legend(handles=[Line2D([], [], color="k", label="with marker")])
+    assert any("marker" in f for f in style_findings(fig))
+    # a dotted series missing from the legend (fig18_lines), a panel without tick labels (fig16_lines)
+    fig, (a1, a2) = journal_figure(6.0, ncols=2)
+    a1.plot(x, x, color="k", label="solid")
+    a1.plot(x, 2 * x, color="0.5", ls=":")
+    a1.legend()
+    a2.plot(x, x, color="k")
+    a2.tick_params(labelbottom=False)
+    got = style_findings(fig)
+    assert any("not in the legend" in f for f in got) and any("no x tick labels" in f for f in got)
+    with pytest.raises(ValueError, match="style finding"):
+        save_figure(fig, tmp_path / "bad.png")
+    assert not (tmp_path / "bad.png").exists()
+    # a figure that keeps the rules passes
+    fig, ax = journal_figure(6.0)
+    ax.plot(x, x, color="k", marker="o", label="a")
+    ax.plot(x, 2 * x, color="0.5", marker="s", ls="--", label="b")
+    ax.legend(loc="upper left")
+    assert style_findings(fig) == []

@@ -104,7 +104,7 @@ class Campbell:
         standard of ``plotting.save_figure``; no title: the caption is the report's).  Mode labels sit in
         the right margin, spread so that none collide; each excitation line is labelled on the line itself,
         inside the axes.  Crossings: open circles, bearing-line crossings filled."""
-        from hgrbs_tools.figures import LINE_COLORS
+        from hgrbs_tools.figures import LINE_COLORS, series_style
         from hgrbs_tools.plotting import journal_figure, line_symbol, plain_ticks, save_figure, spread, symbol
         if fmax is None:
             fmax = max(2000.0, 1.1 * float(self.excitation("f_m", np.array([self.speeds[-1]]))[0]))
@@ -128,7 +128,8 @@ class Campbell:
             e = self.excitation(lab, nn)
             if e.min() > fmax:
                 continue
-            ax.plot(nn, e, color=col, lw=0.8, ls="-" if lab == base else "--")
+            # a marker per base line besides the colour: the lines tell apart in greyscale too
+            ax.plot(nn, e, lw=0.8, ls="-" if lab == base else "--", **{**series_style(base, nn.size), "color": col})
             inside = np.nonzero((e >= fmin * 1.15) & (e <= fmax / 1.15))[0]
             if inside.size == 0:
                 continue
@@ -165,8 +166,8 @@ class Campbell:
         ax.set_xlabel(f"{symbol('n_in')} [r/min]")
         ax.set_ylabel("frequency [Hz]")
         ax.grid(alpha=0.3, which="major", lw=0.4)
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=2, frameon=False)
-        fig.subplots_adjust(left=0.08, right=0.66, top=0.98, bottom=0.15)
+        ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.08), ncol=1, frameon=False)
+        fig.subplots_adjust(left=0.08, right=0.66, top=0.98, bottom=0.17)
         save_figure(fig, path)
         import matplotlib.pyplot as plt
         plt.close(fig)

@@ -947,11 +947,19 @@ def rounded(node, sig: int = 5):
 def render_report(template: str, numbers: dict) -> str:
     """Replace every ``{{a/b/c}}`` by that entry of ``numbers`` (a string or a number, shown as is, .4g
     for floats).  An unknown key raises KeyError naming it (the report quotes nothing numbers.json lacks).
-    ``{{presence_rule}}`` is ``hgrbs.analysis.PRESENCE_RULE``."""
+    ``{{presence_rule}}`` is ``hgrbs.analysis.PRESENCE_RULE``; ``{{appears_rule}}``, ``{{trend_rule}}`` and
+    ``{{zero_db_rule}}`` are ``APPEARS_RULE``, ``TREND_RULE`` and ``figures.ZERO_DB_RULE`` (each stated once)."""
     def get(m):
         key = m.group(1).strip()
         if key == "presence_rule":
             return PRESENCE_RULE
+        if key == "appears_rule":
+            return APPEARS_RULE
+        if key == "trend_rule":
+            return TREND_RULE
+        if key == "zero_db_rule":
+            from hgrbs_tools.figures import ZERO_DB_RULE
+            return ZERO_DB_RULE
         node = numbers
         for part in key.split("/"):
             if isinstance(node, list):

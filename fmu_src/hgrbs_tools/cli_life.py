@@ -125,49 +125,59 @@ def _plt():
     return plt
 
 
+# one grey-safe look per series: a marker and a dash pattern each, so that no two tell apart by colour alone
+_LIFE_STYLES = [dict(color="#0072B2", marker="o", ls="-"), dict(color="#56B4E9", marker="s", ls="--"),
+                dict(color="#009E73", marker="^", ls="-."), dict(color="#E69F00", marker="v", ls=":"),
+                dict(color="#D55E00", marker="D", ls=(0, (5, 1.5))), dict(color="#CC79A7", marker="P", ls=(0, (1, 1, 4, 1)))]
+
+
 def life_figures(lt, out: Path) -> list[Path]:
-    """Damage contribution per wind-speed bin, the load duration distribution of the input torque, the
-    rainflow matrix of the input torque; 17 cm wide, >= 8 pt, 300 dpi (recorded in the PNG)."""
+    """Damage contribution per wind-speed bin (a numeric wind axis: the bins as they are, 1 to 2 m/s wide, their
+    edges drawn), the load duration distribution of the input torque, the rainflow matrix of the input torque;
+    on the figure standard of ``plotting.save_figure`` (17 cm, >= 8 pt, 300 dpi, the style checks)."""
     from .lifetime import load_duration, rainflow_matrix_cycles
+    from .plotting import journal_figure, save_figure
     plt = _plt()
     paths = []
-    # 1. damage per wind-speed bin
-    speeds = lt.speeds
-    series = [(f"bearing{j} (ISO 281)", lt.table[f"bearing{j}"]["per_case"]) for j in range(1, 5)]
-    series += [("gear2 root", lt.table["gear2"]["per_case_F"]), ("gear2 flank", lt.table["gear2"]["per_case_H"])]
-    fig, ax = plt.subplots(figsize=(FIG_WIDTH_IN, 3.4), layout="constrained")
-    w = 0.8 / len(series)
-    for s, (name, per_case) in enumerate(series):
+    # 1. damage per wind-speed bin, against the wind speed
+    speeds = np.asarray(lt.speeds, float)
+    edges = np.asarray(lt.edges, float)
+    series = [(f"bearing {j} (ISO 281)", lt.table[f"bearing{j}"]["per_case"]) for j in range(1, 5)]
+    series += [("gear 2 root", lt.table["gear2"]["per_case_F"]), ("gear 2 flank", lt.table["gear2"]["per_case_H"])]
+    fig, ax = journal_figure(9.0)
+    for (name, per_case), st in zip(series, _LIFE_STYLES):
         per_bin = np.array([sum(d for c, d in zip(lt.cases, per_case) if c.wind_speed == v) for v in speeds])
         tot = per_bin.sum()
-        ax.bar(np.arange(len(speeds)) + (s - len(series) / 2 + 0.5) * w, 100 * per_bin / tot if tot > 0 else per_bin,
-               w, label=name)
-    ax.set_xticks(np.arange(len(speeds)), [f"{v:g}" for v in speeds])
-    ax.set_xlabel("wind speed bin [m/s]")
-    ax.set_ylabel("share of lifetime damage [%]")
-    ax.set_title(f"Damage per wind-speed bin (Weibull k = {lt.k:g}, C = {lt.C:.2f} m/s, {lt.years:g} years)")
-    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=3, frameon=False)
+        ax.plot(speeds, 100 * per_bin / tot if tot > 0 else per_bin, lw=0.9, ms=3.5, mfc="white", mew=0.8,
+                label=name, **st)
+    for e in edges:
+        ax.axvline(e, color="0.85", lw=0.5, zorder=0)
+    ax.set_xlim(edges[0], edges[-1])
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel("wind speed [m/s] (bin edges: vertical lines)")
+    ax.set_ylabel("share of lifetime damage in the bin [%]")
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.16), ncol=3, frameon=False)
+    ax.text(0.99, 0.97, f"Weibull k = {lt.k:g}, C = {lt.C:.2f} m/s, {lt.years:g} years", transform=ax.transAxes,
+            ha="right", va="top")
     ax.grid(axis="y", alpha=0.3)
-    paths.append(out / "life_damage_per_bin.png")
-    fig.savefig(paths[-1], dpi=DPI)
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.97, bottom=0.3)
+    paths.append(save_figure(fig, out / "life_damage_per_bin.png"))
     plt.close(fig)
     # 2. load duration distribution of the input torque
-    edges, hours, revs = load_duration(lt.cases, lt.hours)
-    mid = 0.5 * (edges[1:] + edges[:-1]) / 1e3
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(FIG_WIDTH_IN, 2.8), layout="constrained")
-    a1.bar(mid, hours, width=np.diff(edges) / 1e3, color="C0")
-    a1.set_xlabel("input-shaft torque shaft1.T [kN m]")
+    edges_t, hours, revs = load_duration(lt.cases, lt.hours)
+    mid = 0.5 * (edges_t[1:] + edges_t[:-1]) / 1e3
+    fig, (a1, a2) = journal_figure(7.5, ncols=2)
+    a1.bar(mid, hours, width=np.diff(edges_t) / 1e3, color="0.35")
+    a1.set_xlabel("input-shaft torque [kN m]")
     a1.set_ylabel("hours over the design life [h]")
-    a1.set_title("Load duration distribution: time")
-    a2.bar(mid, revs, width=np.diff(edges) / 1e3, color="C1")
+    a2.bar(mid, revs, width=np.diff(edges_t) / 1e3, color="0.35")
     a2.set_yscale("log")
-    a2.set_xlabel("input-shaft torque shaft1.T [kN m]")
+    a2.set_xlabel("input-shaft torque [kN m]")
     a2.set_ylabel("input-shaft revolutions")
-    a2.set_title("Load duration distribution: revolutions")
     for a in (a1, a2):
         a.grid(alpha=0.3)
-    paths.append(out / "life_load_duration.png")
-    fig.savefig(paths[-1], dpi=DPI)
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.96, bottom=0.18, wspace=0.35)
+    paths.append(save_figure(fig, out / "life_load_duration.png"))
     plt.close(fig)
     # 3. rainflow matrix of the input torque, lifetime-weighted counts
     cyc = []
@@ -176,17 +186,16 @@ def life_figures(lt, out: Path) -> list[Path]:
         cy[:, 2] *= h * 3600.0 / (c.t[-1] - c.t[0])
         cyc.append(cy)
     cy = np.concatenate(cyc)
-    fig, ax = plt.subplots(figsize=(FIG_WIDTH_IN, 3.4), layout="constrained")
+    fig, ax = journal_figure(9.0)
     if cy.size:
         H, xe, ye = np.histogram2d(cy[:, 1] / 1e3, cy[:, 0] / 1e3, bins=(40, 40), weights=cy[:, 2])
         H = np.ma.masked_where(H <= 0, H)
         from matplotlib.colors import LogNorm
-        im = ax.pcolormesh(xe, ye, H.T, norm=LogNorm(), cmap="viridis")
+        im = ax.pcolormesh(xe, ye, H.T, norm=LogNorm(), cmap="Greys")
         fig.colorbar(im, ax=ax, label="cycles over the design life")
-    ax.set_xlabel("cycle mean of shaft1.T [kN m]")
-    ax.set_ylabel("cycle range of shaft1.T [kN m]")
-    ax.set_title("Rainflow matrix of the input torque (ASTM E1049-85)")
-    paths.append(out / "life_rainflow_matrix.png")
-    fig.savefig(paths[-1], dpi=DPI)
+    ax.set_xlabel("cycle mean of the input-shaft torque [kN m]")
+    ax.set_ylabel("cycle range [kN m]")
+    fig.subplots_adjust(left=0.1, right=0.97, top=0.96, bottom=0.14)
+    paths.append(save_figure(fig, out / "life_rainflow_matrix.png"))
     plt.close(fig)
     return paths

@@ -564,12 +564,15 @@ def run_dlc(spec: DLCSpec, path: str | Path, scheduler: str | None = None, n_wor
 
 
 # ---- figures (the project's figure standard: plotting.save_figure, 17 cm, >= 8 pt, 300 dpi) ----------------
-TURBINE_PANELS = (        # (channel, label, display scale, unit)
-    ("Generator.P_el", "electrical power", 1e-3, "kW"),
-    ("Rotor.n_rotor", "rotor speed", 1.0, "r/min"),
-    ("Rotor.pitch", "pitch angle", 180.0 / math.pi, "deg"),
-    ("Generator.T_gen", "generator torque", 1e-3, "kN·m"),
+TURBINE_PANELS = (        # (channel, label, display scale, unit, lower bound of the quantity or None)
+    ("Generator.P_el", "electrical power", 1e-3, "kW", None),
+    ("Rotor.n_rotor", "rotor speed", 1.0, "r/min", 0.0),
+    ("Rotor.pitch", "pitch angle", 180.0 / math.pi, "deg", 0.0),
+    ("Generator.T_gen", "generator torque", 1e-3, "kN·m", None),
 )
+# one grey-safe look per bearing (marker and colour of distinct luminance): no two differ by colour alone
+BEARING_STYLES = {1: dict(color="#0072B2", marker="o"), 2: dict(color="#E69F00", marker="s"),
+                  3: dict(color="#009E73", marker="^"), 4: dict(color="#CC79A7", marker="D")}
 
 
 def bin_statistics(ds, channel: str):
@@ -588,16 +591,21 @@ def bin_statistics(ds, channel: str):
     return np.array(out).reshape(-1, 5)
 
 
-def _against_wind(ax, fat, ext, channel, scale, color="C0", label=None, extreme=True):
+def _against_wind(ax, fat, ext, channel, scale, color="0.15", label=None, extreme=True, lower=None, marker="o"):
+    """Mean ± std (bars) and min..max (band) per wind-speed bin; a bounded quantity (``lower``: pitch >= 0)
+    has its bars and band clipped at the bound (a mean − std below it is not a value the quantity takes)."""
     b = bin_statistics(fat, channel)
-    ax.fill_between(b[:, 0], b[:, 3] * scale, b[:, 4] * scale, color=color, alpha=0.15, lw=0,
+    lo_band = b[:, 3] * scale if lower is None else np.maximum(b[:, 3] * scale, lower)
+    ax.fill_between(b[:, 0], lo_band, b[:, 4] * scale, color=color, alpha=0.15, lw=0,
                     label="min..max" if label is None else None)
-    ax.errorbar(b[:, 0], b[:, 1] * scale, yerr=b[:, 2] * scale, color=color, marker="o", ms=3, capsize=2,
+    m, sd = b[:, 1] * scale, b[:, 2] * scale
+    down = sd if lower is None else np.minimum(sd, np.maximum(m - lower, 0.0))
+    ax.errorbar(b[:, 0], m, yerr=np.vstack([down, sd]), color=color, marker=marker, ms=3, mfc="white", capsize=0,
                 lw=0.8, label="mean ± std" if label is None else label)
     if extreme and ext is not None and channel in list(ext["channel"].values):
         e = bin_statistics(ext, channel)
         if e.size:
-            ax.vlines(e[:, 0], e[:, 3] * scale, e[:, 4] * scale, color="C3", lw=1.6,
+            ax.vlines(e[:, 0], e[:, 3] * scale, e[:, 4] * scale, color="#D55E00", lw=1.6,
                       label="EOG at rated: min..max" if label is None else None)
 
 
@@ -616,19 +624,29 @@ def figures(fat, ext, out_dir: str | Path) -> list[Path]:
             f"{rec:g} s records")
     paths = []
 
-    fig, axes = journal_figure(11.0, nrows=2, ncols=2, sharex=True)
-    for ax, (ch, lab, sc, unit) in zip(axes.flat, TURBINE_PANELS):
-        _against_wind(ax, fat, ext, ch, sc)
+    v_r = float(fat.attrs.get("v_rated", float("nan")))
+    if not math.isfinite(v_r):
+        try:
+            v_r = rated_wind_speed()
+        except Exception:           # noqa: BLE001 - a file without the turbine's tables: no rated line
+            v_r = float("nan")
+    fig, axes = journal_figure(12.0, nrows=2, ncols=2)
+    for ax, (ch, lab, sc, unit, lower) in zip(axes.flat, TURBINE_PANELS):
+        _against_wind(ax, fat, ext, ch, sc, lower=lower)
+        if lower is not None:
+            ax.set_ylim(bottom=lower)
+        if math.isfinite(v_r):
+            ax.axvline(v_r, color="0.3", lw=0.7, ls=(0, (4, 2)), label=f"rated wind speed {v_r:.1f} m/s")
         ax.set_ylabel(f"{lab} [{unit}]")
-        ax.grid(alpha=0.3)
-    for ax in axes[1]:
         ax.set_xlabel("mean hub wind speed [m/s]")
-    axes[0, 0].legend(loc="lower right")
-    fig.suptitle(f"Turbine against wind speed: {what}")
-    fig.tight_layout()
+        ax.grid(alpha=0.3)
+    h, lab = axes[0, 0].get_legend_handles_labels()
+    fig.legend(h, lab, loc="lower center", ncol=4, frameon=False)
+    fig.text(0.5, 0.995, f"Turbine against wind speed: {what}", ha="center", va="top")
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.93, bottom=0.17, wspace=0.3, hspace=0.35)
     paths.append(save_figure(fig, out_dir / "dlc_turbine.png"))
 
-    fig, axes = journal_figure(14.0, nrows=3, ncols=1, sharex=True)
+    fig, axes = journal_figure(15.0, nrows=3, ncols=1)
     _against_wind(axes[0], fat, ext, "mesh.F", 1e-3)
     j = list(fat["statistic"].values).index("mesh.F_max")
     okw = fat["wind_speed"].values[ok]
@@ -640,17 +658,18 @@ def figures(fat, ext, out_dir: str | Path) -> list[Path]:
     axes[0].set_ylim(top=axes[0].get_ylim()[1] * 1.25)
     for ax, comp, lab in ((axes[1], "r", "radial load $F_r$"), (axes[2], "z", "axial load $F_z$")):
         for jb in range(1, 5):
-            _against_wind(ax, fat, ext, f"bearing{jb}.F_{comp}", 1e-3, color=f"C{jb - 1}", label=f"bearing {jb}",
-                          extreme=False)
+            _against_wind(ax, fat, ext, f"bearing{jb}.F_{comp}", 1e-3, color=BEARING_STYLES[jb]["color"],
+                          marker=BEARING_STYLES[jb]["marker"], label=f"bearing {jb}", extreme=False,
+                          lower=0.0 if comp == "r" else None)
         ax.set_ylabel(f"{lab} [kN]")
         lo, hi = ax.get_ylim()
         ax.set_ylim(top=hi + 0.6 * (hi - lo))
         ax.legend(loc="upper left", ncol=4, title="mean ± std (bars), min..max (bands)", title_fontsize=8)
     for ax in axes:
         ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("mean hub wind speed [m/s]")
-    fig.suptitle(f"Gear stage loads against wind speed: {what}")
-    fig.tight_layout()
+        ax.set_xlabel("mean hub wind speed [m/s]")
+    fig.text(0.5, 0.995, f"Gear stage loads against wind speed: {what}", ha="center", va="top")
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.95, bottom=0.07, hspace=0.5)
     paths.append(save_figure(fig, out_dir / "dlc_stage.png"))
 
     # the time series of the turbulent case nearest 14 m/s (above rated: pitch control active), seed 1 first
@@ -662,18 +681,19 @@ def figures(fat, ext, out_dir: str | Path) -> list[Path]:
     rows = (("Wind.v", "wind [m/s]", 1.0), ("Rotor.n_rotor", "rotor [r/min]", 1.0),
             ("Rotor.pitch", "pitch [deg]", 180 / math.pi), ("Generator.T_gen", "$T_{gen}$ [kN·m]", 1e-3),
             ("bearing3.F_r", "$F_{r,b3}$ [kN]", 1e-3))
-    fig, axes = journal_figure(15.0, nrows=len(rows), ncols=1, sharex=True)
+    fig, axes = journal_figure(17.0, nrows=len(rows), ncols=1)
     for ax, (n, lab, sc) in zip(axes, rows):
         x = (np.hypot(sub["bearing3.F_x"].values, sub["bearing3.F_y"].values) if n == "bearing3.F_r"
              else sub[n].values)              # the radial load of the most damaged bearing (docs/life.md)
-        ax.plot(t - t[0], x * sc, lw=0.5, color="C0")
+        ax.plot(t - t[0], x * sc, lw=0.5, color="0.1")
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
-    axes[-1].set_xlabel(f"time after the {float(fat.attrs['transient']):g} s start-up transient [s]")
-    fig.suptitle(f"{str(sub['case_name'].values)}: {float(sub['wind_speed']):g} m/s mean, turbulence seed "
-                 f"{int(sub['seed'])}, {t[-1] - t[0]:g} s record every {float(fat.attrs['dt_out']) * 1e3:g} ms")
+        ax.set_xlabel(f"time after the {float(fat.attrs['transient']):g} s start-up transient [s]", labelpad=1)
+    fig.text(0.5, 0.995, f"{str(sub['case_name'].values)}: {float(sub['wind_speed']):g} m/s mean, turbulence seed "
+             f"{int(sub['seed'])}, {t[-1] - t[0]:g} s record every {float(fat.attrs['dt_out']) * 1e3:g} ms",
+             ha="center", va="top")
     fig.align_ylabels(axes)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.95, bottom=0.06, hspace=0.75)
     paths.append(save_figure(fig, out_dir / "dlc_timeseries.png"))
     import matplotlib.pyplot as plt
     plt.close("all")

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from hgrbs.analysis import (FLOOR_DB, WITHIN_DB, INTERFERERS, base_frequencies, candidate_lines, derived_signal,
-                            find_lines, hann_line, line_reading, signal_unit, spectrum_of)
+                            find_lines, find_lines_in_spectrum, hann_line, line_reading, signal_unit, spectrum_of)
 from hgrbs_tools.plotting import (_plt, apply_style, coord_display, display, fine_display, journal_figure,
                                   line_symbol, plain_ticks, save_figure, save_png, spread, symbol)  # noqa: F401
 
@@ -38,9 +38,21 @@ LINE_COLORS = {"f1": "#0072B2", "f2": "#E69F00", "f3": "#009E73", "f4": "#D55E00
                "f_m": "#56B4E9", "2f1": "#332288", "2f2": "#882255", "3f2": "#999933", "f2-f1": "#44AA99",
                "f2+f1": "#117733", "2f_m": "#56B4E9", "p-p": "#000000"}
 MOVING_COLOR = "#999933"
+# and one marker per line label, so that no two series differ by colour alone (a greyscale print: f2, f_m and
+# f_t are the same grey); lines of many points carry it every few points (``series_style``)
+LINE_MARKERS = {"f1": "o", "f2": "s", "f3": "^", "f4": "v", "f_t": "D", "f_m": "X", "2f1": "<", "2f2": ">",
+                "3f2": "*", "f2-f1": "P", "f2+f1": "h", "2f_m": "X", "p-p": "d"}
+
+
+def series_style(label, n_points: int, ms: float = 3.0) -> dict:
+    """Line2D keywords of a named line's series: its colour and marker (every ~12th point on a dense
+    line), hollow for the 3-4 marks per series that make it tell itself apart in greyscale."""
+    every = max(1, n_points // 10) if n_points > 40 else 1
+    return dict(color=_color(label), marker=LINE_MARKERS.get(label, "."), ms=ms, markevery=every,
+                mfc="white", mew=0.7)
 BAR_LINES = ("f1", "f2", "2f1", "2f2", "3f2", "f2-f1", "f2+f1", "f3", "f4", "f_t", "f_m")
 RANGE_DB = 60.0         # amplitude axes span this far below the largest line
-HEAD_DB = 48.0          # room above the largest line for the label levels
+HEAD_DB = 72.0          # room above the largest line for the label levels
 
 
 def _color(label):
@@ -60,31 +72,58 @@ def _unit_label(name, unit):
 
 # ---- spectra of single runs (Figs. 5-10) ------------------------------------------------------------
 
-def _spectrum_axis(ax, f, a, scale, lines, fmin, fmax, top, range_db=RANGE_DB, max_labels=6):
-    """One log-amplitude spectrum panel ``range_db`` deep below ``top``, the present ``lines`` labelled on
-    up to three levels above the data, each joined to its peak by a dotted leader."""
+def _label_text(label):
+    """A present line's label as drawn: the paper's symbol; 'fn=1234.5' as $f_n$ 1234 (a natural frequency),
+    'peak' as '?' (a peak no named line explains)."""
+    if label.startswith("fn="):
+        return f"$f_n$ {float(label[3:]):.0f}"
+    if label.startswith("peak"):
+        return "?"
+    return line_symbol(label)
+
+
+def _spectrum_axis(ax, f, a, scale, lines, fmin, fmax, top, range_db=RANGE_DB, levels_n: int = 4):
+    """One log-amplitude spectrum panel ``range_db`` deep below ``top`` (the one 0 dB rule: the signal's
+    largest present line, ``ZERO_DB_RULE``), every present line in the panel labelled on one of
+    ``levels_n`` levels above the data, each joined to its peak by a dotted leader.  Returns the lines it
+    could not place (none in a committed figure: ``waveforms_and_spectra`` refuses them)."""
     from matplotlib.transforms import blended_transform_factory
     keep = (f >= fmin) & (f <= fmax) & (f > 0)
     lo = top * 10 ** (-range_db / 20)
-    ax.semilogy(f[keep], np.maximum(a[keep] * scale, lo * 1e-3), lw=0.5, color="0.15")
+    ax.semilogy(f[keep], np.maximum(a[keep] * scale, lo * 1e-3), lw=0.5, color="0.1")
     ax.set_ylim(lo, top * 10 ** (HEAD_DB / 20))
     ax.set_xlim(fmin, fmax)
     fig = ax.figure
-    axw_pt = ax.get_position().width * fig.get_figwidth() * 72.0
+    r = fig.canvas.get_renderer()
+    ab = ax.get_window_extent(r)
     y_data_top = range_db / (range_db + HEAD_DB)
-    levels = [y_data_top + 0.04 + k * 0.135 for k in range(3)]
-    placed = [[] for _ in levels]
-    sel = [ln for ln in lines if fmin < ln.f_found <= fmax]
-    sel = sorted(sorted(sel, key=lambda ln: -ln.amplitude)[:max_labels], key=lambda ln: ln.f_found)
+    sel = sorted([ln for ln in lines if fmin < ln.f_found <= fmax], key=lambda ln: -ln.amplitude)
     tr = blended_transform_factory(ax.transData, ax.transAxes)
-    for ln in sel:
+    named = [ln for ln in sel if not ln.label.startswith(("peak", "fn="))]
+    for ln in sel:          # peaks no named line explains: an open circle, no label (the caption says so)
+        if ln.label.startswith(("peak", "fn=")):
+            ax.plot([ln.f_found], [ln.amplitude * scale], "o", ms=3, mfc="none", mec="0.3", mew=0.5, zorder=3)
+    placed, levels, missed, leaders = [], [], [], []
+    for ln in named:
+        text = _label_text(ln.label)
+        probe = ax.text(0, 0, text, fontsize=8)
+        bb = probe.get_window_extent(r)
+        probe.remove()
+        w, h = (bb.width + 3) / ab.width, (bb.height + 3) / ab.height
+        if not levels:
+            n = max(1, int((0.985 - y_data_top - 0.02) / h))
+            levels = [y_data_top + 0.02 + k * h for k in range(n)]
+            placed = [[] for _ in levels]
         x0 = (ln.f_found - fmin) / (fmax - fmin)
-        text = line_symbol(ln.label)
-        hw = (0.5 * 8 * (len(text.replace("$", "").replace("_", "")) + 1)) / 2 / axw_pt
-        x = float(np.clip(x0, hw, 1 - hw))          # the label inside the panel, its leader to the peak
-        for k, lev in enumerate(levels):
-            if all(abs(x - x2) > hw + hw2 for x2, hw2 in placed[k]):
-                placed[k].append((x, hw))
+        # the label inside the panel, over its peak or shifted sideways (its leader to the peak)
+        spots = [(k, float(np.clip(x0 + d * w, w / 2, 1 - w / 2))) for d in (0, -0.6, 0.6, -1.2, 1.2, -1.8, 1.8, -2.4, 2.4)
+                 for k in range(len(levels))]
+        for k, x in spots:
+            lev = levels[k]
+            free = all(abs(x - x2) > (w + w2) / 2 for x2, w2 in placed[k])
+            if free:
+                placed[k].append((x, w))
+                leaders.append((x0, k))
                 col = _color(ln.label) if ln.label in LINE_COLORS else "0.3"
                 ax.plot([ln.f_found], [ln.amplitude * scale], "v", ms=2.5, color=col, zorder=3)
                 ax.annotate(text, xy=(ln.f_found, ln.amplitude * scale), xycoords="data",
@@ -92,49 +131,76 @@ def _spectrum_axis(ax, f, a, scale, lines, fmin, fmax, top, range_db=RANGE_DB, m
                             ha="center", va="bottom",
                             arrowprops=dict(arrowstyle="-", lw=0.4, color=col, ls=":", shrinkA=1, shrinkB=2))
                 break
+        else:
+            missed.append(ln)
     ax.axhspan(top * 10 ** (3 / 20), top * 10 ** (HEAD_DB / 20), color="0.96", zorder=0)
     plain_ticks(ax, "y")
     ax.set_yticks([top * 10 ** (-k / 20) for k in (0, 20, 40, 60) if k <= range_db])
     ax.set_yticklabels(["0", "−20", "−40", "−60"][: len(ax.get_yticks())])
+    return missed
+
+
+ZERO_DB_RULE = ("0 dB is the signal's largest present line (its amplitude as the presence rule reads it, the "
+                "interpolated DFT of `analysis.hann_line`), the same rule in every spectrum and map; a sweep map's "
+                "0 dB is the largest over its cases (a raw spectrum bin lies up to 1.4 dB below the line it "
+                "samples: the Hann window's scalloping)")
 
 
 def waveforms_and_spectra(res, names, path, t_skip: float = 0.5, t_show: float = 0.2, fmax: float = 1000.0,
                           low: float = 250.0, floor_db: float = FLOOR_DB, within_db: float = WITHIN_DB,
-                          range_db: float = RANGE_DB, natural=None):
+                          range_db: float = RANGE_DB, natural=None, ref=None, ref_label: str = ""):
     """Per signal a row: the waveform (last ``t_show`` s), the spectrum 0-``low`` Hz and ``low``-``fmax``
-    Hz in dB re the signal's largest line, the present lines labelled.  17 cm wide."""
+    Hz in dB re the signal's largest line (``ZERO_DB_RULE``; its value in the y label), every present line
+    labelled.  ``ref``: a second run whose waveform is drawn dashed behind (e.g. the 50 µm case under the
+    100 µm one, so that "the waveform is unchanged" can be seen).  17 cm wide."""
+    from matplotlib.lines import Line2D
     n_in = float(res.u[1])
-    H = 3.1 * len(names) + 1.2
+    H = 4.0 * len(names) + 1.3 + (0.5 if ref is not None else 0.0)
     fig, axes = journal_figure(H, squeeze=False, nrows=len(names), ncols=3,
                                gridspec_kw={"width_ratios": [1, 1.3, 1.3]})
-    fig.subplots_adjust(left=0.085, right=0.975, top=1 - 0.25 / H, bottom=1.0 / H, wspace=0.36, hspace=0.3)
+    top_m = (0.75 if ref is not None else 0.25) / H
+    fig.subplots_adjust(left=0.11, right=0.975, top=1 - top_m, bottom=0.9 / H, wspace=0.42, hspace=0.45)
+    missed = []
     for row, n in enumerate(names):
         axw, axl, axf = axes[row]
         x = derived_signal(res, n)
         scale, unit = fine_display(signal_unit(res, n))
         t = res.t
         keep = t >= t[-1] - t_show
-        axw.plot(t[keep] - t[keep][0], x[keep] * scale, lw=0.5, color="0.15")
+        if ref is not None:
+            xr = derived_signal(ref, n)
+            kr = ref.t >= ref.t[-1] - t_show
+            axw.plot(ref.t[kr] - ref.t[kr][0], xr[kr] * scale, lw=0.6, color="0.55", ls=(0, (3, 1.5)))
+        axw.plot(t[keep] - t[keep][0], x[keep] * scale, lw=0.5, color="0.1")
         f, a = spectrum_of(t, x, t_skip, fmax)
         lines = find_lines(t, x, res.params, n_in, t_skip, fmax=fmax, unlabelled=3, natural=natural,
                            floor_db=floor_db, within_db=within_db)
         rel = [ln for ln in lines if ln.present]
         top = max([ln.amplitude for ln in rel], default=float(np.max(a[3:]))) * scale
-        _spectrum_axis(axl, f, a, scale, rel, 0.0, low, top, range_db)
-        _spectrum_axis(axf, f, a, scale, [ln for ln in rel if ln.f_found > low], low, fmax, top, range_db)
+        missed += [(n, ln.label) for ln in _spectrum_axis(axl, f, a, scale, rel, 0.0, low, top, range_db)]
+        missed += [(n, ln.label) for ln in _spectrum_axis(axf, f, a, scale, [ln for ln in rel if ln.f_found > low],
+                                                          low, fmax, top, range_db)]
         axw.set_ylabel(_unit_label(n, unit))
-        axl.set_ylabel("level [dB]")
-        _panel_tag(axf, f"0 dB = {top:.3g} {unit}", "upper left")
+        axl.set_ylabel(f"dB re {top:.3g} {unit}")
         for ax in (axw, axl, axf):
             ax.grid(alpha=0.3, lw=0.4)
-            if row < len(names) - 1:
-                ax.tick_params(labelbottom=False)
-    axes[-1, 0].set_xlabel("time [s]")
-    axes[-1, 1].set_xlabel("frequency [Hz]")
-    axes[-1, 2].set_xlabel("frequency [Hz]")
+        axw.set_xlabel("time [s]", labelpad=1)
+        axl.set_xlabel("frequency [Hz]", labelpad=1)
+        axf.set_xlabel("frequency [Hz]", labelpad=1)
+    if missed:
+        raise ValueError(f"figure {Path(path).name}: present lines with no room for their label: {missed}")
+    if ref is not None:
+        fig.legend(handles=[Line2D([], [], color="0.1", lw=0.8, label=_run_label(res)),
+                            Line2D([], [], color="0.55", lw=0.8, ls=(0, (3, 1.5)), label=ref_label or _run_label(ref))],
+                   loc="upper left", bbox_to_anchor=(0.08, 1.0), ncol=2, frameon=False)
     save_figure(fig, path)
     _plt().close(fig)
     return Path(path)
+
+
+def _run_label(res):
+    rho = float(res.u[2]) if len(res.u) > 2 else float("nan")
+    return rf"$\rho_1=\rho_2$ = {rho * 1e6:g} µm"
 
 
 # ---- the eccentricity study as bars of the named lines (Figs. 13-15) ----------------------------------
@@ -201,60 +267,71 @@ def eccentricity_bars(res_a, res_b, names, path, t_skip: float = 0.5,
 
 # ---- 3-D waterfalls from a sweep dataset -----------------------------------------------------------
 
-def _waterfall_axis(ax, ds, signal: str, dim: str, sel: dict, fmax: float, fmin: float = 0.5, log: bool = True,
-                    decades: float = 3.0):
+def _waterfall_axis(ax, ds, signal: str, dim: str, sel: dict, fmax: float, fmin: float = 0.0, log: bool = False,
+                    decades: float = 3.0, max_spectra: int = 16):
+    """One 3-D spectrum panel as the paper draws it: frequency [Hz] across, the swept parameter in depth,
+    amplitude (linear, display unit; ``log``: log10, ``decades`` deep) up; each case's spectrum a white
+    polygon edged black, so nearer spectra hide farther ones (hidden lines).  At most ``max_spectra`` cases
+    are drawn (every k-th, ends kept)."""
+    from matplotlib.collections import PolyCollection
+    from matplotlib.ticker import MaxNLocator
     from .sweep import unit_of
-    da = ds["spectrum"].sel(signal=signal, **sel)
-    unit = ds.attrs["signal_units"].split(",")[list(ds["signal"].values).index(signal)]
-    scale, dunit = display(unit)
+    da = ds["spectrum"].sel(signal=signal, **sel).transpose(dim, "frequency")
+    unit = _sig_unit(ds, signal)
+    scale, dunit = fine_display(unit)
     cs, cunit = coord_display(dim, unit_of(dim))
     f = ds["frequency"].values
     keep = (f >= fmin) & (f <= fmax)
     vals = ds[dim].values
-    status = ds["status"].sel(**sel).values
-    import matplotlib
-    from matplotlib.collections import PolyCollection
-    cmap = matplotlib.colormaps["viridis"]
-    spectra = da.values[..., keep] * scale
+    status = ds["status"].sel(**sel).transpose(dim).values
+    spectra = da.values[:, keep] * scale
     top = np.nanmax(spectra) if np.isfinite(spectra).any() else 1.0
     floor = top * 10.0 ** -decades if log else 0.0
     fk = f[keep]
-    verts, colors, zs = [], [], []
-    for k, v in enumerate(vals):
-        if status[k] != 1:
-            continue
+    idx = [k for k in range(len(vals)) if status[k] == 1]
+    if len(idx) > max_spectra:
+        step = math.ceil((len(idx) - 1) / (max_spectra - 1))
+        idx = sorted(set(idx[::step]) | {idx[-1]})
+    verts, zs = [], []
+    base = np.log10(floor) if log else 0.0
+    for k in idx[::-1]:                      # farthest first
         a = spectra[k]
         a = np.log10(np.maximum(a, floor)) if log else a
-        base = np.log10(floor) if log else 0.0
         verts.append(np.column_stack([np.r_[fk[0], fk, fk[-1]], np.r_[base, a, base]]))
-        colors.append(cmap(k / max(1, len(vals) - 1)))
-        zs.append(v * cs)
-    # filled (white) polygons hide the spectra behind each one: the classic hidden-line waterfall
-    pc = PolyCollection(verts, facecolors="white", edgecolors=colors, linewidths=0.5)
+        zs.append(vals[k] * cs)
+    pc = PolyCollection(verts, facecolors="white", edgecolors="0.1", linewidths=0.35)
     ax.add_collection3d(pc, zs=zs, zdir="y")
     ax.set_xlim(fk[0], fk[-1])
     if zs:
         ax.set_ylim(min(zs), max(zs) if max(zs) > min(zs) else min(zs) + 1)
-        lo = np.log10(floor) if log else 0.0
         hi = np.log10(top) if log else top
-        ax.set_zlim(lo, hi + 0.05 * (hi - lo) if hi > lo else lo + 1)
-    ax.set_xlabel("frequency [Hz]", fontsize=7, labelpad=-2)
-    ax.set_ylabel(f"{dim} [{cunit}]", fontsize=7, labelpad=-2)
-    ax.set_zlabel(f"log10 amplitude [{dunit}]" if log else f"amplitude [{dunit}]", fontsize=7, labelpad=-2)
-    ax.set_title(signal + ("" if not sel else "  (" + ", ".join(f"{k} = {v:g}" for k, v in sel.items()) + ")"),
-                 fontsize=8)
-    ax.tick_params(labelsize=6, pad=-2)
-    ax.view_init(elev=30, azim=-75)
+        ax.set_zlim(base, hi * 1.02 if not log else hi + 0.05 * (hi - base))
+    ax.set_xlabel("frequency [Hz]", labelpad=3)
+    ax.set_ylabel(f"{symbol(dim)} [{cunit}]", labelpad=7)
+    ax.set_zlabel(f"log10 amplitude [{dunit}]" if log else f"amplitude [{dunit}]", labelpad=-3)
+    for a in (ax.xaxis, ax.yaxis, ax.zaxis):
+        a.set_major_locator(MaxNLocator(3))
+    plain_ticks(ax, "x")
+    plain_ticks(ax, "y")
+    from matplotlib.ticker import FuncFormatter
+    ax.zaxis.set_major_formatter(FuncFormatter(lambda v, _p: np.format_float_positional(float(v), precision=3,
+                                                                                       fractional=False, trim="-")))
+    ax.tick_params(axis="both", pad=-2)
+    ax.tick_params(axis="z", pad=-1)
+    ax.view_init(elev=28, azim=-62)
+    return top
 
 
 def waterfall(ds, signals, path, dim: str | None = None, fmax: float = 1000.0, select: dict | None = None,
-              side_by_side: str | None = None, ncols: int = 3, title: str = "", log: bool = True):
-    """3-D spectrum waterfalls: one panel per signal (amplitude over frequency and the swept ``dim``).
+              side_by_side: str | None = None, ncols: int = 3, title: str = "", log: bool = False,
+              fmin: float = 0.0):
+    """3-D spectra ("3-D spectrum diagram", the paper's Figs. 11, 12, 16-19): one panel per signal, amplitude
+    over frequency and the swept ``dim``, linear amplitude by default (``log``: log10, three decades).
+    17 cm wide at 8 pt (``plotting.save_figure``); the panel's signal symbol is written at its top left.
 
     ``side_by_side``: a second swept dimension whose every value gets its own column (e.g. the clearance
-    model); ``select``: fixed values of further dimensions.  ``log``: log10 amplitude (three decades below the largest line), so
-    the weak lines (f3, f4, combinations) show beside the strong f_t and f2; else linear as in the paper."""
-    plt = _plt()
+    model); ``select``: fixed values of further dimensions.  ``title`` is accepted for the CLI and drawn as
+    a figure label."""
     select = dict(select or {})
     dims = [d for d in ds["status"].dims if d not in select and d != side_by_side]
     if dim is None:
@@ -275,22 +352,28 @@ def waterfall(ds, signals, path, dim: str | None = None, fmax: float = 1000.0, s
         for s in signals:
             for v in ds[side_by_side].values:
                 panels.append((s, {**select, side_by_side: v}))
-        nv = ds[side_by_side].size
-        ncols = nv * max(1, 4 // nv) if len(signals) > 1 else nv
+        ncols = ds[side_by_side].size
     else:
         panels = [(s, select) for s in signals]
-        ncols = min(ncols, len(panels))
+    ncols = min(ncols, len(panels))
     nrows = math.ceil(len(panels) / ncols)
-    w, h = (5.6, 4.6) if len(panels) <= 2 else (4.2, 3.4)
-    fig = plt.figure(figsize=(w * ncols, h * nrows + 0.6))
+    row_cm = 5.6 if ncols >= 3 else 7.0
+    H = row_cm * nrows + (0.6 if title else 0.2)
+    plt = apply_style()
+    fig = plt.figure(figsize=(17.0 / 2.54, H / 2.54))
+    fmax = min(fmax, float(ds["frequency"].values[-1]))
     for i, (s, sel) in enumerate(panels):
         ax = fig.add_subplot(nrows, ncols, i + 1, projection="3d")
-        _waterfall_axis(ax, ds, s, dim, sel, fmax, log=log)
+        _waterfall_axis(ax, ds, s, dim, sel, fmax, fmin=fmin, log=log)
+        extra = ", ".join(("model " if k == "clearance_model" else f"{symbol(k)} = ") + f"{v:g}"
+                          for k, v in sel.items() if k == side_by_side)
+        ax.text2D(0.02, 0.97, symbol(s) + (f" ({extra})" if extra else ""), transform=ax.transAxes,
+                  ha="left", va="top")
     if title:
-        fig.suptitle(title, fontsize=10)
-    top = 1.0 - (0.6 if title else 0.25) / (h * nrows + 0.6)      # keep the title clear of the panel titles
-    fig.subplots_adjust(left=0.02, right=0.97, bottom=0.04, top=top, wspace=0.12, hspace=0.2)
-    save_png(fig, path, dpi=75)
+        fig.text(0.5, 1 - 0.1 / H, title, ha="center", va="top")
+    fig.subplots_adjust(left=0.0, right=0.93, bottom=0.45 / H, top=1 - (0.6 if title else 0.1) / H, wspace=0.2,
+                        hspace=0.08)
+    save_figure(fig, path)
     plt.close(fig)
     return Path(path)
 
@@ -344,6 +427,20 @@ def log_rows(f, L, fmin, fmax, rows: int = 220):
 MOVING = ("|f_t-4f3|", "|f_t-f4|", "|f_t-3f3|", "|f_t-2f3|")   # the V-shaped traces of the speed maps
 
 
+def sweep_top(ds, signal, dim, sel, params, n_fixed: float = 500.0, fmax: float | None = None) -> float:
+    """``ZERO_DB_RULE`` for a sweep: the largest present line (``find_lines_in_spectrum``) over its cases."""
+    f = ds["frequency"].values
+    fmax = float(ds.attrs["fmax"]) if fmax is None else fmax
+    best = 0.0
+    for v in ds[dim].values:
+        a = ds["spectrum"].sel(signal=signal, **{dim: v}, **sel).values.astype(float)
+        if not np.all(np.isfinite(a)):
+            continue
+        lines = find_lines_in_spectrum(f, a, params, float(v) if dim == "n_in" else n_fixed, fmax=fmax, unlabelled=0)
+        best = max([best] + [ln.amplitude for ln in lines if ln.present])
+    return best if best > 0 else float(np.nanmax(ds["spectrum"].sel(signal=signal, **sel).values))
+
+
 def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_by_side: str | None = None,
                  params=None, n_fixed: float = 500.0, fmin: float = 3.0, fmax: float | None = None,
                  range_db: float = RANGE_DB, ncols: int = 4, natural=None, panel_cm: float = 4.6):
@@ -375,7 +472,7 @@ def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_b
     for ax, (s, sel) in zip(axes.flat, panels):
         A = ds["spectrum"].sel(signal=s, **sel).transpose(dim, "frequency").values[:, kf].astype(float)
         scale, unit = fine_display(_sig_unit(ds, s))
-        top = np.nanmax(A)
+        top = sweep_top(ds, s, dim, sel, params, n_fixed, fmax)
         L = 20 * np.log10(np.maximum(np.nan_to_num(A), top * 1e-12) / top)
         fe, Lr = log_rows(f[kf], L, fmin, fmax)
         mesh = ax.pcolormesh(xe, fe, Lr.T, cmap="Greys", vmin=-range_db, vmax=0, shading="flat", rasterized=True)
@@ -385,7 +482,7 @@ def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_b
         for lab in ORDER_LINES:
             if speeds:
                 fl = _line_freq(params, lab, nn)
-                ax.plot(nn, fl, color=_color(lab), lw=0.6, ls=(0, (1.5, 2.5)), alpha=0.9)
+                ax.plot(nn, fl, lw=0.6, ls=(0, (1.5, 2.5)), alpha=0.9, **series_style(lab, nn.size, ms=2.2))
                 ends.append((math.log10(fl[-1]), line_symbol(lab), _color(lab)))
             else:
                 fl = _line_freq(params, lab, n_fixed)[0]
@@ -396,9 +493,11 @@ def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_b
                 fl = _line_freq(params, lab, nn)
                 ax.plot(nn, fl, color=MOVING_COLOR, lw=0.5, ls=(0, (3, 2)))
                 k = int(np.argmin(fl))
-                if ax is axes.flat[0] and 0.05 < (nn[k] - nn[0]) / (nn[-1] - nn[0]) < 0.95:
-                    ax.annotate(line_symbol(lab), (nn[k], fmin), xytext=(nn[k], fmin * (1.2, 2.4, 1.2, 2.4)[q % 4]),
-                                textcoords="data", ha="center", va="bottom", fontsize=8, color="#666622",
+                rel = (nn[k] - nn[0]) / (nn[-1] - nn[0])
+                if ax is axes.flat[0] and 0.05 < rel < 0.95:
+                    ax.annotate(line_symbol(lab), (nn[k], fmin), xytext=(nn[k], fmin * (1.1, 2.0, 3.7, 6.8)[q % 4]),
+                                textcoords="data", ha="left" if rel < 0.3 else "right" if rel > 0.7 else "center",
+                                va="bottom", fontsize=8, color="#666622",
                                 bbox=dict(boxstyle="square,pad=0.05", fc="white", ec="none", alpha=0.8),
                                 arrowprops=dict(arrowstyle="-", lw=0.4, color="#666622"))
         ok = [e for e in ends if math.log10(fmin) <= e[0] <= math.log10(fmax)]
@@ -418,25 +517,25 @@ def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_b
         ax.set_yticks(ticks, [f"{v:g}" for v in ticks])
         ax.yaxis.set_minor_formatter(_plt().NullFormatter())
         ax.set_xlim(xe[0], xe[-1])
-        extra = ", ".join(("model " if k == "clearance_model" else f"{symbol(k)} = ") + f"{v:g}" for k, v in sel.items())
-        _panel_tag(ax, f"{symbol(s)}{' (' + extra + ')' if extra else ''}, 0 dB = {top * scale:.3g} {unit}")
-        if ax not in axes[:, 0]:
-            ax.tick_params(labelleft=False)
-        if ax not in axes[-1, :]:
-            ax.tick_params(labelbottom=False)
+        extra = ", ".join(("model " if k == "clearance_model" else f"{symbol(k)} = ") + f"{v:g}" for k, v in sel.items()
+                          if side_by_side and k == side_by_side)
+        _panel_tag(ax, f"{symbol(s)}{' (' + extra + ')' if extra else ''}\n0 dB = {top * scale:.3g} {unit}")
     for ax in axes[:, 0]:
         ax.set_ylabel("frequency [Hz]")
     for ax in axes[-1, :]:
         ax.set_xlabel(f"{symbol(dim)} [{xunit}]")
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
-    fig.subplots_adjust(left=0.09, right=0.84, top=1 - 0.2 / H, bottom=1.0 / H, wspace=0.08, hspace=0.1)
+    fig.subplots_adjust(left=0.09, right=0.84, top=1 - 0.2 / H, bottom=1.0 / H, wspace=0.42, hspace=0.32)
     cax = fig.add_axes([0.905, 0.25, 0.015, 0.5])
     cb = fig.colorbar(mesh, cax=cax)
-    cb.set_label("level [dB re the panel's largest]")
+    cb.set_label("level [dB re the panel's largest line]")
     save_figure(fig, path)
     _plt().close(fig)
     return Path(path)
+
+
+_THRESHOLD_DASHES = ((4, 2), (1, 1.5), (6, 1, 1, 1))
 
 
 def line_curves(items, dim, x, xunit, path, curves: dict, tops: dict, set_tags=("",), styles=("-",),
@@ -451,7 +550,7 @@ def line_curves(items, dim, x, xunit, path, curves: dict, tops: dict, set_tags=(
     from matplotlib.lines import Line2D
     ncols = min(ncols, len(items))
     nrows = math.ceil(len(items) / ncols)
-    H = 4.1 * nrows + 1.6
+    H = 4.5 * nrows + 1.9
     fig, axes = journal_figure(H, nrows=nrows, ncols=ncols, squeeze=False)
     used = []
     for ax, (s, labels) in zip(axes.flat, items):
@@ -463,17 +562,16 @@ def line_curves(items, dim, x, xunit, path, curves: dict, tops: dict, set_tags=(
                 c = curves[f"{pre}{s}@{lab}"]
                 y = np.array([np.nan if v is None else v for v in c["a"]], float) * scale
                 pres = np.array([ch == "1" for ch in c["present"]], bool)
-                ax.plot(x, np.where(pres, y, np.nan), ls=ls, color=_color(lab), lw=0.9,
-                        marker="." if len(x) < 40 else None, ms=3)
+                ax.plot(x, np.where(pres, y, np.nan), ls=ls, lw=0.9, **series_style(lab, len(x)))
                 ax.plot(x, y, ls=ls, color="0.75", lw=0.5, zorder=0)
-                ax.plot(x[~pres], y[~pres], "o", mfc="none", mec="0.6", ms=2.5, mew=0.5, zorder=1)
+                ax.plot(x[~pres], y[~pres], "o", color="0.6", mfc="none", mec="0.6", ms=2.5, mew=0.5, zorder=1)
                 if lab not in used:
                     used.append(lab)
                 if np.any(pres):
                     lo = min(lo, np.nanmin(y[pres]))
             if f"{pre}{s}" in tops:
                 t = np.array([np.nan if v is None else v for v in tops[f"{pre}{s}"]], float) * scale
-                ax.plot(x, t * 10 ** (-within_db / 20), ls=ls, color="0.45", lw=0.6, dashes=(4, 2) if ls == "-" else (1, 1))
+                ax.plot(x, t * 10 ** (-within_db / 20), color="0.45", lw=0.6, dashes=_THRESHOLD_DASHES[styles.index(ls)])
                 lo = min(lo, np.nanmin(t) * 10 ** (-(within_db + 15) / 20))
         ax.set_yscale("log")
         y0, y1 = ax.get_ylim()
@@ -485,16 +583,15 @@ def line_curves(items, dim, x, xunit, path, curves: dict, tops: dict, set_tags=(
         if ax in axes[:, 0]:
             ax.set_ylabel("amplitude")
         ax.grid(alpha=0.3, which="major", lw=0.4)
-        if ax not in axes[-1, :]:
-            ax.tick_params(labelbottom=False)
-    for ax in axes[-1, :]:
-        ax.set_xlabel(f"{symbol(dim)} [{xunit}]")
+        ax.set_xlabel(f"{symbol(dim)} [{xunit}]", labelpad=1)
     for ax in list(axes.flat)[len(items):]:
         ax.set_visible(False)
-    handles = [Line2D([], [], color=_color(lab), lw=1.2, label=line_symbol(lab)) for lab in used]
-    handles.append(Line2D([], [], color="0.45", lw=0.8, dashes=(4, 2), label=f"threshold (−{within_db:g} dB re "
-                          "the largest line)"))
-    handles.append(Line2D([], [], color="0.75", lw=0.5, marker="o", mfc="none", mec="0.6", ms=3,
+    handles = [Line2D([], [], lw=1.2, label=line_symbol(lab), **series_style(lab, 2)) for lab in used]
+    for k, (ls, sname) in enumerate(zip(styles, set_names)):
+        handles.append(Line2D([], [], color="0.45", lw=0.8, dashes=_THRESHOLD_DASHES[k],
+                              label=f"threshold (−{within_db:g} dB re the largest line)" + (f", {sname}" if sname else "")))
+    handles.append(Line2D([], [], color="0.75", lw=0.5, label="all points, as read"))
+    handles.append(Line2D([], [], color="0.6", ls="none", marker="o", mfc="none", mec="0.6", ms=3, mew=0.7,
                           label="absent (presence rule)"))
     for ls, sname in zip(styles, set_names):
         if sname:
@@ -504,8 +601,8 @@ def line_curves(items, dim, x, xunit, path, curves: dict, tops: dict, set_tags=(
     nc = 4
     fig.legend(handles=handles, loc="lower center", ncol=nc, frameon=False,
                bbox_to_anchor=(0.5, 0.0), handlelength=1.8, columnspacing=1.0)
-    fig.subplots_adjust(left=0.08, right=0.99, top=1 - 0.2 / H, bottom=(1.0 + 0.42 * math.ceil(len(handles) / nc)) / H,
-                        wspace=0.3, hspace=0.12)
+    fig.subplots_adjust(left=0.08, right=0.99, top=1 - 0.2 / H, bottom=(1.3 + 0.42 * math.ceil(len(handles) / nc)) / H,
+                        wspace=0.3, hspace=0.42)
     save_figure(fig, path)
     _plt().close(fig)
     return Path(path)
@@ -550,7 +647,8 @@ def order_map_figure(om, path, params, signal: str, unit: str, campbell=None, or
         nn = np.linspace(se[0], se[-1], 100)
         for j in range(campbell.natural.shape[1]):
             fn = np.interp(nn, campbell.speeds, campbell.natural[:, j])
-            axm.plot(nn, 60.0 * fn / nn, color="#00a0a0", lw=0.5, ls=":")
+            axm.plot(nn, 60.0 * fn / nn, color="#00a0a0", lw=0.5, ls=":",
+                     label="natural frequency, order 60 $f_n$ / $n_1$" if j == 0 else None)
         cr = [c for c in campbell.crossings if c.excitation in orders and se[0] <= c.n_in <= se[-1]]
         axm.plot([c.n_in for c in cr], [orders[c.excitation] for c in cr], "o", mfc="none", mec="#D55E00", ms=5,
                  mew=0.9, label="crossing (Campbell along the run)")
@@ -563,7 +661,7 @@ def order_map_figure(om, path, params, signal: str, unit: str, campbell=None, or
     cb.set_label(f"dB re {top * scale:.3g} {dunit}")
     cuts = order_cuts(om, list(orders.values()))
     for lab, k in orders.items():
-        axc.semilogy(sp, cuts[float(k)] * scale, color=_color(lab), lw=0.9, label=line_symbol(lab))
+        axc.semilogy(sp, cuts[float(k)] * scale, lw=0.9, label=line_symbol(lab), **series_style(lab, sp.size))
         if campbell is not None:
             for c in campbell.crossings:
                 if c.excitation == lab and sp[0] <= c.n_in <= sp[-1]:

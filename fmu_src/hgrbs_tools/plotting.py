@@ -211,7 +211,9 @@ def text_sizes(fig) -> list[float]:
 
 def save_figure(fig, path, colors: int = 256, pdf: bool = False) -> Path:
     """Save at ``DPI`` with the resolution recorded in the PNG, after checking the journal standard: the
-    width is one of ``WIDTH_CM`` and no text is below ``FONT_PT`` (a ValueError names the figure otherwise).
+    width is one of ``WIDTH_CM``, no text is below ``FONT_PT`` and ``style_findings`` finds nothing (a
+    ValueError names the figure and the findings otherwise; with the environment variable
+    ``HGRBS_STYLE_CHECK=report`` the findings are only recorded, to measure figures drawn elsewhere).
     The PNG is re-encoded with an adaptive palette (Pillow) to keep the committed files small; the figure's
     printed size, dpi and smallest font go to the folder's ``MANIFEST``.  ``pdf``: a vector copy beside it."""
     import json
@@ -225,6 +227,12 @@ def save_figure(fig, path, colors: int = 256, pdf: bool = False) -> Path:
     if sizes and min(sizes) < FONT_PT - 1e-6:
         raise ValueError(f"figure {path.name}: a text of {min(sizes):g} pt; allowed: >= {FONT_PT:g} pt at "
                          f"the printed size")
+    import os
+    findings = style_findings(fig)
+    if findings and os.environ.get(STYLE_CHECK_ENV) != "report":
+        path.unlink(missing_ok=True)
+        raise ValueError(f"figure {path.name}: {len(findings)} style finding(s) (plotting.style_findings): "
+                         + "; ".join(findings[:12]) + ("; ..." if len(findings) > 12 else ""))
     if pdf:
         fig.savefig(path.with_suffix(".pdf"))
     with Image.open(path) as im:
@@ -233,6 +241,197 @@ def save_figure(fig, path, colors: int = 256, pdf: bool = False) -> Path:
     man = path.parent / MANIFEST
     data = json.loads(man.read_text()) if man.exists() else {}
     data[path.name] = {"width_cm": round(w_cm, 2), "height_cm": round(fig.get_figheight() * 2.54, 2), "dpi": DPI,
-                       "min_font_pt": round(min(sizes), 2) if sizes else None, "texts": len(sizes)}
+                       "min_font_pt": round(min(sizes), 2) if sizes else None, "texts": len(sizes),
+                       "style_findings": findings}
     man.write_text(json.dumps(dict(sorted(data.items())), indent=1) + "\n")
     return path
+
+
+# ---- the style, checked when drawn ---------------------------------------------------------------------
+
+GREY_DL = 30.0          # two series whose colours differ by less luminance (0-255) need another line style/marker
+STYLE_CHECK_ENV = "HGRBS_STYLE_CHECK"   # "report": findings go to the manifest only (to measure old figures)
+
+
+def luminance(color) -> float:
+    """Greyscale luminance (0-255, ITU-R 601) of a matplotlib colour: what a greyscale print shows."""
+    from matplotlib.colors import to_rgb
+    r, g, b = to_rgb(color)
+    return 255.0 * (0.299 * r + 0.587 * g + 0.114 * b)
+
+
+def _drawn_texts(fig, renderer):
+    """(text, owner axes or None) of every text the figure draws: tick labels in view, axis labels, titles,
+    texts and annotations (an annotation is skipped where matplotlib would not draw it), legend texts."""
+    from matplotlib.text import Annotation
+    out = []
+
+    def add(t, ax):
+        if t is None or not t.get_visible() or not t.get_text().strip():
+            return
+        if isinstance(t, Annotation) and not t._check_xy(renderer):
+            return
+        out.append((t, ax))
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        axes3 = [ax.xaxis, ax.yaxis] + ([ax.zaxis] if hasattr(ax, "zaxis") else [])
+        for a in axes3:
+            if not a.get_visible():
+                continue
+            for t in _tick_labels(a):
+                add(t, ax)
+            add(a.label, ax)
+            add(a.get_offset_text(), ax)
+        for t in (ax.title, ax._left_title, ax._right_title):
+            add(t, ax)
+        for t in ax.texts:
+            add(t, ax)
+        leg = ax.get_legend()
+        if leg is not None and leg.get_visible():
+            for t in leg.get_texts():
+                add(t, None)
+    for t in fig.texts:
+        add(t, None)
+    for leg in fig.legends:
+        for t in leg.get_texts():
+            add(t, None)
+    return out
+
+
+def _tick_labels(a):
+    """The tick labels an axis drew at its last draw.  A 3-D axis positions them while drawing, and
+    ``get_ticklabels`` would move them back to 2-D places: its drawn ticks are read without touching them."""
+    if a.__class__.__module__.startswith("mpl_toolkits"):
+        lo, hi = sorted(a.get_view_interval())
+        n = len(a.get_majorticklocs())
+        return [t.label1 for t in a.majorTicks[:n] if lo <= t.get_loc() <= hi and t.label1.get_visible()]
+    return [lab for t in a._update_ticks() for lab in (t.label1, t.label2) if lab.get_visible()]
+
+
+def _extent(t, renderer):
+    from matplotlib.text import Text
+    from matplotlib.transforms import Bbox
+    bb = Text.get_window_extent(t, renderer)     # the text itself (an annotation's arrow is not text)
+    patch = t.get_bbox_patch()
+    if patch is not None:
+        bb = Bbox.union([bb, patch.get_window_extent(renderer)])
+    return bb
+
+
+def _style_key(line):
+    """What tells a line from another in greyscale besides its colour: dash pattern and marker."""
+    ls = line.get_linestyle()
+    dash = tuple(round(float(v), 1) for v in (line._unscaled_dash_pattern[1] or ())) if ls not in ("None", "") else ()
+    mk = line.get_marker()
+    return ("none" if ls in ("None", "", " ") else dash or "solid", "none" if mk in (None, "None", "", " ") else str(mk))
+
+
+def _series_color(line):
+    """A line's colour as printed: its line's, or its markers' edge colour where it draws no line."""
+    if line.get_linestyle() in ("None", "", " "):
+        mec = line.get_markeredgecolor()
+        return mec if str(mec) != "none" else line.get_markerfacecolor()
+    return line.get_color()
+
+
+def style_findings(fig) -> list[str]:
+    """The journal style, checked on the drawn figure (matplotlib's renderer gives every text's extent):
+
+    - no two texts overlap (a text's box, its background patch included);
+    - no text leaves the figure, none is clipped by its axes (clip box), and a text anchored inside its axes
+      stays inside it (a panel tag does not run into the next panel);
+    - in every panel, two series (lines of 3 points or more) whose colours differ have a different line
+      style or marker unless their greyscale luminances differ by ``GREY_DL`` or more;
+    - every legend entry shows what its series shows (a line, or its marker) and, where a figure has a
+      legend, every series' colour and style is in it or labelled on the plot by a text of its colour;
+    - every panel shows tick labels on each of its axes that has ticks.
+    Returns one sentence per finding (empty: the figure passes)."""
+    import numpy as np
+    from matplotlib.colors import to_rgb
+    from matplotlib.lines import Line2D
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    out = []
+    texts = _drawn_texts(fig, r)
+    boxes = [_extent(t, r) for t, _ in texts]
+
+    def name(t):
+        s = t.get_text().replace("\n", " ")
+        return repr(s if len(s) < 40 else s[:37] + "...")
+    tol = 0.5
+    fb = fig.bbox
+    for (t, ax), bb in zip(texts, boxes):
+        if bb.x0 < fb.x0 - tol or bb.y0 < fb.y0 - tol or bb.x1 > fb.x1 + tol or bb.y1 > fb.y1 + tol:
+            out.append(f"text {name(t)} leaves the figure")
+        cb = t.get_clip_box() if t.get_clip_on() else None
+        if cb is not None and (bb.x0 < cb.x0 - tol or bb.x1 > cb.x1 + tol or bb.y0 < cb.y0 - tol or bb.y1 > cb.y1 + tol):
+            out.append(f"text {name(t)} is clipped by its axes")
+        if ax is not None and t in ax.texts and not hasattr(ax, "zaxis"):
+            x, y = (t._get_xy(r, t.xyann, t.anncoords) if hasattr(t, "xyann")
+                    else t.get_transform().transform(t.get_position()))
+            ab = ax.bbox
+            if ab.x0 <= x <= ab.x1 and ab.y0 <= y <= ab.y1 and (bb.x0 < ab.x0 - tol or bb.x1 > ab.x1 + tol
+                                                                or bb.y0 < ab.y0 - tol or bb.y1 > ab.y1 + tol):
+                out.append(f"text {name(t)} runs over its panel's frame")
+    if boxes:
+        B = np.array([[b.x0, b.y0, b.x1, b.y1] for b in boxes])
+        w = np.minimum(B[:, None, 2], B[None, :, 2]) - np.maximum(B[:, None, 0], B[None, :, 0])
+        h = np.minimum(B[:, None, 3], B[None, :, 3]) - np.maximum(B[:, None, 1], B[None, :, 1])
+        ii, jj = np.nonzero(np.triu((w > tol) & (h > tol), 1))
+        for i, j in zip(ii, jj):
+            out.append(f"texts {name(texts[i][0])} and {name(texts[j][0])} overlap")
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None] + list(fig.legends)
+    # every line a legend draws (an errorbar's entry is a collection holding one): its colours and styles
+    handles = [h for leg in legends for h in leg.findobj(Line2D)]
+    h_cols = {tuple(np.round(to_rgb(h.get_color()), 2)) for h in handles if isinstance(h, Line2D)}
+    h_cols |= {tuple(np.round(to_rgb(h.get_markeredgecolor()), 2)) for h in handles if isinstance(h, Line2D)}
+    h_keys = {_style_key(h) for h in handles if isinstance(h, Line2D)}
+    h_dash, h_mark = {k[0] for k in h_keys}, {k[1] for k in h_keys} | {"none"}
+    for leg in legends:
+        lb = leg.get_window_extent(r)
+        if lb.x0 < fb.x0 - tol or lb.y0 < fb.y0 - tol or lb.x1 > fb.x1 + tol or lb.y1 > fb.y1 + tol:
+            out.append("a legend (its markers or lines) leaves the figure")
+        for h, t in zip(leg.legend_handles, leg.get_texts()):
+            if isinstance(h, Line2D):
+                k = _style_key(h)
+                if k == ("none", "none"):
+                    out.append(f"legend entry {name(t)} shows neither a line nor a marker")
+                src = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_label() == t.get_text()]
+                if src and _style_key(src[0])[1] != "none" and k[1] == "none":
+                    out.append(f"legend entry {name(t)} lacks its series' marker")
+                if k[1] != "none" and (h.get_markersize() < 2 or (str(h.get_markerfacecolor()) == "none"
+                                                                   and h.get_markeredgewidth() <= 0)):
+                    out.append(f"legend entry {name(t)}: its marker does not show")
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        series = [ln for ln in ax.get_lines() if ln.get_visible() and len(np.atleast_1d(ln.get_xdata())) >= 3]
+        for i, a in enumerate(series):
+            for b in series[i + 1:]:
+                ca, cb_ = np.array(to_rgb(_series_color(a))), np.array(to_rgb(_series_color(b)))
+                if np.abs(ca - cb_).max() > 0.02 and _style_key(a) == _style_key(b) \
+                        and abs(luminance(ca) - luminance(cb_)) < GREY_DL:
+                    out.append(f"panel {fig.axes.index(ax)}: two series differ by colour only (greyscale "
+                               f"{luminance(ca):.0f} vs {luminance(cb_):.0f}, style {_style_key(a)})")
+        if legends:
+            tcols = {tuple(np.round(to_rgb(t.get_color()), 2)) for t, owner in texts if owner is ax}
+            for a in series:
+                col = tuple(np.round(to_rgb(_series_color(a)), 2))
+                if col in tcols:
+                    continue
+                if col not in h_cols or _style_key(a)[0] not in h_dash or _style_key(a)[1] not in h_mark:
+                    out.append(f"panel {fig.axes.index(ax)}: a series ({_series_color(a)}, {_style_key(a)}) is not "
+                               "in the legend")
+        axs = [("x", ax.xaxis), ("y", ax.yaxis)] + ([("z", ax.zaxis)] if hasattr(ax, "zaxis") else [])
+        for nm, a in axs:
+            if not a.get_visible() or len(a.get_ticklocs()) == 0 or not a.get_major_ticks():
+                continue
+            lo, hi = sorted(a.get_view_interval())
+            inview = [v for v in a.get_ticklocs() if lo - 1e-9 * abs(hi - lo) <= v <= hi + 1e-9 * abs(hi - lo)]
+            if not inview:
+                continue
+            if not any(t.get_visible() and t.get_text().strip() for t in _tick_labels(a)):
+                out.append(f"panel {fig.axes.index(ax)}: no {nm} tick labels")
+    # one sentence per distinct finding (an overlap pair named once)
+    return list(dict.fromkeys(out))

@@ -15,7 +15,7 @@ from hgrbs.analysis import (FLOOR_DB, WITHIN_DB, base_frequencies, candidate_lin
                             spectrum_of)
 from hgrbs_tools.claims import claims, render_report, rounded
 from hgrbs_tools.figures import (BAR_LINES, LATERAL_ALL, LATERAL_DRIVEN, LATERAL_DRIVING, TORSION,
-                                 eccentricity_bars, line_curves, spectrum_map, waveforms_and_spectra)
+                                 line_curves, spectrum_map, waterfall, waveforms_and_spectra)
 
 CURVE_SIGNALS = LATERAL_ALL + TORSION + ("gear1.theta", "gear2.theta")
 CURVE_LINES = BAR_LINES
@@ -121,6 +121,8 @@ CL_ITEMS = [("gear1.x", ("f1", "2f1", "f_t", "p-p")), ("gear1.y", ("f2", "f_m", 
             ("gear2.z", ("f1",)), ("bearing3.x", ("f4",)), ("shaft1.twist", ("f_t", "p-p")),
             ("shaft2.twist", ("p-p",)), ("mesh.DTE", ("f1", "f2", "f_m", "p-p"))]
 TORSION_MAP = TORSION + ("gear2.theta",)
+GEAR_ANGLES = ("gear1.theta", "gear2.theta")         # the paper's θ1, θ2 (Figs. 7, 10, 12, 15, 17, 19)
+TORSION_FIG = GEAR_ANGLES + TORSION                  # Figs. 7, 10, 15: the angles, then twists and the DTE
 
 
 def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, speeds=None, rhos=None,
@@ -187,12 +189,14 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
 
     for key, figs in (("500", (5, 6, 7)), ("700", (8, 9, 10))):
         r = runs[key]
-        for fig_no, names in zip(figs, (LATERAL_DRIVING, LATERAL_DRIVEN, TORSION)):
-            p = out / f"fig{fig_no:02d}_{key}rpm_{'torsion' if names is TORSION else names[0].split('.')[0]}.png"
+        for fig_no, names in zip(figs, (LATERAL_DRIVING, LATERAL_DRIVEN, TORSION_FIG)):
+            p = out / f"fig{fig_no:02d}_{key}rpm_{'torsion' if names is TORSION_FIG else names[0].split('.')[0]}.png"
             paths.append(waveforms_and_spectra(r, names, p, t_skip, fmax=fmax_of(r), natural=nat))
-    for fig_no, names in zip((13, 14, 15), (LATERAL_DRIVING, LATERAL_DRIVEN, TORSION)):
-        p = out / f"fig{fig_no:02d}_rho100_{'torsion' if names is TORSION else names[0].split('.')[0]}.png"
-        paths.append(eccentricity_bars(runs["500"], runs["500_rho100"], names, p, t_skip))
+    # Figs. 13-15 as the paper draws them (waveform and spectrum at 100 µm), the 50 µm waveform dashed behind
+    for fig_no, names in zip((13, 14, 15), (LATERAL_DRIVING, LATERAL_DRIVEN, TORSION_FIG)):
+        p = out / f"fig{fig_no:02d}_rho100_{'torsion' if names is TORSION_FIG else names[0].split('.')[0]}.png"
+        r = runs["500_rho100"]
+        paths.append(waveforms_and_spectra(r, names, p, t_skip, fmax=fmax_of(r), natural=nat, ref=runs["500"]))
     sig = LATERAL_ALL + TORSION + ("gear1.theta", "gear2.theta", "mesh.F")
     numbers["runs"] = {k: line_summary(r, sig, t_skip, fmax=fmax_of(r), natural=nat) for k, r in runs.items()}
 
@@ -247,6 +251,16 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
         paths.append(spectrum_map(d, signals, p, dim, params=p0, natural=nat, **extra))
     p = out / "fig18_map_clearance_lateral_cm1.png"
     paths.append(spectrum_map(cl, LATERAL_ALL, p, "gamma_0", select={"clearance_model": 1}, params=p0, natural=nat))
+
+    # the paper's own form of Figs. 11, 12, 16-19: 3-D spectra, linear amplitude (the maps above: supplements)
+    for fig_no, d, dim, signals, extra in (
+            (11, sp, "n_in", LATERAL_ALL, {}), (12, sp, "n_in", GEAR_ANGLES, {}),
+            (16, ec, "rho", LATERAL_ALL, {}), (17, ec, "rho", GEAR_ANGLES, {}),
+            (18, cl, "gamma_0", LATERAL_ALL, {"select": {"clearance_model": 0}}),
+            (19, cl, "gamma_0", GEAR_ANGLES, {"side_by_side": "clearance_model"})):
+        tag = {11: "speed", 12: "speed", 16: "eccentricity", 17: "eccentricity", 18: "clearance", 19: "clearance"}[fig_no]
+        p = out / f"fig{fig_no:02d}_3d_{tag}_{'lateral' if signals is LATERAL_ALL else 'torsion'}.png"
+        paths.append(waterfall(d, signals, p, dim=dim, fmax=float(d.attrs["fmax"]), log=False, **extra))
 
     # line curves with presence (the report's rules read these)
     def block(d, dim, select_sets=({},)):
