@@ -124,6 +124,22 @@ def test_cli_end_to_end(tmp_path, capsys):
         with Image.open(tmp_path / "out" / f"{f}.png") as im:
             assert im.info["dpi"][0] == pytest.approx(300, abs=0.5)
             assert im.size[0] == pytest.approx(17 / 2.54 * 300, abs=3)
+    # drawn under the figure standard's style checks: none found (save_figure refuses a figure with one)
+    man = json.loads((tmp_path / "out" / "figures_manifest.json").read_text())
+    assert all(man[f"{f}.png"]["style_findings"] == [] for f in ("life_damage_per_bin", "life_load_duration",
+                                                                  "life_rainflow_matrix"))
     # a file without a wind speed is refused naming it
     rc = main(["life", str(tmp_path / "out" / "life.json"), "--out", str(tmp_path / "o2")])
     assert rc == 2 and "FILE" in capsys.readouterr().err
+
+
+def test_committed_life_figures_pass_the_style_checks():
+    """docs/life/*.png were drawn by ``hgrbs life --steady 4,...,24 --duration 2 --t-skip 0.2 --class II``
+    (docs/life.md) under the style checks; their manifest records no finding and a numeric wind axis."""
+    import json
+    from pathlib import Path
+    folder = Path(__file__).resolve().parents[1] / "docs" / "life"
+    man = json.loads((folder / "figures_manifest.json").read_text())
+    assert sorted(man) == sorted(p.name for p in folder.glob("*.png"))
+    for name, m in man.items():
+        assert m["width_cm"] == 17.0 and m["min_font_pt"] >= 8.0 and m["style_findings"] == [], name

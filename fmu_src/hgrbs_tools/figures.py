@@ -306,7 +306,7 @@ def _waterfall_axis(ax, ds, signal: str, dim: str, sel: dict, fmax: float, fmin:
         ax.set_ylim(min(zs), max(zs) if max(zs) > min(zs) else min(zs) + 1)
         hi = np.log10(top) if log else top
         ax.set_zlim(base, hi * 1.02 if not log else hi + 0.05 * (hi - base))
-    ax.set_xlabel("frequency [Hz]", labelpad=3)
+    ax.set_xlabel("frequency [Hz]", labelpad=6)
     ax.set_ylabel(f"{symbol(dim)} [{cunit}]", labelpad=7)
     ax.set_zlabel(f"log10 amplitude [{dunit}]" if log else f"amplitude [{dunit}]", labelpad=-3)
     for a in (ax.xaxis, ax.yaxis, ax.zaxis):
@@ -357,7 +357,7 @@ def waterfall(ds, signals, path, dim: str | None = None, fmax: float = 1000.0, s
         panels = [(s, select) for s in signals]
     ncols = min(ncols, len(panels))
     nrows = math.ceil(len(panels) / ncols)
-    row_cm = 5.6 if ncols >= 3 else 7.0
+    row_cm = 6.2 if ncols >= 3 else 7.0
     H = row_cm * nrows + (0.6 if title else 0.2)
     plt = apply_style()
     fig = plt.figure(figsize=(17.0 / 2.54, H / 2.54))
@@ -371,8 +371,8 @@ def waterfall(ds, signals, path, dim: str | None = None, fmax: float = 1000.0, s
                   ha="left", va="top")
     if title:
         fig.text(0.5, 1 - 0.1 / H, title, ha="center", va="top")
-    fig.subplots_adjust(left=0.0, right=0.93, bottom=0.45 / H, top=1 - (0.6 if title else 0.1) / H, wspace=0.2,
-                        hspace=0.08)
+    fig.subplots_adjust(left=0.04, right=0.9, bottom=1.5 / H, top=1 - (0.6 if title else 0.1) / H, wspace=0.32,
+                        hspace=0.16)
     save_figure(fig, path)
     plt.close(fig)
     return Path(path)
@@ -519,14 +519,14 @@ def spectrum_map(ds, signals, path, dim: str, select: dict | None = None, side_b
         ax.set_xlim(xe[0], xe[-1])
         extra = ", ".join(("model " if k == "clearance_model" else f"{symbol(k)} = ") + f"{v:g}" for k, v in sel.items()
                           if side_by_side and k == side_by_side)
-        _panel_tag(ax, f"{symbol(s)}{' (' + extra + ')' if extra else ''}\n0 dB = {top * scale:.3g} {unit}")
+        _panel_tag(ax, f"{symbol(s)}{' (' + extra + ')' if extra else ''}\n0 dB={top * scale:.3g} {unit}")
     for ax in axes[:, 0]:
         ax.set_ylabel("frequency [Hz]")
     for ax in axes[-1, :]:
         ax.set_xlabel(f"{symbol(dim)} [{xunit}]")
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
-    fig.subplots_adjust(left=0.09, right=0.84, top=1 - 0.2 / H, bottom=1.0 / H, wspace=0.42, hspace=0.32)
+    fig.subplots_adjust(left=0.08, right=0.855, top=1 - 0.2 / H, bottom=1.0 / H, wspace=0.42, hspace=0.32)
     cax = fig.add_axes([0.905, 0.25, 0.015, 0.5])
     cb = fig.colorbar(mesh, cax=cax)
     cb.set_label("level [dB re the panel's largest line]")
@@ -648,11 +648,12 @@ def order_map_figure(om, path, params, signal: str, unit: str, campbell=None, or
         for j in range(campbell.natural.shape[1]):
             fn = np.interp(nn, campbell.speeds, campbell.natural[:, j])
             axm.plot(nn, 60.0 * fn / nn, color="#00a0a0", lw=0.5, ls=":",
-                     label="natural frequency, order 60 $f_n$ / $n_1$" if j == 0 else None)
+                     label="natural frequency (order 60 $f_n$/$n_1$)" if j == 0 else None)
         cr = [c for c in campbell.crossings if c.excitation in orders and se[0] <= c.n_in <= se[-1]]
         axm.plot([c.n_in for c in cr], [orders[c.excitation] for c in cr], "o", mfc="none", mec="#D55E00", ms=5,
                  mew=0.9, label="crossing (Campbell along the run)")
-        axm.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), frameon=False, borderaxespad=0.2)
+        axm.legend(loc="lower left", bbox_to_anchor=(-0.02, 1.0), frameon=False, borderaxespad=0.2, ncol=1,
+                   handlelength=1.5)
     axm.set_xlim(se[0], se[-1])
     axm.set_xlabel(f"{symbol('n_in')} [r/min]")
     axm.set_ylabel("order of the input shaft")
@@ -674,7 +675,7 @@ def order_map_figure(om, path, params, signal: str, unit: str, campbell=None, or
     axc.grid(alpha=0.3, which="major", lw=0.4)
     axc.legend(ncol=5, loc="upper center", bbox_to_anchor=(0.5, 1.13), frameon=False, handlelength=1.2,
                columnspacing=0.8)
-    fig.subplots_adjust(left=0.08, right=0.99, top=0.9, bottom=0.16, wspace=0.42)
+    fig.subplots_adjust(left=0.08, right=0.99, top=0.84, bottom=0.16, wspace=0.42)
     save_figure(fig, path)
     _plt().close(fig)
     return Path(path), cuts
