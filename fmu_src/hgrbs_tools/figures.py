@@ -3,15 +3,15 @@ size, 300 dpi recorded in the PNG, the paper's symbols from ``plotting.SYMBOLS``
 are the report's), drawn from library runs and sweep datasets.  Plots only: the runs that feed them are in
 ``hgrbs_tools.study``, the verdict rules in ``hgrbs_tools.claims``.
 
-- Figs. 5-10: waveform, 0-250 Hz and full-range spectrum of each signal; the lines present by
-  ``hgrbs.analysis.PRESENCE_RULE`` labelled on the plot.
-- Figs. 13-15: the eccentricity study as bars of the named lines at 50 and 100 µm with their ratios; hatched:
-  absent by the presence rule.
-- Figs. 11-12, 16-17, 18-19: 2-D colour maps (parameter against log frequency, dB re the panel's largest),
-  each display row the largest bin it holds (so a line is as thick at 200 Hz as at 5 Hz), the order lines
-  drawn on the line they mark and labelled in the panel, the moving intermodulation lines of the speed maps
-  labelled; line-amplitude curves against the parameter with the presence threshold drawn and absent points
-  grey.
+- Figs. 5-10 and 13-15 ("waveform and frequency"): waveform, 0-250 Hz and full-range spectrum of each signal;
+  every line present by ``hgrbs.analysis.PRESENCE_RULE`` labelled on the plot; Figs. 13-15 (100 µm) with the
+  50 µm waveform dashed behind.
+- Figs. 11, 12, 16-19 ("3-D spectrum diagram"): ``waterfall``, 3-D spectra in linear amplitude as the paper
+  draws them.  Supplements: 2-D colour maps (parameter against log frequency, dB re the panel's largest line),
+  each display row the largest bin it holds, the order lines drawn and labelled; line-amplitude curves against
+  the parameter with the presence threshold drawn and absent points grey.
+- One 0 dB rule (``ZERO_DB_RULE``) and one marker per named line (``LINE_MARKERS``) in every figure; the style
+  checks of ``plotting.style_findings`` run on each when it is saved.
 - ``order_map_figure``: a run-up's order map with the Campbell crossings marked, and its order cuts.
 """
 from __future__ import annotations
@@ -220,49 +220,6 @@ def named_line_amplitudes(res, name, labels=BAR_LINES, t_skip: float = 0.5, fmax
         ln = line_reading(lines, lab)
         out[lab] = (ln.amplitude, ln.present) if ln is not None else (hann_line(f, a, fr[lab], 1)[0], False)
     return out
-
-
-def eccentricity_bars(res_a, res_b, names, path, t_skip: float = 0.5,
-                      legends=(r"$\rho_1=\rho_2$ = 50 µm", r"$\rho_1=\rho_2$ = 100 µm"), labels=BAR_LINES, **kw):
-    """Grouped bars (log axis) of the named lines of two runs, the ratio b/a over each pair where the line
-    is present in both; hatched: absent by the presence rule (no ratio is read).  17 cm wide."""
-    ncols = 3
-    nrows = math.ceil(len(names) / ncols)
-    H = 5.2 * nrows + 0.9
-    fig, axes = journal_figure(H, nrows=nrows, ncols=ncols, squeeze=False)
-    xs = np.arange(len(labels))
-    for ax, n in zip(axes.flat, names):
-        scale, unit = fine_display(signal_unit(res_a, n))
-        A = named_line_amplitudes(res_a, n, labels, t_skip, **kw)
-        B = named_line_amplitudes(res_b, n, labels, t_skip, **kw)
-        top = max(max(v[0] for v in A.values()), max(v[0] for v in B.values())) * scale
-        for off, D, col, leg in ((-0.2, A, "0.55", legends[0]), (0.2, B, "#0072B2", legends[1])):
-            for k, lab in enumerate(labels):
-                amp, pres = D.get(lab, (np.nan, False))
-                ax.bar(xs[k] + off, amp * scale, width=0.38, color=col if pres else "white", edgecolor=col, lw=0.5,
-                       hatch=None if pres else "/////", label=leg if k == 0 else None)
-        for k, lab in enumerate(labels):
-            (a, pa), (b, pb) = A.get(lab, (np.nan, False)), B.get(lab, (np.nan, False))
-            if pa and pb:
-                ax.text(xs[k], max(a, b) * scale * 1.5, f"×{b / a:.2f}", ha="center", va="bottom", fontsize=8,
-                        rotation=90)
-        ax.set_yscale("log")
-        ax.set_ylim(top * 10 ** (-RANGE_DB / 20), top * 40)
-        ax.set_xticks(xs, [line_symbol(lab) for lab in labels], rotation=90)
-        ax.set_ylabel(_unit_label(n, unit))
-        plain_ticks(ax, "y")
-        ax.grid(alpha=0.3, axis="y", lw=0.4)
-    for ax in list(axes.flat)[len(names):]:
-        ax.set_visible(False)
-    h, lab = axes.flat[0].get_legend_handles_labels()
-    from matplotlib.patches import Patch
-    h.append(Patch(facecolor="white", edgecolor="0.3", hatch="/////", lw=0.5))
-    lab.append("absent (presence rule)")
-    fig.legend(h, lab, loc="upper center", ncol=3, frameon=False)
-    fig.subplots_adjust(left=0.09, right=0.99, top=1 - 0.6 / H, bottom=1.3 / H, wspace=0.38, hspace=0.45)
-    save_figure(fig, path)
-    _plt().close(fig)
-    return Path(path)
 
 
 # ---- 3-D waterfalls from a sweep dataset -----------------------------------------------------------
