@@ -484,7 +484,7 @@ def _speed_trend(G, signal, line):
 
 
 @rule(16, "Fig. 11: f1 in x decreases then increases, minimum at 500 r/min", ("gear1.x",),
-      "trend of gear1.x f1 over speed", "a minimum (dips)")
+      "trend of gear1.x f1 over speed (the trend rule)", "a minimum (dips)")
 def _r16(G, P):
     text, t = _speed_trend(G, "gear1.x", "f1")
     if t is None:
@@ -493,7 +493,7 @@ def _r16(G, P):
             "mode is near f1")
 
 
-@rule(17, "Fig. 11: f2 in y peaks at 500 r/min", ("gear1.y",), "trend of gear1.y f2 over speed",
+@rule(17, "Fig. 11: f2 in y peaks at 500 r/min", ("gear1.y",), "trend of gear1.y f2 over speed (the trend rule)",
       "a peak within 60 r/min of 500")
 def _r17(G, P):
     text, t = _speed_trend(G, "gear1.y", "f2")
@@ -549,7 +549,7 @@ def _r19(G, P):
 
 
 @rule(32, "Fig. 11: driven x f2 peaks at n2 = 2000 r/min, driven z f1 peaks at n2 = 2600, driving z f2 peaks at "
-          "n1 = 650", ("gear2.x", "gear2.z", "gear1.z"), "speed of the largest value (line present at every speed)",
+          "n1 = 650", ("gear2.x", "gear2.z", "gear1.z"), "speed of the largest present value, where the trend rule reads the line",
       "within 200 r/min of n2 = 2000 and 50 r/min of n1 = 650")
 def _r32(G, P):
     ratio = P.ratio
@@ -781,7 +781,7 @@ def _r25(G, P):
 
 
 @rule(26, "Sec. 3.3: driven-gear f2 in x smallest at 60 µm; driving f1 in x rises then falls", ("gear2.x", "gear1.x"),
-      "trends over γ0 (present at every γ0)", "gear2.x f2 dips, gear1.x f1 peaks (cm 0)")
+      "trends over γ0 (the trend rule)", "gear2.x f2 dips, gear1.x f1 peaks (cm 0)")
 def _r26(G, P):
     parts, t0 = [], {}
     for cm in (0, 1):
@@ -809,7 +809,7 @@ def _r27(G, P):
 
 
 @rule(36, "Sec. 3.3: 2f1 grows with clearance; the driven y amplitude rises then falls", ("gear1.x", "gear2.y"),
-      "trend over γ0 of gear1.x 2f1 (present at every γ0) and of gear2.y p-p", "2f1 rises; p-p peaks (cm 0)")
+      "trend over γ0 of gear1.x 2f1 (the trend rule) and of gear2.y p-p", "2f1 rises; p-p peaks (cm 0)")
 def _r36(G, P):
     parts, v = [], []
     for cm in (0, 1):

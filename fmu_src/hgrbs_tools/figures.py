@@ -264,7 +264,9 @@ def _waterfall_axis(ax, ds, signal: str, dim: str, sel: dict, fmax: float, fmin:
         hi = np.log10(top) if log else top
         ax.set_zlim(base, hi * 1.02 if not log else hi + 0.05 * (hi - base))
     ax.set_xlabel("frequency [Hz]", labelpad=6)
-    ax.set_ylabel(f"{symbol(dim)} [{cunit}]", labelpad=7)
+    # the depth axis' label, short: ρ1 = ρ2 is written ρ (the caption says both gears carry it)
+    depth = r"$\rho$" if dim == "rho" else symbol(dim)
+    ax.set_ylabel(f"{depth} [{cunit}]", labelpad=8)
     ax.set_zlabel(f"log10 amplitude [{dunit}]" if log else f"amplitude [{dunit}]", labelpad=-3)
     for a in (ax.xaxis, ax.yaxis, ax.zaxis):
         a.set_major_locator(MaxNLocator(3))
@@ -558,7 +560,7 @@ def line_curves(items, dim, x, xunit, path, curves: dict, tops: dict, set_tags=(
     nc = 4
     fig.legend(handles=handles, loc="lower center", ncol=nc, frameon=False,
                bbox_to_anchor=(0.5, 0.0), handlelength=1.8, columnspacing=1.0)
-    fig.subplots_adjust(left=0.08, right=0.99, top=1 - 0.2 / H, bottom=(1.3 + 0.42 * math.ceil(len(handles) / nc)) / H,
+    fig.subplots_adjust(left=0.1, right=0.99, top=1 - 0.2 / H, bottom=(1.3 + 0.42 * math.ceil(len(handles) / nc)) / H,
                         wspace=0.3, hspace=0.42)
     save_figure(fig, path)
     _plt().close(fig)
