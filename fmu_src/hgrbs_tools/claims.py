@@ -462,8 +462,9 @@ def _r15(G, P):
         lo, hi = min(r.values()), max(r.values())
         # the explanation is checked against the row's own numbers: an ω² law only if the rise is near it
         law = ("the rise follows a force ∝ ω²" if 0.7 * w2 <= lo and hi <= 1.3 * w2 else
-               f"the rise ×{lo:.2f}-{hi:.2f} is far from the ×{w2:.0f} of a force ∝ ω²: the mesh excitation (stiffness "
-               "variation under the static load) does not grow with speed, the response rises towards the modes f_m "
+               f"the rise ×{lo:.2f}-{hi:.2f} is far from the ×{w2:.0f} of a force ∝ ω²: the mesh excitation k_m e_r "
+               "(Eq. 5's transmission error) does not depend on speed, only its damping part c_m ė grows (∝ ω); the "
+               "response rises towards the modes f_m "
                f"crosses ({cr[0]:.0f}-{cr[-1]:.0f} r/min, Campbell table)" if cr else
                f"the rise ×{lo:.2f}-{hi:.2f} is far from the ×{w2:.0f} of a force ∝ ω²")
         pk = {s: _at(t) for s, t in tr.items() if t.startswith("peaks")}
