@@ -230,6 +230,11 @@ def test_style_checks_catch_each_print_defect(tmp_path):
     with pytest.raises(ValueError, match="style finding"):
         save_figure(fig, tmp_path / "bad.png")
     assert not (tmp_path / "bad.png").exists()
+    # bar series in the default colours (the old life figure: three at luminance 91-101)
+    fig, ax = journal_figure(6.0)
+    for k, c in enumerate(("C0", "C2", "C3")):
+        ax.bar(np.arange(3) + 0.25 * k, [1, 2, 3], 0.25, color=c)
+    assert sum("bar series differ by colour only" in f for f in style_findings(fig)) >= 2
     # a figure that keeps the rules passes
     fig, ax = journal_figure(6.0)
     ax.plot(x, x, color="k", marker="o", label="a")

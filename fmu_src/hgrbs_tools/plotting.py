@@ -341,8 +341,8 @@ def style_findings(fig) -> list[str]:
     - no two texts overlap (a text's box, its background patch included);
     - no text leaves the figure, none is clipped by its axes (clip box), and a text anchored inside its axes
       stays inside it (a panel tag does not run into the next panel);
-    - in every panel, two series (lines of 3 points or more) whose colours differ have a different line
-      style or marker unless their greyscale luminances differ by ``GREY_DL`` or more;
+    - in every panel, two series (lines of 3 points or more, or bar series) whose colours differ have a
+      different line style or marker (bars: hatch) unless their greyscale luminances differ by ``GREY_DL``;
     - every legend entry shows what its series shows (a line, or its marker) and, where a figure has a
       legend, every series' colour and style is in it or labelled on the plot by a text of its colour;
     - every panel shows tick labels on each of its axes that has ticks.
@@ -414,6 +414,17 @@ def style_findings(fig) -> list[str]:
                         and abs(luminance(ca) - luminance(cb_)) < GREY_DL:
                     out.append(f"panel {fig.axes.index(ax)}: two series differ by colour only (greyscale "
                                f"{luminance(ca):.0f} vs {luminance(cb_):.0f}, style {_style_key(a)})")
+        # bar series (one container each: a colour, a hatch) are series too
+        from matplotlib.container import BarContainer
+        bars = [c for c in ax.containers if isinstance(c, BarContainer) and len(c.patches)]
+        for i, a in enumerate(bars):
+            for b in bars[i + 1:]:
+                ca = np.array(to_rgb(a.patches[0].get_facecolor()))
+                cb_ = np.array(to_rgb(b.patches[0].get_facecolor()))
+                if np.abs(ca - cb_).max() > 0.02 and a.patches[0].get_hatch() == b.patches[0].get_hatch() \
+                        and abs(luminance(ca) - luminance(cb_)) < GREY_DL:
+                    out.append(f"panel {fig.axes.index(ax)}: two bar series differ by colour only (greyscale "
+                               f"{luminance(ca):.0f} vs {luminance(cb_):.0f})")
         if legends:
             tcols = {tuple(np.round(to_rgb(t.get_color()), 2)) for t, owner in texts if owner is ax}
             for a in series:
