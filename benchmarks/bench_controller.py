@@ -21,7 +21,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated time of each measurement")
     a = ap.parse_args(argv)
     from hgrbs_fmi.discon import Discon
-    from hgrbs_tools.turbine.definition import definition as tu
+    from hgrbs_tools.turbine import definition as tu
     from hgrbs_tools.build.fmus import build_model
     from hgrbs_tools.studies.turbine_sim import simulate_turbine
     from hgrbs_tools.turbine.definition import steady_start

@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT / "fmu_src"))
 
 def run(ssp: Path, J: float, h: float, tmp: Path) -> str:
     from hgrbs.ssv import write_ssv
-    from hgrbs_tools.turbine.definition import definition as tu
+    from hgrbs_tools.turbine import definition as tu
     from hgrbs_tools.hosts.ssp_runner import SSPRunError, run_ssp
     from hgrbs_tools.systems.ssp import turbine_case_values
     vals = turbine_case_values(11.0, i_ref=0.0)

@@ -56,7 +56,7 @@ def _disturbed(tmp_path, J=None):
 
 
 def _ratio_up():
-    from hgrbs_tools.turbine.definition import definition as tu
+    from hgrbs_tools.turbine import definition as tu
     return tu.read_turbine()["ratio_up"]
 
 

@@ -405,7 +405,7 @@ DT_REC = ["Wind.v", "Rotor.n_rotor", "Rotor.T_in", "Rotor.T_shaft", "Rotor.tsr",
 @pytest.fixture(scope="module")
 def below_rated(built, tmp_path_factory):
     from hgrbs.units import RPM
-    from hgrbs_tools.turbine.definition import definition as tu
+    from hgrbs_tools.turbine import definition as tu
     from hgrbs_tools.hosts.ssp_runner import run_ssp
     tb = tu.rosco_turbine()
     n0 = 0.9 * tb.TSR_operational * 8.0 / 35.0 / RPM              # 10 % below the optimal speed
@@ -418,7 +418,7 @@ def test_drivetrain_below_rated_follows_the_turbine_without_fmi(below_rated):
     22-DOF stage, five FMUs, the runner) follows hgrbs_tools.studies.turbine_sim (the same rotor, generator and DISCON
     wrapper without FMI, the stage one rigid body) and settles at ROSCO's tip-speed ratio."""
     from hgrbs import turbine as tb
-    from hgrbs_tools.turbine.definition import definition as tu
+    from hgrbs_tools.turbine import definition as tu
     from hgrbs_tools.studies.turbine_sim import simulate_turbine
     (t, r), n0 = below_rated
     plain = simulate_turbine(lambda _t: 8.0, 25.0, n0, 0.0, h=1e-3)
@@ -473,7 +473,7 @@ def test_drivetrain_gear_stage_torque_and_bearing_loads_follow_the_shaft(below_r
 def test_drivetrain_above_rated_holds_rated_power(built, tmp_path):
     """At 16 m/s from the table's steady state (rated speed, the pitch for rated power), ROSCO holds the
     electrical power at rated (1 %) and the rotor at rated speed."""
-    from hgrbs_tools.turbine.definition import definition as tu
+    from hgrbs_tools.turbine import definition as tu
     from hgrbs_tools.hosts.ssp_runner import run_ssp
     y = tu.read_turbine()
     t, r = run_ssp(built / "Drivetrain.ssp", 3.0, 1e-3, ssv=[_steady(tmp_path, 16.0)], record=DT_REC)

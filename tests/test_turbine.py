@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("rosco", reason="rosco (NREL ROSCO and its toolbox) is not installed")
 
 from hgrbs import Parameters  # noqa: E402
-from hgrbs_tools.turbine.definition import definition as tu  # noqa: E402
+from hgrbs_tools.turbine import definition as tu  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -29,7 +29,7 @@ def test_steady_wind_through_the_system_equals_rosco_sim(built, v):
     electrical power (last 5 s means; ours 20 s, 50 s in region 2.5) equal rosco.toolbox.sim.Sim (rigid 1-DOF
     turbine, the same table, inertia, ratio, efficiencies and DISCON.IN; 120 s) to 1 % (pitch: 1 % or
     0.3 deg); above rated the power is rated to 1 %."""
-    from hgrbs_tools.turbine.definition import definition as tu
+    from hgrbs_tools.turbine import definition as tu
     from hgrbs_tools.studies.turbine_sim import compare_steady
     y = tu.read_turbine()
     [(_, ours, sim)] = compare_steady([v], t_ours=20.0, t_sim=120.0, avg=5.0, system=built / "Drivetrain.ssp")
@@ -43,7 +43,7 @@ def test_steady_wind_through_the_system_equals_rosco_sim(built, v):
 def test_600_s_of_turbulence_balance_the_energy_to_1e_3(built, tmp_path):
     """600 s of class-A turbulence at 11 m/s (seed 2; the rotor leaves the table's tip-speed ratios in the
     lulls): aerodynamic work = electrical energy + losses + the change of stored energy, to 1e-3."""
-    from hgrbs_tools.turbine.definition import definition as tu
+    from hgrbs_tools.turbine import definition as tu
     from hgrbs_tools.hosts.ssp_runner import run_ssp
     y = tu.read_turbine()
     ssv = _case(tmp_path, 11.0, i_ref=y["i_ref"], seed=2)

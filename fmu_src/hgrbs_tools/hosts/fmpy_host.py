@@ -174,7 +174,7 @@ def build(build_dir: Path | None = None) -> Path:
 
 
 def _sources_mtime() -> float:
-    from hgrbs_tools.build.fmus import fmus
+    from hgrbs_tools.build import fmus
     from hgrbs_tools.build.fmus import SHIPPED, model_dir
     files = [*model_dir("HelicalGearStage").rglob("*.py"), Path(fmus.__file__)]
     for pkg in SHIPPED:

@@ -24,7 +24,7 @@ import numpy as np
 from hgrbs import Parameters
 from hgrbs import turbine as tb
 from hgrbs_fmi.discon import Discon, library_path
-from hgrbs_tools.turbine.definition import definition as tu
+from hgrbs_tools.turbine import definition as tu
 from hgrbs_tools.turbine.definition import steady_start, turbine_parts
 
 from hgrbs.units import RPM

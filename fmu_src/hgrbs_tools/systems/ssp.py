@@ -126,7 +126,7 @@ def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: f
     generator's torque at the start, the table's aerodynamic torque there through the gearbox (eta_up / G:
     ROSCO's first sample measures it, so the run starts without a torque step).  The
     design load cases (``hgrbs dlc``) write these into an .ssv next to the system."""
-    from hgrbs_tools.turbine.definition import definition as tu
+    from hgrbs_tools.turbine import definition as tu
     t = t or tu.read_turbine()
     n0, b0 = tu.steady_start(float(v_mean), t)
     n0, b0 = round(n0, 6), round(b0, 6)
@@ -155,7 +155,7 @@ def drivetrain_values():
     """The turbine's parameter values per component (name -> (value, unit, kind, description)): the parts of
     turbine.yaml (hgrbs_tools.turbine.definition.turbine_parts), the default case's wind and start
     (:func:`turbine_case_values` at DRIVETRAIN_WIND), over the defaults of hgrbs.turbine's tables."""
-    from hgrbs_tools.turbine.definition import definition as tu
+    from hgrbs_tools.turbine import definition as tu
     from hgrbs.params import SPEC
     t = tu.read_turbine()
     rp, stage, gp = tu.turbine_parts(t)
