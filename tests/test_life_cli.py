@@ -67,8 +67,8 @@ def _constant_case(p, name, v, Fr, Fz, F_mesh, n_in, dur=1.0):
 
 
 def test_lifetime_weighting_by_hand():
-    """Two cases of constant load: the lifetime ISO 281 damage is sum over the bins of 20 y 8766 h 0.97
-    P(bin) times the damage per hour of the case."""
+    """Two cases of constant load: the lifetime ISO 281 damage is sum over the bins of 20 y 8766 h x the
+    availability (1.0 by default, stated) x P(bin) times the damage per hour of the case."""
     p = Parameters()
     cases = [_constant_case(p, "a", 6.0, 20e3, 5e3, 30e3, 300.0), _constant_case(p, "b", 12.0, 40e3, 10e3, 70e3, 500.0)]
     k, C = L.class_weibull("III")
@@ -79,9 +79,63 @@ def test_lifetime_weighting_by_hand():
     for c, pr in zip(cases, prob):
         P = c.signals["bearing3.F_y"][0]            # F_a/F_r = 0.25 <= e: P = F_r
         rev_per_h = c.n_in * p.ratio * 60.0
-        D += 20 * 8766 * 0.97 * pr * rev_per_h / (1e6 * (g.C / P) ** 3)
+        D += 20 * 8766 * 1.0 * pr * rev_per_h / (1e6 * (g.C / P) ** 3)
+    assert L.AVAILABILITY == 1.0 and lt.availability == 1.0
     assert lt.table["bearing3"]["damage"] == pytest.approx(D, rel=1e-9)
-    assert lt.table["operating_hours"] == pytest.approx(20 * 8766 * 0.97 * prob.sum(), rel=1e-12)
+    assert lt.table["operating_hours"] == pytest.approx(20 * 8766 * prob.sum(), rel=1e-12)
+    lt97 = L.lifetime(cases, k, C, availability=0.97)                  # the option: hours and damage scale
+    assert lt97.table["bearing3"]["damage"] == pytest.approx(0.97 * D, rel=1e-9)
+    assert lt97.table["operating_hours"] == pytest.approx(20 * 8766 * 0.97 * prob.sum(), rel=1e-12)
+    with pytest.raises(life.LifeInputError, match="availability.*1.2.*0, 1"):
+        L.lifetime(cases, k, C, availability=1.2)
+
+
+def _full_set(p, bins=tuple(range(4, 25, 2)), seeds=6, dur=600.0):
+    return [_constant_case(p, f"v{v}s{s}", float(v), 20e3, 5e3, 30e3, 300.0, dur=dur)
+            for v in bins for s in range(1, seeds + 1)]
+
+
+def test_a_full_dlc_set_is_trusted():
+    """11 bins (4..24 m/s) x 6 seeds x 600 s: IEC 61400-1 DLC 1.2's set; the verdicts carry no mark."""
+    p = Parameters()
+    lt = L.lifetime(_full_set(p), *L.class_weibull("II"))
+    assert lt.indicative == []
+    text = L.format_table(lt)
+    assert "indicative" not in text and ("| yes |" in text or "| NO |" in text)
+
+
+@pytest.mark.parametrize("what, cases, reason", [
+    ("bins", lambda p: [c for c in _full_set(p) if c.wind_speed not in (8.0, 10.0)],
+     "the bins do not cover cut-in 3 to cut-out 25 m/s in 2 m/s bins .*6-12 m/s"),
+    ("top bin", lambda p: [c for c in _full_set(p) if c.wind_speed < 24.0], "leave 22-25 m/s"),
+    ("seeds", lambda p: _full_set(p)[:-1], "fewer than 6 seeds a bin .*24 m/s 5"),
+    ("record", lambda p: _full_set(p, dur=60.0), "records shorter than 600 s: v4s1 60 s"),
+])
+def test_an_incomplete_set_marks_every_verdict_indicative(what, cases, reason):
+    """Each reason alone (bins with a gap, a bin short of six seeds, records shorter than 10 min) marks
+    every verdict of the table indicative and says why."""
+    import re
+    p = Parameters()
+    lt = L.lifetime(cases(p), *L.class_weibull("II"))
+    assert len(lt.indicative) == 1 and re.search(reason, lt.indicative[0]), lt.indicative
+    text = L.format_table(lt)
+    verdicts = [row.rsplit("|", 2)[-2].strip() for row in text.splitlines() if row.startswith("| bearing")
+                or row.startswith("| gear")]
+    assert len(verdicts) == 8 and all(v.endswith("(indicative)") for v in verdicts), verdicts
+    assert "Every verdict is indicative: " + lt.indicative[0] in text
+
+
+def test_the_record_is_judged_before_t_skip(tmp_path):
+    """A 600 s record read with --t-skip keeps its 600 s for the trust check (the skip is a transient)."""
+    p = Parameters()
+    c = _constant_case(p, "a", 8.0, 20e3, 5e3, 30e3, 300.0, dur=600.0)
+    csv = tmp_path / "a.csv"
+    names = ["time"] + list(c.signals) + ["n_in"]
+    data = np.column_stack([c.t] + [c.signals[k] for k in c.signals] + [np.full(c.t.shape, 300.0)])
+    np.savetxt(csv, data, delimiter=",", header=",".join(names), comments="")
+    [r] = L.read_cases([csv], [8.0], t_skip=30.0)
+    assert r.t[-1] - r.t[0] < 600.0 and r.extra["record"] == pytest.approx(600.0)
+    assert not any("records shorter" in w for w in L.trust([r]))
 
 
 def test_bad_input_refused(tmp_path):

@@ -26,7 +26,9 @@ def register(sub) -> None:
     ap.add_argument("--wind", default=None, help="wind speed of each file [m/s], comma separated")
     ap.add_argument("--class", dest="turbine_class", default="II", help="IEC 61400-1 class I, II, III (default II)")
     ap.add_argument("--weibull", default=None, metavar="K,C", help="Weibull shape and scale [m/s] instead of the class")
-    ap.add_argument("--availability", type=float, default=None, help="availability (default 0.97)")
+    ap.add_argument("--availability", type=float, default=None, help="fraction of the hours with the wind between cut-in and cut-out "
+                    "that the turbine operates, (0, 1] (default 1.0: idle and parked hours count as no damage, "
+                    "so less than 1 is non-conservative without a load case for them)")
     ap.add_argument("--years", type=float, default=None, help="design life [years] (default 20)")
     ap.add_argument("--t-skip", type=float, default=0.1, help="start-up transient left out of every case [s]")
     ap.add_argument("--steady", default=None, metavar="V,...",
@@ -66,7 +68,7 @@ def cmd_life(args) -> int:
         else:
             k, C = L.class_weibull(args.turbine_class)
         cases = L.read_cases(files, wind, t_skip=args.t_skip)
-        lt = L.lifetime(cases, k, C, availability=args.availability or L.AVAILABILITY,
+        lt = L.lifetime(cases, k, C, availability=L.AVAILABILITY if args.availability is None else args.availability,
                         years=args.years or L.DESIGN_YEARS)
     except (LifeInputError, FileNotFoundError, ValueError) as exc:
         print(f"hgrbs life: {exc}", file=sys.stderr)
@@ -114,7 +116,7 @@ def _jsonable(lt):
     return clean({"table": lt.table, "cases": [{"name": c.name, "wind_speed": c.wind_speed, "hours": h}
                                                for c, h in zip(lt.cases, lt.hours)],
                   "per_case": lt.per_case, "weibull": {"k": lt.k, "C": lt.C}, "availability": lt.availability,
-                  "years": lt.years})
+                  "years": lt.years, "indicative": lt.indicative})
 
 
 def _plt():

@@ -25,9 +25,12 @@ Rayleigh distribution P_R(V) = 1 - exp(-pi (V / (2 V_ave))^2) (6.3.2.2, eq. 8): 
 scale C = 2 V_ave / sqrt(pi)."""
 DESIGN_YEARS = 20.0                 # IEC 61400-1:2019 6.2: design lifetime at least 20 years
 HOURS_PER_YEAR = 8766.0             # 365.25 days
-AVAILABILITY = 0.97
-"""Fraction of the hours with the wind between cut-in and cut-out that the turbine produces (assumed: the
-value commonly used for a land-based turbine; idle and parked time is counted as no damage)."""
+AVAILABILITY = 1.0
+"""Fraction of the hours with the wind between cut-in and cut-out that the turbine produces (``--availability``).
+1.0 by default: the conservative choice for fatigue, since the hours the turbine is idle or parked are counted
+as no damage (a parked turbine's loads are another DLC, 6.4, which the set does not run); 0.97, the value
+commonly quoted for a land-based turbine's energy, would make the damage 3 % smaller without a load case that
+shows it."""
 V_CUT_IN, V_CUT_OUT = 3.0, 25.0     # [m/s] the 1.5 MW turbine of the project's drivetrain (assumed)
 
 # ---- IEC 61400-4 requirements the table compares against ---------------------------------------------------
@@ -42,6 +45,40 @@ DEL_EXPONENTS = (3.0, 4.0, 10.0)
 """Woehler exponents of the DELs: 3 (ball bearings, ISO 281's life exponent), 4 (welded/forged steel,
 shafts), 10 (cast iron and the flat curves of gear steels; ISO 6336-6 root 8.7, flank 13.2)."""
 DEL_F_EQ = 1.0          # [Hz] the DEL is the 1 Hz equivalent: N_eq = 1 cycle per second of the history
+
+# ---- how far a set of cases can be trusted (IEC 61400-1:2019 7.5.3, DLC 1.2) ------------------------------
+TRUST_BIN_WIDTH = 2.0       # [m/s] the bins of DLC 1.2 are at most 2 m/s wide, cut-in to cut-out (7.5.3)
+TRUST_SEEDS = 6             # at least six 10-min realisations per bin (7.5.3, the fatigue loads)
+TRUST_RECORD = 600.0        # [s] the 10-min record of the normal turbulence model
+
+
+def trust(cases, v_in: float = V_CUT_IN, v_out: float = V_CUT_OUT, bin_width: float = TRUST_BIN_WIDTH,
+          seeds: int = TRUST_SEEDS, record: float = TRUST_RECORD) -> list[str]:
+    """Why a lifetime from these cases is only indicative (empty: a set IEC 61400-1's DLC 1.2 accepts):
+    the wind speeds leave a gap wider than one bin (``bin_width``) between cut-in and cut-out (the ends
+    count half a bin); a bin has fewer than ``seeds`` cases (turbulence seeds); a record (as read, before
+    ``--t-skip``) is shorter than ``record`` s."""
+    why = []
+    ws = np.unique([float(c.wind_speed) for c in cases])
+    if ws.size:
+        gaps = [(v_in, ws[0], 2 * (ws[0] - v_in))] + [(a, b, b - a) for a, b in zip(ws[:-1], ws[1:])] \
+            + [(ws[-1], v_out, 2 * (v_out - ws[-1]))]
+        wide = [(a, b) for a, b, g in gaps if g > bin_width + 1e-9]
+        if wide:
+            why.append(f"the bins do not cover cut-in {v_in:g} to cut-out {v_out:g} m/s in {bin_width:g} m/s bins "
+                       f"(IEC 61400-1 DLC 1.2): wind speeds {', '.join(f'{v:g}' for v in ws)} m/s leave "
+                       + ", ".join(f"{a:g}-{b:g}" for a, b in wide) + " m/s")
+    few = [(v, sum(1 for c in cases if float(c.wind_speed) == v)) for v in ws]
+    few = [(v, n) for v, n in few if n < seeds]
+    if few:
+        why.append(f"fewer than {seeds} seeds a bin (IEC 61400-1 DLC 1.2): "
+                   + ", ".join(f"{v:g} m/s {n}" for v, n in few))
+    short = [(c.name, c.extra.get("record", float(c.t[-1] - c.t[0]))) for c in cases]
+    short = [(n, d) for n, d in short if d < record - 1e-6]
+    if short:
+        why.append(f"records shorter than {record:g} s: " + ", ".join(f"{n} {d:g} s" for n, d in short[:6])
+                   + (f" and {len(short) - 6} more" if len(short) > 6 else ""))
+    return why
 
 
 def weibull_cdf(v, k: float, C: float):
@@ -114,6 +151,7 @@ def read_cases(paths, wind_speeds=None, t_skip: float = 0.0) -> list[Case]:
         else:
             raise LifeInputError("FILE", str(path), "a .nc or .csv file (docs/life.md)", reason="unknown format")
     for c in cases:
+        c.extra.setdefault("record", float(c.t[-1] - c.t[0]))      # as recorded (trust(): the 10-min record)
         if t_skip > 0:
             keep = c.t >= c.t[0] + t_skip - 1e-12
             if keep.sum() < 2:
@@ -255,6 +293,7 @@ class Lifetime:
     availability: float
     years: float
     table: dict                    # component -> values
+    indicative: list = field(default_factory=list)   # why the verdicts are only indicative (trust())
 
     def rows(self):
         return self.table
@@ -305,7 +344,8 @@ def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILA
                                per_case_H=[h / (pc["duration"] / 3600.0) * pc[comp]["damage_H"]
                                            for h, pc in zip(hours, per_case)])
     table["operating_hours"] = op_hours
-    return Lifetime(cases, per_case, hours, speeds, edges, prob, k, C, availability, years, table)
+    return Lifetime(cases, per_case, hours, speeds, edges, prob, k, C, availability, years, table,
+                    trust(cases, v_in, v_out))
 
 
 def load_duration(cases: list[Case], hours, channel: str = "shaft1.T", bins: int = 40):
@@ -330,6 +370,8 @@ def format_table(lt: Lifetime) -> str:
     requirement with its pass/fail."""
     t = lt.table
     req = REQUIREMENTS
+    ind = " (indicative)" if lt.indicative else ""
+    yes, no = "yes" + ind, "NO" + ind
     lines = [f"Design life {lt.years:g} years, availability {lt.availability:g}, Weibull k = {lt.k:g}, "
              f"C = {lt.C:.3f} m/s: {t['operating_hours']:.0f} operating hours from {len(lt.cases)} cases.", "",
              "| component | lifetime damage (ISO 281 / ISO 6336) | from the balls' loads | L10h or S | "
@@ -338,13 +380,15 @@ def format_table(lt: Lifetime) -> str:
         b = t[f"bearing{j}"]
         lines.append(f"| bearing{j} (C = {b['C'] / 1e3:.1f} kN) | {b['damage']:.4g} | {b['damage_balls']:.4g} | "
                      f"L10h {b['L10h']:.4g} h (balls {b['L10h_balls']:.4g} h) | L10h >= {t['operating_hours']:.0f} h "
-                     f"(damage <= {req['damage']:g}) | {'yes' if b['damage'] <= req['damage'] else 'NO'} |")
+                     f"(damage <= {req['damage']:g}) | {yes if b['damage'] <= req['damage'] else no} |")
     for k in (1, 2):
         g = t[f"gear{k}"]
         lines.append(f"| gear{k} root | {g['damage_F']:.4g} | | S_F {g['S_F']:.3g} | S_F >= {req['S_F']} | "
-                     f"{'yes' if g['S_F'] >= req['S_F'] else 'NO'} |")
+                     f"{yes if g['S_F'] >= req['S_F'] else no} |")
         lines.append(f"| gear{k} flank | {g['damage_H']:.4g} | | S_H {g['S_H']:.3g} | S_H >= {req['S_H']} | "
-                     f"{'yes' if g['S_H'] >= req['S_H'] else 'NO'} |")
+                     f"{yes if g['S_H'] >= req['S_H'] else no} |")
+    if lt.indicative:
+        lines += ["", "Every verdict is indicative: " + "; ".join(lt.indicative) + "."]
     rev = [(c.name, pc["mesh_reversals"], c.t.size) for c, pc in zip(lt.cases, lt.per_case) if pc["mesh_reversals"]]
     lines.append("")
     if rev:
