@@ -655,3 +655,64 @@ def test_systems_carry_omsimulators_annotation(system, step):
     assert len(ann) == 1
     fsm = ann[0].find("{*}Annotations/{*}SimulationInformation/{*}FixedStepMaster")
     assert fsm is not None and float(fsm.get("stepSize")) == step
+
+
+# ---- String parameters: another DISCON.IN without repackaging -----------------------------------------------
+def _discon_copy(dest: Path, **values) -> Path:
+    """A copy of the committed DISCON.IN (and its rotor table) with some of its values replaced."""
+    import re
+    src = Path(__file__).resolve().parents[1] / "ssp" / "Drivetrain" / "rosco"
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(src / "Cp_Ct_Cq.txt", dest / "Cp_Ct_Cq.txt")
+    text = (src / "DISCON.IN").read_text()
+    for name, v in values.items():
+        text, n = re.subn(rf"^\S+(\s+! {name}\b)", lambda m: f"{v}{m.group(1)}", text, flags=re.M)
+        assert n == 1, name
+    (dest / "DISCON.IN").write_text(text)
+    return dest / "DISCON.IN"
+
+
+def test_string_parameter_by_set_and_by_ssv(built, tmp_path, capsys):
+    """Controller.discon_in, a String parameter, set by ``--set NAME=VALUE`` and by an .ssv (ssv:String): the
+    controller runs that DISCON.IN (its rated torque VS_RtTq, VS_ArSatTq 7000 N.m instead of 7539: the torque
+    demand above rated goes there); a missing file is refused naming it; a string for a Real, a number for a
+    String and a NAME without '=' are refused naming the variable."""
+    from hgrbs.ssv import write_ssv
+    from hgrbs_tools.cli import main
+    from hgrbs_tools.ssp_runner import SSPError, SSPRunError, run_ssp
+    from hgrbs_tools.systems import turbine_case_values
+    ssp = built / "Drivetrain.ssp"
+    case = write_ssv(tmp_path / "case.ssv", turbine_case_values(16.0, i_ref=0.0), name="case")
+    other = _discon_copy(tmp_path / "other", VS_RtTq="7000.0", VS_ArSatTq="7000.0")
+    rec = ["Controller.T_gen_demand"]
+    _, ref = run_ssp(ssp, 0.3, 1e-3, ssv=[case], record=rec)
+    _, by_set = run_ssp(ssp, 0.3, 1e-3, ssv=[case], record=rec, sets={"Controller.discon_in": str(other)})
+    ssv = write_ssv(tmp_path / "discon.ssv", {"Controller.discon_in": (str(other), "", "String")}, name="d")
+    _, by_ssv = run_ssp(ssp, 0.3, 1e-3, ssv=[case, ssv], record=rec)
+    print(f"\nT_gen_demand at 0.3 s: shipped {ref[rec[0]][-1]:.1f}, --set {by_set[rec[0]][-1]:.1f}, "
+          f".ssv {by_ssv[rec[0]][-1]:.1f} N.m")
+    assert ref[rec[0]][-1] == pytest.approx(7538.9, abs=1.0)
+    assert by_set[rec[0]][-1] == pytest.approx(7000.0, abs=1.0)
+    np.testing.assert_array_equal(by_ssv[rec[0]], by_set[rec[0]])
+    # through the command line
+    rc = main(["ssp", "run", str(ssp), "--stop", "0.3", "--ssv", str(case), "--record", rec[0],
+               "--set", f"Controller.discon_in={other}"])
+    out = capsys.readouterr().out
+    import re
+    assert rc == 0, out
+    assert float(re.search(r"T_gen_demand\s+first\s+\S+\s+last\s+(\S+)", out).group(1)) == pytest.approx(7000.0, abs=1.0)
+    # refusals, each naming what is wrong
+    with pytest.raises(SSPRunError, match="discon_in"):
+        run_ssp(ssp, 0.01, 1e-3, ssv=[case], sets={"Controller.discon_in": str(tmp_path / "none.IN")})
+    with pytest.raises(SSPError, match=r"--set Rotor.R=big: Rotor.R is Real \[m\]; 'big' is not a number"):
+        run_ssp(ssp, 0.01, 1e-3, sets={"Rotor.R": "big"})
+    with pytest.raises(SSPError, match="nosuch.*not a variable of any component"):
+        run_ssp(ssp, 0.01, 1e-3, sets={"nosuch": "1"})
+    bad = write_ssv(tmp_path / "bad.ssv", {"Rotor.R": ("35", "", "String")}, name="bad")
+    with pytest.raises(SSPError, match="Rotor.R is Real; the set gives the string '35'"):
+        run_ssp(ssp, 0.01, 1e-3, ssv=[bad])
+    bad = write_ssv(tmp_path / "bad2.ssv", {"Controller.discon_in": (1.0, "1", "Real")}, name="bad")
+    with pytest.raises(SSPError, match="Controller.discon_in is a String; the set gives the number 1.0"):
+        run_ssp(ssp, 0.01, 1e-3, ssv=[bad])
+    assert main(["ssp", "run", str(ssp), "--set", "Controller.discon_in"]) == 2
+    assert "NAME=VALUE" in capsys.readouterr().err

@@ -100,6 +100,8 @@ def write_ssv(path: str | Path, values: Mapping[str, tuple[float, str, str]], na
             p.set("description", descriptions[pname])
         if kind == "Integer":
             etree.SubElement(p, f"{{{SSV_NS}}}Integer", value=str(int(value)))
+        elif kind == "String":                     # e.g. the controller's discon_in: as it is, no unit
+            etree.SubElement(p, f"{{{SSV_NS}}}String", value=str(value))
         else:
             r = etree.SubElement(p, f"{{{SSV_NS}}}Real", value=repr(float(value)))
             # SSC 1.0 requires a BaseUnit with integer exponents; N/m1.5 has none, so such a value is

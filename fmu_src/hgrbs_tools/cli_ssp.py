@@ -23,6 +23,10 @@ def register(subparsers) -> None:
     run.add_argument("--ssv", type=Path, action="append", default=[], metavar="FILE",
                      help="extra parameter set applied after the package's bindings (repeatable); names are "
                           "Component.variable, or a variable of exactly one component")
+    run.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
+                     help="one parameter after the package's bindings and --ssv (repeatable): Component.variable "
+                          "(or a variable of exactly one component), the value typed by the variable (Real in "
+                          "the FMU's unit, Integer, String: e.g. Controller.discon_in=my/DISCON.IN)")
     run.add_argument("--record", action="append", default=None, metavar="NAME",
                      help="Component.variable to record (repeatable; default: every output connector)")
     run.add_argument("--record-every", type=int, default=1, metavar="N", help="record every N-th step (default 1)")
@@ -40,9 +44,16 @@ def cmd_run(args) -> int:
     if args.record_every < 1:
         print(f"hgrbs ssp run: --record-every = {args.record_every} is not allowed; allowed: >= 1", file=sys.stderr)
         return 2
+    sets = {}
+    for item in args.sets:
+        name, eq, value = item.partition("=")
+        if not eq or not name.strip():
+            print(f"hgrbs ssp run: --set {item!r} is not allowed; allowed: NAME=VALUE", file=sys.stderr)
+            return 2
+        sets[name.strip()] = value
     try:
         t, res = run_ssp(args.ssp, args.stop, args.step, ssv=args.ssv, record=args.record, out=args.out,
-                         start=args.start, record_every=args.record_every)
+                         start=args.start, record_every=args.record_every, sets=sets)
     except (SSPError, SSPRunError) as exc:
         print(f"hgrbs ssp run: {exc}", file=sys.stderr)
         return 1

@@ -118,9 +118,11 @@ def _fmu_unit(v) -> str | None:
 class SSPRunner:
     """Load, check and run one .ssp.  Use as a context manager (or call ``close``)."""
 
-    def __init__(self, ssp: str | Path, ssv: list[str | Path] = (), keep_dir: bool = False):
+    def __init__(self, ssp: str | Path, ssv: list[str | Path] = (), keep_dir: bool = False,
+                 sets: dict | None = None):
         self.ssp = Path(ssp)
         self.extra_ssv = [Path(p) for p in ssv]
+        self.sets = dict(sets or {})          # NAME -> value text (--set NAME=VALUE), applied after the ssv
         self._tmp = Path(tempfile.mkdtemp(prefix="hgrbs_ssp_"))
         self._keep = keep_dir
         try:
@@ -260,6 +262,42 @@ class SSPRunner:
                 self._bind(c, ssv, prefix, label)
         for p in self.extra_ssv:
             self._bind_extra(p)
+        if self.sets:
+            self._bind_sets(self.sets)
+
+    def _bind_sets(self, sets: dict):
+        """``--set NAME=VALUE``: each value typed by its variable (Real in the FMU's unit, Integer, String),
+        written into a parameter set and bound as an extra one (the same checks)."""
+        from hgrbs.ssv import write_ssv
+        vals = {}
+        for n, text in sets.items():
+            comp, _, rest = n.partition(".")
+            if comp in self.by_name and rest in self.by_name[comp].variables:
+                c, var = self.by_name[comp], rest
+            else:
+                owners = [c for c in self.components if n in c.variables]
+                if len(owners) != 1:
+                    raise SSPError(f"--set {n}={text}: {n!r} is " + ("not a variable of any component" if not owners
+                                   else f"ambiguous ({', '.join(c.name for c in owners)})")
+                                   + f"; allowed: Component.variable of {', '.join(self.by_name)}")
+                c, var = owners[0], n
+            v = c.variables[var]
+            try:
+                if v.type == "Real":
+                    vals[f"{c.name}.{var}"] = (float(text), _fmu_unit(v) or "1", "Real")
+                elif v.type in ("Integer", "Enumeration"):
+                    vals[f"{c.name}.{var}"] = (int(text), "1", "Integer")
+                elif v.type == "String":
+                    vals[f"{c.name}.{var}"] = (str(text), "", "String")
+                else:
+                    raise SSPError(f"--set {n}={text}: {c.name}.{var} has type {v.type}, not supported; "
+                                   "allowed: Real, Integer, String")
+            except ValueError:
+                raise SSPError(f"--set {n}={text}: {c.name}.{var} is {v.type}"
+                               + (f" [{_fmu_unit(v)}]" if v.type == "Real" and _fmu_unit(v) else "")
+                               + f"; {text!r} is not " + ("a number" if v.type == "Real" else "an integer")) from None
+        path = write_ssv(self._tmp / "set.ssv", vals, name="set")
+        self._bind_extra(path, label="--set")
 
     def _bind(self, c: Component, ssv: Path, prefix: str, label: str, only: set | None = None):
         from lxml import etree
@@ -295,14 +333,21 @@ class SSPRunner:
             value, unit = vals[n]
             var = n[len(prefix):]
             v = c.variables[var]
-            if v.type == "Integer" or v.type == "Enumeration":
+            if v.type == "String":
+                if not isinstance(value, str):
+                    raise SSPError(f"{label}: {c.name}.{var} is a String; the set gives the number {value!r} "
+                                   "(write it as ssv:String)")
+            elif isinstance(value, str):
+                raise SSPError(f"{label}: {c.name}.{var} is {v.type}; the set gives the string {value!r} "
+                               f"(ssv:String); allowed: a {v.type} value")
+            elif v.type == "Integer" or v.type == "Enumeration":
                 if value != int(value):
                     raise SSPError(f"{label}: {c.name}.{var} = {value!r} must be an integer")
             elif v.type != "Real":
                 raise SSPError(f"{label}: {c.name}.{var} has type {v.type}, not supported")
             self.values[c.name][var] = (value, v)
 
-    def _bind_extra(self, path: Path):
+    def _bind_extra(self, path: Path, label: str | None = None):
         """An extra parameter set: names ``Component.variable``, or a variable of exactly one component."""
         from lxml import etree
         names = [p.get("name") for p in etree.parse(str(path)).getroot().iter(f"{{{SSV_NS}}}Parameter")]
@@ -324,7 +369,7 @@ class SSPRunner:
         for key, ns in groups.items():
             comp, _, pre = key.partition("|")
             c = self.by_name[comp]
-            self._bind(c, path, f"{comp}." if pre else "", str(path), only=set(ns))
+            self._bind(c, path, f"{comp}." if pre else "", label or str(path), only=set(ns))
 
     # ---- running -------------------------------------------------------------------------------------
     def _logger(self):
@@ -388,6 +433,8 @@ class SSPRunner:
             for var, (value, v) in self.values[c.name].items():
                 if v.type == "Real":
                     self._call(c, f"setReal({var})", c.fmu.setReal, [v.valueReference], [float(value)])
+                elif v.type == "String":
+                    self._call(c, f"setString({var})", c.fmu.setString, [v.valueReference], [str(value)])
                 else:
                     self._call(c, f"setInteger({var})", c.fmu.setInteger, [v.valueReference], [int(value)])
             if c.messages and any(m.startswith(("[ERROR]", "[FATAL]")) for m in c.messages):
@@ -539,14 +586,15 @@ class SSPRunner:
 
 
 def run_ssp(ssp, stop: float, step: float, ssv=(), record=None, out=None, start: float = 0.0,
-            record_every: int = 1):
-    """Load, run and (optionally) write the result; returns ``(t, {name: array})``."""
+            record_every: int = 1, sets: dict | None = None):
+    """Load, run and (optionally) write the result; returns ``(t, {name: array})``.  ``sets``: NAME -> value
+    text (``--set NAME=VALUE``), applied after ``ssv``."""
     out = None if out is None else Path(out)
     if out is not None and out.suffix.lower() not in (".csv", ".nc"):
         raise SSPError(f"--out {out}: the output must be a .csv or a .nc (netCDF) file")
     if out is not None and not out.parent.is_dir():
         raise SSPError(f"--out {out}: folder {out.parent} does not exist")
-    with SSPRunner(ssp, ssv) as r:
+    with SSPRunner(ssp, ssv, sets=sets) as r:
         try:
             t, res = r.run(stop, step, start, record, record_every)
         except SSPRunError as exc:
