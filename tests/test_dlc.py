@@ -222,3 +222,33 @@ def test_committed_dlc_figures_meet_the_standard_and_are_shown():
             assert abs(im.size[0] / dpi[0] * 2.54 - 17.0) < 0.1
         assert man[name]["min_font_pt"] >= 8.0 and man[name]["texts"] > 10
         assert f"(dlc/{name})" in text, f"{name} is not shown in docs/dlc.md"
+
+
+def test_discon_for_a_set(tmp_path, capsys):
+    """``hgrbs dlc --discon FILE``: every case's parameter set binds the controller's String parameter
+    discon_in to it (the runner takes it from the case's .ssv, as ``hgrbs ssp run --set`` does), and the set's
+    settings carry it and its hash, so a resume with another DISCON.IN is refused; a missing file is refused
+    naming --discon."""
+    if not SSP.is_file():
+        pytest.skip(f"{SSP} is not built (python build_fmu.py)")
+    import shutil
+    from hgrbs.ssv import write_ssv
+    from hgrbs_tools.cli import main
+    from hgrbs_tools.dlc import DLCSpec, case_values
+    from hgrbs_tools.ssp_runner import SSPRunner
+    src = ROOT / "ssp" / "Drivetrain" / "rosco"
+    for f in ("DISCON.IN", "Cp_Ct_Cq.txt"):
+        shutil.copy2(src / f, tmp_path / f)
+    spec = DLCSpec(**TINY, discon=tmp_path / "DISCON.IN")
+    vals = case_values(spec.cases()[0], spec)
+    assert vals["Controller.discon_in"] == (str((tmp_path / "DISCON.IN").resolve()), "", "String")
+    with SSPRunner(SSP, [write_ssv(tmp_path / "case.ssv", vals, name="case")]) as r:
+        assert r.values["Controller"]["discon_in"][0] == str((tmp_path / "DISCON.IN").resolve())
+    s = spec.settings()
+    assert s["discon"] == str((tmp_path / "DISCON.IN").resolve()) and len(s["discon_sha1"]) == 16
+    assert DLCSpec(**TINY).settings()["discon"] == "" and "Controller.discon_in" not in case_values(
+        DLCSpec(**TINY).cases()[0], DLCSpec(**TINY))
+    with pytest.raises(ParameterError, match="--discon"):
+        DLCSpec(**TINY, discon=tmp_path / "none.IN")
+    assert main(["dlc", str(tmp_path / "x.nc"), "--discon", str(tmp_path / "none.IN")]) == 2
+    assert "--discon" in capsys.readouterr().err and not (tmp_path / "x.nc").exists()

@@ -161,9 +161,15 @@ class DLCSpec:
     i_ref: float | None = None                                        # default: the turbine class's
     ssp: Path = DEFAULT_SSP
     step: float = STEP
+    discon: Path | None = None                                        # another DISCON.IN (default: the FMU's)
 
     def __post_init__(self):
         t = turbine()
+        if self.discon is not None:
+            self.discon = Path(self.discon).resolve()
+            if not self.discon.is_file():
+                raise ParameterError("--discon", str(self.discon), "an existing DISCON.IN file (its rotor table "
+                                     "path relative to it)", reason="no such file")
         lo, hi = float(t["cut_in"]), float(t["cut_out"])
         self.bins = [float(v) for v in self.bins]
         if not self.bins:
@@ -227,6 +233,8 @@ class DLCSpec:
         """What makes two runs' cases comparable (attributes of the file, checked on resume)."""
         return {"record": self.record, "transient": self.transient, "dt_out": self.dt_out, "step": self.step,
                 "i_ref": self.i_ref, "ssp": self.ssp.name, "ssp_sha1": _sha1(self.ssp),
+                "discon": "" if self.discon is None else str(self.discon),
+                "discon_sha1": "" if self.discon is None else _sha1(self.discon),
                 "dlc_format_version": FORMAT_VERSION}
 
 
@@ -244,6 +252,8 @@ def case_values(case: DLCCase, spec: DLCSpec) -> dict:
                                     gust_t0=case.gust_t0, T_turb=spec.t_turb()))
     if case.gust_V:
         vals["Wind.gust_T"] = (EOG_T, "s", "Real")
+    if spec.discon is not None:                       # the controller FMU's String parameter
+        vals["Controller.discon_in"] = (str(spec.discon), "", "String")
     vals.update(case.extra)
     return vals
 
@@ -323,7 +333,8 @@ def run_case(case: DLCCase, spec: DLCSpec, channels: dict, values: dict | None =
     damage = [float(res[_full(n)][-1] - res[_full(n)][i0]) for n in channels["damage"]]
     k = spec.decimation
     hist = {n: res[_full(n)][i0::k].astype(np.float32) for n in channels["history"]}
-    values_text = ", ".join(f"{n} = {v[0]:.10g} {v[1]}" for n, v in sorted(values.items()))
+    values_text = ", ".join(f"{n} = {v[0]!s}" if isinstance(v[0], str) else f"{n} = {v[0]:.10g} {v[1]}"
+                            for n, v in sorted(values.items()))
     for n, x in hist.items():
         if not np.all(np.isfinite(x)):
             raise FloatingPointError(f"channel {n} is not finite in the record")
@@ -459,7 +470,7 @@ def _load_existing(spec: DLCSpec, path: Path) -> dict:
 
     def check(attrs, where):
         for k, v in mine.items():
-            h = attrs.get(k)
+            h = attrs.get(k, "" if k.startswith("discon") else None)     # files from before --discon: the FMU's
             same = (math.isclose(float(h), v, rel_tol=1e-12) if isinstance(v, float) and h is not None
                     else str(h) == str(v))
             if not same:
