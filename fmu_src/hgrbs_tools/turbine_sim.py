@@ -164,12 +164,25 @@ def main(argv=None) -> int:
     import argparse
     ap = argparse.ArgumentParser(prog="python -m hgrbs_tools.turbine_sim",
                                  description="steady winds: the turbine with ROSCO against rosco.toolbox.sim.Sim")
-    ap.add_argument("--winds", type=float, nargs="+", default=list(STEADY_WINDS))
+    ap.add_argument("--winds", type=float, nargs="+", default=None,
+                    help=f"mean winds [m/s] (default: steady {' '.join(f'{v:g}' for v in STEADY_WINDS)}; "
+                         f"--turbulent {' '.join(f'{v:g}' for v in OVERSPEED_WINDS + REGION2_WINDS)})")
     ap.add_argument("--t-ours", type=float, default=60.0)
     ap.add_argument("--t-sim", type=float, default=200.0)
     ap.add_argument("--system", type=Path, default=None, metavar="SSP",
                     help="ours through the SSP system (e.g. build/Drivetrain.ssp) instead of the turbine without FMI")
+    ap.add_argument("--turbulent", action="store_true",
+                    help="class-A turbulence (the system's pyconturb wind): Sim's peak rotor speed, lowest tip-speed "
+                         "ratio and mean power per wind and seed (with --system: the system's peak beside it)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
+    ap.add_argument("--record", type=float, default=600.0, help="--turbulent: record after 30 s [s] (default 600)")
+    ap.add_argument("--discon", type=Path, default=None, help="--turbulent: Sim's DISCON.IN (default: the committed)")
+    ap.add_argument("--rotor-inertia", type=float, default=None,
+                    help="--turbulent: Sim's rotor inertia [kg.m2] (default turbine.yaml's; the controller unchanged)")
     a = ap.parse_args(argv)
+    if a.turbulent:
+        return _turbulent_table(a)
+    a.winds = a.winds or list(STEADY_WINDS)
     print("| v [m/s] | rotor [rpm] ours / Sim | pitch [deg] ours / Sim | T_gen [N.m] ours / Sim | P_el [kW] ours / Sim |")
     print("|---|---|---|---|---|")
     for v, o, s in compare_steady(a.winds, a.t_ours, a.t_sim, system=a.system):
@@ -179,10 +192,31 @@ def main(argv=None) -> int:
     return 0
 
 
+def _turbulent_table(a) -> int:
+    t = tu.read_turbine()
+    if a.rotor_inertia is not None:
+        t = {**t, "rotor_inertia": float(a.rotor_inertia)}
+    head = "| v [m/s] | seed | Sim peak [rpm] | overspeed | lowest TSR | stalled [s] | mean P_el [kW] |"
+    print(head + (" system peak [rpm] | system / Sim - 1 |" if a.system else ""))
+    print("|---" * (head.count("|") - 1 + (2 if a.system else 0)) + "|")
+    for v in a.winds or list(OVERSPEED_WINDS + REGION2_WINDS):
+        for seed in a.seeds:
+            r = turbulent_sim(v, seed, a.record, discon=a.discon, t=t)
+            row = (f"| {v:g} | {seed} | {r['peak_rpm']:.2f} | {r['overspeed']:+.1%} | {r['min_tsr']:.2f} | "
+                   f"{r['t_stall']:.1f} | {r['mean_P'] / 1e3:.1f} |")
+            if a.system:
+                y = turbulent_system(a.system, v, seed, a.record)
+                row += f" {y['peak_rpm']:.2f} | {y['peak_rpm'] / r['peak_rpm'] - 1:+.2%} |"
+            print(row, flush=True)
+    return 0
+
+
 def simulate_rosco_sim(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0, dt_: float = 0.01,
-                       t: dict | None = None) -> dict[str, np.ndarray]:
+                       t: dict | None = None, discon: Path | None = None) -> dict[str, np.ndarray]:
     """``rosco.toolbox.sim.Sim`` of the same turbine (its own ControllerInterface on a private copy of the
-    library, its files in a temporary folder).  Returns t, v, n_rotor [rpm], pitch [rad], T_gen, P_el."""
+    library, its files in a temporary folder).  ``t``: the plant (turbine.yaml's values, e.g. another rotor
+    inertia); ``discon``: the controller's DISCON.IN (default: the committed one).  Returns t, v, n_rotor [rpm],
+    pitch [rad], T_gen, P_el."""
     from rosco.toolbox.control_interface import ControllerInterface
     from rosco.toolbox.sim import Sim
     t = t or tu.read_turbine()
@@ -200,7 +234,7 @@ def simulate_rosco_sim(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0,
         ta = np.arange(0.0, t_end + 0.5 * dt_, dt_)
         ws = np.array([float(wind(x)) for x in ta])
         with contextlib.redirect_stdout(io.StringIO()):
-            ci = ControllerInterface(str(lib), param_filename=str(tu.ROSCO_DIR / tu.DISCON_IN), DT=dt_,
+            ci = ControllerInterface(str(lib), param_filename=str(discon or tu.ROSCO_DIR / tu.DISCON_IN), DT=dt_,
                                      sim_name=str(tmp / "sim"), pitch=math.degrees(pitch0))
             s = Sim(tb, ci)
             s.sim_ws_series(ta, ws, rotor_rpm_init=n_rotor0, init_pitch=math.degrees(pitch0), make_plots=False)
@@ -208,6 +242,69 @@ def simulate_rosco_sim(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0,
                 "P_el": s.gen_power}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+# ---- turbulence: the peaks of the closed loop, Sim against the SSP system in the same pyconturb wind -------
+OVERSPEED_WINDS = (14.0, 18.0, 22.0, 24.0)     # above rated: where the pitch loop has to hold the speed
+REGION2_WINDS = (6.0, 8.0, 10.0)               # below rated: the energy the torque loop and peak shaving leave
+SEEDS = (1, 2, 3, 4, 5, 6)                     # IEC 61400-1 DLC 1.2: six 10-min seeds a bin
+STALL_TSR = 2.0
+"""Below this tip-speed ratio (against the hub wind) the rotor is called stalled: the table's lowest, where
+every pitch's Cp is near 0 (the old tuning's lulls above rated took it to ~1.5 with the torque at 0).  Above
+rated the normal tip-speed ratio is already low (3.1 at 24 m/s, rated speed), so a fraction of TSR_opt is not
+a stall criterion there."""
+
+
+def turbulent_stats(t_, n_rotor, v, P_el, transient: float, t: dict | None = None) -> dict:
+    """Of a turbulent record after ``transient`` s: the peak rotor speed [rpm] and the overspeed (peak / rated
+    - 1), the lowest rotor speed, the lowest tip-speed ratio against the hub wind, the time below STALL_TSR
+    [s], and the mean electrical power [W]."""
+    t = t or tu.read_turbine()
+    t_, n, v, P = (np.asarray(x, float) for x in (t_, n_rotor, v, P_el))
+    k = t_ >= transient - 1e-9
+    tsr = n[k] * RPM * t["rotor_radius"] / np.maximum(v[k], 0.1)
+    step = float(np.median(np.diff(t_)))
+    return {"peak_rpm": float(n[k].max()), "overspeed": float(n[k].max() / t["rated_rotor_speed"] - 1.0),
+            "min_rpm": float(n[k].min()), "min_tsr": float(tsr.min()),
+            "t_stall": float(np.count_nonzero(tsr < STALL_TSR) * step), "mean_P": float(P[k].mean())}
+
+
+def turbulent_wind(v: float, seed: int, t: dict | None = None, i_ref: float | None = None):
+    """The system's wind (hgrbs.drivetrain.Wind with systems.turbine_case_values' settings: the same pyconturb
+    series the Wind FMU plays for this mean wind and seed)."""
+    from hgrbs_tools.systems import turbine_case_values
+    vals = turbine_case_values(v, seed=seed, i_ref=i_ref, t=t)
+    return dt.Wind({k.split(".", 1)[1]: x[0] for k, x in vals.items() if k.startswith("Wind.")})
+
+
+def turbulent_sim(v: float, seed: int, record: float = 600.0, transient: float = 30.0, discon=None,
+                  t: dict | None = None) -> dict:
+    """rosco.toolbox.sim.Sim over ``transient + record`` s of the system's turbulent wind at mean ``v``, seed
+    ``seed``, from the system's start (the table's steady state at v): :func:`turbulent_stats` of it, with
+    the record (``rec``)."""
+    t = t or tu.read_turbine()
+    w = turbulent_wind(v, seed, t)
+    n0, b0 = steady_start(v, t)
+    r = simulate_rosco_sim(w.speed, transient + record, n0, b0, t=t, discon=discon)
+    return {**turbulent_stats(r["t"], r["n_rotor"], r["v"], r["P_el"], transient, t), "rec": r}
+
+
+def turbulent_system(ssp, v: float, seed: int, record: float = 600.0, transient: float = 30.0,
+                     step: float = 1e-3, extra: dict | None = None) -> dict:
+    """The SSP system over ``transient + record`` s of its turbulent wind at mean ``v``, seed ``seed``
+    (systems.turbine_case_values, ``extra`` further values), recorded every 10 ms: :func:`turbulent_stats`."""
+    from hgrbs.ssv import write_ssv
+    from hgrbs_tools.ssp_runner import run_ssp
+    from hgrbs_tools.systems import turbine_case_values
+    vals = {**turbine_case_values(v, seed=seed), **(extra or {})}
+    vals.setdefault("GearStage.life.online", (0, "1", "Integer"))
+    with tempfile.TemporaryDirectory() as tmp:
+        ssv = write_ssv(Path(tmp) / "turbulent.ssv", vals, name="turbulent")
+        rec = ("Rotor.n_rotor", "Wind.v", "Generator.P_el", "Rotor.pitch")
+        tt, r = run_ssp(ssp, transient + record, step, ssv=[ssv], record=list(rec), record_every=int(round(0.01 / step)))
+    out = turbulent_stats(tt, r["Rotor.n_rotor"], r["Wind.v"], r["Generator.P_el"], transient)
+    return {**out, "rec": {"t": tt, "n_rotor": r["Rotor.n_rotor"], "v": r["Wind.v"], "P_el": r["Generator.P_el"],
+                           "pitch": r["Rotor.pitch"]}}
 
 
 if __name__ == "__main__":
