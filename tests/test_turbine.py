@@ -159,3 +159,19 @@ def test_off_the_table_cp_is_extrapolated_in_tsr_counted_and_reported_once():
     assert msg.startswith("at t = 0 s:") and r.take_table_warning() is None      # once
     r.initialize(10.0)
     assert r.t_off_table == 0.0
+
+
+def test_pitch_loop_is_scheduled_stabilising_and_peak_shaving_is_on(t):
+    """The committed DISCON.IN: every PC_GS_KP and PC_GS_KI entry of the stabilising sign (negative: more speed,
+    more pitch) over the whole schedule, the pitch loop's bandwidth scheduled with the wind (turbine.yaml's
+    U_pc / omega_pc), peak shaving on (a minimum pitch above 0 near rated) as ROSCO's reference tunings."""
+    d = discon_values(tu.ROSCO_DIR / tu.DISCON_IN)
+    kp = [float(x) for x in d["PC_GS_KP"].split()]
+    ki = [float(x) for x in d["PC_GS_KI"].split()]
+    assert len(kp) == len(ki) == int(d["PC_GS_n"]) == 30
+    assert max(kp) < 0.0 and max(ki) < 0.0
+    c = t["controller"]
+    assert len(c["U_pc"]) == len(c["omega_pc"]) >= 2 and c["omega_pc"] == sorted(c["omega_pc"])
+    assert int(d["PS_Mode"]) == 1 and c["ps_percent"] == 0.8
+    assert max(float(x) for x in d["PS_BldPitchMin"].split()) > 0.01
+    assert float(d["WE_Jtot"]) == pytest.approx(2.9538e6 + 56.442 * tu.gearbox_ratio(t) ** 2, rel=1e-6)

@@ -6,6 +6,9 @@
 #   [WP]   WindPACT 1.5 MW reference turbine, FAST v7 model by J. Rinker (2016), WISDEM/Ref_Turbines,
 #          WindPACT/fast_input_files/v7/WindPACT_1.5MW/WindPACT_1.5MW.fst; Rinker & Dykes, "WindPACT
 #          Reference Wind Turbines", NREL/TP-5000-67667 (2018).
+#   [WPF]  The same FAST model's v8 files in WISDEM/Ref_Turbines (commit 8c840f5a505eedeeed213342a8ed2e1e028ad7ce):
+#          WindPACT/fast_input_files/v8/WP_1.5MW/WP_1.5MW_Blade.dat (the distributed blade mass BMassDen over
+#          BlFract, 21 stations) and WP_1.5MW_ElastoDyn.dat (TipRad 35, HubRad 1.75, HubIner 29980).
 #   [WPB]  WindPACT 1.5 MW baseline blade and rotor (Malcolm & Hansen, NREL/SR-500-32495; tabulated in
 #          Spera (ed.), Wind Turbine Technology, 2nd ed., ASME 2009, Table 11-5).
 #   [R28]  NREL 2.8 MW, 127 m reference turbine as shipped in NREL's ROSCO repository
@@ -42,9 +45,9 @@ rotor_performance:
 
 # inertias
 hub_inertia:        {value: 2.998e4, unit: kg.m2,   source: "[WP] HubIner"}
-blade_mass:         {value: 4230.0, unit: kg,       source: "[WPB] blade mass"}
-blade_radius_of_gyration: {value: 0.35, unit: "1",  source: "[OURS] about the shaft, as a fraction of R (an estimate: [WP]'s blade file, the distributed mass, is not among our sources)"}
-rotor_inertia:      {value: 1.934e6, unit: kg.m2,   source: "[OURS] estimate: hub_inertia + 3 blade_mass (0.35 R)^2 = 1.934e6"}
+blade_mass:         {value: 4326.6, unit: kg,       source: "[WPF] the blade file's BMassDen integrated over the span HubRad..TipRad (linear between stations; [WPB] quotes 4230 kg)"}
+blade_radius_of_gyration: {value: 0.42882, unit: "1", source: "[WPF] sqrt(integral m r^2 dr / blade_mass) / R about the shaft, r from the rotor axis (HubRad + BlFract (TipRad - HubRad))"}
+rotor_inertia:      {value: 2.9538e6, unit: kg.m2,  source: "[WPF] hub_inertia + 3 integral m r^2 dr = 29980 + 3 x 974611 (the project's earlier estimate, 1.934e6 with the radius of gyration guessed at 0.35 R, is 35 % low: docs/turbine.md gives the overspeed at both)"}
 generator_inertia:  {value: 56.442, unit: kg.m2,    source: "[WP] GenIner (about the high-speed shaft)"}
 
 # drivetrain
@@ -66,14 +69,26 @@ bld_flapwise_freq:  {value: 7.747,  unit: rad/s,    source: "[WPB] first flapwis
 controller:
   source: "[R28] NREL2p8.yaml controller_params, except where said"
   LoggingLevel: 0          # "[OURS] no .dbg files by default (writing them costs ~0.26 ms a call); the FMU's logging_level asks for them"
-  zeta_pc: 1.0
-  omega_pc: 0.2
+  # the pitch loop, scheduled with the wind (rosco.toolbox's U_pc / omega_pc / zeta_pc lists, sigma interpolation,
+  # as its IEA15MW_MultiOmega tuning case): "[OURS] measured in class-A turbulence with rosco.toolbox.sim.Sim over
+  # 6 seeds (docs/turbine.md): NREL2p8's 0.14-0.2 rad/s is slower than this rotor's aerodynamic pole (A = -0.03 to
+  # -0.44 1/s, rated to 25 m/s, with WE_Jtot 3.49e6) and its PC_GS_KP turned positive (destabilising) above
+  # 21 m/s; with 2 zeta omega >= 0.56 1/s > |A| at every wind the proportional gain keeps its stabilising sign
+  # (negative) over the whole schedule.  0.4 rad/s at rated keeps region 2's energy within 2 % of the old
+  # tuning's (8 m/s: 0.8 rad/s there gives -3.0 %: a fast loop at rated speed sheds the gusts' power, which
+  # the old loop let through as overspeed), 0.8 at 16 and 1.2 at 22 m/s hold the peaks (+9..10 % at 14 and
+  # 18 m/s); zeta 0.7, NREL5MW's."
+  U_pc: [12.0, 16.0, 22.0]
+  omega_pc: [0.4, 0.8, 1.2]
+  zeta_pc: [0.7, 0.7, 0.7]
+  interp_type: sigma
   zeta_vs: 0.7
   omega_vs: 0.2
   VS_ControlMode: 2        # "[OURS] WSE-tracked TSR (ROSCO's 2); NREL2p8 uses 3 (power-based region 3): we hold constant torque above rated"
   PC_ControlMode: 1
   WE_Mode: 2
-  PS_Mode: 0               # "[OURS] no peak shaving: the checks compare steady operation with rosco.toolbox.sim"
+  PS_Mode: 1               # "[R28] peak shaving, as NREL2p8.yaml and NREL5MW.yaml (ROSCO's reference tunings): the minimum pitch near rated limits the thrust to ps_percent of its peak; without it the peaks at 14-18 m/s rise to +16..18 % (Sim, 6 seeds)"
+  ps_percent: 0.8          # "[R28] NREL2p8.yaml and NREL5MW.yaml ps_percent 0.8"
   SS_Mode: 1
   min_pitch: 0.0
   max_pitch: 1.57

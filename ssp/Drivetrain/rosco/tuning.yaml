@@ -4,7 +4,7 @@ path_params:
   FAST_directory: .
   rotor_performance_filename: Cp_Ct_Cq.txt
 turbine_params:
-  rotor_inertia: 1934000.0
+  rotor_inertia: 2953800.0
   rated_rotor_speed: 2.142848933087062
   v_min: 3.0
   v_rated: 11.9719
@@ -17,14 +17,26 @@ turbine_params:
   TSR_operational: 0
 controller_params:
   LoggingLevel: 0
-  zeta_pc: 1.0
-  omega_pc: 0.2
+  U_pc:
+  - 12.0
+  - 16.0
+  - 22.0
+  omega_pc:
+  - 0.4
+  - 0.8
+  - 1.2
+  zeta_pc:
+  - 0.7
+  - 0.7
+  - 0.7
+  interp_type: sigma
   zeta_vs: 0.7
   omega_vs: 0.2
   VS_ControlMode: 2
   PC_ControlMode: 1
   WE_Mode: 2
-  PS_Mode: 0
+  PS_Mode: 1
+  ps_percent: 0.8
   SS_Mode: 1
   min_pitch: 0.0
   max_pitch: 1.57
