@@ -252,3 +252,32 @@ def test_discon_for_a_set(tmp_path, capsys):
         DLCSpec(**TINY, discon=tmp_path / "none.IN")
     assert main(["dlc", str(tmp_path / "x.nc"), "--discon", str(tmp_path / "none.IN")]) == 2
     assert "--discon" in capsys.readouterr().err and not (tmp_path / "x.nc").exists()
+
+
+def test_every_case_reports_its_peak_overspeed_time_off_the_table_and_trip(run):
+    """Per finished case: the peak rotor speed (the record's max at every 1 ms step: at least the 2 ms
+    history's, within 0.1 %) and its overspeed over rated, the time off the rotor table in the record (the
+    running total's increase, between 0 and the record), and the trip flag at +25 % (the DTU controller's):
+    a case made to peak at +30 % is flagged TRIP and counted, the tiny set's own cases are not."""
+    from hgrbs_tools import dlc as D
+    from hgrbs_tools.turbine import read_turbine
+    fat, ext = D.open_dlc(run["path"])
+    rated = read_turbine()["rated_rotor_speed"]
+    rows = D.safety_flags(fat) + D.safety_flags(ext)
+    assert len(rows) == 3                                   # 2 turbulent + the EOG (the failed case has none)
+    for r in rows:
+        ds = fat if r["case"] in list(fat["case_name"].values) else ext
+        k = list(ds["case_name"].values).index(r["case"])
+        h = float(ds["Rotor.n_rotor"].values[k].max())
+        assert h <= r["peak_rpm"] * (1 + 1e-6) and r["peak_rpm"] == pytest.approx(h, rel=1e-3)
+        assert r["overspeed"] == pytest.approx(r["peak_rpm"] / rated - 1.0, rel=1e-12)
+        assert 0.0 <= r["t_off_table"] <= run["spec"].record and not r["trip"]
+    text = D.format_safety(rows)
+    assert "0 of 3 case(s) past the trip" in text and "TRIP" not in text
+    hot = fat.copy(deep=True)
+    j = list(hot["channel"].values).index("Rotor.n_rotor")
+    hot["max"].values[0, j] = 1.30 * rated
+    flagged = D.safety_flags(hot)
+    assert flagged[0]["trip"] and flagged[0]["overspeed"] == pytest.approx(0.30) and not flagged[1]["trip"]
+    text = D.format_safety(flagged)
+    assert "TRIP" in text and "1 of 2 case(s) past the trip" in text

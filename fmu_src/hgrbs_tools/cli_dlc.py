@@ -84,6 +84,9 @@ def cmd_dlc(args) -> int:
                                                                           ds["status"].values) if s == 1]
     if rtf:
         print(f"real-time factor per case (simulated / wall, in its worker): {min(rtf):.2f}..{max(rtf):.2f}x")
+    rows = [r for ds in (fat, ext) if ds is not None for r in D.safety_flags(ds)]
+    if rows:
+        print(D.format_safety(rows))
     if args.figures and ok.any():
         out = args.fig_dir or args.output.with_name(args.output.stem + "_figures")
         for p in D.figures(fat, ext, out):

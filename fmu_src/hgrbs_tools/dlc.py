@@ -583,6 +583,48 @@ TURBINE_PANELS = (        # (channel, label, display scale, unit)
 )
 
 
+TRIP_OVERSPEED = 0.25
+"""[1] The overspeed a safety system trips at, as a fraction over rated rotor speed: the DTU Wind Energy
+controller's overspeed limit (+25 %).  ``safety_flags`` reports a case past it as one a real turbine would
+have shut down; the case itself is not stopped (the runner has no event), so its record past the trip is
+not a shutdown's and says so."""
+
+
+def safety_flags(ds, trip: float = TRIP_OVERSPEED, t: dict | None = None) -> list[dict]:
+    """Per finished case of a DLC dataset (fatigue or extreme), from the record's statistics: the peak rotor
+    speed and its overspeed over rated, the time off the rotor table during the record (``Rotor.t_off_table``
+    is a running total: its max - min), and whether the overspeed trip (``trip`` over rated) would have shut
+    the turbine down."""
+    t = t or turbine()
+    rated = float(t["rated_rotor_speed"])
+    ch = list(ds["channel"].values)
+    jn, jt = ch.index("Rotor.n_rotor"), ch.index("Rotor.t_off_table")
+    out = []
+    for k in range(ds.sizes["case"]):
+        if int(ds["status"].values[k]) != 1:
+            continue
+        peak = float(ds["max"].values[k, jn])
+        out.append({"case": str(ds["case_name"].values[k]), "wind_speed": float(ds["wind_speed"].values[k]),
+                    "seed": int(ds["seed"].values[k]), "peak_rpm": peak, "overspeed": peak / rated - 1.0,
+                    "t_off_table": float(ds["max"].values[k, jt] - ds["min"].values[k, jt]),
+                    "trip": peak > (1.0 + trip) * rated})
+    return out
+
+
+def format_safety(rows: list[dict], trip: float = TRIP_OVERSPEED) -> str:
+    """The safety flags as lines for ``hgrbs dlc``: per case its peak overspeed and time off the rotor
+    table, TRIP where the safety system would have shut the turbine down; a last line counts the trips."""
+    lines = [f"safety (overspeed trip at +{trip:.0%} of rated rotor speed, the DTU controller's): per case the "
+             "peak rotor speed over rated and the time off the rotor table in the record"]
+    for r in rows:
+        lines.append(f"  {r['case']:24s} peak {r['peak_rpm']:6.2f} r/min ({r['overspeed']:+6.1%})  off the table "
+                     f"{r['t_off_table']:7.2f} s" + ("  TRIP: a safety system would have shut it down" if r["trip"] else ""))
+    n = sum(r["trip"] for r in rows)
+    lines.append(f"  {n} of {len(rows)} case(s) past the trip" + (" (their records past the trip are not a "
+                 "shutdown's)" if n else ""))
+    return "\n".join(lines)
+
+
 def bin_statistics(ds, channel: str):
     """Per wind-speed bin (the seeds pooled): wind speeds, mean, std, min, max of ``channel`` over the
     records of the bin's finished cases (pooled std: sqrt(mean(std^2 + mean^2) - mean^2), equal records)."""
