@@ -284,3 +284,62 @@ def test_dlc_pitch_bars_stop_at_zero_and_rated_line_is_drawn():
     sd = ds["std"].sel(channel="Rotor.pitch").values
     assert np.any(m - sd < 0)            # the data would have gone below: the clip is what keeps it
     plt.close(fig)
+
+
+def test_discon_for_a_set(tmp_path, capsys):
+    """``hgrbs dlc --discon FILE``: every case's parameter set binds the controller's String parameter
+    discon_in to it (the runner takes it from the case's .ssv, as ``hgrbs ssp run --set`` does), and the set's
+    settings carry it and its hash, so a resume with another DISCON.IN is refused; a missing file is refused
+    naming --discon."""
+    if not SSP.is_file():
+        pytest.skip(f"{SSP} is not built (python build_fmu.py)")
+    import shutil
+    from hgrbs.ssv import write_ssv
+    from hgrbs_tools.cli import main
+    from hgrbs_tools.loads.dlc import DLCSpec, case_values
+    from hgrbs_tools.hosts.ssp_runner import SSPRunner
+    src = ROOT / "ssp" / "Drivetrain" / "rosco"
+    for f in ("DISCON.IN", "Cp_Ct_Cq.txt"):
+        shutil.copy2(src / f, tmp_path / f)
+    spec = DLCSpec(**TINY, discon=tmp_path / "DISCON.IN")
+    vals = case_values(spec.cases()[0], spec)
+    assert vals["Controller.discon_in"] == (str((tmp_path / "DISCON.IN").resolve()), "", "String")
+    with SSPRunner(SSP, [write_ssv(tmp_path / "case.ssv", vals, name="case")]) as r:
+        assert r.values["Controller"]["discon_in"][0] == str((tmp_path / "DISCON.IN").resolve())
+    s = spec.settings()
+    assert s["discon"] == str((tmp_path / "DISCON.IN").resolve()) and len(s["discon_sha1"]) == 16
+    assert DLCSpec(**TINY).settings()["discon"] == "" and "Controller.discon_in" not in case_values(
+        DLCSpec(**TINY).cases()[0], DLCSpec(**TINY))
+    with pytest.raises(ParameterError, match="--discon"):
+        DLCSpec(**TINY, discon=tmp_path / "none.IN")
+    assert main(["dlc", str(tmp_path / "x.nc"), "--discon", str(tmp_path / "none.IN")]) == 2
+    assert "--discon" in capsys.readouterr().err and not (tmp_path / "x.nc").exists()
+
+
+def test_every_case_reports_its_peak_overspeed_time_off_the_table_and_trip(run):
+    """Per finished case: the peak rotor speed (the record's max at every 1 ms step: at least the 2 ms
+    history's, within 0.1 %) and its overspeed over rated, the time off the rotor table in the record (the
+    running total's increase, between 0 and the record), and the trip flag at +25 % (the DTU controller's):
+    a case made to peak at +30 % is flagged TRIP and counted, the tiny set's own cases are not."""
+    from hgrbs_tools.loads import dlc as D
+    from hgrbs_tools.turbine.definition import read_turbine
+    fat, ext = D.open_dlc(run["path"])
+    rated = read_turbine()["rated_rotor_speed"]
+    rows = D.safety_flags(fat) + D.safety_flags(ext)
+    assert len(rows) == 3                                   # 2 turbulent + the EOG (the failed case has none)
+    for r in rows:
+        ds = fat if r["case"] in list(fat["case_name"].values) else ext
+        k = list(ds["case_name"].values).index(r["case"])
+        h = float(ds["Rotor.n_rotor"].values[k].max())
+        assert h <= r["peak_rpm"] * (1 + 1e-6) and r["peak_rpm"] == pytest.approx(h, rel=1e-3)
+        assert r["overspeed"] == pytest.approx(r["peak_rpm"] / rated - 1.0, rel=1e-12)
+        assert 0.0 <= r["t_off_table"] <= run["spec"].record and not r["trip"]
+    text = D.format_safety(rows)
+    assert "0 of 3 case(s) past the trip" in text and "TRIP" not in text
+    hot = fat.copy(deep=True)
+    j = list(hot["channel"].values).index("Rotor.n_rotor")
+    hot["max"].values[0, j] = 1.30 * rated
+    flagged = D.safety_flags(hot)
+    assert flagged[0]["trip"] and flagged[0]["overspeed"] == pytest.approx(0.30) and not flagged[1]["trip"]
+    text = D.format_safety(flagged)
+    assert "TRIP" in text and "1 of 2 case(s) past the trip" in text

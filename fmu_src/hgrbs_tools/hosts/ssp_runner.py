@@ -121,15 +121,17 @@ def _fmu_unit(v) -> str | None:
 class SSPRunner:
     """Load, check and run one .ssp.  Use as a context manager (or call ``close``).
 
-    ``ssv``: extra parameter sets (files); ``values``: system-level values in memory, ``{"Component.variable":
-    value or (value, unit[, type])}`` (or a variable of exactly one component), checked by the same rules as a
-    parameter set's (causality, connected inputs, integers, units converted to the FMU's) and applied after
-    the files, so a study sets a case's values without writing them to a file first."""
+    ``ssv``: extra parameter sets (files); ``sets``: ``--set NAME=VALUE`` texts, each typed by its variable (Real
+    in the FMU's unit, Integer, String); ``values``: system-level values in memory, ``{"Component.variable":
+    value or (value, unit[, type])}`` (or a variable of exactly one component).  All are checked by the same
+    rules as a parameter set's (causality, connected inputs, types, units converted to the FMU's) and applied
+    in that order after the package's bindings, so a study sets a case's values without writing a file."""
 
     def __init__(self, ssp: str | Path, ssv: list[str | Path] = (), keep_dir: bool = False,
-                 values: Mapping[str, object] | None = None):
+                 values: Mapping[str, object] | None = None, sets: dict | None = None):
         self.ssp = Path(ssp)
         self.extra_ssv = [Path(p) for p in ssv]
+        self.sets = dict(sets or {})          # NAME -> value text (--set NAME=VALUE), applied after the ssv
         self.extra_values = dict(values or {})
         self._tmp = Path(tempfile.mkdtemp(prefix="hgrbs_ssp_"))
         self._keep = keep_dir
@@ -275,8 +277,33 @@ class SSPRunner:
                 self._bind(c, ssv, prefix, label)
         for p in self.extra_ssv:
             self._bind_extra(p)
+        if self.sets:
+            self._bind_sets(self.sets)
         if self.extra_values:
             self._bind_values(self.extra_values, "values")
+
+    def _bind_sets(self, sets: dict):
+        """``--set NAME=VALUE``: each value text typed by its variable (Real in the FMU's unit, Integer,
+        String), then bound as values in memory (the same checks)."""
+        vals = {}
+        for n, text in sets.items():
+            c, var, _ = self._owner(n, f"--set {n}={text}")
+            v = c.variables[var]
+            try:
+                if v.type == "Real":
+                    vals[f"{c.name}.{var}"] = float(text)
+                elif v.type in ("Integer", "Enumeration"):
+                    vals[f"{c.name}.{var}"] = int(text)
+                elif v.type == "String":
+                    vals[f"{c.name}.{var}"] = str(text)
+                else:
+                    raise SSPError(f"--set {n}={text}: {c.name}.{var} has type {v.type}, not supported; "
+                                   "allowed: Real, Integer, String")
+            except ValueError:
+                raise SSPError(f"--set {n}={text}: {c.name}.{var} is {v.type}"
+                               + (f" [{_fmu_unit(v)}]" if v.type == "Real" and _fmu_unit(v) else "")
+                               + f"; {text!r} is not " + ("a number" if v.type == "Real" else "an integer")) from None
+        self._bind_values(vals, "--set")
 
     def _bind(self, c: Component, ssv: Path, prefix: str, label: str, only: set | None = None):
         from lxml import etree
@@ -317,7 +344,14 @@ class SSPRunner:
 
     def _store(self, c: Component, var: str, value, label: str):
         v = c.variables[var]
-        if v.type == "Integer" or v.type == "Enumeration":
+        if v.type == "String":
+            if not isinstance(value, str):
+                raise SSPError(f"{label}: {c.name}.{var} is a String; the set gives the number {value!r} "
+                               "(write it as ssv:String)")
+        elif isinstance(value, str):
+            raise SSPError(f"{label}: {c.name}.{var} is {v.type}; the set gives the string {value!r} "
+                           f"(ssv:String); allowed: a {v.type} value")
+        elif v.type == "Integer" or v.type == "Enumeration":
             if value != int(value):
                 raise SSPError(f"{label}: {c.name}.{var} = {value!r} must be an integer")
         elif v.type != "Real":
@@ -350,6 +384,9 @@ class SSPRunner:
             v = self._bindable(c, var, n, label)
             value, unit = (spec[0], spec[1] if len(spec) > 1 else None) if isinstance(spec, tuple) else (spec, None)
             want = _fmu_unit(v) or "1"
+            if v.type == "String" or isinstance(value, str):
+                self._store(c, var, value, label)            # a String (or a string where a number goes)
+                continue
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise SSPError(f"{label}: {n} = {value!r} is not a number")
             if unit not in (None, "", want):
@@ -359,7 +396,7 @@ class SSPRunner:
                     raise SSPError(f"{label}: unit mismatch for {c.name}: {exc}") from None
             self._store(c, var, value, label)
 
-    def _bind_extra(self, path: Path):
+    def _bind_extra(self, path: Path, label: str | None = None):
         """An extra parameter set: names ``Component.variable``, or a variable of exactly one component."""
         from lxml import etree
         names = [p.get("name") for p in etree.parse(str(path)).getroot().iter(f"{{{SSV_NS}}}Parameter")]
@@ -370,7 +407,7 @@ class SSPRunner:
         for key, ns in groups.items():
             comp, _, pre = key.partition("|")
             c = self.by_name[comp]
-            self._bind(c, path, f"{comp}." if pre else "", str(path), only=set(ns))
+            self._bind(c, path, f"{comp}." if pre else "", label or str(path), only=set(ns))
 
     # ---- running -------------------------------------------------------------------------------------
     def _logger(self):
@@ -438,6 +475,8 @@ class SSPRunner:
             for var, (value, v) in self.values[c.name].items():
                 if v.type == "Real":
                     self._call(c, f"setReal({var})", c.fmu.setReal, [v.valueReference], [float(value)])
+                elif v.type == "String":
+                    self._call(c, f"setString({var})", c.fmu.setString, [v.valueReference], [str(value)])
                 else:
                     self._call(c, f"setInteger({var})", c.fmu.setInteger, [v.valueReference], [int(value)])
             if c.messages and any(m.startswith(("[ERROR]", "[FATAL]")) for m in c.messages):
@@ -589,15 +628,16 @@ class SSPRunner:
 
 
 def run_ssp(ssp, stop: float, step: float, ssv=(), record=None, out=None, start: float = 0.0,
-            record_every: int = 1, values=None):
-    """Load, run and (optionally) write the result; returns ``(t, {name: array})``.  ``values``: system-level
-    values in memory (:class:`SSPRunner`)."""
+            record_every: int = 1, values=None, sets: dict | None = None):
+    """Load, run and (optionally) write the result; returns ``(t, {name: array})``.  ``sets``: NAME -> value
+    text (``--set NAME=VALUE``), applied after ``ssv``; ``values``: system-level values in memory
+    (:class:`SSPRunner`)."""
     out = None if out is None else Path(out)
     if out is not None and out.suffix.lower() not in (".csv", ".nc"):
         raise SSPError(f"--out {out}: the output must be a .csv or a .nc (netCDF) file")
     if out is not None and not out.parent.is_dir():
         raise SSPError(f"--out {out}: folder {out.parent} does not exist")
-    with SSPRunner(ssp, ssv, values=values) as r:
+    with SSPRunner(ssp, ssv, values=values, sets=sets) as r:
         try:
             t, res = r.run(stop, step, start, record, record_every)
         except SSPRunError as exc:

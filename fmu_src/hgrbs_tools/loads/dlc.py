@@ -150,9 +150,15 @@ class DLCSpec:
     i_ref: float | None = None                                        # default: the turbine class's
     ssp: Path = DEFAULT_SSP
     step: float = STEP
+    discon: Path | None = None                                        # another DISCON.IN (default: the FMU's)
 
     def __post_init__(self):
         t = turbine()
+        if self.discon is not None:
+            self.discon = Path(self.discon).resolve()
+            if not self.discon.is_file():
+                raise ParameterError("--discon", str(self.discon), "an existing DISCON.IN file (its rotor table "
+                                     "path relative to it)", reason="no such file")
         lo, hi = float(t["cut_in"]), float(t["cut_out"])
         self.bins = [float(v) for v in self.bins]
         if not self.bins:
@@ -216,6 +222,8 @@ class DLCSpec:
         """What makes two runs' cases comparable (attributes of the file, checked on resume)."""
         return {"record": self.record, "transient": self.transient, "dt_out": self.dt_out, "step": self.step,
                 "i_ref": self.i_ref, "ssp": self.ssp.name, "ssp_sha1": _sha1(self.ssp),
+                "discon": "" if self.discon is None else str(self.discon),
+                "discon_sha1": "" if self.discon is None else _sha1(self.discon),
                 "dlc_format_version": FORMAT_VERSION}
 
 
@@ -233,6 +241,8 @@ def case_values(case: DLCCase, spec: DLCSpec) -> dict:
                                     gust_t0=case.gust_t0, T_turb=spec.t_turb()))
     if case.gust_V:
         vals["Wind.gust_T"] = (EOG_T, "s", "Real")
+    if spec.discon is not None:                       # the controller FMU's String parameter
+        vals["Controller.discon_in"] = (str(spec.discon), "", "String")
     vals.update(case.extra)
     return vals
 
@@ -305,7 +315,8 @@ def run_case(case: DLCCase, spec: DLCSpec, channels: dict, values: dict | None =
     damage = [float(res[_full(n)][-1] - res[_full(n)][i0]) for n in channels["damage"]]
     k = spec.decimation
     hist = {n: res[_full(n)][i0::k].astype(np.float32) for n in channels["history"]}
-    values_text = ", ".join(f"{n} = {v[0]:.10g} {v[1]}" for n, v in sorted(values.items()))
+    values_text = ", ".join(f"{n} = {v[0]!s}" if isinstance(v[0], str) else f"{n} = {v[0]:.10g} {v[1]}"
+                            for n, v in sorted(values.items()))
     for n, x in hist.items():
         if not np.all(np.isfinite(x)):
             raise FloatingPointError(f"channel {n} is not finite in the record")
@@ -441,7 +452,7 @@ def _load_existing(spec: DLCSpec, path: Path) -> dict:
 
     def check(attrs, where):
         for k, v in mine.items():
-            h = attrs.get(k)
+            h = attrs.get(k, "" if k.startswith("discon") else None)     # files from before --discon: the FMU's
             same = (math.isclose(float(h), v, rel_tol=1e-12) if isinstance(v, float) and h is not None
                     else str(h) == str(v))
             if not same:
@@ -555,6 +566,48 @@ TURBINE_PANELS = (        # (channel, label, display scale, unit, lower bound of
 # one grey-safe look per bearing (marker and colour of distinct luminance): no two differ by colour alone
 BEARING_STYLES = {1: dict(color="#0072B2", marker="o"), 2: dict(color="#E69F00", marker="s"),
                   3: dict(color="#009E73", marker="^"), 4: dict(color="#CC79A7", marker="D")}
+
+
+TRIP_OVERSPEED = 0.25
+"""[1] The overspeed a safety system trips at, as a fraction over rated rotor speed: the DTU Wind Energy
+controller's overspeed limit (+25 %).  ``safety_flags`` reports a case past it as one a real turbine would
+have shut down; the case itself is not stopped (the runner has no event), so its record past the trip is
+not a shutdown's and says so."""
+
+
+def safety_flags(ds, trip: float = TRIP_OVERSPEED, t: dict | None = None) -> list[dict]:
+    """Per finished case of a DLC dataset (fatigue or extreme), from the record's statistics: the peak rotor
+    speed and its overspeed over rated, the time off the rotor table during the record (``Rotor.t_off_table``
+    is a running total: its max - min), and whether the overspeed trip (``trip`` over rated) would have shut
+    the turbine down."""
+    t = t or turbine()
+    rated = float(t["rated_rotor_speed"])
+    ch = list(ds["channel"].values)
+    jn, jt = ch.index("Rotor.n_rotor"), ch.index("Rotor.t_off_table")
+    out = []
+    for k in range(ds.sizes["case"]):
+        if int(ds["status"].values[k]) != 1:
+            continue
+        peak = float(ds["max"].values[k, jn])
+        out.append({"case": str(ds["case_name"].values[k]), "wind_speed": float(ds["wind_speed"].values[k]),
+                    "seed": int(ds["seed"].values[k]), "peak_rpm": peak, "overspeed": peak / rated - 1.0,
+                    "t_off_table": float(ds["max"].values[k, jt] - ds["min"].values[k, jt]),
+                    "trip": peak > (1.0 + trip) * rated})
+    return out
+
+
+def format_safety(rows: list[dict], trip: float = TRIP_OVERSPEED) -> str:
+    """The safety flags as lines for ``hgrbs dlc``: per case its peak overspeed and time off the rotor
+    table, TRIP where the safety system would have shut the turbine down; a last line counts the trips."""
+    lines = [f"safety (overspeed trip at +{trip:.0%} of rated rotor speed, the DTU controller's): per case the "
+             "peak rotor speed over rated and the time off the rotor table in the record"]
+    for r in rows:
+        lines.append(f"  {r['case']:24s} peak {r['peak_rpm']:6.2f} r/min ({r['overspeed']:+6.1%})  off the table "
+                     f"{r['t_off_table']:7.2f} s" + ("  TRIP: a safety system would have shut it down" if r["trip"] else ""))
+    n = sum(r["trip"] for r in rows)
+    lines.append(f"  {n} of {len(rows)} case(s) past the trip" + (" (their records past the trip are not a "
+                 "shutdown's)" if n else ""))
+    return "\n".join(lines)
 
 
 def bin_statistics(ds, channel: str):
