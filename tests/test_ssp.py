@@ -231,7 +231,7 @@ def test_values_in_memory_equal_the_same_values_in_an_ssv(built, tmp_path):
     ({"GearStage.no_such": 1.0}, "not a variable of"),
     ({"no_such": 1.0}, "not a variable of any component"),
     ({"GearStage.n_in": (650.0, "N.m", "Real")}, "unit mismatch"),
-    ({"GearStage.n_in": "fast"}, "is not a number"),
+    ({"GearStage.n_in": "fast"}, "gives the string .fast."),
     ({"GearStage.gear1.teeth": 20.5}, "must be an integer"),
 ])
 def test_bad_values_in_memory_are_refused_naming_them(built, values, says):
