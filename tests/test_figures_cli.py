@@ -55,14 +55,27 @@ def test_figures_are_produced(figure_set):
     assert (figure_set / "campbell_crossings.txt").read_text().count("\n") > 3
 
 
-def test_waterfall_subcommand(figure_set, tmp_path, capsys):
-    data = figure_set / "data" / "clearance.nc"
+@pytest.fixture(scope="module")
+def tiny_sweeps(tmp_path_factory):
+    """The two sweep files the waterfall reads, in miniature (the figure set's are made by the slow tier's
+    whole set): a clearance grid with its model, and a speed sweep."""
+    from hgrbs_tools.studies.sweep import SweepSpec, run_sweep
+    d = tmp_path_factory.mktemp("sweeps")
+    short = dict(t_end=0.25, t_skip=0.05, signals=("gear1.y", "gear2.theta"))
+    run_sweep(SweepSpec({"clearance_model": [0, 1], "gamma_0": [3e-5, 6e-5]}, **short), d / "clearance.nc",
+              n_workers=1, progress=False)
+    run_sweep(SweepSpec({"n_in": [400.0, 500.0, 600.0]}, **short), d / "speed.nc", n_workers=1, progress=False)
+    return d
+
+
+def test_waterfall_subcommand(tiny_sweeps, tmp_path, capsys):
+    data = tiny_sweeps / "clearance.nc"
     out = tmp_path / "w.png"
     assert main(["waterfall", str(data), "--signal", "gear1.y", "--dim", "gamma_0", "--side-by-side",
                  "clearance_model", "-o", str(out)]) == 0
     assert out.stat().st_size > 5_000
     out2 = tmp_path / "w2.png"
-    assert main(["waterfall", str(figure_set / "data" / "speed.nc"), "--signal", "gear1.y", "--signal",
+    assert main(["waterfall", str(tiny_sweeps / "speed.nc"), "--signal", "gear1.y", "--signal",
                  "gear2.theta", "--linear", "-o", str(out2)]) == 0
     assert out2.stat().st_size > 5_000
     # a two-dimensional dataset without a choice is refused, naming the argument
