@@ -96,3 +96,20 @@ def test_turbulent_overspeed_and_stall_in_sim():
             assert r["min_tsr"] >= ts.STALL_TSR and r["t_stall"] == 0.0, v
         else:
             assert rec["pitch"][k] > math.radians(30.0)
+
+
+def test_rosco_sim_keeps_roscos_console_off_the_hosts_stdout(tmp_path):
+    """The reference simulator's own ROSCO copy prints its banner and warnings on fd 1 (buffered by gfortran
+    when stdout is a file, written at exit after the host's last line): simulate_rosco_sim captures them into
+    the run's log as the controller FMU does.  A process with stdout to a file prints only its own line."""
+    import subprocess
+    import sys
+    code = ("from hgrbs_tools.studies.turbine_sim import simulate_rosco_sim\n"
+            "r = simulate_rosco_sim(lambda t: 8.0, 0.5, 16.0, 0.0)\n"
+            "print('done', len(r['t']))\n")
+    out = tmp_path / "stdout.txt"
+    with open(out, "w") as f:
+        r = subprocess.run([sys.executable, "-c", code], stdout=f, stderr=subprocess.PIPE, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    text = out.read_text()
+    assert text.strip() == "done 51", text[-2000:]

@@ -18,7 +18,7 @@ time is the caller's choice (the FMU's parameter ``DT``), and every filter is di
 
 ROSCO writes its ``.dbg`` files as ``<avcOUTNAME>.RO.dbg``: the caller chooses the folder (``root``).  What it
 prints to the console (banner, warnings) goes to ``<root>.RO.log`` and the caller's ``log``, never to the
-process's stdout (:class:`_Console`).
+process's stdout (:class:`FortranConsole`).
 This module ships inside the DrivetrainController FMU (slave glue); the physics package never imports it.
 """
 from __future__ import annotations
@@ -61,7 +61,7 @@ _CONSOLE_LOCK = threading.Lock()
 _UNIT6 = ctypes.c_int32(6)
 
 
-class _Console:
+class FortranConsole:
     """ROSCO's console, captured: ROSCO prints its banner, warnings and notes with Fortran WRITE(*,*), i.e.
     gfortran's unit 6 on file descriptor 1, the HOST's stdout.  Around every DISCON call fd 1 points at
     ``path`` (a file of the instance, opened once), gfortran's unit 6 is flushed into it before fd 1 is given
@@ -127,7 +127,7 @@ class Discon:
     then :meth:`sample` once per sample time, then :meth:`close`.
 
     ``quiet`` (default): ROSCO's console text never reaches the process's stdout; it goes to
-    ``<root>.RO.log`` (:class:`_Console`) and, line by line, to ``log(line)`` if given (the FMU's logger).
+    ``<root>.RO.log`` (:class:`FortranConsole`) and, line by line, to ``log(line)`` if given (the FMU's logger).
     ``quiet=False`` leaves it on stdout."""
 
     def __init__(self, infile: str | os.PathLike, root: str | os.PathLike, dt: float, num_blades: int = 3,
@@ -159,7 +159,7 @@ class Discon:
             raise DisconError(f"cannot load ROSCO's library {src}: {exc}") from None
         if quiet:
             try:
-                self._console = _Console(self._lib, Path(str(self.root) + ".RO.log"))
+                self._console = FortranConsole(self._lib, Path(str(self.root) + ".RO.log"))
             except OSError as exc:
                 self._cleanup()
                 raise DisconError(f"cannot open the file for ROSCO's console text {self.root}.RO.log: {exc}") from None

@@ -12,6 +12,7 @@ efficiencies and the same DISCON.IN: the independent reference of the checks (te
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import io
 import math
 import os
@@ -23,7 +24,7 @@ import numpy as np
 
 from hgrbs import Parameters
 from hgrbs import turbine as tb
-from hgrbs_fmi.discon import Discon, library_path
+from hgrbs_fmi.discon import Discon, FortranConsole, library_path
 from hgrbs_tools.turbine import definition as tu
 from hgrbs_tools.turbine.definition import steady_start, turbine_parts
 
@@ -230,11 +231,24 @@ def simulate_rosco_sim(wind, t_end: float, n_rotor0: float, pitch0: float = 0.0,
         shutil.copy2(src, lib)
         ta = np.arange(0.0, t_end + 0.5 * dt_, dt_)
         ws = np.array([float(wind(x)) for x in ta])
-        with contextlib.redirect_stdout(io.StringIO()):
+        def run():
             ci = ControllerInterface(str(lib), param_filename=str(discon or tu.ROSCO_DIR / tu.DISCON_IN), DT=dt_,
                                      sim_name=str(tmp / "sim"), pitch=math.degrees(pitch0))
-            s = Sim(tb, ci)
-            s.sim_ws_series(ta, ws, rotor_rpm_init=n_rotor0, init_pitch=math.degrees(pitch0), make_plots=False)
+            sim = Sim(tb, ci)
+            sim.sim_ws_series(ta, ws, rotor_rpm_init=n_rotor0, init_pitch=math.degrees(pitch0), make_plots=False)
+            return sim
+
+        # rosco's Python prints, and its Fortran console (the library's banner and warnings on fd 1, buffered by
+        # gfortran when stdout is a file): both into the run's own log, never to the host's stdout at exit
+        # (the controller FMU's capture, hgrbs_fmi.discon.FortranConsole, on this private copy's runtime)
+        console = FortranConsole(ctypes.CDLL(str(lib)), tmp / "rosco_sim.RO.log")
+        out = {}
+        try:
+            with contextlib.redirect_stdout(io.StringIO()):
+                console.call(lambda: out.setdefault("sim", run()))
+        finally:
+            console.close()
+        s = out["sim"]
         return {"t": ta, "v": ws, "n_rotor": s.rot_speed / RPM, "pitch": s.bld_pitch, "T_gen": s.gen_torque,
                 "P_el": s.gen_power}
     finally:
