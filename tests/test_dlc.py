@@ -41,7 +41,8 @@ def run(tmp_path_factory):
                   extra={"GearStage.solver.h": (5e-4, "s", "Real")})
     path = tmp_path_factory.mktemp("dlc") / "dlc.nc"
     logged = []
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    from hgrbs_tools.common.cluster import local_cluster
+    cluster = local_cluster(2)
     client = distributed.Client(cluster)
     try:
         first = run_dlc(spec, path, client=client, progress=False, log=logged.append, cases=cases + [bad])

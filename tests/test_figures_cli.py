@@ -107,10 +107,9 @@ def test_campbell_entry_point(tmp_path):
 
 def test_sweep_subcommand_on_an_existing_scheduler(tmp_path, capsys):
     """hgrbs sweep --scheduler ADDRESS: a grid of two names on a cluster started elsewhere."""
-    import distributed
     from hgrbs_tools.studies.sweep import open_sweep
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                  dashboard_address=":0") as cluster:
+    from hgrbs_tools.common.cluster import local_cluster
+    with local_cluster(1) as cluster:
         out = tmp_path / "g.nc"
         argv = ["sweep", str(out), "-p", "n_in=400:500:100", "-p", "rho=0,1e-4", "--t-end", "0.2",
                 "--t-skip", "0.05", "--signals", "gear1.y,gear1.theta", "--set", "T_in=20000",

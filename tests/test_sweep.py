@@ -14,7 +14,8 @@ SHORT = dict(t_end=0.25, t_skip=0.05, signals=("gear1.theta", "gear1.y", "mesh.F
 
 @pytest.fixture(scope="module")
 def client():
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    from hgrbs_tools.common.cluster import local_cluster
+    cluster = local_cluster(2)            # on the host's import path, as the tools' own clusters
     c = distributed.Client(cluster)
     yield c
     c.close()
@@ -179,3 +180,22 @@ def test_cases_hold_the_interval_statistics_of_the_window(client, tmp_path):
     assert f_max - f_min >= p2p * (1 - 1e-9)            # the internal steps see at least the samples' range
     assert f_min < mean < f_rms < f_max
     assert float(st.sel(statistic="bearing1.n_loaded")) >= 1
+
+
+def test_workers_start_on_the_hosts_import_path(tmp_path):
+    """pythonfmu leaves each loaded FMU's resources folder first on sys.path; workers spawned then would import
+    the physics from the FMU's copy (cold JIT cache).  The tools' clusters start them without those folders,
+    and the process's own path is given back."""
+    import sys
+    from hgrbs_tools.common.cluster import host_import_path
+    res = tmp_path / "resources"
+    res.mkdir()
+    (res / "slavemodule.txt").write_text("HelicalGearStage")
+    sys.path.insert(0, str(res))
+    try:
+        before = list(sys.path)
+        with host_import_path():
+            assert str(res) not in sys.path and len(sys.path) == len(before) - 1
+        assert sys.path == before
+    finally:
+        sys.path.remove(str(res))

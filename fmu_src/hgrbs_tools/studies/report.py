@@ -214,10 +214,8 @@ def make_all(out_dir, data_dir=None, t_end: float = 2.5, t_skip: float = 0.5, sp
     cluster = None
     from dask.distributed import Client
     if scheduler is None:
-        import os
-        from dask.distributed import LocalCluster
-        cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=":0")
+        from hgrbs_tools.common.cluster import local_cluster
+        cluster = local_cluster(n_workers)
         client = Client(cluster)
     else:
         client = Client(scheduler)
