@@ -1,5 +1,7 @@
 """Sweeps on dask.distributed: a small sweep on a LocalCluster gives a dataset with the right coordinates
 and physics in it; a resumed sweep computes nothing twice; a failed case is reported and the rest go on."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -195,7 +197,10 @@ def test_workers_start_on_the_hosts_import_path(tmp_path):
     try:
         before = list(sys.path)
         with host_import_path():
-            assert str(res) not in sys.path and len(sys.path) == len(before) - 1
+            assert str(res) not in sys.path
+            assert not any((Path(p or ".") / "slavemodule.txt").is_file() for p in sys.path)
+            assert [p for p in before if p not in sys.path and p != str(res)] == \
+                [p for p in before if (Path(p or ".") / "slavemodule.txt").is_file() and p != str(res)]
         assert sys.path == before
     finally:
         sys.path.remove(str(res))
