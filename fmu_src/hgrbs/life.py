@@ -565,3 +565,283 @@ def history_damage(p, t, signals, n_in, with_balls: bool = True) -> dict:
                                                             "sigma_H_eq", "cycles")}
     out["mesh_reversals"] = g["reversals"]
     return out
+
+
+# ================================================================================================
+# ISO 76: basic static load rating C0 and static equivalent load P0; static safety S0 = C0 / P0
+# ================================================================================================
+# ISO 76:2006 Table 1, column "radial contact groove and angular contact ball bearings": f_0 against
+# D_w cos(alpha) / D_pw, 0.00 .. 0.40 in steps of 0.01 (linear interpolation between rows is the table's note).
+ISO76_F0_X = np.round(np.arange(41) * 0.01, 2)
+ISO76_F0 = np.array([14.7, 14.9, 15.1, 15.3, 15.5, 15.7, 15.9, 16.1, 16.3, 16.5, 16.4, 16.1, 15.9, 15.6, 15.4,
+                     15.2, 14.9, 14.7, 14.4, 14.2, 14.0, 13.7, 13.5, 13.2, 13.0, 12.8, 12.5, 12.3, 12.1, 11.8,
+                     11.6, 11.4, 11.2, 10.9, 10.7, 10.5, 10.3, 10.0, 9.8, 9.6, 9.4])
+# ISO 76:2006 Table 3 (clause 6.1), single-row angular contact ball bearings: nominal angle [deg] -> (X0, Y0);
+# P0r = X0 F_r + Y0 F_a, and P0r = F_r when that is smaller.
+ISO76_X0Y0 = {15: (0.5, 0.46), 20: (0.5, 0.42), 25: (0.5, 0.38), 30: (0.5, 0.33), 35: (0.5, 0.29),
+              40: (0.5, 0.26), 45: (0.5, 0.22)}
+
+
+def f_0_iso76(x: float) -> float:
+    """f_0 of ISO 76 Table 1 at x = D_w cos(alpha)/D_pw (linear interpolation); outside 0..0.40 refused."""
+    if not (0.0 <= x <= ISO76_F0_X[-1]):
+        raise LifeInputError("D_w cos(alpha)/D_pw", x, "0..0.40 (ISO 76 Table 1)")
+    return float(np.interp(x, ISO76_F0_X, ISO76_F0))
+
+
+def static_load_rating(D_w: float, D_pw: float, alpha: float, Z: int, i: int = 1) -> float:
+    """Basic static radial load rating C_0r = f_0 i Z D_w^2 cos(alpha) [N] of a radial ball bearing
+    (ISO 76:2006 clause 5.1; the formula in N and mm, f_0 from Table 1): the load that gives 4200 MPa at the
+    centre of the most heavily loaded ball contact."""
+    if not D_w > 0 or not D_pw > D_w:
+        raise LifeInputError("D_w, D_pw", (D_w, D_pw), "0 < D_w < D_pw")
+    f0 = f_0_iso76(D_w * math.cos(alpha) / D_pw)
+    return f0 * i * Z * (D_w * 1e3) ** 2 * math.cos(alpha)
+
+
+def x0y0_factors(alpha: float) -> tuple[float, float]:
+    """(X0, Y0) of ISO 76 Table 3 for a single-row angular contact ball bearing of nominal angle alpha [rad]
+    (rows 15..45 deg, linear between them, outside refused)."""
+    deg = math.degrees(alpha)
+    keys = sorted(ISO76_X0Y0)
+    if not (keys[0] - 1e-9 <= deg <= keys[-1] + 1e-9):
+        raise LifeInputError("alpha_0", f"{deg:.3g} deg", "15..45 deg (ISO 76 Table 3)")
+    rows = np.array([ISO76_X0Y0[k] for k in keys])
+    return tuple(float(np.interp(deg, keys, rows[:, c])) for c in range(2))
+
+
+def static_equivalent_load(F_r, F_a, alpha: float):
+    """P_0r = max(X0 F_r + Y0 F_a, F_r) [N] (ISO 76 clause 6.1), elementwise, at the nominal angle."""
+    F_r = np.abs(np.asarray(F_r, float))
+    F_a = np.abs(np.asarray(F_a, float))
+    X0, Y0 = x0y0_factors(alpha)
+    return np.maximum(X0 * F_r + Y0 * F_a, F_r)
+
+
+# ================================================================================================
+# ISO 281:2007 clause 9.3: the modified rating life L_nm = a_1 a_ISO L10 (ball bearings)
+# ================================================================================================
+A_ISO_MAX = 50.0
+"""ISO 281:2007 9.3.1: a_ISO is limited to 50 (and the bracket of eq. 16-18 <= 0 also gives the limit)."""
+
+# ISO 281:2007 Table 13 (guideline values of the contamination factor e_C): level -> (range for D_pw < 100 mm,
+# range for D_pw >= 100 mm).  ``contamination_factor`` takes the LOWER end of the range (the conservative one).
+ISO281_EC = {
+    "extreme": ((1.0, 1.0), (1.0, 1.0)),     # extreme cleanliness: particles about the film thickness, laboratory
+    "high": ((0.6, 0.8), (0.8, 0.9)),        # oil filtered through an extremely fine filter; sealed, greased for life
+    "normal": ((0.5, 0.6), (0.6, 0.8)),      # oil filtered through a fine filter; shielded, greased for life
+    "slight": ((0.3, 0.5), (0.4, 0.6)),      # slight contamination of the lubricant
+    "typical": ((0.1, 0.3), (0.2, 0.4)),     # typical contamination: no integral seals, coarse filter, wear particles
+    "severe": ((0.0, 0.1), (0.0, 0.1)),      # severe contamination
+    "very severe": ((0.0, 0.0), (0.0, 0.0)),
+}
+
+
+def contamination_factor(level: str, D_pw: float) -> float:
+    """e_C of ISO 281:2007 Table 13 for a named cleanliness level and the pitch diameter D_pw [m]: the lower
+    (conservative) end of the table's range for D_pw < 100 mm or >= 100 mm."""
+    if level not in ISO281_EC:
+        raise LifeInputError("cleanliness", level, ", ".join(ISO281_EC) + " (ISO 281 Table 13)")
+    return ISO281_EC[level][0 if D_pw * 1e3 < 100.0 else 1][0]
+
+
+def fatigue_load_limit(C0: float, D_pw: float) -> float:
+    """C_u [N] of a ball bearing, ISO 281:2007 Annex B (B.3, the approximation from C_0):
+    C_u = C_0 / 22 for D_pw <= 100 mm, C_u = C_0 / 22 (100 / D_pw)^0.5 for D_pw > 100 mm (D_pw in mm)."""
+    d = D_pw * 1e3
+    return C0 / 22.0 if d <= 100.0 else C0 / 22.0 * (100.0 / d) ** 0.5
+
+
+def reference_viscosity(n, D_pw: float):
+    """nu_1 [mm^2/s], the viscosity for adequate lubrication (ISO 281:2007 9.3.3, eq. 21/22; n in r/min, D_pw in
+    mm): 45000 n^-0.83 D_pw^-0.5 for n < 1000 r/min, 4500 n^-0.5 D_pw^-0.5 for n >= 1000; inf at n = 0."""
+    n = np.asarray(n, float)
+    d = D_pw * 1e3
+    with np.errstate(divide="ignore"):
+        lo = 45000.0 * n ** -0.83 * d ** -0.5
+        hi = 4500.0 * n ** -0.5 * d ** -0.5
+    return np.where(n <= 0, np.inf, np.where(n < 1000.0, lo, hi))
+
+
+def oil_viscosity(T_C: float, nu40: float, nu100: float) -> float:
+    """Kinematic viscosity [mm^2/s] of an oil at T_C [deg C] from its viscosities at 40 and 100 deg C, by the
+    Ubbelohde-Walther equation of ASTM D341: log10 log10(nu + 0.7) = A - B log10(T [K]), through both points."""
+    if not (nu40 > nu100 > 0):
+        raise LifeInputError("oil viscosities (40, 100 deg C)", (nu40, nu100), "nu40 > nu100 > 0 mm^2/s")
+    w = lambda nu: math.log10(math.log10(nu + 0.7))
+    T1, T2 = math.log10(313.15), math.log10(373.15)
+    B = (w(nu40) - w(nu100)) / (T2 - T1)
+    A = w(nu40) + B * T1
+    return 10 ** (10 ** (A - B * math.log10(T_C + 273.15))) - 0.7
+
+
+def a_iso_ball(kappa, e_C: float, C_u: float, P):
+    """Life modification factor a_ISO of a radial ball bearing, ISO 281:2007 9.3.2 eq. (16)-(18):
+
+        a_ISO = 0.1 [1 - (2.5671 - 2.2649 / kappa^0.054381)^0.83 (e_C C_u / P)^(1/3)]^(-9.3),  0.1 <= kappa < 0.4
+        a_ISO = 0.1 [1 - (2.5671 - 1.9987 / kappa^0.19087)^0.83  (e_C C_u / P)^(1/3)]^(-9.3),  0.4 <= kappa < 1
+        a_ISO = 0.1 [1 - (2.5671 - 1.9987 / kappa^0.071739)^0.83 (e_C C_u / P)^(1/3)]^(-9.3), 1 <= kappa <= 4
+
+    kappa above 4 is taken as 4 and below 0.1 as 0.1 (outside the standard's range: the caller reports the
+    revolutions concerned); a_ISO is limited to 50 (also where the bracket is <= 0).  Elementwise in kappa, P;
+    P = 0 gives the limit."""
+    k = np.clip(np.asarray(kappa, float), 0.1, 4.0)
+    P = np.asarray(P, float)
+    base = np.where(k < 0.4, 2.5671 - 2.2649 / k ** 0.054381,
+                    np.where(k < 1.0, 2.5671 - 1.9987 / k ** 0.19087, 2.5671 - 1.9987 / k ** 0.071739))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = e_C * C_u / np.where(P > 0, P, 1.0)
+        bracket = 1.0 - base ** 0.83 * x ** (1.0 / 3.0)
+        a = 0.1 * np.where(bracket > 0, bracket, 1.0) ** -9.3
+    return np.where((P > 0) & (bracket > 0), np.minimum(a, A_ISO_MAX), A_ISO_MAX)
+
+
+@dataclass(frozen=True)
+class Lubrication:
+    """The stated lubrication and cleanliness of the modified life (ISO 281 9.3): the oil by its ISO VG (its
+    kinematic viscosity at 40 deg C, ISO 3448) and its viscosity at 100 deg C, the bearings' operating
+    temperature, and the cleanliness as an ISO 281 Table 13 level (or e_C itself).  Defaults (docs/life.md):
+    ISO VG 320 with 24 mm^2/s at 100 deg C (a mineral gear oil of viscosity index about 95-100, the
+    conservative end: a synthetic PAO VG 320 of VI ~150-160 has 33-38), 70 deg C, 'normal' cleanliness (oil
+    through a fine filter: e_C 0.6 at D_pw >= 100 mm)."""
+    vg: float = 320.0
+    nu100: float = 24.0
+    temperature: float = 70.0       # [deg C]
+    cleanliness: str = "normal"
+    e_C: float | None = None        # overrides the level when given
+
+    def viscosity(self) -> float:
+        """nu [mm^2/s] at the operating temperature."""
+        return oil_viscosity(self.temperature, self.vg, self.nu100)
+
+    def e_c(self, D_pw: float) -> float:
+        if self.e_C is not None:
+            if not (0.0 <= self.e_C <= 1.0):
+                raise LifeInputError("e_C", self.e_C, "0..1 (ISO 281 Table 13)")
+            return float(self.e_C)
+        return contamination_factor(self.cleanliness, D_pw)
+
+
+def modified_life_damage(geo: BearingGeometry, P, revs, n, lub: Lubrication) -> dict:
+    """Miner sum of the modified rating life L_nm = a_1 a_ISO L10 (a_1 = 1, 90 % reliability) over a history:
+    sum_i revs_i / (10^6 a_ISO,i (C / P_i)^3), with kappa_i = nu / nu_1(n_i) at each sample's speed n_i [rpm]
+    and a_ISO at each P_i (ISO 281 9.3 applied per load step, as for variable loads).  Returns damage, the
+    stated e_C, C_0, C_u, nu, the revolution-weighted kappa and a_ISO (damage_L10 / damage), and the share of
+    revolutions at kappa < 0.1 (outside the standard, taken at 0.1)."""
+    revs = _check_revolutions(revs)
+    P = np.asarray(P, float)
+    C0 = static_load_rating(geo.D_w, geo.D_pw, geo.alpha_0, geo.Z)
+    Cu = fatigue_load_limit(C0, geo.D_pw)
+    nu = lub.viscosity()
+    e_C = lub.e_c(geo.D_pw)
+    kappa = nu / reference_viscosity(n, geo.D_pw)
+    a = a_iso_ball(kappa, e_C, Cu, P)
+    D = float(np.sum(revs * P ** 3 / a) / (1e6 * geo.C ** 3))
+    D10 = miner_l10(geo.C, P, revs)
+    nrev = float(revs.sum())
+    return dict(damage=D, C0=C0, C_u=Cu, e_C=e_C, nu=nu,
+                kappa=float(np.sum(revs * np.minimum(kappa, 4.0)) / nrev) if nrev > 0 else math.nan,
+                a_ISO=D10 / D if D > 0 else A_ISO_MAX,
+                share_kappa_below_0_1=float(revs[kappa < 0.1].sum() / nrev) if nrev > 0 else 0.0)
+
+
+# ================================================================================================
+# ISO 6336 per engagement: the mesh force's peak in every mesh period, one tooth load cycle each
+# ================================================================================================
+MIN_SAMPLES_PER_MESH_PERIOD = 4.0
+"""A history must resolve the mesh period to give its peaks: at least this many samples a period at every
+moving sample (an engagement peak sampled 4 times a period is within 1 - cos(pi/4) = 29 % of the mesh
+ripple's amplitude, a small part of the peak itself; docs/life.md)."""
+
+
+def engagement_peaks(t, F, n_in, z1: int, min_samples: float = MIN_SAMPLES_PER_MESH_PERIOD) -> dict:
+    """The mesh force's peak in every complete mesh period of a history: the mesh phase is z1 times the input
+    shaft's angle Phi = integral of n_in (the speed of an interval its start sample's, as ``history_damage``),
+    a period the interval between two whole mesh phases (one new tooth pair in mesh); samples are assigned to
+    the period their phase lies in, the first and last incomplete periods are left out.  A hand-written count
+    (rainflow would merge the peaks into ranges between them: a tooth unloads to zero between its
+    engagements, so each peak is one load cycle from zero, which no counting library does).
+    Refused when a moving interval is longer than 1/min_samples of the mesh period (the history does not
+    resolve the engagements).  Returns peaks [N], periods, samples_per_period (the smallest)."""
+    dt = interval_weights(t)
+    t = np.asarray(t, float)
+    F = np.asarray(F, float)
+    n = np.broadcast_to(np.asarray(n_in, float), t.shape).astype(float)
+    if np.any(~np.isfinite(n)) or np.any(n < 0):
+        raise LifeInputError("n_in", float(n[~(np.isfinite(n) & (n >= 0))][0]), "finite and >= 0 rpm")
+    n_held = np.concatenate([[n[0]], n[:-1]])
+    f_mesh = n_held / 60.0 * z1                                   # [Hz] in each interval
+    moving = f_mesh[1:] > 0
+    spp = float(np.min(1.0 / (f_mesh[1:][moving] * dt[1:][moving]))) if np.any(moving) else math.inf
+    if spp < min_samples * (1 - 1e-9):
+        raise LifeInputError("history interval", f"{np.max(dt[1:]):.3g} s ({spp:.3g} samples a mesh period)",
+                             f">= {min_samples:g} samples a mesh period (60 / (n_in z1) = "
+                             f"{60.0 / (np.max(n_held) * z1):.3g} s at the top speed)",
+                             reason="the history does not resolve the engagements")
+    psi = np.cumsum(f_mesh * dt)                                   # mesh phase in periods, 0 at the first sample
+    k = np.floor(psi + 1e-9).astype(np.int64)
+    first, last = int(math.ceil(psi[0] - 1e-9)), int(np.floor(psi[-1] + 1e-9)) - 1
+    keep = (k >= first) & (k <= last)
+    if not np.any(keep):
+        return dict(peaks=np.zeros(0), periods=0, samples_per_period=spp)
+    kk, FF = k[keep], F[keep]
+    starts = np.flatnonzero(np.diff(kk, prepend=kk[0] - 1))
+    peaks = np.maximum.reduceat(FF, starts)
+    if kk[starts].size != last - first + 1:                       # a period without a sample (cannot happen above)
+        raise LifeInputError("history", "a mesh period without a sample", "every period sampled")
+    return dict(peaks=peaks, periods=int(peaks.size), samples_per_period=spp)
+
+
+def gear_damage_peaks(peaks, gf: GearFactors) -> dict:
+    """Root and flank Miner sums of one tooth of each gear from the engagement peaks of the mesh force: every
+    peak is one engagement, one load cycle of sigma(peak) from zero, shared by the z_k teeth of gear k, so
+    D_k = (1 / z_k) sum_peaks (sigma_k(peak) / sigma_ref)^p / N_ref on the S-N curves of ``sn_damage``.
+    Returns damage_F, damage_H (per gear), engagements, cycles per tooth, sigma_*_max."""
+    m = gf["material"]
+    peaks = np.asarray(peaks, float)
+    Ft = tangential_force(peaks, gf)
+    out = {"damage_F": [], "damage_H": [], "cycles": [], "sigma_H_max": [], "sigma_F_max": []}
+    for k in range(2):
+        z = gf["z"][k]
+        ones = np.full(peaks.shape, 1.0 / z)
+        sH, sF = contact_stress(Ft, gf, k), root_stress(Ft, gf, k)
+        out["damage_H"].append(sn_damage(sH, ones, flank_reference_stress(gf), m.N_H_ref, m.p_H))
+        out["damage_F"].append(sn_damage(sF, ones, root_reference_stress(gf), m.N_F_ref, m.p_F))
+        out["cycles"].append(peaks.size / z)
+        out["sigma_H_max"].append(float(sH.max()) if peaks.size else 0.0)
+        out["sigma_F_max"].append(float(sF.max()) if peaks.size else 0.0)
+    out = {k: tuple(v) for k, v in out.items()}
+    out["engagements"] = int(peaks.size)
+    return out
+
+
+def required_capacity(C: float, damage: float) -> float:
+    """The dynamic capacity C that would make a Miner sum of (C/P)^-3 lives equal 1: C damage^(1/3)
+    (damage scales with C^-3 at the same loads; for the modified life a_ISO is held at the present
+    bearing's, whose C_u a larger bearing would raise: conservative)."""
+    return C * damage ** (1.0 / 3.0)
+
+
+def bearing_extras(p, t, signals, n_in, lub: Lubrication | None = None) -> dict:
+    """Per bearing j (1..4) of one history: the modified-life Miner sum (``modified_life_damage`` with the
+    stated lubrication) and the largest static equivalent load P_0 (ISO 76) with the index of its sample.
+    The speed and revolutions are ``history_damage``'s (an interval's speed its start sample's; bearings 3-4 on
+    the driven shaft, z1/z2 as fast)."""
+    lub = lub or Lubrication()
+    dt = interval_weights(t)
+    n = np.broadcast_to(np.asarray(n_in, float), np.shape(t)).astype(float)
+    n_held = np.concatenate([[n[0]], n[:-1]])
+    rev1 = _check_revolutions(n_held / 60.0 * dt, "revolutions (n_in)")
+    out = {}
+    for j in range(4):
+        geo = BearingGeometry.of(p, j)
+        b = f"bearing{j + 1}."
+        Fr = np.hypot(signals[b + "F_x"], signals[b + "F_y"])
+        Fa = np.abs(np.asarray(signals[b + "F_z"], float))
+        scale = 1.0 if j < 2 else p.ratio
+        r = modified_life_damage(geo, equivalent_load(Fr, Fa, geo.alpha_0), rev1 * scale, n_held * scale, lub)
+        P0 = static_equivalent_load(Fr, Fa, geo.alpha_0)
+        i = int(np.argmax(P0))
+        r.update(P0_max=float(P0[i]), P0_index=i, F_r_at_P0=float(Fr[i]), F_a_at_P0=float(Fa[i]))
+        out[f"bearing{j + 1}"] = r
+    return out

@@ -35,6 +35,17 @@ def register(sub) -> None:
                     help="first record steady cases at these wind speeds (library model, --duration each)")
     ap.add_argument("--duration", type=float, default=1.0, help="length of each steady case [s] (default 1)")
     ap.add_argument("--out", type=Path, default=Path("build/life"), help="output folder (default build/life)")
+    ap.add_argument("--oil-vg", type=float, default=None, help="ISO VG of the oil: its viscosity at 40 C [mm2/s] "
+                    "(default 320)")
+    ap.add_argument("--oil-nu100", type=float, default=None, help="the oil's viscosity at 100 C [mm2/s] (default 24: "
+                    "a mineral VG 320 of VI ~95-100; a synthetic PAO VG 320 has 33-38)")
+    ap.add_argument("--oil-temp", type=float, default=None, help="bearing operating temperature [C] (default 70)")
+    ap.add_argument("--cleanliness", default=None, help="ISO 281 Table 13 level: extreme, high, normal, slight, "
+                    "typical, severe, 'very severe' (default normal; the lower e_C of the level's range)")
+    ap.add_argument("--e-c", type=float, default=None, help="contamination factor e_C itself (overrides --cleanliness)")
+    ap.add_argument("--ldd-bins", type=int, default=40, help="input-torque bins of ldd_input_torque.csv (default 40)")
+    ap.add_argument("--markov-bins", type=int, default=64, help="range and mean bins of markov_input_torque.csv "
+                    "(default 64)")
     ap.add_argument("--no-plots", action="store_true")
     ap.set_defaults(func=cmd_life)
 
@@ -68,8 +79,10 @@ def cmd_life(args) -> int:
         else:
             k, C = L.class_weibull(args.turbine_class)
         cases = L.read_cases(files, wind, t_skip=args.t_skip)
+        extremes = L.read_extreme_cases(files, t_skip=args.t_skip)
+        lub = _lubrication(args)
         lt = L.lifetime(cases, k, C, availability=L.AVAILABILITY if args.availability is None else args.availability,
-                        years=args.years or L.DESIGN_YEARS)
+                        years=args.years or L.DESIGN_YEARS, lubrication=lub, extreme_cases=extremes)
     except (LifeInputError, FileNotFoundError, ValueError) as exc:
         print(f"hgrbs life: {exc}", file=sys.stderr)
         return 2
@@ -79,13 +92,32 @@ def cmd_life(args) -> int:
     dels = _del_table(lt)
     (out / "life.md").write_text(text + "\n\n" + dels + "\n")
     (out / "life.json").write_text(json.dumps(_jsonable(lt), indent=1))
+    tables = L.write_tables(lt, out, ldd_bins=args.ldd_bins, markov_bins=args.markov_bins)
     print(text)
     print()
     print(dels)
+    print("tables " + " ".join(str(p) for p in tables))
     if not args.no_plots:
         figs = life_figures(lt, out)
         print("figures " + " ".join(str(f) for f in figs))
     return 0
+
+
+def _lubrication(args):
+    """The stated oil, temperature and cleanliness (hgrbs.life.Lubrication; its defaults where not given)."""
+    from hgrbs.life import LifeInputError, Lubrication, ISO281_EC
+    d = Lubrication()
+    lub = Lubrication(vg=d.vg if args.oil_vg is None else args.oil_vg,
+                      nu100=d.nu100 if args.oil_nu100 is None else args.oil_nu100,
+                      temperature=d.temperature if args.oil_temp is None else args.oil_temp,
+                      cleanliness=d.cleanliness if args.cleanliness is None else args.cleanliness, e_C=args.e_c)
+    if lub.cleanliness not in ISO281_EC:
+        raise LifeInputError("--cleanliness", lub.cleanliness, ", ".join(ISO281_EC) + " (ISO 281 Table 13)")
+    lub.viscosity()                    # refuses nu40 <= nu100 naming them
+    lub.e_c(1.0)                       # refuses an e_C outside 0..1
+    if args.ldd_bins < 1 or args.markov_bins < 1:
+        raise LifeInputError("--ldd-bins, --markov-bins", (args.ldd_bins, args.markov_bins), ">= 1")
+    return lub
 
 
 def _del_table(lt) -> str:

@@ -167,10 +167,11 @@ def _read_csv(path: Path, ws) -> Case:
     return Case(path.stem, data[:, 0], sig, sig["n_in"], ws, Parameters())
 
 
-def _read_nc(path: Path, ws) -> list[Case]:
+def _read_nc(path: Path, ws, group: str | None = None) -> list[Case]:
     import xarray as xr
-    with xr.open_dataset(path, engine="h5netcdf") as ds:
+    with xr.open_dataset(path, engine="h5netcdf", group=group) as ds:
         ds = ds.load()
+    units = {n: str(ds[n].attrs.get("units", "")) for n in ds.data_vars}
     params = _params_from_attrs(ds.attrs)
     if "time" not in ds.coords:
         raise LifeInputError(f"{path.name}: coordinate", "time", "a 'time' coordinate [s]", reason="missing")
@@ -189,7 +190,9 @@ def _read_nc(path: Path, ws) -> list[Case]:
                                      "a variable 'n_in' (case, time) or 'input.n_in' (case) [rpm]", reason="missing")
             w = float(sub["weight"]) if "weight" in sub else 1.0
             name = str(sub["case_name"].values) if "case_name" in sub else f"{path.stem}[{c}]"
-            out.append(Case(name, t, sig, n_in, float(sub["wind_speed"]), params, w))
+            if "status" in sub and int(sub["status"]) != 1 and group is not None:
+                continue                  # a failed extreme case (NaN history): reported by hgrbs dlc, not read
+            out.append(Case(name, t, sig, n_in, float(sub["wind_speed"]), params, w, extra={"units": units}))
         return out
     sig = {n: np.asarray(ds[n].values, float) for n in ds.data_vars if ds[n].dims == ("time",)}
     if "n_in" in sig:
@@ -203,7 +206,31 @@ def _read_nc(path: Path, ws) -> list[Case]:
         if "wind_speed" not in ds.attrs:
             raise LifeInputError(f"{path.name}: wind speed", None, "an attribute 'wind_speed' [m/s] or --wind")
         ws = float(ds.attrs["wind_speed"])
-    return [Case(path.stem, t, sig, n_in, ws, params)]
+    return [Case(path.stem, t, sig, n_in, ws, params, extra={"units": units})]
+
+
+def read_extreme_cases(paths, t_skip: float = 0.0) -> list[Case]:
+    """The extreme cases of DLC netCDFs (their group ``extreme``, e.g. the EOG; docs/dlc.md), finished ones
+    only, with ``t_skip`` left out as for the fatigue cases; a file without the group gives none.  They enter
+    the extreme-load table and the static safety S0, never the lifetime."""
+    out = []
+    for path in map(Path, paths):
+        if path.suffix not in (".nc", ".nc4", ".h5"):
+            continue
+        try:
+            cases = _read_nc(path, None, group="extreme")
+        except (OSError, KeyError, ValueError):
+            continue                                   # no such group: a recorded run or a fatigue-only file
+        for c in cases:
+            c.extra["group"] = "extreme"
+            if t_skip > 0:
+                keep = c.t >= c.t[0] + t_skip - 1e-12
+                c.t = c.t[keep]
+                c.signals = {k: np.asarray(v)[keep] for k, v in c.signals.items()}
+                if np.ndim(c.n_in):
+                    c.n_in = np.asarray(c.n_in)[keep]
+        out.extend(cases)
+    return out
 
 
 # ---- cycle counting and DELs ---------------------------------------------------------------------------
@@ -257,12 +284,29 @@ def del_channels(case: Case) -> dict[str, np.ndarray]:
 COMPONENTS = ("bearing1", "bearing2", "bearing3", "bearing4", "gear1", "gear2")
 
 
-def case_damage(case: Case) -> dict:
-    """Damage of every component in one case (hgrbs.life.history_damage) and the case's DELs."""
+def case_damage(case: Case, lubrication: life.Lubrication | None = None) -> dict:
+    """Damage of every component in one case (hgrbs.life.history_damage), the modified bearing life and the
+    largest static load (``life.bearing_extras``), the gears' damage counted per engagement peak (when the
+    history resolves the mesh period; else the reason) and the case's DELs."""
     from hgrbs import Parameters
     p = case.params if case.params is not None else Parameters()
     d = life.history_damage(p, case.t, case.signals, case.n_in)
     dur = d["duration"]
+    extras = life.bearing_extras(p, case.t, case.signals, case.n_in, lubrication)
+    for j in range(1, 5):
+        e = extras[f"bearing{j}"]
+        d[f"bearing{j}"].update(damage_nm=e["damage"], C0=e["C0"], C_u=e["C_u"], e_C=e["e_C"], nu=e["nu"],
+                                kappa=e["kappa"], a_ISO=e["a_ISO"], share_kappa_below_0_1=e["share_kappa_below_0_1"],
+                                P0_max=e["P0_max"], P0_time=float(case.t[e["P0_index"]]))
+    try:
+        pk = life.engagement_peaks(case.t, case.signals["mesh.F"], case.n_in, int(p["gear1.teeth"]))
+        g = life.gear_damage_peaks(pk["peaks"], life.gear_factors(p))
+        d["engagements"] = {"engagements": g["engagements"], "samples_per_period": pk["samples_per_period"],
+                            **{f"gear{k + 1}": {"damage_F": g["damage_F"][k], "damage_H": g["damage_H"][k],
+                                                "cycles": g["cycles"][k], "sigma_H_max": g["sigma_H_max"][k],
+                                                "sigma_F_max": g["sigma_F_max"][k]} for k in range(2)}}
+    except LifeInputError as exc:
+        d["engagements"] = {"unresolved": str(exc)}
     d["DEL"] = {n: {m: damage_equivalent_load(x, m, dur) for m in DEL_EXPONENTS}
                 for n, x in del_channels(case).items()}
     return d
@@ -282,18 +326,26 @@ class Lifetime:
     years: float
     table: dict                    # component -> values
     indicative: list = field(default_factory=list)   # why the verdicts are only indicative (trust())
+    extreme_cases: list = field(default_factory=list)  # the extreme group's cases (S0, the extreme-load table)
+    extreme_per_case: list = field(default_factory=list)
+    lubrication: object = None
 
     def rows(self):
         return self.table
 
 
 def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILABILITY,
-             years: float = DESIGN_YEARS, v_in: float = V_CUT_IN, v_out: float = V_CUT_OUT) -> Lifetime:
+             years: float = DESIGN_YEARS, v_in: float = V_CUT_IN, v_out: float = V_CUT_OUT,
+             lubrication: life.Lubrication | None = None, extreme_cases=()) -> Lifetime:
     """Weight the cases by the wind distribution over the design life: each wind-speed bin's hours,
     years * 8766 h * availability * P(bin), shared among its cases by their weights; a case's damage per
     hour times its hours, summed, is the lifetime damage.  Per component: lifetime damage D (1 = the rating
     life or the S-N curve consumed), L10h = operating hours / D (bearings), S_H, S_F = D^(-1/p) over the
-    design life (gears)."""
+    design life (gears).  Besides: per bearing the modified life L_nm (``lubrication``: the stated oil,
+    temperature and cleanliness, ``life.Lubrication()``'s defaults), the static safety S0 = C0 / P0max over
+    the fatigue and the ``extreme_cases``, and for a bearing that fails the C it would need; per gear the
+    damage counted per engagement peak (None where a case's history does not resolve the mesh period)."""
+    lubrication = lubrication or life.Lubrication()
     if not cases:
         raise LifeInputError("cases", 0, "at least one load case")
     if not (0 < availability <= 1):
@@ -301,7 +353,9 @@ def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILA
     if not years > 0:
         raise LifeInputError("design life", years, "> 0 years")
     speeds, edges, prob = bin_probabilities([c.wind_speed for c in cases], k, C, v_in, v_out)
-    per_case = [case_damage(c) for c in cases]
+    per_case = [case_damage(c, lubrication) for c in cases]
+    extreme_cases = list(extreme_cases)
+    extreme_per_case = [_static_of(c) for c in extreme_cases]
     hours = np.zeros(len(cases))
     for b, v in enumerate(speeds):
         idx = [i for i, c in enumerate(cases) if c.wind_speed == v]
@@ -317,10 +371,28 @@ def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILA
         if comp.startswith("bearing"):
             D = sum(h / (pc["duration"] / 3600.0) * pc[comp]["damage"] for h, pc in zip(hours, per_case))
             Db = sum(h / (pc["duration"] / 3600.0) * pc[comp]["damage_balls"] for h, pc in zip(hours, per_case))
+            Dnm = sum(h / (pc["duration"] / 3600.0) * pc[comp]["damage_nm"] for h, pc in zip(hours, per_case))
+            first = per_case[0][comp]
             table[comp] = dict(damage=D, damage_balls=Db, L10h=op_hours / D if D > 0 else math.inf,
-                               L10h_balls=op_hours / Db if Db > 0 else math.inf, C=per_case[0][comp]["C"],
+                               L10h_balls=op_hours / Db if Db > 0 else math.inf, C=first["C"],
                                per_case=[h / (pc["duration"] / 3600.0) * pc[comp]["damage"]
-                                         for h, pc in zip(hours, per_case)])
+                                         for h, pc in zip(hours, per_case)],
+                               damage_nm=Dnm, Lnmh=op_hours / Dnm if Dnm > 0 else math.inf,
+                               a_ISO=D / Dnm if Dnm > 0 else life.A_ISO_MAX,
+                               C0=first["C0"], C_u=first["C_u"], e_C=first["e_C"], nu=first["nu"],
+                               kappa=_rev_mean([pc[comp]["kappa"] for pc in per_case],
+                                               [h / pc["duration"] * pc[comp]["revolutions"] for h, pc in zip(hours, per_case)]),
+                               share_kappa_below_0_1=_rev_mean([pc[comp]["share_kappa_below_0_1"] for pc in per_case],
+                                                               [h / pc["duration"] * pc[comp]["revolutions"]
+                                                                for h, pc in zip(hours, per_case)]),
+                               C_required_L10=life.required_capacity(first["C"], D) if D > 1 else None,
+                               C_required_Lnm=life.required_capacity(first["C"], Dnm) if Dnm > 1 else None)
+            # the static safety over every case, the fatigue set's and the extremes'
+            P0 = [(pc[comp]["P0_max"], c.name, pc[comp]["P0_time"]) for c, pc in zip(cases, per_case)]
+            P0 += [(ec[comp]["P0_max"], c.name, ec[comp]["P0_time"]) for c, ec in zip(extreme_cases, extreme_per_case)]
+            P0max, P0case, P0time = max(P0)
+            table[comp].update(P0_max=P0max, P0_case=P0case, P0_time=P0time,
+                               S0=first["C0"] / P0max if P0max > 0 else math.inf)
         else:
             DF = sum(h / (pc["duration"] / 3600.0) * pc[comp]["damage_F"] for h, pc in zip(hours, per_case))
             DH = sum(h / (pc["duration"] / 3600.0) * pc[comp]["damage_H"] for h, pc in zip(hours, per_case))
@@ -331,22 +403,59 @@ def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILA
                                            for h, pc in zip(hours, per_case)],
                                per_case_H=[h / (pc["duration"] / 3600.0) * pc[comp]["damage_H"]
                                            for h, pc in zip(hours, per_case)])
+            # counted per engagement peak: only when every case's history resolves the mesh period
+            if all("unresolved" not in pc["engagements"] for pc in per_case):
+                eF = sum(h / (pc["duration"] / 3600.0) * pc["engagements"][comp]["damage_F"] for h, pc in zip(hours, per_case))
+                eH = sum(h / (pc["duration"] / 3600.0) * pc["engagements"][comp]["damage_H"] for h, pc in zip(hours, per_case))
+                cyc = sum(h / (pc["duration"] / 3600.0) * pc["engagements"][comp]["cycles"] for h, pc in zip(hours, per_case))
+                table[comp].update(peaks_damage_F=eF, peaks_damage_H=eH, peaks_cycles=cyc,
+                                   peaks_S_F=eF ** (-1 / mat.p_F) if eF > 0 else math.inf,
+                                   peaks_S_H=eH ** (-1 / mat.p_H) if eH > 0 else math.inf, peaks_unresolved=None)
+            else:
+                why = next(pc["engagements"]["unresolved"] for c, pc in zip(cases, per_case)
+                           if "unresolved" in pc["engagements"])
+                bad = [c.name for c, pc in zip(cases, per_case) if "unresolved" in pc["engagements"]]
+                table[comp].update(peaks_damage_F=None, peaks_damage_H=None, peaks_cycles=None, peaks_S_F=None,
+                                   peaks_S_H=None, peaks_unresolved=f"{len(bad)} of {len(cases)} cases "
+                                   f"({', '.join(bad[:3])}{' ...' if len(bad) > 3 else ''}): {why}")
     table["operating_hours"] = op_hours
     return Lifetime(cases, per_case, hours, speeds, edges, prob, k, C, availability, years, table,
-                    trust(cases, v_in, v_out))
+                    trust(cases, v_in, v_out), extreme_cases, extreme_per_case, lubrication)
+
+
+def _rev_mean(values, weights) -> float:
+    w = np.asarray(weights, float)
+    return float(np.sum(w * np.asarray(values, float)) / w.sum()) if w.sum() > 0 else math.nan
+
+
+def _static_of(case: Case) -> dict:
+    """The largest static equivalent load P0 of each bearing in an extreme case, with its time."""
+    from hgrbs import Parameters
+    p = case.params if case.params is not None else Parameters()
+    out = {}
+    for j in range(4):
+        geo = life.BearingGeometry.of(p, j)
+        b = f"bearing{j + 1}."
+        P0 = life.static_equivalent_load(np.hypot(case.signals[b + "F_x"], case.signals[b + "F_y"]),
+                                         case.signals[b + "F_z"], geo.alpha_0)
+        i = int(np.argmax(P0))
+        out[f"bearing{j + 1}"] = {"P0_max": float(P0[i]), "P0_time": float(case.t[i])}
+    return out
 
 
 def load_duration(cases: list[Case], hours, channel: str = "shaft1.T", bins: int = 40):
     """Load duration distribution of the input torque (ISO 6336-6 / IEC 61400-4 style): over the design life,
     the hours and the input-shaft revolutions spent in each torque bin.  Returns (edges [N.m], hours, revs)."""
     allv = np.concatenate([np.asarray(c.signals[channel], float) for c in cases])
-    edges = np.linspace(min(0.0, allv.min()), allv.max() * 1.0001, bins + 1)
+    lo, hi = min(0.0, float(allv.min())), float(allv.max())
+    edges = np.linspace(lo, hi if hi > lo else lo + 1.0, bins + 1)     # np.histogram's last bin holds its edge
     h_bin = np.zeros(bins)
     r_bin = np.zeros(bins)
     for c, h in zip(cases, hours):
         dt = life.interval_weights(c.t)
         x = np.asarray(c.signals[channel], float)
         n = np.broadcast_to(np.asarray(c.n_in, float), c.t.shape)
+        n = np.concatenate([[n[0]], n[:-1]])             # an interval's speed: its start sample's (history_damage)
         scale = h / (c.t[-1] - c.t[0]) * 3600.0          # seconds of life per second of the case
         h_bin += np.histogram(x, edges, weights=dt * scale / 3600.0)[0]
         r_bin += np.histogram(x, edges, weights=dt * n / 60.0 * scale)[0]
@@ -375,6 +484,31 @@ def format_table(lt: Lifetime) -> str:
                      f"{yes if g['S_F'] >= req['S_F'] else no} |")
         lines.append(f"| gear{k} flank | {g['damage_H']:.4g} | | S_H {g['S_H']:.3g} | S_H >= {req['S_H']} | "
                      f"{yes if g['S_H'] >= req['S_H'] else no} |")
+    lub = lt.lubrication or life.Lubrication()
+    lines += ["", f"Modified life (ISO 281 a_ISO: ISO VG {lub.vg:g}, {lub.nu100:g} mm2/s at 100 C, {lub.temperature:g} C, "
+              f"cleanliness {lub.cleanliness if lub.e_C is None else 'e_C = %g' % lub.e_C}), static safety (ISO 76, over "
+              f"{len(lt.cases)} fatigue and {len(lt.extreme_cases)} extreme cases), gears per engagement peak:", "",
+              "| item | value | requirement | met |", "| --- | --- | --- | --- |"]
+    for j in range(1, 5):
+        b = t[f"bearing{j}"]
+        need = f" (needs C = {b['C_required_Lnm'] / 1e3:.4g} kN; L10: {b['C_required_L10'] / 1e3:.4g} kN)" \
+            if b["C_required_Lnm"] else (f" (L10 needs C = {b['C_required_L10'] / 1e3:.4g} kN)" if b["C_required_L10"] else "")
+        lines.append(f"| L_nm, bearing {j} (a_ISO {b['a_ISO']:.3g}, kappa {b['kappa']:.3g}, e_C {b['e_C']:g}) | "
+                     f"L_nmh {b['Lnmh']:.4g} h{need} | >= {t['operating_hours']:.0f} h | "
+                     f"{yes if b['damage_nm'] <= req['damage'] else no} |")
+        lines.append(f"| S0, bearing {j} (C0 = {b['C0'] / 1e3:.4g} kN, P0max {b['P0_max'] / 1e3:.4g} kN in {b['P0_case']} "
+                     f"at {b['P0_time']:.4g} s) | S0 {b['S0']:.3g} | >= {REQUIREMENT_S0:g} | "
+                     f"{yes if b['S0'] >= REQUIREMENT_S0 else no} |")
+    for k in (1, 2):
+        g = t[f"gear{k}"]
+        for key, name in (("F", "root"), ("H", "flank")):
+            S = g[f"peaks_S_{key}"]
+            lines.append(f"| S_{key} per engagement peak, gear {k} {name} | "
+                         + (f"S_{key} {S:.3g} | >= {req['S_' + key]} | {yes if S >= req['S_' + key] else no} |" if S is not None
+                            else f"not resolved | >= {req['S_' + key]} | - |"))
+    unres = t["gear1"]["peaks_unresolved"]
+    if unres:
+        lines += ["", f"Engagement peaks not counted: {unres}."]
     if lt.indicative:
         lines += ["", "Every verdict is indicative: " + "; ".join(lt.indicative) + "."]
     rev = [(c.name, pc["mesh_reversals"], c.t.size) for c, pc in zip(lt.cases, lt.per_case) if pc["mesh_reversals"]]
@@ -429,4 +563,181 @@ def record_steady_cases(wind_speeds, out_dir, duration: float = 1.0, dt_out: flo
         path = out_dir / f"steady_v{float(v):04.1f}.nc"
         ds.to_netcdf(path, engine="h5netcdf")
         paths.append(path)
+    return paths
+
+
+# ---- the answer's tables as CSV files (``hgrbs life --out DIR``; docs/life.md "The tables") ---------------
+LDD_CHANNEL = "shaft1.T"        # the input torque of the stage: the LDD's and the Markov matrix's channel
+MARKOV_BINS = 64                # range and mean bins of the Markov matrix by default (their widths: max / 64)
+REQUIREMENT_S0 = 2.0
+"""Static safety S0 = C0 / P0max asked of the bearings under the extreme loads (IEC 61400-4:2012 as we read it,
+S0 >= 2 for ball bearings; check against the licensed text)."""
+
+
+def markov_matrix(cases, hours, channel: str = LDD_CHANNEL, range_bins: int = MARKOV_BINS,
+                  mean_bins: int = MARKOV_BINS, range_width: float | None = None, mean_width: float | None = None):
+    """The rainflow (Markov) matrix of ``channel`` over the design life: every cycle and half cycle of each
+    case (``rainflow.extract_cycles``, ASTM E1049-85) weighted by the case's seconds of life per second of
+    record (hours x 3600 / duration), binned by range and mean.  Range bins are centred on multiples of
+    their width (0, w, 2w, ...; w = the largest range / range_bins unless given), mean bins on the smallest
+    mean plus multiples of theirs, so a history on a grid of that width lands on the bin centres exactly.
+    Returns (range_edges, mean_edges, cycles[range, mean], N_eq = the operating seconds x 1 Hz)."""
+    cy = []
+    for c, h in zip(cases, hours):
+        x = rainflow_matrix_cycles(c.signals[channel])
+        x[:, 2] *= h * 3600.0 / (c.t[-1] - c.t[0])
+        cy.append(x)
+    cy = np.concatenate(cy) if cy else np.zeros((0, 3))
+    rmax = float(cy[:, 0].max()) if cy.size else 0.0
+    wr = range_width or (rmax / range_bins if rmax > 0 else 1.0)
+    r_edges = (np.arange(int(math.floor(rmax / wr + 0.5)) + 2) - 0.5) * wr
+    mlo, mhi = (float(cy[:, 1].min()), float(cy[:, 1].max())) if cy.size else (0.0, 0.0)
+    wm = mean_width or ((mhi - mlo) / mean_bins if mhi > mlo else 1.0)
+    m_edges = mlo + (np.arange(int(math.floor((mhi - mlo) / wm + 0.5)) + 2) - 0.5) * wm
+    H = np.histogram2d(cy[:, 0], cy[:, 1], bins=(r_edges, m_edges), weights=cy[:, 2])[0]
+    return r_edges, m_edges, H, float(np.sum(hours)) * 3600.0 * DEL_F_EQ
+
+
+def del_from_markov(r_edges, H, m: float, N_eq: float) -> float:
+    """DEL = (sum cycles range_mid^m / N_eq)^(1/m) from a Markov matrix (range bins x mean bins)."""
+    mid = 0.5 * (r_edges[1:] + r_edges[:-1])
+    return float((np.sum(H.sum(axis=1) * np.abs(mid) ** m) / N_eq) ** (1.0 / m))
+
+
+def lifetime_dels(lt: Lifetime) -> dict:
+    """Lifetime-weighted 1 Hz DELs of each DEL channel: DEL_life = (sum_c h_c DEL_c^m / sum_c h_c)^(1/m), the
+    range that N_eq = the operating seconds x 1 Hz times does the lifetime's damage (the cases' 1 Hz DELs
+    weighted by their hours; pCrunch's ``compute_total_fatigue`` weights the DELs linearly instead, which is
+    below this for m > 1)."""
+    h = np.asarray(lt.hours, float)
+    out = {}
+    for ch in lt.per_case[0]["DEL"]:
+        if not all(ch in pc["DEL"] for pc in lt.per_case):
+            continue
+        out[ch] = {m: float((np.sum(h * np.array([pc["DEL"][ch][m] for pc in lt.per_case]) ** m) / h.sum()) ** (1 / m))
+                   for m in DEL_EXPONENTS}
+    return out
+
+
+def _derived(case: Case) -> dict:
+    """The channels of the extreme table besides the file's: each bearing's radial load F_r and static
+    equivalent load P0 (ISO 76)."""
+    from hgrbs import Parameters
+    p = case.params if case.params is not None else Parameters()
+    s, out = case.signals, {}
+    for j in range(1, 5):
+        b = f"bearing{j}."
+        if all(b + c in s for c in ("F_x", "F_y", "F_z")):
+            Fr = np.hypot(s[b + "F_x"], s[b + "F_y"])
+            out[b + "F_r"] = Fr
+            out[b + "P0"] = life.static_equivalent_load(Fr, s[b + "F_z"], life.BearingGeometry.of(p, j - 1).alpha_0)
+    return out
+
+
+def extreme_table(cases) -> list[dict]:
+    """Each channel's largest and smallest value over the cases (fatigue and extreme) with the case and the
+    time of the record it occurs at (pCrunch's ``extremes``, one row a channel): the file's channels over
+    time and each bearing's F_r and P0."""
+    best = {}
+    for c in cases:
+        units = c.extra.get("units", {})
+        chans = {**{k: np.asarray(v, float) for k, v in c.signals.items()}, **_derived(c)}
+        for name, x in chans.items():
+            if x.shape != c.t.shape or not np.any(np.isfinite(x)):
+                continue
+            i, k = int(np.nanargmax(x)), int(np.nanargmin(x))
+            r = best.setdefault(name, {"channel": name, "unit": units.get(name, "N" if name.endswith(("F_r", "P0")) else ""),
+                                       "max": -math.inf, "min": math.inf})
+            if x[i] > r["max"]:
+                r.update(max=float(x[i]), max_case=c.name, max_time=float(c.t[i]))
+            if x[k] < r["min"]:
+                r.update(min=float(x[k]), min_case=c.name, min_time=float(c.t[k]))
+    return [best[k] for k in sorted(best)]
+
+
+def write_csv(path: Path, columns, rows) -> Path:
+    """A CSV file whose header line names each column with its unit in brackets ('T_low [N m]'); numbers with
+    10 significant digits, an empty field for a value that does not apply."""
+    import csv
+    def cell(v):
+        if v is None:
+            return ""
+        if isinstance(v, (float, np.floating)):
+            return f"{float(v):.10g}"
+        return str(v)
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(columns)
+        for r in rows:
+            w.writerow([cell(v) for v in r])
+    return path
+
+
+def write_tables(lt: Lifetime, out, ldd_bins: int = 40, markov_bins: int = MARKOV_BINS) -> list[Path]:
+    """The answer's tables as CSV files in ``out`` (docs/life.md "The tables" names each file and column):
+    bearings.csv, gears.csv, ldd_input_torque.csv, markov_input_torque.csv, dels_lifetime.csv, extremes.csv."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t, req, op = lt.table, REQUIREMENTS, lt.table["operating_hours"]
+    lub = lt.lubrication or life.Lubrication()
+    paths = []
+    # 1. bearings
+    rows = []
+    for j in range(1, 5):
+        b = t[f"bearing{j}"]
+        rows.append([f"bearing{j}", b["C"], b["C0"], b["C_u"], b["e_C"], b["nu"], b["kappa"], b["a_ISO"],
+                     b["damage"], b["L10h"], b["damage_nm"], b["Lnmh"], op, b["damage"] <= req["damage"],
+                     b["damage_nm"] <= req["damage"], b["C_required_L10"], b["C_required_Lnm"], b["P0_max"],
+                     b["P0_case"], b["P0_time"], b["S0"], b["S0"] >= REQUIREMENT_S0, b["damage_balls"], b["L10h_balls"]])
+    paths.append(write_csv(out / "bearings.csv", [
+        "bearing", "C [N]", "C0 [N]", "C_u [N]", "e_C [-]", "nu [mm2/s]", "kappa [-]", "a_ISO [-]",
+        "damage_L10 [-]", "L10h [h]", "damage_Lnm [-]", "Lnmh [h]", "operating_hours [h]", "L10h_met [bool]",
+        "Lnmh_met [bool]", "C_required_L10 [N]", "C_required_Lnm [N]", "P0_max [N]", "P0_case", "P0_time [s]",
+        "S0 [-]", "S0_met [bool]", "damage_balls [-]", "L10h_balls [h]"], rows))
+    # 2. gears: time-averaged stress (each sample's interval) and per engagement peak
+    rows = []
+    for k in (1, 2):
+        g = t[f"gear{k}"]
+        for mode, key, s_req in (("root", "F", req["S_F"]), ("flank", "H", req["S_H"])):
+            rows.append([f"gear{k}", mode, "time-averaged", g[f"damage_{key}"], g[f"S_{key}"], s_req,
+                         g[f"S_{key}"] >= s_req, None, None])
+            S = g[f"peaks_S_{key}"]
+            rows.append([f"gear{k}", mode, "engagement peaks", g[f"peaks_damage_{key}"], S, s_req,
+                         None if S is None else S >= s_req, g["peaks_cycles"], g["peaks_unresolved"]])
+    paths.append(write_csv(out / "gears.csv", ["gear", "mode", "method", "damage [-]", "S [-]", "S_required [-]",
+                                               "S_met [bool]", "cycles_per_tooth [-]", "note"], rows))
+    # 3. load-duration distribution of the input torque
+    edges, hours, revs = load_duration(lt.cases, lt.hours, LDD_CHANNEL, ldd_bins)
+    ratio = (lt.cases[0].params.ratio if lt.cases[0].params is not None else 1.0)
+    rows = [[edges[i], edges[i + 1], 0.5 * (edges[i] + edges[i + 1]), hours[i], revs[i], revs[i] * ratio,
+             revs[i] / (hours[i] * 60.0) if hours[i] > 0 else None] for i in range(ldd_bins)]
+    paths.append(write_csv(out / "ldd_input_torque.csv", [
+        "T_low [N m]", "T_high [N m]", "T_mid [N m]", "hours [h]", "revolutions_input [rev]",
+        "revolutions_output [rev]", "mean_speed_input [rpm]"], rows))
+    # 4. Markov matrix of the input torque
+    r_edges, m_edges, H, N_eq = markov_matrix(lt.cases, lt.hours, LDD_CHANNEL, markov_bins, markov_bins)
+    rows = [[max(r_edges[i], 0.0), r_edges[i + 1], 0.5 * (r_edges[i] + r_edges[i + 1]), m_edges[k], m_edges[k + 1],
+             0.5 * (m_edges[k] + m_edges[k + 1]), H[i, k]] for i, k in zip(*np.nonzero(H))]
+    paths.append(write_csv(out / "markov_input_torque.csv", [
+        "range_low [N m]", "range_high [N m]", "range_mid [N m]", "mean_low [N m]", "mean_high [N m]",
+        "mean_mid [N m]", "cycles [-]"], rows))
+    # 5. lifetime-weighted DELs
+    units = lt.cases[0].extra.get("units", {})
+    rows = []
+    for ch, d in lifetime_dels(lt).items():
+        u = units.get(ch, "N m" if ch.endswith(".T") else "N")
+        for m in DEL_EXPONENTS:
+            rows.append([ch, u, m, N_eq, d[m], d[m] * (N_eq / 1e7) ** (1 / m)])
+    paths.append(write_csv(out / "dels_lifetime.csv", ["channel", "unit", "m [-]", "N_eq [cycles]",
+                                                       "DEL_1Hz [unit]", "DEL_1e7 [unit]"], rows))
+    # 6. extreme loads over the fatigue and the extreme cases
+    rows = [[r["channel"], r["unit"], r["max"], r["max_case"], r["max_time"], r["min"], r["min_case"], r["min_time"]]
+            for r in extreme_table(list(lt.cases) + list(lt.extreme_cases))]
+    paths.append(write_csv(out / "extremes.csv", ["channel", "unit", "max [unit]", "max_case", "max_time [s]",
+                                                  "min [unit]", "min_case", "min_time [s]"], rows))
+    (out / "tables_settings.txt").write_text(
+        f"oil ISO VG {lub.vg:g} (nu40 {lub.vg:g} mm2/s, nu100 {lub.nu100:g} mm2/s), operating temperature "
+        f"{lub.temperature:g} C, cleanliness {lub.cleanliness if lub.e_C is None else 'e_C = %g' % lub.e_C}; "
+        f"{len(lt.cases)} fatigue cases, {len(lt.extreme_cases)} extreme cases; {op:.6g} operating hours\n")
+    paths.append(out / "tables_settings.txt")
     return paths
