@@ -1,5 +1,6 @@
-"""``hgrbs life``: rainflow DELs (a sine, pCrunch on a random history), the IEC 61400-1 weighting by hand,
+"""``hgrbs life``: the answer's CSV tables (LDD, Markov matrix, lifetime DELs, extremes, S0) on small sets, rainflow DELs (a sine, pCrunch on a random history), the IEC 61400-1 weighting by hand,
 the input contract's refusals, and the command end to end on recorded steady cases (table and figures)."""
+import csv
 import math
 
 import numpy as np
@@ -199,3 +200,183 @@ def test_committed_life_figures_pass_the_style_checks():
     assert sorted(man) == sorted(p.name for p in folder.glob("*.png"))
     for name, m in man.items():
         assert m["width_cm"] == 17.0 and m["min_font_pt"] >= 8.0 and m["style_findings"] == [], name
+
+
+# ---------------------------------------------------------------------------------------------------------
+# the tables: LDD, Markov matrix and DELs, extremes, S0; the command on a small DLC netCDF
+# ---------------------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def p():
+    return Parameters()
+
+
+SCALE = 37.5          # [N m] the level step of the synthetic torque histories (the Markov range bins' width)
+
+
+def _case(p, name, v, seed, n_in=300.0, dur=2.0, per_mesh=8, dt=None):
+    """A case with every channel of the contract: a random input torque on 257 levels (SCALE apart, closed:
+    it starts and ends at its maximum and holds level 0 and 256), the mesh force and bearing loads following
+    it, sampled `per_mesh` times a mesh period."""
+    f_mesh = n_in / 60 * 100
+    dt = dt or 1.0 / (f_mesh * per_mesh)
+    t = np.arange(int(round(dur / dt)) + 1) * dt
+    rng = np.random.default_rng(seed)
+    k = rng.integers(0, 257, t.size).astype(float)
+    k[5], k[50] = 0.0, 256.0
+    i = int(np.argmax(k))
+    k = np.concatenate([k[i:], k[:i]])
+    k[-1] = k[0]
+    T = 20e3 + SCALE * k
+    rb = p["gear1.teeth"] * p["mesh.m_n"] / math.cos(p["mesh.beta"]) / 2 * math.cos(math.atan(math.tan(p["mesh.alpha_n"]) / math.cos(p["mesh.beta"])))
+    Fm = T / rb * (1 + 0.05 * np.sin(2 * np.pi * f_mesh * t))
+    sig = {"shaft1.T": T, "shaft2.T": T / 4, "mesh.F": Fm}
+    for j in range(1, 5):
+        sig[f"bearing{j}.F_x"] = 0.1 * Fm
+        sig[f"bearing{j}.F_y"] = 0.3 * Fm * (1 + 0.2 * j)
+        sig[f"bearing{j}.F_z"] = 0.05 * Fm * j
+        for c in "xyz":
+            sig[f"bearing{j}.{c}"] = np.zeros(t.shape)
+    return L.Case(name, t, sig, n_in, v, p, extra={"units": {"shaft1.T": "N.m", "mesh.F": "N"}})
+
+
+def _read(path):
+    with open(path) as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], rows[1:]
+
+
+def test_ldd_hours_and_markov_dels_against_hgrbs_life_and_pcrunch(p, tmp_path):
+    """Three cases in two bins: the LDD's hours sum to the operating hours and its revolutions to the
+    lifetime's; the Markov matrix's cycles give back the lifetime DELs (exactly, the history on its bins'
+    centres); one case alone gives back the case's DEL that hgrbs life prints and pCrunch's (fatpack)."""
+    from hgrbs_tools.loads import lifetime as L
+    cases = [_case(p, "a", 8.0, 1), _case(p, "b", 8.0, 2), _case(p, "c", 14.0, 3, n_in=450.0)]
+    lt = L.lifetime(cases, *L.class_weibull("II"))
+    L.write_tables(lt, tmp_path, markov_bins=256)                  # max range 256 SCALE: bin width SCALE
+    head, rows = _read(tmp_path / "ldd_input_torque.csv")
+    assert head[:5] == ["T_low [N m]", "T_high [N m]", "T_mid [N m]", "hours [h]", "revolutions_input [rev]"]
+    hours = sum(float(r[3]) for r in rows)
+    revs = sum(float(r[4]) for r in rows)
+    op = lt.table["operating_hours"]
+    print(f"\nLDD: {hours:.6f} h of {op:.6f} operating hours")
+    # to the CSV's 10 significant digits (the sums of the unrounded bins agree to 3e-14)
+    assert hours == pytest.approx(op, rel=1e-9)
+    assert revs == pytest.approx(sum(h / (pc["duration"] / 3600) * pc["revolutions1"]
+                                     for h, pc in zip(lt.hours, lt.per_case)), rel=1e-9)
+    edges, hb, rb = L.load_duration(lt.cases, lt.hours)
+    assert hb.sum() == pytest.approx(op, rel=1e-13)
+    head, rows = _read(tmp_path / "markov_input_torque.csv")
+    assert head == ["range_low [N m]", "range_high [N m]", "range_mid [N m]", "mean_low [N m]", "mean_high [N m]",
+                    "mean_mid [N m]", "cycles [-]"]
+    rng_mid = np.array([float(r[2]) for r in rows])
+    cyc = np.array([float(r[6]) for r in rows])
+    N_eq = op * 3600.0
+    ours = L.lifetime_dels(lt)["shaft1.T"]
+    head, drows = _read(tmp_path / "dels_lifetime.csv")
+    printed = {float(r[2]): float(r[4]) for r in drows if r[0] == "shaft1.T"}
+    for m in L.DEL_EXPONENTS:
+        from_markov = (np.sum(cyc * rng_mid ** m) / N_eq) ** (1 / m)
+        print(f"lifetime DEL m = {m:g}: Markov {from_markov:.10g}, hgrbs life {ours[m]:.10g}")
+        assert from_markov == pytest.approx(ours[m], rel=1e-9) and printed[m] == pytest.approx(ours[m], rel=1e-9)
+    # one case alone: the lifetime weighting cancels; the case's DEL (hgrbs life) and pCrunch's
+    pcrunch = pytest.importorskip("pCrunch", reason="pCrunch (NREL) is not installed: the independent check")
+    one = L.lifetime([cases[2]], *L.class_weibull("II"))
+    r_e, _m_e, H, N1 = L.markov_matrix(one.cases, one.hours, range_width=SCALE)
+    x = cases[2].signals["shaft1.T"]
+    dur = float(cases[2].t[-1] - cases[2].t[0])
+    for m in L.DEL_EXPONENTS:
+        mk = L.del_from_markov(r_e, H, m, N1)
+        case_del = one.per_case[0]["DEL"]["shaft1.T"][m]
+        theirs = pcrunch.FatigueParams(slope=m, units="N").compute_del(x, dur, rainflow_bins=SCALE * np.arange(-0.5, 257.0, 1.0))
+        print(f"one case, m = {m:g}: Markov {mk:.10g}, hgrbs life {case_del:.10g}, pCrunch {theirs:.10g}")
+        assert mk == pytest.approx(case_del, rel=1e-9) and mk == pytest.approx(theirs, rel=1e-6)
+
+
+def test_extremes_and_static_safety_include_the_extreme_cases(p):
+    """The extreme table gives each channel's max and min with case and time, over the fatigue and the extreme
+    cases; S0 = C0 / P0max takes the extreme case's larger load."""
+    from hgrbs_tools.loads import lifetime as L
+    cases = [_case(p, "a", 8.0, 1), _case(p, "b", 14.0, 2)]
+    gust = _case(p, "eog", 12.0, 4)
+    i = 777
+    for j in range(1, 5):
+        gust.signals[f"bearing{j}.F_y"][i] *= 3.0
+    gust.signals["shaft1.T"][i] = 1e5
+    lt = L.lifetime(cases, *L.class_weibull("II"), extreme_cases=[gust])
+    rows = {r["channel"]: r for r in L.extreme_table(cases + [gust])}
+    assert rows["shaft1.T"]["max"] == 1e5 and rows["shaft1.T"]["max_case"] == "eog"
+    assert rows["shaft1.T"]["max_time"] == pytest.approx(gust.t[i], rel=1e-15)
+    mins = [(c.signals["shaft1.T"].min(), c.name) for c in cases + [gust]]
+    assert rows["shaft1.T"]["min"] == min(mins)[0] and rows["shaft1.T"]["min_case"] == min(mins)[1]
+    g = life.BearingGeometry.of(p, 2)
+    Fr = math.hypot(gust.signals["bearing3.F_x"][i], gust.signals["bearing3.F_y"][i])
+    P0 = max(0.5 * Fr + 0.38 * abs(gust.signals["bearing3.F_z"][i]), Fr)
+    b = lt.table["bearing3"]
+    assert b["P0_max"] == pytest.approx(P0, rel=1e-12) and b["P0_case"] == "eog"
+    assert b["S0"] == pytest.approx(life.static_load_rating(g.D_w, g.D_pw, g.alpha_0, g.Z) / P0, rel=1e-12)
+    assert rows["bearing3.P0"]["max"] == pytest.approx(P0, rel=1e-12)
+
+
+def _write_dlc(path, cases, extreme):
+    """A DLC netCDF in miniature (docs/life.md's contract: dims case x time, wind_speed, weight, case_name,
+    n_in over case and time; the EOG-like case in the group 'extreme')."""
+    import xarray as xr
+
+    def ds_of(cs):
+        names = list(cs[0].signals)
+        data = {n: (("case", "time"), np.stack([c.signals[n] for c in cs]), {"units": "N.m" if n.endswith(".T") else "N"})
+                for n in names}
+        data["n_in"] = (("case", "time"), np.stack([np.full(c.t.shape, c.n_in) for c in cs]), {"units": "rpm"})
+        data["wind_speed"] = ("case", np.array([c.wind_speed for c in cs]))
+        data["weight"] = ("case", np.ones(len(cs)))
+        data["case_name"] = ("case", np.array([c.name for c in cs]))
+        data["status"] = ("case", np.ones(len(cs), int))
+        return xr.Dataset(data, coords={"time": ("time", cs[0].t, {"units": "s"})})
+    ds_of(cases).to_netcdf(path, engine="h5netcdf")
+    ds_of([extreme]).to_netcdf(path, engine="h5netcdf", group="extreme", mode="a")
+
+
+def test_cli_writes_the_tables_of_a_small_dlc_netcdf(p, tmp_path, capsys):
+    """``hgrbs life dlc.nc --out DIR`` on a 3-case set with an extreme group, with the oil, temperature and
+    cleanliness stated: every CSV with its header; the gears counted per engagement peak (the history resolves
+    the mesh, 8 samples a period) come out below the time-averaged S; bad options refused naming them."""
+    from hgrbs_tools.cli import main
+    dt = 1 / (450 / 60 * 100 * 8)                               # one time grid: 8 samples a mesh period at 450 r/min
+    cases = [_case(p, "dlc1.2_v08_s1", 8.0, 1, dur=1.0, dt=dt), _case(p, "dlc1.2_v08_s2", 8.0, 2, dur=1.0, dt=dt),
+             _case(p, "dlc1.2_v14_s1", 14.0, 3, n_in=450.0, dur=1.0, dt=dt)]
+    gust = _case(p, "eog_v11.97", 11.97, 4, dur=1.0, dt=dt)
+    gust.signals["bearing3.F_y"][100] *= 4.0
+    path = tmp_path / "dlc.nc"
+    _write_dlc(path, cases, gust)
+    out = tmp_path / "out"
+    rc = main(["life", str(path), "--out", str(out), "--t-skip", "0", "--no-plots", "--oil-vg", "320",
+               "--oil-nu100", "35", "--oil-temp", "65", "--cleanliness", "high"])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    assert "L_nm, bearing 3" in text and "S0, bearing 3" in text and "per engagement peak" in text
+    expected = {"bearings.csv": "bearing,C [N],C0 [N],C_u [N],e_C [-],nu [mm2/s],kappa [-],a_ISO [-]",
+                "gears.csv": "gear,mode,method,damage [-],S [-],S_required [-],S_met [bool]",
+                "ldd_input_torque.csv": "T_low [N m],T_high [N m],T_mid [N m],hours [h]",
+                "markov_input_torque.csv": "range_low [N m],range_high [N m],range_mid [N m]",
+                "dels_lifetime.csv": "channel,unit,m [-],N_eq [cycles],DEL_1Hz [unit],DEL_1e7 [unit]",
+                "extremes.csv": "channel,unit,max [unit],max_case,max_time [s],min [unit],min_case,min_time [s]"}
+    for name, head in expected.items():
+        assert (out / name).read_text().splitlines()[0].startswith(head), name
+    head, rows = _read(out / "bearings.csv")
+    b3 = dict(zip(head, rows[2]))
+    assert float(b3["e_C [-]"]) == 0.8                            # 'high', D_pw 140 mm >= 100: 0.8..0.9
+    assert float(b3["nu [mm2/s]"]) == pytest.approx(life.oil_viscosity(65.0, 320.0, 35.0), rel=1e-9)
+    assert b3["P0_case"] == "eog_v11.97"
+    head, rows = _read(out / "gears.csv")
+    g = {(r[0], r[1], r[2]): dict(zip(head, r)) for r in rows}
+    for gear in ("gear1", "gear2"):
+        for mode in ("root", "flank"):
+            peak, avg = g[(gear, mode, "engagement peaks")], g[(gear, mode, "time-averaged")]
+            assert peak["note"] == "" and float(peak["S [-]"]) < float(avg["S [-]"])
+    head, rows = _read(out / "extremes.csv")
+    ext = {r[0]: r for r in rows}
+    assert ext["bearing3.F_y"][3] == "eog_v11.97" and "shaft1.T" in ext and "bearing2.P0" in ext
+    rc = main(["life", str(path), "--out", str(out), "--t-skip", "0", "--no-plots", "--cleanliness", "spotless"])
+    assert rc == 2 and "--cleanliness" in capsys.readouterr().err
+    rc = main(["life", str(path), "--out", str(out), "--t-skip", "0", "--no-plots", "--oil-nu100", "400"])
+    assert rc == 2 and "oil viscosities" in capsys.readouterr().err
