@@ -7,7 +7,10 @@ left out).
 Sources (the values below are cited one by one where they are used):
 
 - ISO 281:2007, *Rolling bearings - Dynamic load ratings and rating life*: clause 5 (radial ball bearings),
-  Table 1 (b_m), Table 2 (f_c), Table 3 (X, Y, e), clause 6 (L10 = (C/P)^3).
+  Table 1 (b_m), Table 2 (f_c), Table 3 (X, Y, e), clause 6 (L10 = (C/P)^3), clause 9.3 (a_ISO, kappa, nu_1,
+  Table 13 e_C), Annex B (C_u).
+- ISO 76:2006, *Rolling bearings - Static load ratings*: clause 5.1 and Table 1 (C_0, f_0), clause 6.1 and
+  Table 3 (P_0 = X_0 F_r + Y_0 F_a).  ASTM D341 (the oil's viscosity at a temperature, Ubbelohde-Walther).
 - T. A. Harris, M. N. Kotzalas, *Rolling Bearing Analysis* (5th ed., CRC 2007), vol. 2 ch. 8 "Fatigue life:
   basic theory and rating standards": the Lundberg-Palmgren raceway capacities Q_c (eq. 8.56 and the
   D > 25.4 mm form), the equivalent ball loads of the rotating (cubic mean) and the stationary (10/3 mean)
