@@ -14,7 +14,7 @@ from hgrbs import ParameterError
 
 distributed = pytest.importorskip("distributed", reason="dask.distributed is needed for hgrbs dlc")
 ROOT = Path(__file__).resolve().parents[1]
-SSP = ROOT / "build" / "Drivetrain.ssp"
+SSP = ROOT / "build" / "DrivetrainRotorCut.ssp"      # the DLCs' default system (hgrbs_tools.loads.dlc.DEFAULT_SSP)
 # 8 s of start-up transient: a turbulent start far from the mean wind (seed 2 at 8 m/s starts in a 5 m/s lull)
 # swings the mesh force to 3.7x its later mean in the first 2 s; those few peaks would dominate the gears' damage
 TINY = dict(bins=[8.0, 14.0], record=12.0, transient=8.0)

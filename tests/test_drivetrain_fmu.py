@@ -77,11 +77,18 @@ def test_variant_validates_and_declares_no_direct_feedthrough(built):
     # the outputs of the first release, the interval statistics, then the ports, then the damage since the
     # start, each appended after the others (value references are append-only: the model folder's list)
     ports = ("omega_in", "omega_out", "phi_in", "phi_out", "omega_in_mean", "omega_out_mean")
-    first = [n for n in DRIVETRAIN_OUTPUT_NAMES if n not in ports]
-    assert outs == first + list(STAT_NAMES) + list(ports) + list(LIFE_NAMES)
-    for n, unit in zip(ports, ("rad/s", "rad/s", "rad", "rad", "rad/s", "rad/s")):
+    rotor_side = ("n_rotor", "lss.T", "lss.twist", "energy.aero_work", "energy.rotor_side_loss",
+                  "energy.rotor_side")
+    first = [n for n in DRIVETRAIN_OUTPUT_NAMES if n not in ports + rotor_side]
+    assert outs == first + list(STAT_NAMES) + list(ports) + list(LIFE_NAMES) + list(rotor_side)
+    for n, unit in zip(ports + rotor_side, ("rad/s", "rad/s", "rad", "rad", "rad/s", "rad/s",
+                                            "rpm", "N.m", "rad", "J", "J", "J")):
         assert v[n].unit == unit, n
-    assert [x.name for x in md.modelVariables if x.causality == "input"] == ["T_in", "T_load", "rho_1", "rho_2"]
+    assert [x.name for x in md.modelVariables if x.causality == "input"] == ["T_in", "T_load", "rho_1", "rho_2",
+                                                                             "T_aero"]
+    for n, unit in (("rotor.inside", None), ("rotor.J", "kg.m2"), ("lss.k", "N.m/rad"), ("lss.c", "N.m.s/rad"),
+                    ("upstream.ratio", "1"), ("upstream.eta", "1")):
+        assert v[n].causality == "parameter" and (unit is None or v[n].unit == unit), n
     assert float(v["T_load"].start) == pytest.approx(28647.89 / 4, rel=1e-12)
     assert float(v["n_0"].start) == 500.0 and v["n_0"].unit == "rpm"
     assert float(v["input.J"].start) == 73.0 and "upstream stages" in v["input.J"].description

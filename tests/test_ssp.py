@@ -146,6 +146,7 @@ def test_fmu_units_match_every_ssv(built):
                             "Generator": "DrivetrainGenerator.fmu", "GearStage": "HelicalGearStageDrivetrain.fmu",
                             "Controller": "DrivetrainController.fmu"},
              "GearStage": {"GearStage": "HelicalGearStage.fmu"}}
+    comps["DrivetrainRotorCut"] = comps["Drivetrain"]
     from lxml import etree
     for p in SSP_FILES:
         if p.suffix != ".ssv":
@@ -156,7 +157,7 @@ def test_fmu_units_match_every_ssv(built):
                 comp, _, name = name.partition(".")
                 fmu = comps[p.parent.name][comp]
             else:
-                fmu = dtmap[p.name] if p.parent.name == "Drivetrain" else which[p.parent.name]
+                fmu = dtmap[p.name] if p.parent.name.startswith("Drivetrain") else which[p.parent.name]
             v = md[fmu][name]
             el = par[0]
             assert etree.QName(el).localname == v.type, (p.name, par.get("name"))
@@ -207,7 +208,7 @@ def test_packing_the_systems_needs_no_rosco_tooling(built, tmp_path):
             f"print(len(out), sorted(m for m in sys.modules if m.split('.')[0] == 'rosco'))\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert r.stdout.split()[0] == "2" and r.stdout.strip().endswith("[]"), r.stdout
+    assert r.stdout.split()[0] == "3" and r.stdout.strip().endswith("[]"), r.stdout
 
 
 # ---- values in memory: the same rules as a parameter set, no file between -------------------------------------

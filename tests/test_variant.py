@@ -8,7 +8,7 @@ import pytest
 from hgrbs import GearStageDrivetrain, Parameters, SolverSettings
 from hgrbs.dofs import (BEARING_LOAD_NAMES, DOF, DOF_NAMES, DRIVETRAIN_OUTPUT, DRIVETRAIN_OUTPUT_NAMES,
                         DRIVETRAIN_OUTPUTS, E_BALL, E_DISS, E_PORT, N_DOF, N_STATE_DRIVETRAIN, OMEGA, OUTPUT,
-                        PHI, TH1, TH2, TH_D, TH_L)
+                        PHI, RS_TW, RS_W, RS_WAERO, TH1, TH2, TH_D, TH_L)
 from hgrbs.reference import forces_ref, rhs_drivetrain_ref
 
 from hgrbs.units import RPM
@@ -28,7 +28,10 @@ def _random_states(y0, n, seed):
         y[N_DOF:2 * N_DOF] += rng.normal(0.0, 2e-2, N_DOF)
         y[PHI] = rng.uniform(0.0, 200.0)
         y[OMEGA] = rng.uniform(0.0, 120.0)
-        y[E_PORT:] = rng.normal(0.0, 1e3, 3)
+        y[E_PORT:E_BALL + 1] = rng.normal(0.0, 1e3, 3)
+        y[RS_W] = rng.uniform(0.5, 3.0)
+        y[RS_TW] = rng.normal(1e-3, 5e-4)
+        y[RS_WAERO:] = rng.normal(0.0, 1e3, 2)
         yield y, rng.uniform(0.0, 3.0)
 
 
@@ -37,19 +40,27 @@ def _random_states(y0, n, seed):
     {"clearance_model": 1, "mesh.base_helix": 0},
     {"rho_1": 1e-4, "rho_2": 3e-5, "mesh.e_r": 3e-6, "bearing2.gamma_0": 0.0, "bearing3.N_b": 5,
      "mesh.alpha_1": 0.3},
+    {"rotor.inside": 1, "lss.c": 2e6, "upstream.eta": 0.95, "mesh.e_r": 3e-6},
 ])
 def test_kernel_equals_numpy_reference(dt, overrides):
-    p = Parameters(overrides)
-    m = GearStageDrivetrain(p)
-    u = m.inputs(T_load=6000.0)
+    """The compiled variant = its numpy twin (reference.py), with the rotor side inside too (rotor.inside 1:
+    T_in from the low-speed shaft, the rotor's speed and the shaft's twist as states)."""
+    rs = {k: v for k, v in overrides.items() if k in ("rotor.inside", "lss.c", "upstream.eta")}
+    p = Parameters({k: v for k, v in overrides.items() if k not in rs})
+    m = GearStageDrivetrain(p, rotor_side=rs)
+    u = m.inputs(T_load=6000.0, T_aero=6.5e5)
     y0 = dt.start(500.0, dt.inputs())
     for y, t in _random_states(y0, 5, seed=len(overrides)):
         a = m.rhs(t, y, u)
-        b = rhs_drivetrain_ref(p, t, y, u)
+        b = rhs_drivetrain_ref(p, t, y, u, m.rotor_side)
         assert a.shape == b.shape == (N_STATE_DRIVETRAIN,)
         scale = np.abs(b) + 1e-10 * np.max(np.abs(b[N_DOF:2 * N_DOF]))
         out = m.outputs(t, y, u)
-        f, Fb, F, delta, T1 = forces_ref(p, t, y, u, variant=True)
+        if rs:
+            assert np.all(a[RS_W:] != 0.0) and a[RS_W] == pytest.approx(b[RS_W], rel=1e-12)
+        else:
+            assert np.all(a[RS_W:] == 0.0)         # the rotor side is inert when it is not inside
+        f, Fb, F, delta, T1 = forces_ref(p, t, y, _ref_inputs(m, y, u), variant=True)
         # the ball-pass power is a sum of cancelling terms (each bearing's y F_bx - x F_by at its cage speed):
         # its error is relative to their size
         w = m.absolute_speeds(y)
@@ -70,11 +81,30 @@ def test_kernel_equals_numpy_reference(dt, overrides):
         for name, w in want.items():
             assert out[ix[name]] == pytest.approx(w, rel=1e-10, abs=1e-300), name
         np.testing.assert_array_equal(out[:N_DOF], y[:N_DOF])
+        if rs:
+            from hgrbs.reference import rotor_side_torque_ref
+            Ts, _ = rotor_side_torque_ref(m.rotor_side, p, y)
+            assert out[ix["lss.T"]] == pytest.approx(Ts, rel=1e-12)
+            assert out[ix["n_rotor"]] == pytest.approx(y[RS_W] / RPM, rel=1e-15)
+            assert out[ix["energy.rotor_side"]] == pytest.approx(
+                0.5 * m.rotor_side["rotor.J"] * y[RS_W] ** 2 + 0.5 * m.rotor_side["lss.k"] * y[RS_TW] ** 2, rel=1e-12)
+            return                          # with the shaft inside, T_in is not an input: the checks below are the port's
         # no direct feedthrough from the torques: the outputs read the state (and the eccentricities, which
         # enter the mesh deflection through the centroids: mesh.F and mesh.delta alone)
         np.testing.assert_array_equal(out, m.outputs(t, y, m.inputs(T_in=1.0, T_load=-3.0, rho_1=u[2], rho_2=u[3])))
         other = m.outputs(t, y, m.inputs(T_load=6000.0, rho_1=u[2] + 1e-5, rho_2=u[3] + 1e-5))
         assert sorted(np.nonzero(other != out)[0]) == sorted([ix["mesh.F"], ix["mesh.delta"]])
+
+
+def _ref_inputs(m, y, u):
+    """u with T_in the rotor side's shaft torque through the upstream stages when it is inside."""
+    if not m.inside:
+        return u
+    from hgrbs.reference import rotor_side_torque_ref
+    Ts, _ = rotor_side_torque_ref(m.rotor_side, m.params, y)
+    u = np.array(u, dtype=float)
+    u[0] = m.rotor_side["upstream.eta"] * Ts / m.rotor_side["upstream.ratio"]
+    return u
 
 
 def test_output_table():
@@ -192,7 +222,7 @@ def test_a_torque_step_keeps_the_speeds_continuous():
 
 
 def _history(t):
-    u = np.array([28647.89, 7161.97, 5e-5, 5e-5])
+    u = np.array([28647.89, 7161.97, 5e-5, 5e-5, 0.0])
     if t >= 0.01 - 1e-12:
         u[0] += 5000.0
     if t >= 0.03 - 1e-12:
@@ -267,3 +297,31 @@ def test_free_vibration_rings_at_the_linearised_frequencies(k):
     assert f == pytest.approx(fd[k], rel=5e-3), (k, f, fd[k], zeta[k])
     if zeta[k] < 0.05:
         assert f == pytest.approx(modes.frequencies[k], rel=5e-3), (k, f, modes.frequencies[k])
+
+
+def test_rotor_side_energy_balance_and_rest():
+    """rotor.inside = 1: started at rest relative to the stage (the shaft twisted to carry T_in), the chain
+    holds its speed under the balancing torques; after a 10 % step of T_aero the whole chain's balance holds:
+    W_aero - W_load + W_ball = change of (stage + rotor + shaft energy) + E_diss + rotor-side loss, with
+    rho = e_r = 0 (where the stage's own balance holds, test above)."""
+    from hgrbs.dofs import DRIVETRAIN_OUTPUT as ix
+    p = Parameters({"rho_1": 0.0, "rho_2": 0.0, "mesh.e_r": 0.0})
+    m = GearStageDrivetrain(p, SolverSettings(h=5e-5), rotor_side={"rotor.inside": 1})
+    u = m.inputs()
+    y = m.start(500.0, u)
+    assert u[4] == pytest.approx(u[0] * 24.4347 / 0.98)
+    e0 = m.energy(0.0, y, u) + m.outputs(0.0, y, u)[ix["energy.rotor_side"]]
+    y1 = m.advance(y, 0.0, 0.2, u)
+    o = m.outputs(0.2, y1, u)
+    assert o[ix["n_rotor"]] == pytest.approx(500.0 / 24.4347, rel=2e-5)    # at rest: the speed held
+    assert o[ix["lss.T"]] == pytest.approx(u[0] * 24.4347 / 0.98, rel=1e-3)
+    u2 = u.copy()
+    u2[4] *= 1.1
+    y2 = m.advance(y1, 0.2, 0.7, u2)
+    o2 = m.outputs(0.7, y2, u2)
+    W_load = u[1] * (o2[ix["phi_out"]] - (y[PHI] * p.ratio + y[TH_L]))
+    lhs = o2[ix["energy.aero_work"]] - W_load + o2[ix["energy.ball_pass_work"]]
+    rhs = (m.energy(0.7, y2, u2) + o2[ix["energy.rotor_side"]] - e0 + o2[ix["energy.dissipated"]]
+           + o2[ix["energy.rotor_side_loss"]])
+    assert o2[ix["n_rotor"]] > o[ix["n_rotor"]]                  # the step accelerates the rotor
+    assert abs(lhs - rhs) < 1e-6 * abs(o2[ix["energy.aero_work"]]), (lhs, rhs)

@@ -109,13 +109,26 @@ assert OUTPUT_NAMES[:N_DOF] == DOF_NAMES and OUT_FB == N_DOF and len(BEARING_LOA
 #
 # Absolute angles phi = r Phi + theta, absolute speeds r Omega + theta' (r = 1 for the input terminal and
 # gear 1, r = i = z1/z2 for gear 2 and the output terminal).
+#
+# and the rotor side (MODEL.md's drivetrain variant with ``rotor.inside = 1``: the turbine cut across the rotor's
+# inertia, the low-speed shaft and the upstream stages inside the stage; inert, derivatives 0, when it is 0)::
+#
+#     y[49]  omega_r  rotor speed [rad/s] (absolute)
+#     y[50]  theta_s  twist of the low-speed shaft, rotor angle - input terminal angle / upstream.ratio [rad]
+#     y[51]  W_aero   work of the aerodynamic torque on the rotor, int T_aero omega_r dt  [J]
+#     y[52]  E_rloss  energy the rotor side loses: the shaft's damper and the upstream stages' loss  [J]
 OMEGA = N_STATE
 E_PORT = N_STATE + 1
 E_DISS = N_STATE + 2
 E_BALL = N_STATE + 3
-N_STATE_DRIVETRAIN = N_STATE + 4
+RS_W = N_STATE + 4
+RS_TW = N_STATE + 5
+RS_WAERO = N_STATE + 6
+RS_ELOSS = N_STATE + 7
+N_STATE_DRIVETRAIN = N_STATE + 8
 
-DRIVETRAIN_INPUT_NAMES: tuple[str, ...] = ("T_in", "T_load", "rho_1", "rho_2")
+DRIVETRAIN_INPUT_NAMES: tuple[str, ...] = ("T_in", "T_load", "rho_1", "rho_2", "T_aero")
+U_T_AERO = 4            # the aerodynamic torque on the rotor (rotor.inside = 1)
 U_T_LOAD = 1            # the slot of n_in in the base's input vector
 assert DRIVETRAIN_INPUT_NAMES[U_T_IN] == "T_in" and DRIVETRAIN_INPUT_NAMES[U_RHO1] == "rho_1"
 
@@ -149,6 +162,19 @@ DRIVETRAIN_OUTPUTS: tuple[Output, ...] = (
     Output("omega_out_mean", "rad/s", "Mean speed of the output terminal over the last communication interval, "
                                       "(phi_out(t) - phi_out(t - H)) / H; at the start and after H = 0 the "
                                       "speed at the point"),
+    # the rotor side (rotor.inside = 1; with 0 these read 0): what the rotor's FMU reads back (its speed for
+    # the tip-speed ratio) and what the turbine's energy balance and loads take
+    Output("n_rotor", "rpm", "Rotor speed (rotor.inside = 1: the rotor's inertia is in this model; else 0)"),
+    Output("lss.T", "N.m", "Torque in the low-speed shaft, lss.k theta_s + lss.c (omega_r - omega_in / "
+                           "upstream.ratio) (rotor.inside = 1; else 0)"),
+    Output("lss.twist", "rad", "Twist of the low-speed shaft, rotor angle - phi_in / upstream.ratio "
+                               "(rotor.inside = 1; else 0)"),
+    Output("energy.aero_work", "J", "Work of the aerodynamic torque on the rotor since the start, int T_aero "
+                                    "omega_r dt (rotor.inside = 1; else 0)"),
+    Output("energy.rotor_side_loss", "J", "Energy the rotor side lost since the start: the low-speed shaft's "
+                                          "damper and the upstream stages' (1 - upstream.eta) (rotor.inside = 1)"),
+    Output("energy.rotor_side", "J", "Kinetic energy of the rotor and elastic energy of the low-speed shaft, "
+                                     "J_r omega_r^2 / 2 + lss.k theta_s^2 / 2 (rotor.inside = 1; else 0)"),
 )
 del _BASE_DT
 DRIVETRAIN_OUTPUT_NAMES: tuple[str, ...] = tuple(r[0] for r in DRIVETRAIN_OUTPUTS)
@@ -172,4 +198,12 @@ DOUT_PHI_IN = DRIVETRAIN_OUTPUT["phi_in"]
 DOUT_PHI_OUT = DRIVETRAIN_OUTPUT["phi_out"]
 DOUT_OMEGA_IN_MEAN = DRIVETRAIN_OUTPUT["omega_in_mean"]
 DOUT_OMEGA_OUT_MEAN = DRIVETRAIN_OUTPUT["omega_out_mean"]
+DOUT_N_ROTOR = DRIVETRAIN_OUTPUT["n_rotor"]
+DOUT_LSS_T = DRIVETRAIN_OUTPUT["lss.T"]
+DOUT_LSS_TWIST = DRIVETRAIN_OUTPUT["lss.twist"]
+DOUT_E_AERO = DRIVETRAIN_OUTPUT["energy.aero_work"]
+DOUT_E_RLOSS = DRIVETRAIN_OUTPUT["energy.rotor_side_loss"]
+DOUT_E_RS = DRIVETRAIN_OUTPUT["energy.rotor_side"]
 assert DRIVETRAIN_OUTPUT_NAMES[:N_DOF + 12] == OUTPUT_NAMES[:N_DOF + 12]
+assert (DOUT_N_ROTOR, DOUT_LSS_T, DOUT_LSS_TWIST, DOUT_E_AERO, DOUT_E_RLOSS, DOUT_E_RS) == tuple(
+    range(DOUT_N_ROTOR, DOUT_N_ROTOR + 6)), "the rotor side's outputs are one contiguous block (kernel clears it)"

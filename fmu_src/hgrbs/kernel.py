@@ -25,13 +25,16 @@ from .bearing import (ball_deflection_of_s2, ball_load_of_s2, bearing_element, b
 from .dofs import (BEARING_GEAR_X, BEARING_X, DOUT_E_BALL, DOUT_E_DISS, DOUT_E_PORT, DOUT_MESH_DELTA,
                    DOUT_MESH_DTE, DOUT_MESH_F, DOUT_N_IN, DOUT_N_OUT, DOUT_OMEGA_IN, DOUT_OMEGA_IN_MEAN,
                    DOUT_OMEGA_OUT, DOUT_OMEGA_OUT_MEAN, DOUT_PHI_IN, DOUT_PHI_OUT, DOUT_SHAFT1_T, DOUT_SHAFT2_T, E_BALL,
+                   DOUT_E_AERO, DOUT_E_RLOSS, DOUT_E_RS, DOUT_LSS_T, DOUT_LSS_TWIST, DOUT_N_ROTOR, RS_ELOSS, RS_TW,
+                   RS_W, RS_WAERO, U_T_AERO,
                    E_DISS, E_PORT, N_DOF, N_OUTPUT, N_OUTPUT_DRIVETRAIN, OMEGA, OUT_FB, OUT_MESH_DELTA,
                    OUT_MESH_DTE, OUT_MESH_F, OUT_N_OUT, OUT_SHAFT1_T, OUT_SHAFT2_T, OUT_T_OUT, PHI, TH1, TH2,
                    TH_D, TH_L, U_N_IN, U_RHO1, U_RHO2, U_T_IN, U_T_LOAD, X1, X2, Y1, Y2, Z1, Z2)
 from .gear import gear_block
 from .layout import (B_C, B_CAGE, B_CSX, B_CSY, B_CSZ, B_IM, B_KSX, B_KSY, B_KSZ, B_M, NBP, P_CM, P_KM, P_B0, P_CT1, P_CT2, P_ER, P_G, P_IJ1,
                      P_IJ2, P_IJD, P_IJL, P_IM1, P_IM2, P_KT1, P_KT2, P_M1, P_M2, P_OMT, P_PHIE, P_PHIT, P_RATIO,
-                     P_RB1, P_RB2, P_SPSI, P_CPSI, P_TB, P_TR, P_Z1)
+                     P_RB1, P_RB2, P_SPSI, P_CPSI, P_TB, P_TR, P_Z1, P_RS_C, P_RS_ETA, P_RS_IJ, P_RS_IRATIO,
+                     P_RS_K, P_RS_ON)
 from .mesh import mesh_deflection
 from .statistics import (S_B0, S_F_MAX, S_F_MIN, S_F_RMS, S_FR, S_FR_MAX, S_FR_RMS, S_FZ_MAX,
                          S_N_LOADED, S_NB, S_Q_MAX, S_T_MAX, S_T_MIN)
@@ -44,6 +47,14 @@ from .units import RPM
 # inlining, the compiler folds the branches, so the base model pays nothing for the variant)
 KINEMATIC = 0         # the base model: phases from the frame, n_in an input, T_out = T1/i
 DRIVETRAIN = 1        # the drivetrain variant: phases from absolute angles, frame speed a state, T_load an input
+
+
+@njit(**JIT_INLINE)
+def lss_torque(y, P):
+    """The drivetrain variant's low-speed shaft torque (rotor.inside = 1), k theta_s + c (omega_r - omega_g),
+    omega_g = (Omega + theta_d') / upstream.ratio the shaft's gearbox side."""
+    wg = (y[OMEGA] + y[N_DOF + TH_D]) * P[P_RS_IRATIO]
+    return P[P_RS_K] * y[RS_TW] + P[P_RS_C] * (y[RS_W] - wg)
 
 
 @njit(**JIT_INLINE)
@@ -77,7 +88,10 @@ def _forces_model(t, y, P, U, f, fb, variant):
         wme = W1
         cage1 = ph1
         cage2 = ph2
-        T1 = U[U_T_IN]
+        if P[P_RS_ON] != 0.0:        # the rotor side inside: the low-speed shaft's torque through the upstream stages
+            T1 = P[P_RS_ETA] * P[P_RS_IRATIO] * lss_torque(y, P)
+        else:
+            T1 = U[U_T_IN]
         Tout = U[U_T_LOAD]
     else:
         cme, sme = sincos(P[P_Z1] * Phi + P[P_PHIE])
@@ -257,6 +271,21 @@ def rhs_drivetrain_into(t, y, P, U, dy, f, fb):
     dy[E_PORT] = T1 * (Om + y[N_DOF + TH_D]) - Tout * (ratio * Om + y[N_DOF + TH_L])
     dy[E_DISS] = _dissipation(y, P, ddelta)
     dy[E_BALL] = _ball_pass_power(y, P, fb, W1, W2)
+    if P[P_RS_ON] != 0.0:
+        # the rotor side: J_r omega_r' = T_aero - T_s, theta_s' = omega_r - omega_g; the aerodynamic work and
+        # the shaft damper's and the upstream stages' losses (T_s omega_g = T1 omega_in + (1 - eta) T_s omega_g)
+        wg = (Om + y[N_DOF + TH_D]) * P[P_RS_IRATIO]
+        Ts = P[P_RS_K] * y[RS_TW] + P[P_RS_C] * (y[RS_W] - wg)
+        dw = y[RS_W] - wg
+        dy[RS_W] = (U[U_T_AERO] - Ts) * P[P_RS_IJ]
+        dy[RS_TW] = dw
+        dy[RS_WAERO] = U[U_T_AERO] * y[RS_W]
+        dy[RS_ELOSS] = P[P_RS_C] * dw * dw + (1.0 - P[P_RS_ETA]) * Ts * wg
+    else:
+        dy[RS_W] = 0.0
+        dy[RS_TW] = 0.0
+        dy[RS_WAERO] = 0.0
+        dy[RS_ELOSS] = 0.0
 
 
 @njit(**JIT)
@@ -301,6 +330,16 @@ def outputs_drivetrain_into(t, y, P, U, out, f, fb):
     out[DOUT_PHI_OUT] = terminal_angle_out(y, P[P_RATIO])
     out[DOUT_OMEGA_IN_MEAN] = w_in          # the value at the point (H = 0); interval_means_into after a step
     out[DOUT_OMEGA_OUT_MEAN] = w_out
+    if P[P_RS_ON] != 0.0:
+        out[DOUT_N_ROTOR] = y[RS_W] / RPM
+        out[DOUT_LSS_T] = lss_torque(y, P)
+        out[DOUT_LSS_TWIST] = y[RS_TW]
+        out[DOUT_E_AERO] = y[RS_WAERO]
+        out[DOUT_E_RLOSS] = y[RS_ELOSS]
+        out[DOUT_E_RS] = 0.5 * y[RS_W] * y[RS_W] / P[P_RS_IJ] + 0.5 * P[P_RS_K] * y[RS_TW] * y[RS_TW]
+    else:
+        for k in range(DOUT_N_ROTOR, DOUT_E_RS + 1):
+            out[k] = 0.0
 
 
 @njit(**JIT_INLINE)

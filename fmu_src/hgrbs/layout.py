@@ -26,7 +26,26 @@ B_COS = 16                      # NB_MAX cosines of the ball offsets 2 pi k / N_
 B_SIN = B_COS + NB_MAX          # NB_MAX sines
 B_MASK = B_SIN + NB_MAX         # NB_MAX: 1 for a real ball, 0 for padding
 NBP = B_MASK + NB_MAX
-N_P = P_B0 + 4 * NBP
+
+# ---- the drivetrain variant's rotor side (rotor.inside = 1: the rotor's inertia, the low-speed shaft and the
+# upstream stages in the stage; all 0 = off, as ``pack`` leaves them): pack_rotor_side sets them
+P_RS0 = P_B0 + 4 * NBP
+(P_RS_ON, P_RS_IJ, P_RS_K, P_RS_C, P_RS_IRATIO, P_RS_ETA) = range(P_RS0, P_RS0 + 6)
+N_P = P_RS0 + 6
+ROTOR_SIDE_NAMES = ("rotor.inside", "rotor.J", "lss.k", "lss.c", "upstream.ratio", "upstream.eta")
+
+
+def pack_rotor_side(P: np.ndarray, rs: dict) -> None:
+    """Write the rotor side's slots of P from its values (variant_parameters.csv's ROTOR_SIDE_NAMES, checked
+    there): reciprocals of the rotor inertia and the upstream ratio, the kernel multiplies.  rotor.inside = 0
+    clears them (the variant then takes T_in as an input, as without them)."""
+    P[P_RS0:N_P] = 0.0
+    if int(rs["rotor.inside"]) == 1:
+        P[P_RS_ON] = 1.0
+        P[P_RS_IJ] = 1.0 / rs["rotor.J"]
+        P[P_RS_K], P[P_RS_C] = rs["lss.k"], rs["lss.c"]
+        P[P_RS_IRATIO] = 1.0 / rs["upstream.ratio"]
+        P[P_RS_ETA] = rs["upstream.eta"]
 
 
 def pack(p: Parameters) -> np.ndarray:

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from .dofs import (BEARING_ORBIT, DOF, DRIVETRAIN_INPUT_NAMES, E_BALL, E_DISS, E_PORT, N_DOF, N_STATE_DRIVETRAIN,
+                   RS_ELOSS, RS_TW, RS_W, RS_WAERO,
                    OMEGA, PHI, INPUT_NAMES)
 from .params import Parameters
 
@@ -254,9 +255,24 @@ def _dissipation_ref(p: Parameters, t, y, u) -> float:
     return float(D)
 
 
-def rhs_drivetrain_ref(p: Parameters, t: float, y, u) -> np.ndarray:
-    """dy/dt of the drivetrain variant (state dofs.N_STATE_DRIVETRAIN, u = [T_in, T_load, rho_1, rho_2])."""
+def rotor_side_torque_ref(rs: dict, p: Parameters, y) -> tuple[float, float]:
+    """(low-speed shaft torque, its gearbox side's speed) of the variant's rotor side (rotor.inside = 1),
+    from the values by name: k theta_s + c (omega_r - omega_in / ratio_up)."""
+    wg = absolute_speeds(p, y)["input.theta"] / rs["upstream.ratio"]
+    return rs["lss.k"] * y[RS_TW] + rs["lss.c"] * (y[RS_W] - wg), wg
+
+
+def rhs_drivetrain_ref(p: Parameters, t: float, y, u, rotor_side: dict | None = None) -> np.ndarray:
+    """dy/dt of the drivetrain variant (state dofs.N_STATE_DRIVETRAIN, u = [T_in, T_load, rho_1, rho_2,
+    T_aero]); ``rotor_side`` (variant_parameters.csv's rotor.inside, rotor.J, lss.k, lss.c, upstream.ratio,
+    upstream.eta by name) with rotor.inside = 1: the rotor side inside, T_in the shaft's torque through the
+    upstream stages, eta T_s / ratio_up."""
     assert len(u) == len(DRIVETRAIN_INPUT_NAMES) and len(y) == N_STATE_DRIVETRAIN
+    u = np.array(u, dtype=float)
+    inside = rotor_side is not None and int(rotor_side["rotor.inside"]) == 1
+    if inside:
+        Ts, wg = rotor_side_torque_ref(rotor_side, p, y)
+        u[0] = rotor_side["upstream.eta"] * Ts / rotor_side["upstream.ratio"]
     f, *_ = forces_ref(p, t, y, u, variant=True)
     dy = np.zeros_like(y, dtype=float)
     dy[:N_DOF] = y[N_DOF:2 * N_DOF]
@@ -266,6 +282,11 @@ def rhs_drivetrain_ref(p: Parameters, t: float, y, u) -> np.ndarray:
     dy[E_PORT] = u[0] * w["input.theta"] - u[1] * w["load.theta"]
     dy[E_DISS] = _dissipation_ref(p, t, y, u)
     dy[E_BALL] = _ball_pass_power_ref(p, y)
+    if inside:
+        dy[RS_W] = (u[4] - Ts) / rotor_side["rotor.J"]
+        dy[RS_TW] = y[RS_W] - wg
+        dy[RS_WAERO] = u[4] * y[RS_W]
+        dy[RS_ELOSS] = rotor_side["lss.c"] * (y[RS_W] - wg) ** 2 + (1 - rotor_side["upstream.eta"]) * Ts * wg
     return dy
 
 

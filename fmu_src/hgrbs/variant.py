@@ -21,7 +21,9 @@ import scipy.linalg
 
 from . import kernel
 from .dofs import (DRIVETRAIN_INPUT_NAMES, DRIVETRAIN_OUTPUT_NAMES, DRIVETRAIN_OUTPUTS, N_DOF,
-                   N_STATE, N_STATE_DRIVETRAIN, OMEGA, PHI, TH1, TH2, TH_D, TH_L, U_RHO1, U_RHO2)
+                   N_STATE, N_STATE_DRIVETRAIN, OMEGA, PHI, RS_TW, RS_W, TH1, TH2, TH_D, TH_L, U_RHO1, U_RHO2,
+                   U_T_AERO)
+from .layout import ROTOR_SIDE_NAMES, pack_rotor_side
 from .integrators import GEAR_STAGE_DRIVETRAIN
 from .model import GearStage, IntegrationError, Modes, SolverSettings, StaticState, stiffness_damping  # noqa: F401  (IntegrationError: raised through base.integrate)
 from .params import Parameters, check_spec, check_value, load_table
@@ -50,6 +52,18 @@ SPEC = _variant_spec()
 N_0 = float(SPEC["n_0"].default)                      # [rpm] the input terminal's speed at the start
 
 
+def rotor_side(values=None) -> dict:
+    """The rotor side's values (layout.ROTOR_SIDE_NAMES: rotor.inside, rotor.J, lss.k, lss.c, upstream.ratio,
+    upstream.eta), variant_parameters.csv's defaults then ``values``, each checked by its rule
+    (ParameterError naming the value and its range)."""
+    rs = {n: SPEC[n].default for n in ROTOR_SIDE_NAMES}
+    for n, v in dict(values or {}).items():
+        if n not in rs:
+            raise KeyError(f"{n!r} is not a rotor-side value ({', '.join(ROTOR_SIDE_NAMES)})")
+        rs[n] = v
+    return {n: check_spec(SPEC[n], rs[n], table=SPEC) for n in ROTOR_SIDE_NAMES}
+
+
 def parameters(values=None, **kw) -> Parameters:
     """The variant's parameters: parameters.csv's defaults with the variant's own (input.J = 73 kg.m2),
     then ``values``.  A ``Parameters`` object is taken as it is (it already holds every value)."""
@@ -64,13 +78,14 @@ def _n0(n_0) -> float:
 
 
 def check_drivetrain_inputs(u) -> None:
-    """Validate [T_in, T_load, rho_1, rho_2] by their rules (rules.csv, variant_parameters.csv)."""
+    """Validate [T_in, T_load, rho_1, rho_2, T_aero] by their rules (rules.csv, variant_parameters.csv)."""
     u = np.asarray(u, dtype=float)
     if u.shape != (len(DRIVETRAIN_INPUT_NAMES),):
         raise ValueError(f"drivetrain inputs are {DRIVETRAIN_INPUT_NAMES}, got {u.shape[0]} values")
     for k, name in ((0, "T_in"), (2, "rho_1"), (3, "rho_2")):
         check_value(name, float(u[k]))
     check_spec(SPEC["T_load"], float(u[1]))
+    check_spec(SPEC["T_aero"], float(u[U_T_AERO]))
 
 
 class GearStageDrivetrain:
@@ -82,25 +97,38 @@ class GearStageDrivetrain:
     OUTPUT_NAMES = DRIVETRAIN_OUTPUT_NAMES
     N_STATE = N_STATE_DRIVETRAIN
 
-    def __init__(self, params: Parameters | dict | None = None, solver: SolverSettings | None = None):
+    def __init__(self, params: Parameters | dict | None = None, solver: SolverSettings | None = None,
+                 rotor_side: dict | None = None):
         """``params``: a ``Parameters`` taken as it is, or a dict of values over the variant's defaults
-        (``parameters``: input.J = 73 kg.m2, the FMU's default too)."""
+        (``parameters``: input.J = 73 kg.m2, the FMU's default too); ``rotor_side``: the rotor side's values
+        (:func:`rotor_side`; rotor.inside = 1 puts the rotor's inertia, the low-speed shaft and the upstream
+        stages in the model, T_aero then drives it and T_in is the shaft's torque)."""
         self.base = GearStage(parameters(params), solver)
         self.params = self.base.params
         self.solver = self.base.solver
-        self.P = self.base.P                 # the same packed parameters as the base (T_r is not read)
+        self.rotor_side = globals()["rotor_side"](rotor_side)
+        self.inside = self.rotor_side["rotor.inside"] == 1
+        self.P = self.base.P                 # the same packed parameters as the base (T_r is not read) ...
+        pack_rotor_side(self.P, self.rotor_side)     # ... with the rotor side's slots (the base reads none)
         self.ratio = float(self.params.ratio)
         self._static: dict[tuple, StaticState] = {}
 
     # ---- inputs --------------------------------------------------------------------------------
     def inputs(self, T_in: float | None = None, T_load: float | None = None, rho_1: float | None = None,
-               rho_2: float | None = None) -> np.ndarray:
-        """u = [T_in, T_load, rho_1, rho_2]; defaults: T_in and rho from the parameters, T_load = T_in/i."""
+               rho_2: float | None = None, T_aero: float | None = None) -> np.ndarray:
+        """u = [T_in, T_load, rho_1, rho_2, T_aero]; defaults: T_in and rho from the parameters, T_load = T_in/i,
+        T_aero = T_in upstream.ratio / upstream.eta (the aerodynamic torque that balances T_in)."""
         T_in = float(self.params["T_in"]) if T_in is None else float(T_in)
         T_load = T_in / self.ratio if T_load is None else float(T_load)
         rho_1 = float(self.params["rho_1"]) if rho_1 is None else float(rho_1)
         rho_2 = float(self.params["rho_2"]) if rho_2 is None else float(rho_2)
-        return np.array([T_in, T_load, rho_1, rho_2])
+        T_aero = self.balancing_T_aero(T_in) if T_aero is None else float(T_aero)
+        return np.array([T_in, T_load, rho_1, rho_2, T_aero])
+
+    def balancing_T_aero(self, T_in: float) -> float:
+        """The aerodynamic torque that balances the stage's input torque T_in through the upstream stages."""
+        rs = self.rotor_side
+        return float(T_in) * rs["upstream.ratio"] / rs["upstream.eta"]
 
     @property
     def J_tot(self) -> float:
@@ -133,6 +161,12 @@ class GearStageDrivetrain:
         y[:N_STATE] = st.y
         y[PHI] = -st.y[TH1]
         y[OMEGA] = _n0(n_0) * RPM
+        if self.inside:
+            # the rotor side at rest relative to the stage: the rotor at n_0 / ratio_up, the shaft twisted to
+            # carry u's T_in through the upstream stages (T_s = T_in ratio_up / eta)
+            rs = self.rotor_side
+            y[RS_W] = y[OMEGA] / rs["upstream.ratio"]
+            y[RS_TW] = float(u[0]) * rs["upstream.ratio"] / (rs["upstream.eta"] * rs["lss.k"])
         return y
 
     # ---- pure functions ------------------------------------------------------------------------

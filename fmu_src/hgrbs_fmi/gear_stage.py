@@ -250,13 +250,17 @@ class GearStageSlave(Slave):
                 except ValueError as exc:
                     raise SlaveError(str(exc)) from None
         solver = self._solver_settings()
-        if self.model is None or self.model.params != params or self.model.solver != solver:
+        if self.model_stale(params, solver):
             try:
                 self.model = self.make_model(params, solver)
             except hg.ParameterError as exc:
                 raise SlaveError(str(exc)) from None
         self._update_calculated(params)
         return self._u().copy()
+
+    def model_stale(self, params, solver) -> bool:
+        """The model must be built anew for these parameters and solver settings."""
+        return self.model is None or self.model.params != params or self.model.solver != solver
 
     def derive_inputs(self, params) -> None:
         """Initialization mode: inputs whose default derives from other values and that the host has not
@@ -349,7 +353,7 @@ class GearStageSlave(Slave):
         if self._initialized:
             params = self.model_params()
             solver = self._solver_settings()
-            if self.model is None or self.model.params != params or self.model.solver != solver:
+            if self.model_stale(params, solver):
                 self.model = self.make_model(params, solver)
             self._update_calculated(params)
             self._life_on = bool(self.value("life.online"))
@@ -450,7 +454,10 @@ class KinematicStage(GearStageSlave):
 # ---- HelicalGearStageDrivetrain: torques in, speeds out ----------------------------------------------------
 # the variant leaves the torque fluctuation out (T_in is the host shaft's torque, MODEL.md)
 VARIANT_DROPPED = ("torque.T_r", "torque.omega", "torque.phi")
-VARIANT_INPUTS = ("T_in", "T_load", "rho_1", "rho_2")
+VARIANT_INPUTS = ("T_in", "T_load", "rho_1", "rho_2", "T_aero")
+# the rotor side (hgrbs.layout.ROTOR_SIDE_NAMES: rotor.inside = 1 puts the rotor's inertia, the low-speed shaft
+# and the upstream stages in the model; the cut across the rotor's inertia, docs/ssp.md)
+ROTOR_SIDE = ("rotor.inside", "rotor.J", "lss.k", "lss.c", "upstream.ratio", "upstream.eta")
 
 _VARIANT_DESCRIPTIONS = {
     "T_in": "Torque the host's shaft applies at the input terminal (no internal fluctuation)",
@@ -461,14 +468,19 @@ _VARIANT_DESCRIPTIONS = {
 }
 
 
+def _variant_module(hg):
+    mod = getattr(hg, "variant", None)
+    if getattr(mod, "SPEC", None) is None:
+        import importlib
+        mod = importlib.import_module("hgrbs.variant")
+    return mod
+
+
 def variant_specs(hg) -> dict:
-    """The rule rows of the variant's own values and defaults (T_load, n_0, input.J): the physics package's
-    table (``hgrbs.variant.SPEC``, from variant_parameters.csv), the library's defaults too."""
-    import importlib
-    spec = getattr(getattr(hg, "variant", None), "SPEC", None)
-    if spec is None:
-        spec = importlib.import_module("hgrbs.variant").SPEC
-    return dict(spec)
+    """The rule rows of the variant's own values and defaults (T_load, n_0, input.J, T_aero, the rotor side):
+    the physics package's table (``hgrbs.variant.SPEC``, from variant_parameters.csv), the library's defaults
+    too."""
+    return dict(_variant_module(hg).SPEC)
 
 
 class DrivetrainStage(GearStageSlave):
@@ -496,16 +508,19 @@ class DrivetrainStage(GearStageSlave):
             var_of(vs["T_load"], "input", description=_VARIANT_DESCRIPTIONS["T_load"]),   # start T_in / i
             var_of(spec["rho_1"], "input"),
             var_of(spec["rho_2"], "input"),
+            var_of(vs["T_aero"], "input"),            # start: the balance of T_in (derive_inputs)
         ]
         # no output depends directly on an input (the state carries every one: no algebraic loop for a
         # master); at the start n_in = n_0 and n_out = n_0 z1/z2 whatever the inputs, the energies are 0
         out_deps = ("n_0", "gear1.teeth", "gear2.teeth")
         start_deps = {"n_in": ("n_0",), "n_out": out_deps, "omega_in": ("n_0",), "omega_out": out_deps,
-                      "omega_in_mean": ("n_0",), "omega_out_mean": out_deps}
+                      "omega_in_mean": ("n_0",), "omega_out_mean": out_deps,
+                      "n_rotor": ("n_0", "rotor.inside", "upstream.ratio")}
         rows += [Var(o[0], "output", "continuous", "Real", None, o[1], description=o[2], depends=(),
                      initial_depends=(() if o[0].startswith("energy.") else start_deps.get(o[0])))
                  for o in DRIVETRAIN_OUTPUTS]
         rows.append(var_of(vs["n_0"], "parameter"))
+        rows += [var_of(vs[n], "parameter") for n in ROTOR_SIDE]
         for s in hg.SPECS:
             if s.causality != "parameter" or s.name in VARIANT_DROPPED:
                 continue
@@ -540,13 +555,32 @@ class DrivetrainStage(GearStageSlave):
         return self._hg.Parameters(vals)
 
     def make_model(self, params, solver):
-        return _variant_class(self._hg)(params, solver)
+        return _variant_class(self._hg)(params, solver, rotor_side=self._rotor_side())
+
+    def _rotor_side(self) -> dict:
+        """The rotor side's values, each checked by its rule (SlaveError naming it and its range)."""
+        try:
+            return _variant_module(self._hg).rotor_side({n: self.value(n) for n in ROTOR_SIDE})
+        except self._hg.ParameterError as exc:
+            raise SlaveError(str(exc)) from None
+
+    def model_stale(self, params, solver) -> bool:
+        return super().model_stale(params, solver) or self.model.rotor_side != self._rotor_side()
 
     def derive_inputs(self, params) -> None:
-        # T_load balances T_in unless the host set it, as the library's GearStageDrivetrain.inputs()
-        i = self._index["T_load"]
-        if i not in self._host_set:
-            self._values[i] = self.value("T_in") / params.ratio
+        # T_load balances T_in unless the host set it, as the library's GearStageDrivetrain.inputs(); T_aero
+        # likewise through the upstream stages (the rotor side's start is then at rest)
+        rs = self._rotor_side()
+        i, k = self._index["T_aero"], self._index["T_in"]
+        if rs["rotor.inside"] == 1 and i in self._host_set:
+            # the rotor side inside: its start is at rest under the host's T_aero, the stage solved at the
+            # shaft's torque through the upstream stages (T_in is then no input of the host's)
+            self._values[k] = self.value("T_aero") * rs["upstream.eta"] / rs["upstream.ratio"]
+        elif i not in self._host_set:
+            self._values[i] = self.value("T_in") * rs["upstream.ratio"] / rs["upstream.eta"]
+        j = self._index["T_load"]
+        if j not in self._host_set:
+            self._values[j] = self.value("T_in") / params.ratio
 
     def start_state(self, u):
         return self.model.start(self.value("n_0"), u, t=self._t)

@@ -82,7 +82,7 @@ def k_optimal(rotor: dict | None = None, stage: Parameters | dict | None = None)
 
 
 # ---- rotor, low-speed shaft, upstream stages and pitch ---------------------------------------------------
-SPEED_COUPLING, ANGLE_COUPLING = 0, 1       # Rotor's shaft_coupling (docs/coupling.md)
+SPEED_COUPLING, ANGLE_COUPLING, IN_STAGE = 0, 1, 2   # Rotor's shaft_coupling (docs/coupling.md; 2: docs/ssp.md)
 
 
 class Rotor:
@@ -204,9 +204,13 @@ class Rotor:
         return msg
 
     def advance(self, t: float, dt: float, v: float, n_in: float, phi_in: float | None = None,
-                omega_in_mean: float | None = None, pitch_demand: float = 0.0) -> np.ndarray:
+                omega_in_mean: float | None = None, pitch_demand: float = 0.0,
+                n_rotor_in: float | None = None) -> np.ndarray:
         """RK4 over [t, t + dt] in equal sub-steps no longer than ``h``; inputs held (the angle coupling's
-        twist taken from the angles first, the gearbox side moving at omega_in_mean over the step)."""
+        twist taken from the angles first, the gearbox side moving at omega_in_mean over the step; with the
+        rotor in the stage, IN_STAGE, its speed n_rotor_in [rpm] taken first and held)."""
+        if self.coupling == IN_STAGE:
+            self.take_rotor_speed(n_rotor_in)
         off = self.off_table(v)
         if off is not None:
             if self.t_off_table == 0.0:
@@ -224,6 +228,11 @@ class Rotor:
         self.x = x
         return x
 
+    def take_rotor_speed(self, n_rotor_in: float | None) -> None:
+        """IN_STAGE: the rotor's speed is the stage's (its n_rotor output) [rpm]; the state follows it."""
+        if n_rotor_in is not None and math.isfinite(float(n_rotor_in)):
+            self.x[0] = float(n_rotor_in) * RPM
+
     OUTPUTS = ("T_in", "n_rotor", "T_aero", "T_shaft", "P_aero", "P_loss", "P_damp", "E_shaft", "tsr", "Cp",
                "pitch", "t_off_table")
     OUTPUT_UNITS = {"T_in": "N.m", "n_rotor": "rpm", "T_aero": "N.m", "T_shaft": "N.m", "P_aero": "W",
@@ -240,6 +249,8 @@ class Rotor:
         wg = self.gearbox_speed(n_in, omega_in_mean) * RPM / p["ratio_up"]
         T_a, lam, c = self.aero_torque(wr, v, beta)
         T_s = p["k_shaft"] * th + p["c_shaft"] * (wr - wg)
+        if self.coupling == IN_STAGE:          # the stage holds the shaft: it reports its torque and losses
+            T_s = th = wg = 0.0
         return {
             "T_in": p["eta_up"] * T_s / p["ratio_up"],
             "n_rotor": wr / RPM,
@@ -247,7 +258,7 @@ class Rotor:
             "T_shaft": T_s,
             "P_aero": T_a * wr,
             "P_loss": (1.0 - p["eta_up"]) * T_s * wg,
-            "P_damp": p["c_shaft"] * (wr - wg) ** 2,
+            "P_damp": 0.0 if self.coupling == IN_STAGE else p["c_shaft"] * (wr - wg) ** 2,
             "E_shaft": 0.5 * p["k_shaft"] * th * th,
             "tsr": lam,
             "Cp": c,

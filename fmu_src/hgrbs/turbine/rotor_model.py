@@ -1,5 +1,7 @@
 """Compiled right-hand side of the turbine's rotor (turbine.rotor.Rotor): the rotor inertia, the compliant
 low-speed shaft and the PI pitch controller, stepped by the package's one RK4 (integrators.py, model id ROTOR).
+With ``shaft_coupling`` 2 the gear stage holds the rotor's inertia and the shaft (its ``rotor.inside``): the
+rotor speed is then held at the stage's over a step and only the pitch (and the rotor angle) move here.
 The gearbox side of the shaft is the gear stage's input terminal: its speed is an input (the stage's n_in
 through the upstream ratio), the shaft torque an output (turbine.rotor.Rotor.outputs).
 
@@ -50,8 +52,8 @@ def cp_grid(path=None):
 # ---- the rotor's own packed vector (slots R_*) -----------------
 (R_RADIUS, R_AR3, R_KSHAFT, R_CSHAFT, R_IJROT, R_RPM_LSS, R_ETA, R_RATIO_UP, R_WRATED, R_KP, R_KI, R_PITCHMAX,
  R_PITCHRATE, R_IPITCHTAU, R_CPMODE, R_PITCHSRC, R_TAB_NP, R_TAB_NT, R_TAB_P0, R_TAB_IDP, R_TAB_T0,
- R_TAB_IDT) = range(22)
-N_R = 22            # the Cp table (cp_model 1: tsr-major, R_TAB_NT x R_TAB_NP on uniform axes) follows at P[N_R:]
+ R_TAB_IDT, R_IN_STAGE) = range(23)
+N_R = 23            # the Cp table (cp_model 1: tsr-major, R_TAB_NT x R_TAB_NP on uniform axes) follows at P[N_R:]
 
 
 def pack_rotor(r: dict) -> np.ndarray:
@@ -70,6 +72,7 @@ def pack_rotor(r: dict) -> np.ndarray:
     R[R_KP], R[R_KI] = r["Kp"], r["Ki"]
     R[R_PITCHMAX], R[R_PITCHRATE], R[R_IPITCHTAU] = r["pitch_max"], r["pitch_rate"], 1.0 / r["pitch_tau"]
     R[R_CPMODE], R[R_PITCHSRC] = r["cp_model"], r["pitch_source"]
+    R[R_IN_STAGE] = 1.0 if r["shaft_coupling"] == 2 else 0.0     # the stage holds the inertia and the shaft
     if r["cp_model"] == 1:
         pitch, tsr, cp = cp_grid()
         R[R_TAB_NP], R[R_TAB_NT] = len(pitch), len(tsr)
@@ -138,6 +141,7 @@ def rotor_rhs_into(t, x, P, U, dx):
         lam = wr * P[R_RADIUS] / v
         T_a = P[R_AR3] * v * v * rotor_cp(lam, beta, P) / max(lam, 1e-3)
     T_s = P[R_KSHAFT] * th + P[R_CSHAFT] * (wr - wg)
+    inert = P[R_IN_STAGE] == 1.0       # shaft_coupling 2: omega_r is the stage's (held), no shaft here
     pmax = P[R_PITCHMAX]
     if P[R_PITCHSRC] == 1.0:           # the controller's demand (ROSCO): the actuator only
         cmd = min(max(U[U_PITCH], 0.0), pmax)
@@ -148,8 +152,8 @@ def rotor_rhs_into(t, x, P, U, dx):
         sat = (raw <= 0.0 and e < 0.0) or (raw >= pmax and e > 0.0)
         cmd = min(max(raw, 0.0), pmax)
         dx[3] = 0.0 if sat else e      # conditional integration (anti-windup)
-    dx[0] = (T_a - T_s) * P[R_IJROT]
-    dx[1] = wr - wg
+    dx[0] = 0.0 if inert else (T_a - T_s) * P[R_IJROT]
+    dx[1] = 0.0 if inert else wr - wg
     dx[2] = min(max((cmd - beta) * P[R_IPITCHTAU], -P[R_PITCHRATE]), P[R_PITCHRATE])
     dx[4] = wr                         # the rotor angle (the angle coupling's twist reference)
 

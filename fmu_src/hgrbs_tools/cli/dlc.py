@@ -38,7 +38,12 @@ def register(sub) -> None:
                          "gears of short records, docs/dlc.md)")
     ap.add_argument("--i-ref", type=float, default=None, help="turbulence category I_ref (default: the turbine's)")
     ap.add_argument("--no-extreme", action="store_true", help="without the extreme operating gust case")
-    ap.add_argument("--ssp", type=Path, default=D.DEFAULT_SSP, help="the system (default build/Drivetrain.ssp)")
+    ap.add_argument("--ssp", type=Path, default=D.DEFAULT_SSP,
+                    help="the system (default build/DrivetrainRotorCut.ssp, the turbine cut across the rotor's "
+                         "inertia; build/Drivetrain.ssp: the reference five-FMU system at 1 ms)")
+    ap.add_argument("--step", type=float, default=None,
+                    help="base communication step [s] (default: the package's own, 2 ms with the small parts "
+                         "at 10 ms for DrivetrainRotorCut.ssp, 1 ms for Drivetrain.ssp)")
     ap.add_argument("--discon", type=Path, default=None, metavar="FILE",
                     help="another ROSCO DISCON.IN for every case (the controller's String parameter discon_in; "
                          "its rotor table path relative to it); default: the one the controller FMU ships")
@@ -61,7 +66,8 @@ def spec_from_args(args):
     seeds = args.seeds if args.seeds is not None else (D.FULL_SEEDS if args.full else 1)
     record = args.record if args.record is not None else (D.FULL_RECORD if args.full else D.DEFAULT_RECORD)
     return D.DLCSpec(bins=bins, seeds=seeds, record=record, transient=args.transient, dt_out=args.dt_out,
-                     extreme=not args.no_extreme, i_ref=args.i_ref, ssp=args.ssp, discon=args.discon)
+                     extreme=not args.no_extreme, i_ref=args.i_ref, ssp=args.ssp, discon=args.discon,
+                     step=args.step)
 
 
 def cmd_dlc(args) -> int:

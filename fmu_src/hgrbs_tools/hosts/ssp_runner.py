@@ -19,6 +19,11 @@ connector at 0.0).  This runner does both:
    them the values are settled before exit and the extra pass changes nothing (``initial_outputs``);
 4. each communication step is Jacobi: every FMU steps from the same input values, then all outputs are
    read and transferred (libcosim's fixed-step algorithm is also Jacobi, so the two agree step for step).
+   A component may step at a whole multiple of the base step (``step_multiples``: the package's own
+   ``org.hgrbs.stepping`` annotation, :data:`STEPPING_NS`, or ``run(..., multiples=...)``; libcosim's
+   per-simulator ``stepSizeMultiple`` is the same idea): it sets its inputs and steps by multiple x step at
+   the base steps its multiple divides, and its outputs are read and passed on when that step ends (held in
+   between).  Every multiple 1 is the plain Jacobi master.
 
 Everything is extracted into one temporary folder that is removed at the end; the only file written
 elsewhere is the requested output (CSV, or netCDF through xarray), after a successful run.
@@ -39,6 +44,32 @@ from typing import Mapping
 import numpy as np
 
 from hgrbs.ssv import SSC_NS, SSD_NS, SSV_NS  # noqa: F401  (the one place of the SSP namespaces)
+
+
+# the project's vendor annotation of a system's stepping (ignored by other hosts, as OMSimulator's is by
+# this runner): <ssc:Annotation type="org.hgrbs.stepping"><hs:Stepping baseStep="0.002">
+# <hs:Component name="Wind" stepMultiple="5"/>...</hs:Stepping></ssc:Annotation> under the System's Annotations
+STEPPING_TYPE = "org.hgrbs.stepping"
+STEPPING_NS = "urn:hgrbs:ssp:stepping:1"
+
+
+def package_step(ssp) -> float | None:
+    """The communication step a package states for itself: its stepping annotation's base step, else
+    OMSimulator's FixedStepMaster stepSize, else None (read from the .ssd in the zip, nothing unpacked)."""
+    from lxml import etree
+    try:
+        with zipfile.ZipFile(ssp) as zf:
+            root = etree.fromstring(zf.read("SystemStructure.ssd"))
+    except (OSError, KeyError, zipfile.BadZipFile, etree.XMLSyntaxError) as exc:
+        raise SSPError(f"{ssp}: cannot read its SystemStructure.ssd ({exc})") from None
+    for ann in root.iter(f"{{{SSC_NS}}}Annotation"):
+        st = ann.find(f"{{{STEPPING_NS}}}Stepping")
+        if ann.get("type") == STEPPING_TYPE and st is not None and st.get("baseStep"):
+            return float(st.get("baseStep"))
+    for el in root.iter("{*}FixedStepMaster"):
+        if el.get("stepSize"):
+            return float(el.get("stepSize"))
+    return None
 
 
 class SSPError(ValueError):
@@ -234,6 +265,21 @@ class SSPRunner:
                                "which this runner does not apply")
         self.components = [comps[e.name] for e in self.ssd.system.elements]
         self.by_name = {c.name: c for c in self.components}
+        self.base_step, self.step_multiples = None, {}
+        for ann in tree.getroot().iter(f"{{{SSC_NS}}}Annotation"):
+            if ann.get("type") != STEPPING_TYPE:
+                continue
+            st = ann.find(f"{{{STEPPING_NS}}}Stepping")
+            label = f"{name}/SystemStructure.ssd: annotation {STEPPING_TYPE}"
+            if st is None:
+                raise SSPError(f"{label}: no Stepping element in namespace {STEPPING_NS}")
+            try:
+                self.base_step = float(st.get("baseStep")) if st.get("baseStep") else None
+                for ce in st.iterfind(f"{{{STEPPING_NS}}}Component"):
+                    self.step_multiples[ce.get("name")] = int(ce.get("stepMultiple"))
+            except (TypeError, ValueError) as exc:
+                raise SSPError(f"{label}: {exc}") from None
+            self._check_multiples(self.step_multiples, label)
         for c in self.components:
             try:
                 with zipfile.ZipFile(self.ssp) as zf:
@@ -427,13 +473,23 @@ class SSPRunner:
             msgs = "; ".join(c.messages[-5:]) or "no message logged"
             raise SSPRunError(f"component {c.name!r}: {what} failed ({exc}): {msgs}") from None
 
+    def _check_multiples(self, multiples: dict, label: str) -> None:
+        for n, m in multiples.items():
+            if n not in self.by_name:
+                raise SSPError(f"{label}: step multiple of {n!r}, which is not a component "
+                               f"({', '.join(self.by_name)})")
+            if not (isinstance(m, int) and m >= 1):
+                raise SSPError(f"{label}: stepMultiple of {n!r} = {m!r}; allowed: an integer >= 1")
+
     def run(self, stop: float, step: float, start: float = 0.0, record: list[str] | None = None,
-            record_every: int = 1, zero_first_inputs: bool = False):
+            record_every: int = 1, zero_first_inputs: bool = False, multiples: dict | None = None):
         """Run from ``start`` to ``stop`` with communication step ``step``; returns
         ``(t, {"Component.variable": array})``.  ``record``: names (default: every output connector).
         ``zero_first_inputs``: the first step takes every connected input at 0.0, as fmpy's own
         ``simulate_ssp`` does (it starts every connector at 0.0 and reads no initial output); for comparing
-        with it, the run is otherwise the same."""
+        with it, the run is otherwise the same.  ``multiples``: component -> step multiple of ``step``
+        (default: the package's stepping annotation, ``step_multiples``; ``{}``: every component at
+        ``step``); stop - start must then be a whole number of the largest multiple's steps."""
         from fmpy import extract
         from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
@@ -459,6 +515,14 @@ class SSPRunner:
         n_steps = int(round((stop - start) / step))
         if abs(start + n_steps * step - stop) > 1e-9 * max(1.0, abs(stop)):
             raise SSPError(f"stop - start = {stop - start!r} s is not a whole number of steps of {step!r} s")
+        mult = dict(self.step_multiples if multiples is None else multiples)
+        self._check_multiples(mult, "multiples")
+        mult = {c.name: int(mult.get(c.name, 1)) for c in self.components}
+        for n, m in mult.items():
+            if n_steps % m:
+                raise SSPError(f"stop - start = {stop - start!r} s is not a whole number of {n}'s steps of "
+                               f"{m} x {step!r} s (its step multiple)")
+        self.multiples_used = mult
 
         self._ran = True
         self._cb = self._logger()
@@ -589,6 +653,14 @@ class SSPRunner:
                    for c, f, h, b in comps if b[5]]
         spent_io = [0.0] * len(comps)       # wall time in each component's setReal + getReal
         steppers = [(j, raw(f, "fmi2DoStep"), h, c) for j, (c, f, h, _) in enumerate(comps)]
+        # per base step of the cycle (the multiples' least common multiple): who sets its inputs and steps at
+        # its start (by multiple x step), who is read at its end; every multiple 1: all of them, every step
+        m_of = [mult[c.name] for c, *_r in comps]
+        lcm = math.lcm(*m_of)
+        starting = [[x for x in setters if k % m_of[x[6]] == 0] for k in range(lcm)]
+        stepping = [[(j, fn, h, c, m_of[j] * step) for j, fn, h, c in steppers if k % m_of[j] == 0]
+                    for k in range(lcm)]
+        ending = [[x for x in getters if (k + 1) % m_of[x[6]] == 0] for k in range(lcm)]
         status_names = {2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal", 5: "fmi2Pending"}
 
         def failed(c, what, st):
@@ -599,20 +671,21 @@ class SSPRunner:
 
         t = start
         for k in range(1, n_steps + 1):
-            for fn, h, vr, val, n, c, j in setters:
+            r = (k - 1) % lcm
+            for fn, h, vr, val, n, c, j in starting[r]:
                 t0 = clock()
                 st = fn(h, vr, n, val)
                 spent_io[j] += clock() - t0
                 if st > 1:
                     raise failed(c, f"setReal at t = {t:.9g} s", st)
-            for j, fn, h, c in steppers:
+            for j, fn, h, c, dt in stepping[r]:
                 t0 = clock()
-                st = fn(h, t, step, 1)
+                st = fn(h, t, dt, 1)
                 spent[j] += clock() - t0
                 if st > 1:
                     raise failed(c, f"doStep at t = {t:.9g} s", st)
             t = start + k * step
-            for fn, h, vr, val, n, c, j in getters:
+            for fn, h, vr, val, n, c, j in ending[r]:
                 t0 = clock()
                 st = fn(h, vr, n, val)
                 spent_io[j] += clock() - t0

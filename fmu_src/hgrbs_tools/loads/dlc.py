@@ -11,9 +11,11 @@
   operation.  It is an extreme case, not a fatigue one: it lives in the netCDF group ``extreme`` so that
   ``hgrbs life`` (which reads the root group) never counts it as fatigue.
 
-Each case runs ``build/Drivetrain.ssp`` through the project's SSP runner (``SSPRunner``, 1 ms communication
-step) with its system-level start values (``hgrbs_tools.systems.ssp.turbine_case_values``) in an extra .ssv.
-Inside the worker the whole 1 ms record is reduced: mean, std, min, max of every turbine and stage channel
+Each case runs ``build/DrivetrainRotorCut.ssp`` (the turbine cut across the rotor's inertia: the stage at a 2 ms
+communication step, the small parts at 10 ms; ``--ssp build/Drivetrain.ssp`` runs the reference five-FMU system
+at 1 ms, which it equals: docs/dlc.md) through the project's SSP runner (``SSPRunner``, the package's own step
+unless ``step`` is given) with its system-level start values (``hgrbs_tools.systems.ssp.turbine_case_values``),
+in memory.  Inside the worker the whole record is reduced: mean, std, min, max of every turbine and stage channel
 after the transient, the stage's interval statistics over the record (the FMU's per-interval maxima, minima
 and rms combined), the stage's online damage sums over the record (the FMU integrates them at every internal
 step), and the histories ``hgrbs life`` needs (docs/life.md's contract), sampled every ``dt_out`` s.
@@ -40,7 +42,8 @@ from hgrbs.turbine.iec61400 import DLC12_SEEDS, EOG_T, RECORD, eog_magnitude
 from hgrbs_tools.common.paths import ROOT
 
 FORMAT_VERSION = 1
-DEFAULT_SSP = ROOT / "build" / "Drivetrain.ssp"
+DEFAULT_SSP = ROOT / "build" / "DrivetrainRotorCut.ssp"     # the fast cut (issue 23); the reference is
+REFERENCE_SSP = ROOT / "build" / "Drivetrain.ssp"          # the five FMUs cut at the shaft, at 1 ms
 EXTREME_GROUP = "extreme"          # the netCDF group of the extreme cases (hgrbs life reads the root only)
 
 DEFAULT_BINS = (6.0, 10.0, 14.0, 20.0)     # region 2, below rated, above rated, high wind
@@ -54,7 +57,7 @@ the rotor's speed against the turbulent wind's first seconds (the rotor's time c
 30 s is three of those, and the usual 30-60 s of OpenFAST DLC practice."""
 DEFAULT_DT_OUT = 0.002                     # [s] history interval: hgrbs life within 0.5 % of the online damage
                                            # even on short records (docs/dlc.md, tests/test_dlc.py)
-STEP = 1e-3                                # [s] communication step of the runner
+STEP = 1e-3                                # [s] communication step of a package that states none
 
 # the stage's channels (FMU output names without the component: the names docs/life.md's contract uses)
 STAGE = "GearStage"
@@ -70,6 +73,9 @@ STAGE_SUMMARY = ("n_in", "n_out", "mesh.F", "mesh.delta", "mesh.DTE", "shaft1.T"
                  *(f"bearing{j}.{c}" for j in range(1, 5) for c in "xyz"),
                  *(f"gear{k}.{c}" for k in (1, 2) for c in "xyz"))
 STAGE_HISTORY_EXTRA = ("n_in", "shaft1.T", "shaft2.T")      # the speed (revolutions) and the DELs' torques
+# with the rotor side in the stage (rotor.inside = 1): the rotor's speed and the low-speed shaft's torque and
+# twist are the stage's (the rotor's T_shaft is not offered there)
+STAGE_ROTOR_SIDE = ("n_rotor", "lss.T", "lss.twist")
 
 
 def _interval_statistics() -> tuple[tuple[str, str, str], ...]:
@@ -149,11 +155,17 @@ class DLCSpec:
     extreme: bool = True                                              # the EOG at rated
     i_ref: float | None = None                                        # default: the turbine class's
     ssp: Path = DEFAULT_SSP
-    step: float = STEP
+    step: float | None = None                                         # default: the package's own step
     discon: Path | None = None                                        # another DISCON.IN (default: the FMU's)
 
     def __post_init__(self):
         t = turbine()
+        self.ssp = Path(self.ssp)
+        if self.step is None:
+            from hgrbs_tools.hosts.ssp_runner import package_step
+            if not self.ssp.is_file():
+                raise FileNotFoundError(f"{self.ssp}: no such SSP package (build it: python build_fmu.py)")
+            self.step = package_step(self.ssp) or STEP
         if self.discon is not None:
             self.discon = Path(self.discon).resolve()
             if not self.discon.is_file():
@@ -261,13 +273,16 @@ def system_channels(ssp: Path) -> dict:
         if STAGE not in r.by_name:
             raise ParameterError("--ssp", str(ssp), f"a system with a component {STAGE!r}", reason="no gear stage")
         stage_vars = r.by_name[STAGE].variables
+        bound = r.values.get(STAGE, {}).get("rotor.inside")
+        inside = bound is not None and int(bound[0]) == 1
+    rotor_side = list(STAGE_ROTOR_SIDE) if inside else []
     missing = [n for n in (*_life_channels(), *STAGE_SUMMARY, *(s for s, _, _ in _interval_statistics()),
                            *_online_damage()) if n not in stage_vars]
     if missing:
         raise ParameterError("--ssp", str(ssp), "a stage with the outputs " + ", ".join(missing),
                              reason="missing outputs")
-    history = list(dict.fromkeys((*_life_channels(), *STAGE_HISTORY_EXTRA)))
-    return {"turbine": turb, "stage": list(STAGE_SUMMARY), "history": history + turb,
+    history = list(dict.fromkeys((*_life_channels(), *STAGE_HISTORY_EXTRA, *rotor_side)))
+    return {"turbine": turb, "stage": list(STAGE_SUMMARY) + rotor_side, "history": history + turb,
             "interval": [s for s, _, _ in _interval_statistics()], "damage": list(_online_damage()),
             "units": {**{n: units[n] for n in turb},
                       **{n: units[f"{STAGE}.{n}"] for n in (*STAGE_SUMMARY, *history, *_online_damage(),

@@ -6,5 +6,6 @@
 - ``figures``: the paper's figures (waveforms, spectra, maps, waterfalls);
 - ``campbell``: the Campbell diagram of the linearisation against speed;
 - ``runup``: the run-up with order tracking;
-- ``turbine_sim``: the turbine without FMI and in ``rosco.toolbox.sim.Sim``, the system's independent check.
+- ``turbine_sim``: the turbine without FMI and in ``rosco.toolbox.sim.Sim``, the system's independent check;
+- ``equivalence``: the fast turbine system (cut across the rotor's inertia) against the reference in the same wind.
 """

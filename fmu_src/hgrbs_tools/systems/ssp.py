@@ -30,6 +30,7 @@ import sys
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import NamedTuple
 
 from hgrbs.ssv import SSC_NS, SSD_NS, SSV_NS  # noqa: F401  (the one place of the SSP namespaces)
 from hgrbs_tools.build.fmus import MODELS
@@ -72,6 +73,64 @@ CONNECTIONS = (   # (start element, start connector, end element, end connector)
     ("Controller", "pitch_demand", "Rotor", "pitch_demand"),
 )
 
+# the turbine cut across the rotor's inertia (issue 23): the rotor's inertia, the low-speed shaft and the upstream
+# stages in the gear stage (rotor.inside = 1), so no stiff spring crosses an FMU boundary; the rotor hands the
+# stage its aerodynamic torque and reads the rotor speed back (shaft_coupling 2)
+ROTOR_CUT_CONNECTIONS = (
+    ("Wind", "v", "Rotor", "v"),
+    ("Wind", "v", "Controller", "v"),
+    ("Rotor", "T_aero", "GearStage", "T_aero"),
+    ("GearStage", "n_rotor", "Rotor", "n_rotor_in"),
+    ("GearStage", "n_out", "Generator", "n_gen"),
+    ("Generator", "T_gen", "GearStage", "T_load"),
+    ("GearStage", "n_out", "Controller", "n_gen"),
+    ("GearStage", "n_rotor", "Controller", "n_rotor"),
+    ("Rotor", "pitch", "Controller", "pitch"),
+    ("Generator", "T_gen", "Controller", "T_gen"),
+    ("Controller", "T_gen_demand", "Generator", "T_demand"),
+    ("Controller", "pitch_demand", "Rotor", "pitch_demand"),
+)
+
+
+class TurbineSystem(NamedTuple):
+    """One way of closing the turbine through the stage: the package's name (ssp/<name>, build/<name>.ssp),
+    its connections, the rotor's shaft_coupling, the communication step (the OMSimulator annotation's and the
+    DefaultExperiment's: the step the runner, ``hgrbs dlc`` and the tests use for it) and what it says."""
+    name: str
+    connections: tuple
+    shaft_coupling: int
+    step: float
+    description: str
+    rotor_description: str
+    multiples: tuple = ()           # (component, step multiple of ``step``): the stepping annotation
+    hidden: tuple = ()              # (component, outputs): not offered as connectors (they read 0 here)
+
+
+REFERENCE = TurbineSystem(
+    "Drivetrain", CONNECTIONS, 1, 1e-3,
+    "The hgrbs 1.5 MW reference turbine (ssp/Drivetrain/turbine.yaml) closed through the gear stage: pyconturb "
+    "IEC turbulence, the rotor with its table, low-speed shaft and upstream stages, the helical gear stage "
+    "(drivetrain variant), the generator, and NREL's ROSCO controller",
+    "Rotor with the turbine's Cp table, compliant low-speed shaft, upstream stages, pitch actuator "
+    "(DrivetrainRotor FMU)")
+ROTOR_CUT = TurbineSystem(
+    "DrivetrainRotorCut", ROTOR_CUT_CONNECTIONS, 2, 2e-3,
+    "The hgrbs 1.5 MW reference turbine (ssp/Drivetrain/turbine.yaml) cut across the rotor's inertia: the "
+    "rotor's inertia, the low-speed shaft and the upstream stages inside the gear stage (rotor.inside = 1), the "
+    "rotor's aerodynamics and pitch actuator, the generator and NREL's ROSCO around it: the stage at a 2 ms "
+    "communication step, the other parts at 10 ms (docs/ssp.md: the same loads as Drivetrain.ssp at 1 ms)",
+    "Rotor aerodynamics (the turbine's Cp table) and pitch actuator; the stage holds its inertia and shaft "
+    "(shaft_coupling 2, DrivetrainRotor FMU)",
+    # the stage at the 2 ms base step (its histories at the DLCs' 2 ms interval), the small parts at 10 ms
+    # (ROSCO samples at 10 ms, the wind is a 50 ms series): the runner reads it; OMSimulator and libcosim step
+    # every part at the base step
+    (("Wind", 5), ("Rotor", 5), ("Generator", 5), ("Controller", 5)),
+    # the rotor's shaft outputs read 0 with the shaft in the stage: the stage's lss.T, energy.rotor_side_loss
+    # and energy.rotor_side are them
+    (("Rotor", ("T_in", "T_shaft", "P_loss", "P_damp", "E_shaft")),))
+SYSTEMS = (REFERENCE, ROTOR_CUT)
+
+
 # the paper's cases (Sec. 3): speed, eccentricity of both gears, bearing clearance, both clearance models
 CASE_SPEEDS = (500, 700)                 # r/min
 CASE_ECCENTRICITIES = (50, 100)          # um
@@ -87,33 +146,34 @@ def gear_stage_connectors():
     return [(n, "output", OUTPUT_UNITS[n]) for n in OUTPUT_NAMES]
 
 
-def drivetrain_stage_connectors():
+def drivetrain_stage_connectors(system: TurbineSystem = REFERENCE):
     """(name, kind, unit) of the drivetrain variant's connected inputs and its outputs (hgrbs.dofs)."""
     from hgrbs.dofs import DRIVETRAIN_OUTPUTS
-    from hgrbs.params import SPEC
-    return [("T_in", "input", SPEC["T_in"].unit), ("T_load", "input", "N.m")] + \
-           [(o[0], "output", o[1]) for o in DRIVETRAIN_OUTPUTS]
+    units = {"T_in": "N.m", "T_load": "N.m", "T_aero": "N.m"}
+    connected = [bc for _, _, b, bc in system.connections if b == "GearStage"]
+    return [(n, "input", units[n]) for n in connected] + [(o[0], "output", o[1]) for o in DRIVETRAIN_OUTPUTS]
 
 
-def _model_connectors(model_id: str, component: str):
+def _model_connectors(model_id: str, component: str, system: TurbineSystem = REFERENCE):
     """(name, kind, unit) of a drivetrain part's connected inputs and all its outputs, from its VARIABLES table
     (fmpy sets every declared input from its connection each step, so only connected inputs are declared)."""
     from hgrbs_tools.build.fmus import load_variables, model_script
-    connected = {bc for _, _, b, bc in CONNECTIONS if b == component}
+    connected = {bc for _, _, b, bc in system.connections if b == component}
+    hidden = {n for c, names in system.hidden if c == component for n in names}
     out = [(v.name, v.causality, v.unit or "1") for v in load_variables(model_script(model_id))
-           if (v.causality == "input" and v.name in connected) or v.causality == "output"]
+           if (v.causality == "input" and v.name in connected) or (v.causality == "output" and v.name not in hidden)]
     missing = connected - {n for n, k, _ in out if k == "input"}
     if missing:
         raise ValueError(f"{model_id}: connected inputs {sorted(missing)} are not among its inputs")
     return out
 
 
-def drivetrain_tables():
+def drivetrain_tables(system: TurbineSystem = REFERENCE):
     """Component name -> (connectors [(name, kind, unit)], ParamSpec table or None) of the drivetrain parts."""
     from hgrbs import turbine as tb
     tables = {"Wind": tb.WIND_PARAMS, "Rotor": tb.ROTOR_PARAMS, "Generator": tb.GENERATOR_PARAMS,
               "Controller": None}
-    return {c: (_model_connectors(m, c), tables[c]) for c, m in DRIVETRAIN_MODELS.items()}
+    return {c: (_model_connectors(m, c, system), tables[c]) for c, m in DRIVETRAIN_MODELS.items()}
 
 
 def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: float | None = None,
@@ -151,7 +211,7 @@ def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: f
     }
 
 
-def drivetrain_values():
+def drivetrain_values(system: TurbineSystem = REFERENCE):
     """The turbine's parameter values per component (name -> (value, unit, kind, description)): the parts of
     turbine.yaml (hgrbs_tools.turbine.definition.turbine_parts), the default case's wind and start
     (:func:`turbine_case_values` at DRIVETRAIN_WIND), over the defaults of hgrbs.turbine's tables."""
@@ -159,12 +219,12 @@ def drivetrain_values():
     from hgrbs.params import SPEC
     t = tu.read_turbine()
     rp, stage, gp = tu.turbine_parts(t)
-    tables = drivetrain_tables()
+    tables = drivetrain_tables(system)
     case = turbine_case_values(DRIVETRAIN_WIND, t=t)
     src = "turbine.yaml"
     over = {
         "Wind": {},
-        "Rotor": {**rp, "shaft_coupling": 1},
+        "Rotor": {**rp, "shaft_coupling": system.shaft_coupling},
         "Generator": dict(gp),
     }
     why = {
@@ -177,7 +237,9 @@ def drivetrain_values():
         ("Rotor", "pitch_source"): "ROSCO's pitch demand (the Controller)",
         ("Rotor", "pitch_rate"): f"{src} max_pitch_rate", ("Rotor", "pitch_max"): "ROSCO's PC_MaxPit (1.57 rad)",
         ("Rotor", "pitch_tau"): "the pitch actuator's time constant (ROSCO assumes an ideal actuator)",
-        ("Rotor", "shaft_coupling"): "the angle coupling: energy-consistent at the stage's input (docs/coupling.md)",
+        ("Rotor", "shaft_coupling"): ("the angle coupling: energy-consistent at the stage's input (docs/coupling.md)"
+                                      if system.shaft_coupling == 1 else
+                                      "the stage holds the rotor's inertia and shaft (its rotor.inside = 1)"),
         ("Generator", "torque_source"): "ROSCO's torque demand (the Controller)",
         ("Generator", "tau_T"): f"{src} generator_torque_lag", ("Generator", "eta_gen"): f"{src} generator_efficiency",
         ("Generator", "P_rated"): f"{src} rated_power",
@@ -203,6 +265,17 @@ def drivetrain_values():
                                 "Input terminal speed at the start: n_rotor0 * ratio_up of rotor.ssv")
     vals["GearStage"]["load.J"] = (float(t["generator_inertia"]), SPEC["load.J"].unit, "Real",
                                    "The generator rotor on the stage's output shaft (turbine.yaml generator_inertia)")
+    if system.shaft_coupling == 2:              # the rotor side inside the stage: turbine.yaml's rotor and shaft
+        from hgrbs.variant import SPEC as VSPEC
+        for name, key, what in (("rotor.J", "rotor_inertia", "rotor_inertia (hub and blades)"),
+                                ("lss.k", "lss_stiffness", "lss_stiffness (WindPACT DTTorSpr)"),
+                                ("lss.c", "lss_damping", "lss_damping (WindPACT DTTorDmp)"),
+                                ("upstream.ratio", "ratio_up", "ratio_up"), ("upstream.eta", "eta_up", "eta_up")):
+            vals["GearStage"][name] = (float(t[key]), VSPEC[name].unit, "Real",
+                                       f"{VSPEC[name].description.split(' (')[0]}: {src} {what}")
+        vals["GearStage"]["rotor.inside"] = (1, "1", "Integer",
+                                             "The rotor's inertia, the low-speed shaft and the upstream stages are "
+                                             "in the stage: the cut across the rotor's inertia")
     vals["Controller"] = {
         "DT": (float(t["controller"]["DT"]), "s", "Real", "ROSCO's sample time (turbine.yaml controller DT)"),
         "gen_eff": (float(t["generator_efficiency"]), "1", "Real",
@@ -263,6 +336,21 @@ def _oms_annotation(system, step: float):
                      absoluteTolerance="0.0001", relativeTolerance="0.0001")
 
 
+def _stepping_annotation(system, ts: TurbineSystem):
+    """The project's runner's stepping (hgrbs_tools.hosts.ssp_runner.STEPPING_TYPE): the base step and each
+    component's step multiple; other hosts skip it."""
+    if not ts.multiples:
+        return
+    from lxml import etree
+
+    from hgrbs_tools.hosts.ssp_runner import STEPPING_NS, STEPPING_TYPE
+    ann = system.find(f"{{{SSD_NS}}}Annotations")
+    a = etree.SubElement(ann, f"{{{SSC_NS}}}Annotation", type=STEPPING_TYPE)
+    st = etree.SubElement(a, f"{{{STEPPING_NS}}}Stepping", nsmap={"hs": STEPPING_NS}, baseStep=repr(ts.step))
+    for name, m in ts.multiples:
+        etree.SubElement(st, f"{{{STEPPING_NS}}}Component", name=name, stepMultiple=str(m))
+
+
 def _write_xml(root, path: Path):
     from lxml import etree
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -314,42 +402,42 @@ def write_gear_stage_sources(dest: Path) -> list[Path]:
             write_system_ssv(dest / SYSTEM_SSV, {"GearStage": rows})]
 
 
-def write_drivetrain_sources(dest: Path) -> list[Path]:
+def write_drivetrain_sources(dest: Path, turbine_system: TurbineSystem = REFERENCE) -> list[Path]:
     from lxml import etree
 
     from hgrbs.ssv import write_ssv
     dest = Path(dest)
-    tables = drivetrain_tables()
-    values = drivetrain_values()
-    root = _ssd_root("Drivetrain", "The hgrbs 1.5 MW reference turbine (ssp/Drivetrain/turbine.yaml) closed through "
-                     "the gear stage: pyconturb IEC turbulence, the rotor with its table, low-speed shaft and "
-                     "upstream stages, the helical gear stage (drivetrain variant), the generator, and NREL's "
-                     "ROSCO controller")
-    system = etree.SubElement(root, f"{{{SSD_NS}}}System", name="Drivetrain")
+    ts = turbine_system
+    tables = drivetrain_tables(ts)
+    values = drivetrain_values(ts)
+    root = _ssd_root(ts.name, ts.description)
+    system = etree.SubElement(root, f"{{{SSD_NS}}}System", name=ts.name)
     elements = etree.SubElement(system, f"{{{SSD_NS}}}Elements")
     descriptions = {
         "Wind": "Hub-height wind: IEC 61400-1 Kaimal turbulence by pyconturb, the extreme operating gust "
                 "(DrivetrainWind FMU)",
-        "Rotor": "Rotor with the turbine's Cp table, compliant low-speed shaft, upstream stages, pitch actuator "
-                 "(DrivetrainRotor FMU)",
+        "Rotor": ts.rotor_description,
         "GearStage": "HelicalGearStageDrivetrain FMU (hgrbs): the stage as a torsional member of the drivetrain, "
-                     "reference parameters, the generator rotor as its load.J",
+                     "reference parameters, the generator rotor as its load.J" +
+                     ("; the rotor's inertia, the low-speed shaft and the upstream stages inside (rotor.inside = 1)"
+                      if ts.shaft_coupling == 2 else ""),
         "Generator": "Generator: air-gap torque lagged behind ROSCO's demand, efficiency (DrivetrainGenerator FMU)",
         "Controller": "NREL ROSCO tuned for the turbine by rosco.toolbox (DrivetrainController FMU)",
     }
     units = []
     for comp in DRIVETRAIN_ORDER:
         if comp == "GearStage":
-            cons, src = drivetrain_stage_connectors(), f"resources/{DRIVETRAIN_STAGE_FMU}"
+            cons, src = drivetrain_stage_connectors(ts), f"resources/{DRIVETRAIN_STAGE_FMU}"
         else:
             cons, src = tables[comp][0], f"resources/{DRIVETRAIN_MODELS[comp]}.fmu"
         _component(elements, comp, src, cons, f"{comp.lower()}.ssv", descriptions[comp])
         units += cons
     conns = etree.SubElement(system, f"{{{SSD_NS}}}Connections")
-    for a, ac, b, bc in CONNECTIONS:
+    for a, ac, b, bc in ts.connections:
         etree.SubElement(conns, f"{{{SSD_NS}}}Connection", startElement=a, startConnector=ac,
                          endElement=b, endConnector=bc)
-    _oms_annotation(system, DRIVETRAIN_EXPERIMENT["stepSize"])
+    _oms_annotation(system, ts.step)
+    _stepping_annotation(system, ts)
     _finish_ssd(root, _units_of(units), DRIVETRAIN_EXPERIMENT)
     out = [_write_xml(root, dest / "SystemStructure.ssd")]
     for comp in DRIVETRAIN_ORDER:
@@ -370,7 +458,12 @@ def write_drivetrain_sources(dest: Path) -> list[Path]:
     # the output, the same torque through the stage's ratio at the input (the rotor's at the start wind)
     from hgrbs import Parameters
     T0 = values["Generator"]["T_gen0"][0]
-    for name, val in (("T_in", T0 * Parameters().ratio), ("T_load", T0)):
+    first = [("T_in", T0 * Parameters().ratio), ("T_load", T0)]
+    if ts.shaft_coupling == 2:          # the rotor side inside: its start is at rest under the first T_aero
+        g = values["GearStage"]
+        first = [("T_aero", T0 * Parameters().ratio * g["upstream.ratio"][0] / g["upstream.eta"][0]),
+                 ("T_load", T0)]
+    for name, val in first:
         sys_vals["GearStage"][name] = (round(val, 6), "N.m", "Real",
                                        "the stage's first torque for hosts that propagate no initial value "
                                        "(fmpy's simulate_ssp): Generator.T_gen0 through the stage")
@@ -408,7 +501,8 @@ def write_cases(dest: Path) -> list[Path]:
 def write_sources(root: Path = SSP_SOURCES) -> list[Path]:
     """(Re)write every file of ``ssp/``; returns the paths."""
     root = Path(root)
-    return (write_gear_stage_sources(root / "GearStage") + write_drivetrain_sources(root / "Drivetrain")
+    return (write_gear_stage_sources(root / "GearStage")
+            + [p for ts in SYSTEMS for p in write_drivetrain_sources(root / ts.name, ts)]
             + write_cases(root / "cases"))
 
 
@@ -438,7 +532,7 @@ def build_systems(build_dir: Path, fmus: dict[str, Path], sources: Path = SSP_SO
     dt = [Path(fmus["HelicalGearStageDrivetrain"] if c == "GearStage" else fmus[DRIVETRAIN_MODELS[c]])
           for c in DRIVETRAIN_ORDER]
     return [pack(Path(sources) / "GearStage", [gs], build_dir / "GearStage.ssp"),
-            pack(Path(sources) / "Drivetrain", dt, build_dir / "Drivetrain.ssp")]
+            *(pack(Path(sources) / ts.name, dt, build_dir / f"{ts.name}.ssp") for ts in SYSTEMS)]
 
 
 def check_sources(sources: Path = SSP_SOURCES) -> list[str]:

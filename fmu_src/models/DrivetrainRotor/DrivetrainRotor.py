@@ -44,7 +44,9 @@ VARIABLES = committed_order("DrivetrainRotor", variables(
              "Gear stage input terminal's mean speed over the last communication interval (its output "
              "omega_in_mean): the shaft damper's gearbox-side speed times ratio_up (shaft_coupling 1)"),
             ("pitch_demand", "rad", 0.0, "Collective pitch demand of the controller (pitch_source = 1), "
-                                         "through the actuator (pitch_tau, pitch_rate, [0, pitch_max])")],
+                                         "through the actuator (pitch_tau, pitch_rate, [0, pitch_max])"),
+            ("n_rotor_in", "rpm", 0.0, "Rotor speed from the gear stage when it holds the rotor's inertia "
+                                       "(shaft_coupling 2: its n_rotor output), held over the step")],
     outputs=[(n, Rotor.OUTPUT_UNITS[n], _DESC[n]) for n in Rotor.OUTPUTS],
     params=ROTOR_PARAMS))
 
@@ -66,7 +68,7 @@ class DrivetrainRotor(TurbineComponentSlave):
     def step(self, obj, t, dt, inputs):
         self._check_start(obj, inputs)
         obj.advance(t, dt, inputs["v"], inputs["n_in"], inputs["phi_in"], inputs["omega_in_mean"],
-                    inputs["pitch_demand"])
+                    inputs["pitch_demand"], inputs["n_rotor_in"])
         msg = obj.take_table_warning()
         if msg is not None:
             self._warn(msg)
@@ -76,6 +78,9 @@ class DrivetrainRotor(TurbineComponentSlave):
         when they differ (the stage's n_0 forgotten).  A speed of exactly 0 is a host that starts every
         connector at 0 (fmpy's simulate_ssp) and propagates nothing: the check waits for the next step."""
         if getattr(self, "_start_checked", True):
+            return
+        if obj.coupling == 2:             # the stage holds the rotor: its n_rotor is the rotor's speed itself
+            self._start_checked = True
             return
         n = obj.gearbox_speed(inputs["n_in"], inputs["omega_in_mean"])
         if n == 0.0 and obj.n_in0() != 0.0:

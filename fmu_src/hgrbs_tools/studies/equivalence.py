@@ -1,0 +1,119 @@
+"""The fast turbine system against the reference in the same wind (issue 23): ``DrivetrainRotorCut.ssp`` (the
+turbine cut across the rotor's inertia: the rotor's inertia, the low-speed shaft and the upstream stages inside
+the gear stage, the stage at a 2 ms communication step, wind, rotor aerodynamics, generator and ROSCO at 10 ms)
+against ``Drivetrain.ssp`` (the five FMUs cut at the stiff low-speed shaft, every part at 1 ms: the reference).
+
+One case is a mean wind and a turbulence seed (``hgrbs_tools.systems.ssp.turbine_case_values``, the DLCs'
+start), a transient left out and a record compared.  What is compared (:func:`compare`), both recorded at the
+DLCs' 2 ms history interval (the reference every second step):
+
+- the mean, minimum and maximum of the rotor speed, the electrical power and the mesh force (its extremes from
+  the stage's interval statistics ``mesh.F_max``/``mesh.F_min``, which see every internal step);
+- the DEL (m = 3, 4, 10, rainflow of the 2 ms history, ``hgrbs_tools.loads.lifetime``) of the low-speed shaft
+  torque, the stage's two shaft torques, the mesh force, each bearing's radial and axial load and the generator
+  torque;
+- each bearing's and gear's damage over the record from the stage's online sums (every internal step).
+
+``benchmarks/bench_dlc.py --equivalence`` runs three 600 s cases (below, near and above rated) and prints the
+table; ``tests/test_turbine_cut.py`` holds it on a short case.
+"""
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hgrbs_tools.common.paths import ROOT
+
+REFERENCE = ROOT / "build" / "Drivetrain.ssp"
+FAST = ROOT / "build" / "DrivetrainRotorCut.ssp"
+DT_OUT = 2e-3                        # [s] the histories' interval (the DLCs' dt_out)
+DEL_M = (3.0, 4.0, 10.0)
+# (name, unit, the reference's channel, the fast system's channel)
+STATS = (
+    ("rotor speed", "rpm", "Rotor.n_rotor", "GearStage.n_rotor"),
+    ("electrical power", "W", "Generator.P_el", "Generator.P_el"),
+    ("mesh force", "N", "GearStage.mesh.F", "GearStage.mesh.F"),
+)
+LOADS = (
+    ("low-speed shaft torque", "N.m", "Rotor.T_shaft", "GearStage.lss.T"),
+    ("stage input shaft torque", "N.m", "GearStage.shaft1.T", "GearStage.shaft1.T"),
+    ("stage output shaft torque", "N.m", "GearStage.shaft2.T", "GearStage.shaft2.T"),
+    ("mesh force", "N", "GearStage.mesh.F", "GearStage.mesh.F"),
+    ("generator torque", "N.m", "Generator.T_gen", "Generator.T_gen"),
+    *((f"bearing{j} F_{c}", "N", f"GearStage.bearing{j}.F_{c}", f"GearStage.bearing{j}.F_{c}")
+      for j in range(1, 5) for c in "xyz"),
+)
+DAMAGE = tuple(f"GearStage.{n}" for n in (*(f"bearing{j}.{d}" for j in range(1, 5) for d in ("damage", "damage_balls")),
+                                           *(f"gear{k}.damage_{x}" for k in (1, 2) for x in "FH")))
+EXTREMES = ("GearStage.mesh.F_max", "GearStage.mesh.F_min")
+
+
+def run_case(ssp: Path, v_mean: float, seed: int, t_end: float, dt_out: float = DT_OUT,
+             step: float | None = None) -> dict:
+    """One run of ``ssp`` at the case's values, recorded every ``dt_out``: {"t", "res", "wall", "timing",
+    "timing_io", "step", "multiples"}.  ``step``: the package's own (hgrbs_tools.hosts.ssp_runner.package_step)."""
+    from hgrbs_tools.hosts.ssp_runner import SSPRunner, package_step
+    from hgrbs_tools.systems.ssp import turbine_case_values
+    step = package_step(ssp) if step is None else step
+    every = int(round(dt_out / step))
+    with SSPRunner(ssp, values=turbine_case_values(v_mean, seed=seed)) as r:
+        names = {c.name: set(c.variables) for c in r.components}
+        record = sorted({ch for row in (*STATS, *LOADS) for ch in row[2:]} | set(DAMAGE) | set(EXTREMES))
+        record = [n for n in record if n.partition(".")[2] in names.get(n.partition(".")[0], ())]
+        t0 = time.perf_counter()
+        t, res = r.run(t_end, step, record=record, record_every=every)
+        wall = time.perf_counter() - t0
+        return {"t": t, "res": res, "wall": wall, "timing": dict(r.timing), "timing_io": dict(r.timing_io),
+                "step": step, "multiples": dict(r.multiples_used)}
+
+
+def compare(ref: dict, fast: dict, transient: float) -> list[tuple[str, str, float, float, float]]:
+    """Rows (quantity, unit, reference, fast, relative difference fast/reference - 1) of one case, over the
+    record after ``transient``."""
+    from hgrbs_tools.loads.lifetime import damage_equivalent_load
+    rows = []
+    sel = {k: d["t"] > transient - 1e-9 for k, d in (("r", ref), ("f", fast))}
+
+    def x(d, key, ch):
+        return np.asarray(d["res"][ch])[sel[key]]
+
+    def row(q, unit, a, b):
+        rows.append((q, unit, float(a), float(b), float(b / a - 1.0) if a != 0 else math.nan))
+
+    for name, unit, cr, cf in STATS:
+        a, b = x(ref, "r", cr), x(fast, "f", cf)
+        row(f"{name} mean", unit, a.mean(), b.mean())
+        if name == "mesh force":           # every internal step's extremes (interval statistics)
+            row(f"{name} max", unit, x(ref, "r", EXTREMES[0]).max(), x(fast, "f", EXTREMES[0]).max())
+            row(f"{name} min", unit, x(ref, "r", EXTREMES[1]).min(), x(fast, "f", EXTREMES[1]).min())
+        else:
+            row(f"{name} max", unit, a.max(), b.max())
+            row(f"{name} min", unit, a.min(), b.min())
+    duration = float(ref["t"][-1] - transient)
+    for name, unit, cr, cf in LOADS:
+        a, b = x(ref, "r", cr), x(fast, "f", cf)
+        for m in DEL_M:
+            row(f"{name} DEL m={m:g}", unit, damage_equivalent_load(a, m, duration),
+                damage_equivalent_load(b, m, duration))
+    for ch in DAMAGE:
+        a, b = x(ref, "r", ch), x(fast, "f", ch)
+        row(f"{ch.partition('.')[2]} over the record", "1", a[-1] - a[0], b[-1] - b[0])
+    return rows
+
+
+# what issue 23 asks of a faster configuration: DELs and damage within 1 %, means and extremes within 0.5 %
+def limit(quantity: str) -> float:
+    return 0.01 if (" DEL " in quantity or "damage" in quantity) else 0.005
+
+
+def format_rows(rows, title: str) -> str:
+    out = [f"**{title}**", "", "| quantity | unit | reference (1 ms) | rotor cut | difference | limit |",
+           "|---|---|---|---|---|---|"]
+    for q, u, a, b, d in rows:
+        lim = limit(q)
+        flag = "" if abs(d) <= lim else " **over**"
+        out.append(f"| {q} | {u} | {a:.6g} | {b:.6g} | {100 * d:+.3f} %{flag} | {100 * lim:g} % |")
+    return "\n".join(out)
