@@ -1,41 +1,138 @@
-"""The cost of one design load case (``hgrbs dlc``): one DLC 1.2 case of Drivetrain.ssp through the SSP runner at
-a 1 ms step, in this process (no dask), its real-time factor (simulated / wall of the runner's run: start,
-transient, record) and the wall time in each component's doStep, then the reduction to the file's row.
+"""The cost of the design load cases (``hgrbs dlc``), side by side in one run: the reference five-FMU system
+(``build/Drivetrain.ssp``: cut at the low-speed shaft, every part at 1 ms) and the fast one
+(``build/DrivetrainRotorCut.ssp``: cut across the rotor's inertia, the stage at 2 ms, the small parts at 10 ms).
 
-    .venv/bin/python benchmarks/bench_dlc.py [--wind 14] [--record 60] [--transient 30]
+    .venv/bin/python benchmarks/bench_dlc.py [--wind 14] [--record 60] [--transient 30]   # one case each
+    .venv/bin/python benchmarks/bench_dlc.py --parallel           # also: both cores busy (2 cases at once)
+    .venv/bin/python benchmarks/bench_dlc.py --equivalence        # three 600 s cases: the loads compared
 
-Prints measured numbers only (no assertion: speed targets live here, not in the tests).  A worker of a
-LocalCluster runs the same function; with every core busy the factor per case is what this prints divided by
-the machine's contention.
+For each system, one DLC 1.2 case through ``hgrbs_tools.loads.dlc.run_case`` in this process (no dask): its
+real-time factor (simulated / wall of the runner's run), the wall time of each component's doStep and of its
+setReal + getReal per simulated second, the rest (the master), and the full DLC 1.2 set's projected wall on
+this machine: 67 cases (11 bins x 6 seeds + the EOG) of transient + 600 s on ``os.cpu_count()`` workers at
+the factor measured with every core busy (``--parallel``: the same case run by one process per core at once;
+else the one-process factor, marked as such).  ``--equivalence``: the three cases of issue 23 (6, 11 and 18 m/s,
+seed 1, 600 s after 30 s) through both systems, two processes at a time, and the tables of
+``hgrbs_tools.studies.equivalence`` (DEL, damage, means and extremes).
+
+Prints measured numbers only (no assertion: speed targets live here, not in the tests).
 """
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
+import sys
 import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "fmu_src"))
+FULL_CASES = 67                 # 11 bins x 6 seeds + the EOG (hgrbs dlc --full)
+FULL_RECORD = 600.0
+TARGET_WALL = 30 * 60.0         # [s] issue 23: the full set in half an hour on this machine
+SYSTEMS = (("reference", "Drivetrain.ssp"), ("rotor cut", "DrivetrainRotorCut.ssp"))
+EQUIVALENCE_WINDS = (6.0, 11.0, 18.0)   # below, near and above rated (11.97 m/s)
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--wind", type=float, default=14.0, help="mean wind speed [m/s]")
-    ap.add_argument("--record", type=float, default=60.0, help="record after the transient [s]")
-    ap.add_argument("--transient", type=float, default=30.0, help="start-up transient [s]")
-    a = ap.parse_args(argv)
+def one_case(ssp: str, wind: float, record: float, transient: float) -> dict:
     from hgrbs_tools.loads.dlc import DLCSpec, run_case, system_channels
-    spec = DLCSpec(bins=[a.wind], record=a.record, transient=a.transient, extreme=False)
+    spec = DLCSpec(bins=[wind], record=record, transient=transient, extreme=False, ssp=ROOT / "build" / ssp)
     ch = system_channels(spec.ssp)
     case = spec.cases()[0]
     t0 = time.perf_counter()
     r = run_case(case, spec, ch)
-    wall = time.perf_counter() - t0
-    print(f"case {case.name}: {spec.t_end:g} s simulated ({spec.transient:g} s transient + {spec.record:g} s record) "
-          f"at {spec.step * 1e3:g} ms")
-    print(f"  runner run {r['wall_run']:.1f} s wall: {spec.t_end / r['wall_run']:.2f}x real time; the whole case "
-          f"(ssv, load, run, reduce) {wall:.1f} s")
-    steps = spec.t_end / spec.step
-    for name, s in r["timing"].items():
-        print(f"  {name:10s} doStep {s:7.2f} s  ({s / steps * 1e6:6.1f} us a step, {100 * s / r['wall_run']:4.1f} %)")
-    rest = r["wall_run"] - sum(r["timing"].values())
-    print(f"  {'the rest':10s}        {rest:7.2f} s  (start, get/set, exchange, record; {100 * rest / r['wall_run']:4.1f} %)")
+    return {"ssp": ssp, "t_end": spec.t_end, "step": spec.step, "wall_run": r["wall_run"],
+            "wall": time.perf_counter() - t0, "timing": r["timing"], "timing_io": r.get("timing_io", {})}
+
+
+def _child(args) -> dict:
+    """The case in a fresh process (its own JIT-cache load, as a dask worker), its result as JSON."""
+    code = (f"import json, sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); import bench_dlc as b; "
+            f"print('RESULT ' + json.dumps(b.one_case(*{json.dumps(args)})))")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    return p
+
+
+def _collect(p) -> dict:
+    out, _ = p.communicate()
+    line = [x for x in out.splitlines() if x.startswith("RESULT ")]
+    if p.returncode != 0 or not line:
+        raise RuntimeError(f"the benchmark's child failed (rc {p.returncode})")
+    return json.loads(line[-1][7:])
+
+
+def report(name: str, r: dict, busy: dict | None) -> float:
+    rtf = r["t_end"] / r["wall_run"]
+    print(f"\n{name} ({r['ssp']}, base step {r['step'] * 1e3:g} ms): {r['t_end']:g} s simulated, runner "
+          f"{r['wall_run']:.1f} s wall: **{rtf:.2f}x real time** on one free core; the whole case (load, run, "
+          f"reduce) {r['wall']:.1f} s")
+    print("  | part | doStep [ms a simulated s] | setReal + getReal [ms a simulated s] |")
+    print("  |---|---|---|")
+    for c, s in r["timing"].items():
+        io = r["timing_io"].get(c, 0.0)
+        print(f"  | {c} | {1e3 * s / r['t_end']:.1f} | {1e3 * io / r['t_end']:.1f} |")
+    rest = r["wall_run"] - sum(r["timing"].values()) - sum(r["timing_io"].values())
+    print(f"  | the master (start, transfer, record) | {1e3 * rest / r['t_end']:.1f} | |")
+    cores = os.cpu_count() or 1
+    if busy is not None:
+        rtf_busy = busy["t_end"] / busy["wall_run"]
+        how = f"{rtf_busy:.2f}x a case with all {cores} cores busy (measured)"
+    else:
+        rtf_busy, how = rtf, f"{rtf:.2f}x a case (one free core: the factor with every core busy is lower)"
+    wall = FULL_CASES * (FULL_RECORD + 30.0) / (rtf_busy * cores)
+    print(f"  full DLC 1.2 set ({FULL_CASES} cases x 630 s on {cores} workers) at {how}: **{wall / 60:.1f} min** "
+          f"(target {TARGET_WALL / 60:g} min: {'met' if wall <= TARGET_WALL else 'NOT met'})")
+    return rtf_busy
+
+
+def equivalence(record: float = FULL_RECORD, transient: float = 30.0) -> int:
+    """The three cases through both systems (two processes at a time), and the tables."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from hgrbs_tools.studies import equivalence as E
+    jobs = [(v, ssp) for v in EQUIVALENCE_WINDS for ssp in (E.REFERENCE, E.FAST)]
+    with ProcessPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as ex:
+        futs = {job: ex.submit(E.run_case, job[1], job[0], 1, transient + record) for job in jobs}
+        res = {job: f.result() for job, f in futs.items()}
+    worst = 0.0
+    for v in EQUIVALENCE_WINDS:
+        ref, fast = res[(v, E.REFERENCE)], res[(v, E.FAST)]
+        rows = E.compare(ref, fast, transient)
+        print()
+        print(E.format_rows(rows, f"{v:g} m/s, seed 1, {record:g} s after {transient:g} s: reference "
+                                  f"{(transient + record) / ref['wall']:.2f}x, rotor cut {(transient + record) / fast['wall']:.2f}x "
+                                  "real time (two processes at a time)"))
+        worst = max(worst, max(abs(d) / E.limit(q) for q, _, _, _, d in rows))
+    print(f"\nthe largest difference relative to its limit: {worst:.2f}")
+    return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--wind", type=float, default=14.0, help="mean wind speed [m/s]")
+    ap.add_argument("--record", type=float, default=60.0, help="record after the transient [s]")
+    ap.add_argument("--transient", type=float, default=30.0, help="start-up transient [s]")
+    ap.add_argument("--parallel", action="store_true", help="also run each case on every core at once")
+    ap.add_argument("--equivalence", action="store_true", help="the three 600 s cases of issue 23, both systems")
+    a = ap.parse_args(argv)
+    if a.equivalence:
+        return equivalence()
+    print(f"one DLC 1.2 case at {a.wind:g} m/s (seed 1), {a.transient:g} s transient + {a.record:g} s record, "
+          f"{time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores")
+    args = lambda ssp: [ssp, a.wind, a.record, a.transient]   # noqa: E731
+    factors = {}
+    for name, ssp in SYSTEMS:
+        alone = _collect(_child(args(ssp)))             # the machine otherwise idle: one process
+        busy = None
+        if a.parallel:
+            ps = [_child(args(ssp)) for _ in range(os.cpu_count() or 1)]
+            runs = [_collect(p) for p in ps]
+            busy = min(runs, key=lambda r: r["t_end"] / r["wall_run"])
+        factors[name] = report(name, alone, busy)
+    ref, fast = factors["reference"], factors["rotor cut"]
+    print(f"\nrotor cut / reference: {fast / ref:.2f}x faster a case")
     return 0
 
 

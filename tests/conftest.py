@@ -102,7 +102,7 @@ TIERS = {
     "fmu": ("test_fmu_built", "test_ssp", "test_native_host", "test_models", "test_drivetrain_fmu",
             "test_exit", "test_controller_fmu"),
     "studies": ("test_analysis", "test_sweep", "test_campbell", "test_figures_cli", "test_cli_run", "test_runup",
-                "test_claims", "test_life_cli", "test_turbine_system", "test_dlc"),
+                "test_claims", "test_life_cli", "test_turbine_system", "test_dlc", "test_turbine_cut"),
 }
 _TIER_OF = {mod: tier for tier, mods in TIERS.items() for mod in mods}
 

@@ -314,7 +314,7 @@ def run_case(case: DLCCase, spec: DLCSpec, channels: dict, values: dict | None =
     with SSPRunner(spec.ssp, values=values) as r:          # the case's values in memory, no .ssv file
         t_load = time.perf_counter()
         t, res = r.run(spec.t_end, spec.step, record=record)
-        timing = dict(r.timing)
+        timing, timing_io = dict(r.timing), dict(r.timing_io)
     wall_run = time.perf_counter() - t_load
     i0 = int(round(spec.transient / spec.step))          # the sample at the end of the transient
     win = slice(i0, None)                                 # [transient, t_end]: the record's points
@@ -336,7 +336,8 @@ def run_case(case: DLCCase, spec: DLCSpec, channels: dict, values: dict | None =
         if not np.all(np.isfinite(x)):
             raise FloatingPointError(f"channel {n} is not finite in the record")
     return {"stats": stats, "interval": np.array(interval), "damage": np.array(damage), "hist": hist,
-            "wall": time.perf_counter() - t0, "wall_run": wall_run, "values": values_text, "timing": timing}
+            "wall": time.perf_counter() - t0, "wall_run": wall_run, "values": values_text, "timing": timing,
+            "timing_io": timing_io}
 
 
 # ---- the dataset -------------------------------------------------------------------------------------------
