@@ -1,17 +1,25 @@
 """Online damage (life_online, inside the compiled RK4 communication step) = the offline ``life.history_damage``
-of the same run recorded at every internal step, to 1e-9; the accumulators survive a save and restore."""
+of the same run on the same samples, to 1e-9: ISO 281 at every internal step, the ball-load and ISO 6336 sums at
+every SPARSE_EVERY-th (life_online.sparse_steps); and those sparse sums within SPARSE_BOUND of the every-step
+ones on a fluctuating case."""
 import numpy as np
 import pytest
 
 from hgrbs import GearStage, Parameters, SolverSettings, life
 from hgrbs.dofs import OUTPUT_NAMES
-from hgrbs.life_online import LIFE_NAMES, N_LACC, life_outputs
+from hgrbs.life_online import LIFE_NAMES, N_LACC, SPARSE_EVERY, life_outputs, sparse_steps
 from hgrbs.statistics import N_STAT
 
 pytestmark = pytest.mark.physics
 
-KEYS = [(f"bearing{j}", "damage", j - 1) for j in range(1, 5)] + \
-       [(f"bearing{j}", "damage_balls", 3 + j) for j in range(1, 5)]
+KEYS = [(f"bearing{j}", "damage", j - 1) for j in range(1, 5)]             # every internal step
+SPARSE_KEYS = [(f"bearing{j}", "damage_balls", 3 + j) for j in range(1, 5)] + \
+              [(f"gear{g + 1}", key, a + g) for a, key in ((8, "damage_F"), (10, "damage_H")) for g in (0, 1)]
+# |sparse / every-step - 1| of the ball-load and ISO 6336 sums.  Measured: -6.6e-3 on the 50 ms case below, nearly
+# all of it the lag of the steps since the last sparse sample (<= SPARSE_EVERY - 1 = 6 of its 1000 steps, counted
+# at the next one); 4.4e-5 (500 r/min) and 1.0e-3 (571 r/min) on 4 s of a turbulence-like input (benchmarks/bench_life.py, also where the
+# mesh period is 3 x SPARSE_EVERY steps)
+SPARSE_BOUND = 1e-2
 
 
 def _offline(m, u, H_total, record_every_step=True):
@@ -52,9 +60,13 @@ def test_online_equals_offline_every_internal_step():
     for comp, key, i in KEYS:
         print(f"\n{comp}.{key}: online {acc[i]:.15g}, offline {off[comp][key]:.15g}")
         assert acc[i] == pytest.approx(off[comp][key], rel=1e-9)
-    for k, (a, b) in enumerate(((8, "damage_F"), (10, "damage_H"))):
-        for g in (0, 1):
-            assert acc[a + g] == pytest.approx(off[f"gear{g + 1}"][b], rel=1e-9)
+    # the sparse sums: the start and every SPARSE_EVERY-th internal step's end
+    ix = np.concatenate([[0], sparse_steps(len(t) - 1)])
+    off_s = life.history_damage(p, t[ix], {n: v[ix] for n, v in sig.items()}, u[1])
+    for comp, key, i in SPARSE_KEYS:
+        print(f"{comp}.{key}: online {acc[i]:.15g}, offline on the same samples {off_s[comp][key]:.15g}, "
+              f"every step {off[comp][key]:.15g} ({acc[i] / off[comp][key] - 1:+.2e})")
+        assert acc[i] == pytest.approx(off_s[comp][key], rel=1e-9)
     assert acc[12] == off["mesh_reversals"] == 0
     # L10h of the last interval: its length over its ISO 281 damage, = history_damage of that interval
     vals = life_outputs(acc)
@@ -80,3 +92,27 @@ def test_torque_reversal_counted():
     print(f"\nT_in 200 N m: {acc[12]:.0f} internal steps with a negative mesh deflection of "
           f"{int(round(0.02 / m.step_size(u)))}")
     assert acc[12] > 0
+
+
+def test_sparse_sums_close_to_every_internal_step():
+    """The ball-load and ISO 6336 sums at every SPARSE_EVERY-th internal step against the same sums at every
+    step, on a fluctuating case (input-torque fluctuation T_r at 30 % of T_in, transmission error): within
+    SPARSE_BOUND, finite."""
+    p = Parameters({"n_in": 530.0, "T_in": 15000.0, "torque.T_r": 4500.0})
+    m = GearStage(p)
+    u = m.inputs()
+    T = 0.05
+    y = m.static_equilibrium(u).y.copy()
+    acc = np.zeros(N_LACC)
+    out = np.empty(len(OUTPUT_NAMES))
+    stats = np.empty(N_STAT)
+    for k in range(int(round(T / 1e-3))):
+        m.communication_step(y, k * 1e-3, (k + 1) * 1e-3, u, out, stats, life=acc)
+    assert np.all(np.isfinite(acc))
+    t, rec, _ = _offline(GearStage(p), u, T)
+    assert len(t) - 1 > 20 * SPARSE_EVERY
+    off = life.history_damage(p, t, {n: rec[:, i] for i, n in enumerate(OUTPUT_NAMES)}, u[1])
+    for comp, key, i in SPARSE_KEYS:
+        e = acc[i] / off[comp][key] - 1
+        print(f"\n{comp}.{key}: sparse {acc[i]:.10g}, every step {off[comp][key]:.10g} ({e:+.2e})")
+        assert abs(e) <= SPARSE_BOUND

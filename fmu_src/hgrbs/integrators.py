@@ -25,10 +25,8 @@ from .statistics import (BALL_LOAD_BOUND, DISPLACEMENT_BOUND, MAX_CONTACT_DEFLEC
                          NOT_FINITE, OK, STEP_COLLAPSED, TOO_MANY_STEPS)
 from .numerics import JIT, JIT_INLINE
 from .turbine.rotor_model import rotor_after_step, rotor_rhs_into   # the one import of the turbine (turbine/rotor_model.py says why)
-from .life_online import life_add
-from .dofs import N_OUTPUT, N_OUTPUT_DRIVETRAIN
+from .life_online import SPARSE_EVERY, life_add, life_add_sparse
 
-N_OUT_MAX = max(N_OUTPUT, N_OUTPUT_DRIVETRAIN)
 
 # ---- models ---------------------------------------------------------------------------------------
 GEAR_STAGE = 0        # the 22-DOF gear stage (kernel.py): U = [T_in, n_in, rho_1, rho_2], P = layout.pack
@@ -300,7 +298,7 @@ def _run_scratch(t0, P, U, stats, want_stats, ramp_t0, ramp_T):
 
 
 @njit(**JIT)
-def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ramp_t0, ramp_T, trace):
+def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ramp_t0, ramp_T, trace, LP, lacc):
     """THE fixed-step explicit RK loop (tableau A, B, C) from t0 to exactly t_end, the last step shortened,
     guarded, with the interval statistics and the clean-start ramp.
 
@@ -309,7 +307,9 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
     each step's middle, held over its stages (clean start from ramp_t0); while it ramps, a sample's forces are
     evaluated once more with the factor of the sample's own instant, so the statistics are those of a run
     stepped at every internal step, whatever the communication step (one evaluation a step, in the ramp only).  trace (m x (1 + n), m may be 0): a test hook, the time and
-    state at the end of each of the first m steps.
+    state at the end of each of the first m steps.  LP (life_online.pack_life, length > 0; needs want_stats):
+    the damage sums lacc take the statistics' samples, the forces of the same evaluations
+    (``_life_sample``); lacc is written as the loop goes (the caller passes a copy).
     Returns (y, n_steps, status, t_fail, i_fail, v_fail, n_trace): status OK, or NOT_FINITE /
     DISPLACEMENT_BOUND (i_fail the state index, v_fail its value) / BALL_LOAD_BOUND (i_fail the bearing,
     v_fail the contact deflection [m]), t_fail the time of the offending state; y is then meaningless.
@@ -321,6 +321,9 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
         raise ValueError("fixed-step RK: the step h must be positive")
     if want_stats and model == ROTOR:
         raise ValueError("the rotor model has no interval statistics")
+    want_life = LP.shape[0] > 0
+    if want_life and not want_stats:
+        raise ValueError("the online damage sums take the interval statistics' samples")
     ns = B.shape[0]
     y, ynew, K, ytmp, f, fb = _scratch(y0, ns)
     ramping, Pr, Ur, pt, cs, s2b = _run_scratch(t0, P, U, stats, want_stats, ramp_t0, ramp_T)
@@ -328,6 +331,9 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
     ntr = 0
     nsteps = _step_count(t0, t_end, h)
     rm = 1.0
+    # the damage sums' sparse samples: the ends of the internal steps whose index on the grid of step h from
+    # ramp_t0 (the run's start) is a multiple of SPARSE_EVERY; ``phase`` is the index of y (now t0) modulo it
+    phase = round((t0 - ramp_t0) / h) % SPARSE_EVERY if want_life else 0
     for k in range(nsteps):
         t = t0 + k * h
         hk = h if k < nsteps - 1 else t_end - t
@@ -358,6 +364,8 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
                 return y, k, st, t, j, sample_deflection(P, pt, j), ntr
             stats_add(stats, pt, h)
             wsum += h
+            if want_life:
+                _life_sample(model, LP, P, U, F, fb, y, cs, h, phase == 0, lacc)
         for s in range(1, ns):
             src = ytmp if _stage_state(y, hk, A, K, s, ytmp) else y
             ts = t + C[s] * hk
@@ -373,6 +381,7 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
         if st != OK:
             return y, k, st, t + hk, i, v, ntr
         y, ynew = ynew, y
+        phase = phase + 1 if phase < SPARSE_EVERY - 1 else 0
         if ntr < trace.shape[0]:
             trace[ntr, 0] = t + hk
             trace[ntr, 1:] = y
@@ -385,6 +394,8 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
         w = t_end - (t0 + (nsteps - 1) * h) if nsteps > 0 else 1.0       # H = 0: the value at the point
         stats_add(stats, pt, w)
         wsum += w
+        if want_life and nsteps > 0:
+            _life_sample(model, LP, P, U, F, fb, y, cs, w, phase == 0, lacc)
         stats_finish(stats, wsum, pt, y, P, cs)
     return y, nsteps, OK, t_end, -1, 0.0, ntr
 
@@ -395,7 +406,7 @@ def erk_fixed_advance(model, y0, t0, t_end, h, A, B, C, P, U):
     Returns (y, n_steps, ok); ok is False when the state stopped being finite or left its bounds
     (statistics.py; y is then the last good state).  ``erk_fixed_run`` without statistics or ramp."""
     y, n, st, tf, i, v, _ = erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, np.empty(0), False, 0.0, 0.0,
-                                          np.empty((0, 1)))
+                                          np.empty((0, 1)), np.empty(0), np.empty(0))
     return y, n, st == OK
 
 
@@ -410,7 +421,7 @@ def rk4_advance(model, y0, t0, t_end, h, P, U):
 def rk4_run(model, y0, t0, t_end, h, P, U, stats, want_stats, ramp_t0, ramp_T, trace):
     """``erk_fixed_run`` with the RK4 tableau (GearStage.advance's entry)."""
     return erk_fixed_run(model, y0, t0, t_end, h, RK4_A, RK4_B, RK4_C, P, U, stats, want_stats, ramp_t0,
-                         ramp_T, trace)
+                         ramp_T, trace, np.empty(0), np.empty(0))
 
 
 # ---- the automatic RK4 step (solver.h = 0): constants and rule (GearStage.step_size, communication_step) --------
@@ -449,26 +460,15 @@ def model_speed(model, y, U):
 
 
 @njit(**JIT_INLINE)
-def _life_over_trace(model, trace, ntr, t0, P, U, ramp_t0, ramp_T, LP, lacc):
-    """Damage sums over the states at the end of the internal steps in trace[:ntr] (life_online.life_add):
-    the outputs of each state with the excitation of its instant, the cage angles, the input speed."""
-    out = np.empty(N_OUT_MAX)
-    f = np.empty(N_DOF)
-    fb = np.empty(12)
-    cs = np.empty(8)
-    Pr = P.copy()
-    Ur = U.copy()
-    for j in range(4):
-        lacc[13 + j] = 0.0
-    tp = t0
-    for k in range(ntr):
-        tk = trace[k, 0]
-        yk = trace[k, 1:]
-        _ramped_outputs(model, tk, yk, P, U, Pr, Ur, ramp_t0, ramp_T, out, f, fb)
-        model_cage_cs(model, yk, P, cs)
-        life_add(LP, P, out, yk, cs, model_speed(model, yk, U) / 60.0, tk - tp, lacc)
-        tp = tk
-    lacc[17] = tp - t0
+def _life_sample(model, LP, P, U, F, fb, y, cs, w, sparse, lacc):
+    """Fold the statistics' sample at the end of an internal step (state y, that step of length w; F, fb the
+    mesh force and bearing loads of the right-hand-side evaluation at y with the excitation of that instant,
+    cs the cage cos/sin) into the damage sums lacc: ISO 281 and the reversal count at every internal step
+    (life_online.life_add), with sparse the ball-load and ISO 6336 sums too (life_online.life_add_sparse)."""
+    rps = model_speed(model, y, U) / 60.0
+    life_add(LP, fb, F, rps, w, lacc)
+    if sparse:
+        life_add_sparse(LP, P, y, cs, F, rps, lacc)
 
 
 @njit(**JIT)
@@ -487,22 +487,28 @@ def rk4_communication_step_life(model, y, t, t_end, h, h_cap, P, U, out, stats, 
     the model's outputs at t_end (with the ramped excitation while a clean start is under way) go to out
     (the variant's interval-mean terminal speeds over (t, t_end]: kernel.interval_means_into), the statistics
     to stats.  sbuf: N_STAT scratch.  With LP (life_online.pack_life, length > 0) the damage sums lacc
-    (life_online.N_LACC, since the start) take the state at the end of every internal step (the loop's trace),
-    its outputs with the excitation of that instant, weighted by the step's length.  On a failure nothing is
+    (life_online.N_LACC, since the start) take the statistics' sample at the end of every internal step, the
+    forces of the evaluation the step already makes there (``_life_sample``: no evaluation of its own), weighted
+    by the step's length; the ball-load sums every BALL_SAMPLE_EVERY-th step.  On a failure nothing is
     written: y, out, stats and lacc keep the values of t.  Returns (status, t_fail, i_fail, v_fail, n_steps)
     as ``erk_fixed_run``."""
     if not h > 0.0:
         h = auto_step(h_cap, model_speed(model, y, U), P[P_Z1])
     want_life = LP.shape[0] > 0
-    trace = np.empty((_step_count(t, t_end, h) if want_life else 0, y.shape[0] + 1))
+    lw = lacc.copy()                            # the sums of this step, written back when it succeeds
+    if want_life:
+        for j in range(4):
+            lw[13 + j] = 0.0                    # the last interval's ISO 281 damage
     ynew, n, st, tf, i, v, ntr = erk_fixed_run(model, y, t, t_end, h, RK4_A, RK4_B, RK4_C, P, U, sbuf, True,
-                                               ramp_t0, ramp_T, trace)
+                                               ramp_t0, ramp_T, np.empty((0, 1)), LP, lw)
     if st != OK:
         return st, tf, i, v, n
     phi_in0 = terminal_angle_in(y)              # the variant's terminal angles at the step's start
     phi_out0 = terminal_angle_out(y, P[P_RATIO])
     if want_life:
-        _life_over_trace(model, trace, ntr, t, P, U, ramp_t0, ramp_T, LP, lacc)
+        lw[17] = t_end - t if n > 0 else 0.0    # the interval's length
+        for k in range(lacc.shape[0]):
+            lacc[k] = lw[k]
     for k in range(y.shape[0]):
         y[k] = ynew[k]
     if model == GEAR_STAGE_DRIVETRAIN:

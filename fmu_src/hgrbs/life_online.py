@@ -1,8 +1,8 @@
-"""The damage of ``life.py`` integrated online, at every internal step of the FMU's compiled communication
-step (integrators.rk4_communication_step): ONE table of the outputs, the packed constants (``pack_life``)
-and the compiled rate of every damage sum at one state (``life_rates``).  The formulas are those of
-``life.py`` term by term (tests/test_life_online.py: online = ``life.history_damage`` of the same run
-recorded at every internal step, to 1e-9).
+"""The damage of ``life.py`` integrated online inside the FMU's compiled communication step
+(integrators.rk4_communication_step_life): ONE table of the outputs, the packed constants (``pack_life``) and the
+compiled rate of every damage sum at one state (``life_add``, ``life_add_sparse``).  The formulas are those of
+``life.py`` term by term (tests/test_life_online.py: online = ``life.history_damage`` of the same run on the
+same samples, to 1e-9).
 
 Accumulator vector (``N_LACC`` floats, part of the FMU state)::
 
@@ -10,13 +10,23 @@ Accumulator vector (``N_LACC`` floats, part of the FMU state)::
     4-7   bearingJ.damage_balls  the same from every ball's load (Lundberg-Palmgren ring lives)
     8-9   gearK.damage_F         ISO 6336 root, one tooth of gear K
     10-11 gearK.damage_H         ISO 6336 flank, one tooth of gear K
-    12    mesh.reversals         internal steps that ended with a negative mesh deflection (the back flank)
+    12    mesh.reversals         internal steps that ended with a negative mesh force (life.history_damage's
+                                 proxy of a negative deflection: the evaluation gives F, not delta)
     13-16 the ISO 281 damage of each bearing in the last communication interval
     17    that interval's length [s]      (bearingJ.L10h = length / 3600 / damage of the interval)
+    18    the time since the last sparse sample [s] (the weight of the next one)
 
-Each sum takes the state at the end of every internal step, weighted by that step's length (the interval
-statistics' rule): sum_k h_k * rate(y_k), rate = revolutions per second times the life consumed per
-revolution at y_k.
+The samples are the interval statistics' (integrators.erk_fixed_run): the state at the end of each internal
+step with the mesh force and bearing loads of the right-hand-side evaluation the next RK4 step makes there
+anyway (its stage 0), so the sums cost no evaluation of their own.  ISO 281 and the reversals take every
+internal step: sum_k h_k rate(y_k), rate = revolutions per second times the life consumed per revolution at
+y_k.  The ball-load and ISO 6336 sums (a ball loop with two degree-12 polynomials and four pows per bearing,
+one log and two exps: ~0.45 us a sample, a third of an RK4 step) take the end of every SPARSE_EVERY-th internal
+step on the grid from the run's start, weighted by the time since the previous one: the rectangle rule on a
+grid SPARSE_EVERY times coarser, whose sum lags the every-step one by at most SPARSE_EVERY - 1 steps (counted at
+the next sample).  Its error against the every-step sum, measured (benchmarks/bench_life.py, 4 s of a
+turbulence-like input): 4.4e-5 at 500 r/min, 1.0e-3 (the gear sums) at 571 r/min, where the mesh period is
+3 x 7 steps and the stride samples a fixed phase of its 3rd harmonic (docs/benchmarks.md, 2026-12-23).
 """
 from __future__ import annotations
 
@@ -26,7 +36,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .dofs import BEARING_X, OUT_FB, OUT_MESH_DELTA, OUT_MESH_F
+from .dofs import BEARING_X
 from .layout import B_ACA, B_ASA, B_COS, B_KC, B_MASK, B_OFF, B_SENSE, B_SIN, NBP, P_B0
 from .numerics import JIT, JIT_INLINE
 from .params import NB_MAX
@@ -61,13 +71,14 @@ LIFE_OUTPUTS: tuple[LifeOutput, ...] = (
 )
 LIFE_NAMES = tuple(o.name for o in LIFE_OUTPUTS)
 N_LIFE = len(LIFE_OUTPUTS)
-N_LACC = 18
+N_LACC = 19
+SPARSE_EVERY = 7               # the ball-load and ISO 6336 sums take every 7th internal step (docstring above)
 L10H_CAP = 1e12
 
 # packed constants
 NPOLY = 13                       # coefficients of each capacity polynomial in c = cos(alpha_k) (degree 12)
-(LB_INVC3, LB_E, LB_X, LB_Y, LB_KI, LB_KO, LB_DD, LB_Z) = range(8)
-LB_PI = 8                        # inner: (Kc / Q_ci)^3 = sum_n PI_n c^n  per unit d^4.5
+(LB_INVC3, LB_E, LB_X, LB_Y, LB_KI, LB_KO, LB_DD, LB_KCI, LB_KCO) = range(9)
+LB_PI = 9                        # inner: (Kc / Q_ci)^3 = sum_n PI_n c^n  per unit d^4.5
 LB_PO = LB_PI + NPOLY            # outer: (Kc / Q_co)^(10/3) = sum_n PO_n c^n  per unit d^5
 NLB = LB_PO + NPOLY
 LG = 4 * NLB                     # gear block
@@ -79,6 +90,8 @@ N_LP = LG + 14
 def pack_life(p) -> np.ndarray:
     """The constants of ``life_rates`` from Parameters p (life.py's functions and values)."""
     from . import life
+    from .layout import pack
+    P = pack(p)
     LP = np.zeros(N_LP)
     for j in range(4):
         g = life.BearingGeometry.of(p, j)
@@ -93,7 +106,9 @@ def pack_life(p) -> np.ndarray:
             LP[o + slot] = (life.B_M_BALL * 98.1 * (2 * f / (2 * f - 1)) ** 0.41 * (g.D_w / g.D_pw) ** 0.3 * dpow
                             * g.Z ** (-1 / 3))
         LP[o + LB_DD] = g.D_w / g.D_pw
-        LP[o + LB_Z] = g.Z
+        kc = P[P_B0 + j * NBP + B_KC]
+        LP[o + LB_KCI] = kc ** 3 / g.Z                  # K_c^3 / Z and K_c^(10/3) / Z (ball_rate: no pow)
+        LP[o + LB_KCO] = kc ** (10 / 3) / g.Z
         # the capacities' dependence on the loaded angle as polynomials in c = cos(alpha_k) on [0, 1]: the
         # functions are analytic there (gamma <= D/d_m < 0.5), a degree-12 fit is exact to < 1e-13 (checked
         # here), and the ball loop then needs no pow per ball (5 per ball made the online damage 4x a doStep)
@@ -127,77 +142,106 @@ def pack_life(p) -> np.ndarray:
     return LP
 
 
+def sparse_steps(n: int) -> np.ndarray:
+    """The indices (1..n, on the grid from the run's start; index i ends at t0 + i h) of the internal steps whose
+    end the sparse sums take: the multiples of SPARSE_EVERY (the offline side of the online rule)."""
+    return np.arange(SPARSE_EVERY, n + 1, SPARSE_EVERY)
+
+
 @njit(**JIT_INLINE)
 def ball_rate(P, LP, j, c0, s0, x, y, z):
     """Life consumed per revolution (1/L, L in 10^6 revolutions, divided by 10^6) of bearing j from every
-    ball's load at its loaded angle (life.ring_life_rates at one state)."""
+    ball's load at its loaded angle (life.ring_life_rates at one state).
+
+    One branch-free pass over the NB_MAX padded balls (padding masked to 0, an unloaded ball's deflection
+    selected to 0), the projection hoisted as in bearing.bearing_s2_max: the compiler vectorises it (the
+    former loop with a ``continue`` per unloaded ball did not, ~4x slower)."""
     o = P_B0 + j * NBP
     ol = j * NLB
     u = P[o + B_ASA] + P[o + B_SENSE] * z
     uu = u * u
+    aca = P[o + B_ACA]
+    off = P[o + B_OFF]
+    # x cos(phi_k) + y sin(phi_k) with the ball offsets: a = x c0 + y s0, b = y c0 - x s0
+    a = x * c0 + y * s0
+    b = y * c0 - x * s0
+    # the two capacity polynomials' coefficients as scalars (loaded one by one, not unpacked from a slice):
+    # the ball loop then has no inner loop and is vectorised over the balls
+    q = ol + LB_PI
+    i0, i1, i2, i3, i4, i5, i6 = LP[q], LP[q + 1], LP[q + 2], LP[q + 3], LP[q + 4], LP[q + 5], LP[q + 6]
+    i7, i8, i9, i10, i11, i12 = LP[q + 7], LP[q + 8], LP[q + 9], LP[q + 10], LP[q + 11], LP[q + 12]
+    q = ol + LB_PO
+    o0, o1, o2, o3, o4, o5, o6 = LP[q], LP[q + 1], LP[q + 2], LP[q + 3], LP[q + 4], LP[q + 5], LP[q + 6]
+    o7, o8, o9, o10, o11, o12 = LP[q + 7], LP[q + 8], LP[q + 9], LP[q + 10], LP[q + 11], LP[q + 12]
     ri = 0.0
     ro = 0.0
-    dd = LP[ol + LB_DD]
     for k in range(NB_MAX):
-        if P[o + B_MASK + k] == 0.0:
-            continue
-        ck = P[o + B_COS + k]
-        sk = P[o + B_SIN + k]
-        v = P[o + B_ACA] + x * (c0 * ck - s0 * sk) + y * (s0 * ck + c0 * sk)
+        v = aca + a * P[o + B_COS + k] + b * P[o + B_SIN + k]
         S = math.sqrt(uu + v * v)
-        d = S - P[o + B_OFF]
-        if d <= 0.0:
-            continue
-        c = v / S
-        pi_ = LP[ol + LB_PI + NPOLY - 1]
-        po = LP[ol + LB_PO + NPOLY - 1]
-        for n in range(NPOLY - 2, -1, -1):
-            pi_ = pi_ * c + LP[ol + LB_PI + n]
-            po = po * c + LP[ol + LB_PO + n]
+        d = S - off
+        d = d if d > 0.0 else 0.0
+        d = d * P[o + B_MASK + k]
+        c = v / S if S > 0.0 else 0.0
+        pi_ = ((((((((((((i12 * c + i11) * c + i10) * c + i9) * c + i8) * c + i7) * c + i6) * c + i5) * c + i4)
+                   * c + i3) * c + i2) * c + i1) * c + i0)
+        po = ((((((((((((o12 * c + o11) * c + o10) * c + o9) * c + o8) * c + o7) * c + o6) * c + o5) * c + o4)
+                  * c + o3) * c + o2) * c + o1) * c + o0)
         d2 = d * d
         d4 = d2 * d2
         ri += d4 * math.sqrt(d) * pi_          # (Q / Q_ci)^3 / K_c^3:   Q^3 = K_c^3 d^4.5
         ro += d4 * d * po                      # (Q / Q_co)^(10/3) / K_c^(10/3):  Q^(10/3) = K_c^(10/3) d^5
-    Z = LP[ol + LB_Z]
-    kc = P[o + B_KC]
-    ri = ri * (kc * kc * kc) / Z
-    ro = ro * kc ** (10.0 / 3.0) / Z           # = (Q_eo/Q_co)^(10/3); its 9/10 power to the 10/9 is itself
+    ri = ri * LP[ol + LB_KCI]                   # = (Q_ei/Q_ci)^3
+    ro = ro * LP[ol + LB_KCO]                   # = (Q_eo/Q_co)^(10/3); its 9/10 power to the 10/9 is itself
     if ri <= 0.0 and ro <= 0.0:
         return 0.0
     return (ri ** (10.0 / 9.0) + ro) ** 0.9 / 1e6
 
 
 @njit(**JIT_INLINE)
-def life_add(LP, P, out, y, cs, rps, h, acc):
-    """Fold one state into the damage sums: out the model's outputs at y (bearing loads, mesh force and
-    deflection), cs the cage cos/sin of the four bearings, rps the input shaft's revolutions per second,
-    h the length of the internal step that ended at y."""
+def life_add(LP, fb, F, rps, h, acc):
+    """Fold one sample into the ISO 281 sums and the reversal count (every internal step): fb the bearing loads
+    (4x3 flat) and F the mesh force of the right-hand-side evaluation at the sample's state, rps the input
+    shaft's revolutions per second, h the length of the internal step that ended there (also added to the time
+    since the last sparse sample, acc[18])."""
     ratio = LP[LG + LG_RATIO]
     for j in range(4):
         o = j * NLB
-        fx = out[OUT_FB + 3 * j]
-        fy = out[OUT_FB + 3 * j + 1]
+        fx = fb[3 * j]
+        fy = fb[3 * j + 1]
         fr = math.sqrt(fx * fx + fy * fy)
-        fa = abs(out[OUT_FB + 3 * j + 2])
+        fa = abs(fb[3 * j + 2])
         Pe = LP[o + LB_X] * fr + LP[o + LB_Y] * fa if fa > LP[o + LB_E] * fr else fr
         n = rps if j < 2 else rps * ratio
         dD = h * n * (Pe * Pe * Pe) * LP[o + LB_INVC3]
         acc[j] += dD
         acc[13 + j] += dD
+    if F < 0.0:
+        acc[12] += 1.0
+    acc[18] += h
+
+
+@njit(**JIT_INLINE)
+def life_add_sparse(LP, P, y, cs, F, rps, acc):
+    """Fold one sample into the ball-load sums (bearingJ.damage_balls) and the ISO 6336 sums (gearK.damage_F,
+    damage_H), weighted by the time since the last such sample (acc[18], then reset): y the state, cs the
+    cage cos/sin of the four bearings (8), F the mesh force at y, rps the input shaft's revolutions per
+    second.  Called at every SPARSE_EVERY-th internal step (the module's docstring)."""
+    ratio = LP[LG + LG_RATIO]
+    w = acc[18]
+    for j in range(4):
+        n = rps if j < 2 else rps * ratio
         ib = BEARING_X[j]
-        acc[4 + j] += h * n * ball_rate(P, LP, j, cs[2 * j], cs[2 * j + 1], y[ib], y[ib + 1], y[ib + 2])
-    F = out[OUT_MESH_F]
+        acc[4 + j] += w * n * ball_rate(P, LP, j, cs[2 * j], cs[2 * j + 1], y[ib], y[ib + 1], y[ib + 2])
     Ft = F * LP[LG + LG_COSAT]
     if Ft > 0.0:
         lf = math.log(Ft)          # sigma^p = exp(p log(A F_t)): one log and two exps for the four sums
         gH = math.exp(0.5 * LP[LG + LG_PH] * lf + LP[LG + LG_CH])
         gF = math.exp(LP[LG + LG_PF] * lf + LP[LG + LG_CF])
-        acc[10] += h * rps * gH
-        acc[11] += h * rps * ratio * gH
-        acc[8] += h * rps * gF
-        acc[9] += h * rps * ratio * gF * LP[LG + LG_F21]
-    if out[OUT_MESH_DELTA] < 0.0:
-        acc[12] += 1.0
+        acc[10] += w * rps * gH
+        acc[11] += w * rps * ratio * gH
+        acc[8] += w * rps * gF
+        acc[9] += w * rps * ratio * gF * LP[LG + LG_F21]
+    acc[18] = 0.0
 
 
 @njit(**JIT)
