@@ -1,5 +1,6 @@
 """The online damage outputs of both gear-stage slaves (in-process): equal to ``hgrbs life``'s history_damage
-of the same run recorded at every internal step (1e-9), part of the FMU state (bit for bit), a torque
+of the same run recorded at every internal step, on the same samples (1e-9: ISO 281 every step, the ball-load
+and ISO 6336 sums every life_online.SPARSE_EVERY-th), part of the FMU state (bit for bit), a torque
 reversal logged once and counted."""
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ pytest.importorskip("pythonfmu", reason="pythonfmu is not installed: the FMU sla
 from pythonfmu.enums import Fmi2Status  # noqa: E402
 
 from hgrbs import OUTPUT_NAMES, Parameters, life  # noqa: E402
-from hgrbs.life_online import LIFE_NAMES  # noqa: E402
+from hgrbs.life_online import LIFE_NAMES, sparse_steps  # noqa: E402
 
 pytestmark = pytest.mark.slave
 
@@ -62,15 +63,18 @@ def test_fmu_damage_equals_offline_life_of_the_run_at_every_internal_step():
         rec.append(b.get_real(ovr))
         t.append((k + 1) * h)
     rec = np.array(rec)
-    off = life.history_damage(Parameters(vals), np.array(t), {x: rec[:, i] for i, x in enumerate(OUTPUT_NAMES)},
-                              vals["n_in"])
+    t = np.array(t)
+    off = life.history_damage(Parameters(vals), t, {x: rec[:, i] for i, x in enumerate(OUTPUT_NAMES)}, vals["n_in"])
+    ix = np.concatenate([[0], sparse_steps(n)])                 # the sparse sums' samples
+    off_s = life.history_damage(Parameters(vals), t[ix], {x: rec[ix, i] for i, x in enumerate(OUTPUT_NAMES)},
+                                vals["n_in"])
     for j in range(1, 5):
         assert online[f"bearing{j}.damage"] == pytest.approx(off[f"bearing{j}"]["damage"], rel=1e-9)
-        assert online[f"bearing{j}.damage_balls"] == pytest.approx(off[f"bearing{j}"]["damage_balls"], rel=1e-9)
+        assert online[f"bearing{j}.damage_balls"] == pytest.approx(off_s[f"bearing{j}"]["damage_balls"], rel=1e-9)
         assert 0 < online[f"bearing{j}.L10h"] < 1e12
     for k in (1, 2):
-        assert online[f"gear{k}.damage_F"] == pytest.approx(off[f"gear{k}"]["damage_F"], rel=1e-9)
-        assert online[f"gear{k}.damage_H"] == pytest.approx(off[f"gear{k}"]["damage_H"], rel=1e-9)
+        assert online[f"gear{k}.damage_F"] == pytest.approx(off_s[f"gear{k}"]["damage_F"], rel=1e-9)
+        assert online[f"gear{k}.damage_H"] == pytest.approx(off_s[f"gear{k}"]["damage_H"], rel=1e-9)
     print(f"\nslave, 20 ms: bearing3.damage {online['bearing3.damage']:.6e} (offline "
           f"{off['bearing3']['damage']:.6e}), bearing3.L10h {online['bearing3.L10h']:.1f} h")
 

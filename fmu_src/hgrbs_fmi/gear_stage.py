@@ -326,7 +326,7 @@ class GearStageSlave(Slave):
                        "solver.method RK4 only; with DP5 they keep their last values")
         if self._lacc[12] > 0 and not self._life_warned & 1:
             self._life_warned |= 1
-            self._warn(f"torque reversal by t = {t + dt:.6g} s: the mesh deflection went negative (the linear "
+            self._warn(f"torque reversal by t = {t + dt:.6g} s: the mesh force went negative (the linear "
                        "mesh then pushes on the back flank, which this model does not have); counted in "
                        "mesh.reversals, the gear damage takes it as no load. Logged once.")
 
