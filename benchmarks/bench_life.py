@@ -104,7 +104,7 @@ def turbulent_record(T: float, seed: int = 3, n0: float = 500.0, T0: float = 150
     return np.array(ts), np.array(rows), np.array(ns), p
 
 
-def quadrature(T: float, n0: float = 500.0, strides=(3, 7, 11)):
+def quadrature(T: float, n0: float = 500.0, strides=(3, 7, 11, 14)):
     """history_damage of every N-th sample (N = SPARSE_EVERY: the online sums' samples, life_online.sparse_steps)
     against that of every sample, on one recording."""
     from hgrbs import life
@@ -117,9 +117,9 @@ def quadrature(T: float, n0: float = 500.0, strides=(3, 7, 11)):
     ref = life.history_damage(p, t, sig, np.append(n[1:], n[-1]))
     print(f"\n== sparse damage sums against every internal step: {T:g} s at {n0:g} r/min mean, turbulence-like "
           f"input ({t.size - 1} internal steps, mesh period {60 / (n0 * p['gear1.teeth']) / (t[1] - t[0]):.2f} steps) ==")
-    keys = [(f"bearing{j}", "damage_balls") for j in range(1, 5)] + [(f"gear{k}", d) for k in (1, 2)
+    keys = [(f"bearing{j}", d) for d in ("damage", "damage_balls") for j in range(1, 5)] + [(f"gear{k}", d) for k in (1, 2)
                                                                    for d in ("damage_F", "damage_H")]
-    print(f"{'rule':>16} " + " ".join(f"{c[0] + c[-1] + '.' + d:>16}" for c, d in keys) + "  max|rel err|")
+    print(f"{'rule':>19} " + " ".join(f"{c[0] + c[-1] + '.' + d:>16}" for c, d in keys) + "  max|rel err|")
     worst = {}
     rules = [(f"every {N}th" + (" (online)" if N == SPARSE_EVERY else ""),
               np.concatenate([[0], np.arange(N, t.size, N)] if N != SPARSE_EVERY else [[0], sparse_steps(t.size - 1)]))
@@ -130,7 +130,7 @@ def quadrature(T: float, n0: float = 500.0, strides=(3, 7, 11)):
         d = life.history_damage(p, t[ix], {x: v[ix] for x, v in sig.items()}, nn)
         e = [d[c][k] / ref[c][k] - 1 for c, k in keys]
         worst[name] = max(abs(x) for x in e)
-        print(f"{name:>16} " + " ".join(f"{x:16.2e}" for x in e) + f"  {worst[name]:.2e}")
+        print(f"{name:>19} " + " ".join(f"{x:16.2e}" for x in e) + f"  {worst[name]:.2e}")
     return worst
 
 
@@ -147,10 +147,61 @@ def main():
         off, on, h, acc = measure(setup, a.rounds, a.steps)
         assert np.all(np.isfinite(acc)), "online damage not finite"
         print(f"{name:<22} {h:9.3g} {off:14.2f} {on:14.2f} {on / off:7.3f}   (target <= 1.05)")
+    from pathlib import Path
+    fmu = Path(__file__).resolve().parents[1] / "build" / "HelicalGearStageDrivetrain.fmu"
+    if fmu.is_file():
+        print(f"\n== the built {fmu.name}, doStep through fmpy's raw call (interleaved, best of 7) ==")
+        for dt in (1e-3, 2e-3):
+            off, on = fmu_dostep(fmu, steps=int(round(2.0 / dt)), dt=dt)
+            print(f"  {dt * 1e3:g} ms: online=0 {off:.2f} us, online=1 {on:.2f} us, ratio {on / off:.3f} "
+                  "(target <= 1.05)")
     if a.quadrature > 0:
         quadrature(a.quadrature)
         # 571.4 r/min: the mesh period is 21 internal steps, three times a stride of 7 (a lock of its 3rd harmonic)
         quadrature(a.quadrature, n0=60 / (100 * 21 * 5e-5))
+
+
+
+def fmu_dostep(fmu_path, steps: int = 2000, rounds: int = 7, dt: float = 2e-3):
+    """The built FMU's doStep through fmpy's raw call (what a host pays), life.online = 0 and 1 in two instances
+    stepped in interleaved rounds, at the DLC system's 2 ms and at 1 ms: the price of the online sums on the
+    FMU's doStep as a host sees it."""
+    import shutil
+    import tempfile
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    md = read_model_description(str(fmu_path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    tmp = tempfile.mkdtemp()
+    try:
+        insts = []
+        for k, online in enumerate((0, 1)):
+            d = extract(str(fmu_path), unzipdir=f"{tmp}/{k}")
+            f = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                          instanceName=f"life{online}")
+            f.instantiate()
+            f.setupExperiment(startTime=0.0)
+            f.setInteger([vr["life.online"]], [online])
+            f.enterInitializationMode()
+            f.exitInitializationMode()
+            insts.append([f, 0.0, 1e9])
+        do = [f.fmi2DoStep for f, *_ in insts]
+        for _ in range(rounds):
+            for i, (f, t, best) in enumerate(insts):
+                h = f.component
+                t0 = time.perf_counter()
+                for _k in range(steps):
+                    do[i](h, t, dt, 1)
+                    t += dt
+                insts[i][1] = t
+                insts[i][2] = min(best, (time.perf_counter() - t0) / steps)
+        off, on = insts[0][2], insts[1][2]
+        for f, *_ in insts:
+            f.terminate()
+            f.freeInstance()
+        return off * 1e6, on * 1e6
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 if __name__ == "__main__":

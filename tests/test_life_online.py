@@ -1,7 +1,7 @@
 """Online damage (life_online, inside the compiled RK4 communication step) = the offline ``life.history_damage``
-of the same run on the same samples, to 1e-9: ISO 281 at every internal step, the ball-load and ISO 6336 sums at
-every SPARSE_EVERY-th (life_online.sparse_steps); and those sparse sums within SPARSE_BOUND of the every-step
-ones on a fluctuating case."""
+of the same run on the same samples, to 1e-9: the ISO 281, ball-load and ISO 6336 sums at every SPARSE_EVERY-th
+internal step (life_online.sparse_steps), the reversals at every step; and those sparse sums within
+SPARSE_BOUND of the every-step ones on a fluctuating case."""
 import numpy as np
 import pytest
 
@@ -12,14 +12,14 @@ from hgrbs.statistics import N_STAT
 
 pytestmark = pytest.mark.physics
 
-KEYS = [(f"bearing{j}", "damage", j - 1) for j in range(1, 5)]             # every internal step
-SPARSE_KEYS = [(f"bearing{j}", "damage_balls", 3 + j) for j in range(1, 5)] + \
+SPARSE_KEYS = [(f"bearing{j}", "damage", j - 1) for j in range(1, 5)] + \
+              [(f"bearing{j}", "damage_balls", 3 + j) for j in range(1, 5)] + \
               [(f"gear{g + 1}", key, a + g) for a, key in ((8, "damage_F"), (10, "damage_H")) for g in (0, 1)]
-# |sparse / every-step - 1| of the ball-load and ISO 6336 sums.  Measured: -6.6e-3 on the 50 ms case below, nearly
-# all of it the lag of the steps since the last sparse sample (<= SPARSE_EVERY - 1 = 6 of its 1000 steps, counted
-# at the next one); 4.4e-5 (500 r/min) and 1.0e-3 (571 r/min) on 4 s of a turbulence-like input (benchmarks/bench_life.py, also where the
-# mesh period is 3 x SPARSE_EVERY steps)
-SPARSE_BOUND = 1e-2
+# |sparse / every-step - 1| of the sums.  Measured with SPARSE_EVERY = 14: the lag of the steps since the last
+# sparse sample (<= 13 of the 50 ms case's 1000 steps, counted at the next one) and the rectangle rule on the
+# coarse grid; <= 2.7e-4 (500 r/min) and 6.7e-4 (571 r/min) on 10 s of a turbulence-like input
+# (benchmarks/bench_life.py)
+SPARSE_BOUND = 2e-2
 
 
 def _offline(m, u, H_total, record_every_step=True):
@@ -57,10 +57,7 @@ def test_online_equals_offline_every_internal_step():
     assert np.allclose(y, y_off, rtol=1e-9, atol=1e-14)  # the internal grid does not move with H (times to rounding)
     sig = {n: rec[:, i] for i, n in enumerate(OUTPUT_NAMES)}
     off = life.history_damage(p, t, sig, u[1])
-    for comp, key, i in KEYS:
-        print(f"\n{comp}.{key}: online {acc[i]:.15g}, offline {off[comp][key]:.15g}")
-        assert acc[i] == pytest.approx(off[comp][key], rel=1e-9)
-    # the sparse sums: the start and every SPARSE_EVERY-th internal step's end
+    # the sums: the start and every SPARSE_EVERY-th internal step's end
     ix = np.concatenate([[0], sparse_steps(len(t) - 1)])
     off_s = life.history_damage(p, t[ix], {n: v[ix] for n, v in sig.items()}, u[1])
     for comp, key, i in SPARSE_KEYS:
@@ -68,9 +65,12 @@ def test_online_equals_offline_every_internal_step():
               f"every step {off[comp][key]:.15g} ({acc[i] / off[comp][key] - 1:+.2e})")
         assert acc[i] == pytest.approx(off_s[comp][key], rel=1e-9)
     assert acc[12] == off["mesh_reversals"] == 0
-    # L10h of the last interval: its length over its ISO 281 damage, = history_damage of that interval
+    # L10h of the last interval: its sparse samples' weights over their ISO 281 damage, = history_damage of
+    # those samples (each standing for the time since the sparse sample before it)
     vals = life_outputs(acc)
-    last = t >= T - H - 1e-12
+    inside = ix[t[ix] > T - H + 1e-12]
+    assert inside.size >= 1
+    last = np.concatenate([[ix[ix < inside[0]][-1]], inside])
     off_last = life.history_damage(p, t[last], {n: v[last] for n, v in sig.items()}, u[1], with_balls=False)
     for j in range(1, 5):
         assert vals[f"bearing{j}.L10h"] == pytest.approx(off_last[f"bearing{j}"]["L10h"], rel=1e-9)

@@ -69,14 +69,14 @@ def test_fmu_damage_equals_offline_life_of_the_run_at_every_internal_step():
     off_s = life.history_damage(Parameters(vals), t[ix], {x: rec[ix, i] for i, x in enumerate(OUTPUT_NAMES)},
                                 vals["n_in"])
     for j in range(1, 5):
-        assert online[f"bearing{j}.damage"] == pytest.approx(off[f"bearing{j}"]["damage"], rel=1e-9)
+        assert online[f"bearing{j}.damage"] == pytest.approx(off_s[f"bearing{j}"]["damage"], rel=1e-9)
         assert online[f"bearing{j}.damage_balls"] == pytest.approx(off_s[f"bearing{j}"]["damage_balls"], rel=1e-9)
         assert 0 < online[f"bearing{j}.L10h"] < 1e12
     for k in (1, 2):
         assert online[f"gear{k}.damage_F"] == pytest.approx(off_s[f"gear{k}"]["damage_F"], rel=1e-9)
         assert online[f"gear{k}.damage_H"] == pytest.approx(off_s[f"gear{k}"]["damage_H"], rel=1e-9)
     print(f"\nslave, 20 ms: bearing3.damage {online['bearing3.damage']:.6e} (offline "
-          f"{off['bearing3']['damage']:.6e}), bearing3.L10h {online['bearing3.L10h']:.1f} h")
+          f"{off_s['bearing3']['damage']:.6e}; every step {off['bearing3']['damage']:.6e}), bearing3.L10h {online['bearing3.L10h']:.1f} h")
 
 
 @pytest.mark.parametrize("module", [base_module, dt_module], ids=["HelicalGearStage", "HelicalGearStageDrivetrain"])

@@ -463,12 +463,11 @@ def model_speed(model, y, U):
 def _life_sample(model, LP, P, U, F, fb, y, cs, w, sparse, lacc):
     """Fold the statistics' sample at the end of an internal step (state y, that step of length w; F, fb the
     mesh force and bearing loads of the right-hand-side evaluation at y with the excitation of that instant,
-    cs the cage cos/sin) into the damage sums lacc: ISO 281 and the reversal count at every internal step
-    (life_online.life_add), with sparse the ball-load and ISO 6336 sums too (life_online.life_add_sparse)."""
-    rps = model_speed(model, y, U) / 60.0
-    life_add(LP, fb, F, rps, w, lacc)
+    cs the cage cos/sin) into the damage sums lacc: the reversal count at every internal step
+    (life_online.life_add), with sparse the ISO 281, ball-load and ISO 6336 sums (life_online.life_add_sparse)."""
+    life_add(F, w, lacc)
     if sparse:
-        life_add_sparse(LP, P, y, cs, F, rps, lacc)
+        life_add_sparse(LP, P, y, cs, fb, F, model_speed(model, y, U) / 60.0, lacc)
 
 
 @njit(**JIT)
@@ -497,8 +496,8 @@ def rk4_communication_step_life(model, y, t, t_end, h, h_cap, P, U, out, stats, 
     want_life = LP.shape[0] > 0
     lw = lacc.copy()                            # the sums of this step, written back when it succeeds
     if want_life:
-        for j in range(4):
-            lw[13 + j] = 0.0                    # the last interval's ISO 281 damage
+        for j in range(5):
+            lw[13 + j] = 0.0                    # the interval's ISO 281 damage and its samples' weights
     ynew, n, st, tf, i, v, ntr = erk_fixed_run(model, y, t, t_end, h, RK4_A, RK4_B, RK4_C, P, U, sbuf, True,
                                                ramp_t0, ramp_T, np.empty((0, 1)), LP, lw)
     if st != OK:
@@ -506,7 +505,9 @@ def rk4_communication_step_life(model, y, t, t_end, h, h_cap, P, U, out, stats, 
     phi_in0 = terminal_angle_in(y)              # the variant's terminal angles at the step's start
     phi_out0 = terminal_angle_out(y, P[P_RATIO])
     if want_life:
-        lw[17] = t_end - t if n > 0 else 0.0    # the interval's length
+        if lw[17] == 0.0:                       # no sparse sample in this interval: L10h stays the last one's
+            for k in range(13, 18):
+                lw[k] = lacc[k]
         for k in range(lacc.shape[0]):
             lacc[k] = lw[k]
     for k in range(y.shape[0]):

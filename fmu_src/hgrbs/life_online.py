@@ -12,21 +12,22 @@ Accumulator vector (``N_LACC`` floats, part of the FMU state)::
     10-11 gearK.damage_H         ISO 6336 flank, one tooth of gear K
     12    mesh.reversals         internal steps that ended with a negative mesh force (life.history_damage's
                                  proxy of a negative deflection: the evaluation gives F, not delta)
-    13-16 the ISO 281 damage of each bearing in the last communication interval
-    17    that interval's length [s]      (bearingJ.L10h = length / 3600 / damage of the interval)
+    13-16 the ISO 281 damage of each bearing in the last communication interval with a sparse sample
+    17    the weights of that interval's samples [s]   (bearingJ.L10h = weights / 3600 / damage of the interval)
     18    the time since the last sparse sample [s] (the weight of the next one)
 
 The samples are the interval statistics' (integrators.erk_fixed_run): the state at the end of each internal
 step with the mesh force and bearing loads of the right-hand-side evaluation the next RK4 step makes there
-anyway (its stage 0), so the sums cost no evaluation of their own.  ISO 281 and the reversals take every
-internal step: sum_k h_k rate(y_k), rate = revolutions per second times the life consumed per revolution at
-y_k.  The ball-load and ISO 6336 sums (a ball loop with two degree-12 polynomials and four pows per bearing,
-one log and two exps: ~0.45 us a sample, a third of an RK4 step) take the end of every SPARSE_EVERY-th internal
-step on the grid from the run's start, weighted by the time since the previous one: the rectangle rule on a
-grid SPARSE_EVERY times coarser, whose sum lags the every-step one by at most SPARSE_EVERY - 1 steps (counted at
-the next sample).  Its error against the every-step sum, measured (benchmarks/bench_life.py, 4 s of a
-turbulence-like input): 4.4e-5 at 500 r/min, 1.0e-3 (the gear sums) at 571 r/min, where the mesh period is
-3 x 7 steps and the stride samples a fixed phase of its 3rd harmonic (docs/benchmarks.md, 2026-12-23).
+anyway (its stage 0), so the sums cost no evaluation of their own.  The reversals take every internal step.
+The ISO 281, ball-load and ISO 6336 sums (a ball loop with two degree-12 polynomials and four pows per
+bearing, one log and two exps: ~0.45 us a sample, a third of an RK4 step) take the end of every
+SPARSE_EVERY-th internal step on the grid from the run's start, weighted by the time since the previous one:
+the rectangle rule on a grid SPARSE_EVERY times coarser, whose sum lags the every-step one by at most
+SPARSE_EVERY - 1 steps (counted at the next sample).  Why 14: the sums at every step cost +8.6 % of the
+doStep (every 7th: +6-9 %), issue 23 allows 5 %; every 14th (0.7 ms at 5e-5 s) costs ~+3 %.  Its error against
+the every-step sum, measured (benchmarks/bench_life.py, 10 s of a turbulence-like input): <= 2.7e-4 at
+500 r/min, <= 6.7e-4 (the gear sums) at 571 r/min, where the mesh period is 21 steps and the stride takes
+two of its phases (every 11th: 4.4e-3 there; docs/benchmarks.md, 2026-12-23).
 """
 from __future__ import annotations
 
@@ -72,7 +73,7 @@ LIFE_OUTPUTS: tuple[LifeOutput, ...] = (
 LIFE_NAMES = tuple(o.name for o in LIFE_OUTPUTS)
 N_LIFE = len(LIFE_OUTPUTS)
 N_LACC = 19
-SPARSE_EVERY = 7               # the ball-load and ISO 6336 sums take every 7th internal step (docstring above)
+SPARSE_EVERY = 14              # the ball-load and ISO 6336 sums take every 14th internal step (docstring above)
 L10H_CAP = 1e12
 
 # packed constants
@@ -198,40 +199,38 @@ def ball_rate(P, LP, j, c0, s0, x, y, z):
 
 
 @njit(**JIT_INLINE)
-def life_add(LP, fb, F, rps, h, acc):
-    """Fold one sample into the ISO 281 sums and the reversal count (every internal step): fb the bearing loads
-    (4x3 flat) and F the mesh force of the right-hand-side evaluation at the sample's state, rps the input
-    shaft's revolutions per second, h the length of the internal step that ended there (also added to the time
-    since the last sparse sample, acc[18])."""
-    ratio = LP[LG + LG_RATIO]
-    for j in range(4):
-        o = j * NLB
-        fx = fb[3 * j]
-        fy = fb[3 * j + 1]
-        fr = math.sqrt(fx * fx + fy * fy)
-        fa = abs(fb[3 * j + 2])
-        Pe = LP[o + LB_X] * fr + LP[o + LB_Y] * fa if fa > LP[o + LB_E] * fr else fr
-        n = rps if j < 2 else rps * ratio
-        dD = h * n * (Pe * Pe * Pe) * LP[o + LB_INVC3]
-        acc[j] += dD
-        acc[13 + j] += dD
+def life_add(F, h, acc):
+    """Every internal step: the reversal count (F the mesh force of the right-hand-side evaluation at the
+    sample's state) and the time since the last sparse sample (acc[18], the next one's weight); h the length
+    of the internal step that ended there."""
     if F < 0.0:
         acc[12] += 1.0
     acc[18] += h
 
 
 @njit(**JIT_INLINE)
-def life_add_sparse(LP, P, y, cs, F, rps, acc):
-    """Fold one sample into the ball-load sums (bearingJ.damage_balls) and the ISO 6336 sums (gearK.damage_F,
-    damage_H), weighted by the time since the last such sample (acc[18], then reset): y the state, cs the
-    cage cos/sin of the four bearings (8), F the mesh force at y, rps the input shaft's revolutions per
-    second.  Called at every SPARSE_EVERY-th internal step (the module's docstring)."""
+def life_add_sparse(LP, P, y, cs, fb, F, rps, acc):
+    """Fold one sample into the ISO 281 sums (bearingJ.damage and the interval's, acc[13..16], its weights in
+    acc[17]), the ball-load sums (bearingJ.damage_balls) and the ISO 6336 sums (gearK.damage_F, damage_H), each
+    weighted by the time since the last such sample (acc[18], then reset): y the state, cs the cage cos/sin of
+    the four bearings (8), fb the bearing loads (4x3 flat) and F the mesh force at y, rps the input shaft's
+    revolutions per second.  Called at every SPARSE_EVERY-th internal step (the module's docstring)."""
     ratio = LP[LG + LG_RATIO]
     w = acc[18]
     for j in range(4):
+        o = j * NLB
         n = rps if j < 2 else rps * ratio
+        fx = fb[3 * j]
+        fy = fb[3 * j + 1]
+        fr = math.sqrt(fx * fx + fy * fy)
+        fa = abs(fb[3 * j + 2])
+        Pe = LP[o + LB_X] * fr + LP[o + LB_Y] * fa if fa > LP[o + LB_E] * fr else fr
+        dD = w * n * (Pe * Pe * Pe) * LP[o + LB_INVC3]
+        acc[j] += dD
+        acc[13 + j] += dD
         ib = BEARING_X[j]
         acc[4 + j] += w * n * ball_rate(P, LP, j, cs[2 * j], cs[2 * j + 1], y[ib], y[ib + 1], y[ib + 2])
+    acc[17] += w
     Ft = F * LP[LG + LG_COSAT]
     if Ft > 0.0:
         lf = math.log(Ft)          # sigma^p = exp(p log(A F_t)): one log and two exps for the four sums
