@@ -68,7 +68,7 @@ LIFE_OUTPUTS: tuple[LifeOutput, ...] = (
                    "start", "Real"),
     )),
     LifeOutput("mesh.reversals", "1", "Internal steps since the start that ended with a negative mesh "
-               "deflection (torque reversal: the model has no back flank; logged once as a warning)", "Integer"),
+               "force (torque reversal: the model has no back flank; logged once as a warning)", "Integer"),
 )
 LIFE_NAMES = tuple(o.name for o in LIFE_OUTPUTS)
 N_LIFE = len(LIFE_OUTPUTS)
