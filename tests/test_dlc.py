@@ -18,7 +18,8 @@ SSP = ROOT / "build" / "DrivetrainRotorCut.ssp"      # the DLCs' default system 
 # 8 s of start-up transient: a turbulent start far from the mean wind (seed 2 at 8 m/s starts in a 5 m/s lull)
 # swings the mesh force to 3.7x its later mean in the first 2 s; those few peaks would dominate the gears' damage
 TINY = dict(bins=[8.0, 14.0], record=12.0, transient=8.0)
-# hgrbs life on the file's histories (the default 2 ms) against the FMU's online sums (at every internal step).
+# hgrbs life on the file's histories (the default: every step of the system, 10 ms for DrivetrainRotorCut.ssp;
+# the figures below were measured on 2 ms histories of Drivetrain.ssp) against the FMU's online sums.
 # A sample every dt_out estimates the time average of P^3 (bearings) and of the stress to the 8.7 / 13.2 (gears):
 # sampling noise of the periodic stage loads against the sampling.  Measured on the 8 m/s case of this set:
 # 2 ms within 0.06 % (bearings) / 0.46 % (gears) for three sampling phases; 5 ms and 10 ms up to 0.6 % / 3.7 %

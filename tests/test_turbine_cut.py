@@ -1,5 +1,5 @@
 """The turbine cut across the rotor's inertia (build/DrivetrainRotorCut.ssp: the rotor's inertia, the low-speed
-shaft and the upstream stages inside the gear stage, the stage at 2 ms, the small parts at 10 ms) against the
+shaft and the upstream stages inside the gear stage, every part at 10 ms) against the
 reference five-FMU system (build/Drivetrain.ssp, cut at the stiff shaft, every part at 1 ms) in the same
 class-A turbulence (hgrbs_tools.studies.equivalence; benchmarks/bench_dlc.py --equivalence holds it on three
 600 s cases)."""
@@ -28,12 +28,25 @@ def _rows(runs):
     return {q: (a, b, d) for q, _u, a, b, d in E.compare(runs["reference"], runs["fast"], TRANSIENT)}
 
 
-def test_the_rotor_cut_steps_the_small_parts_at_10_ms_and_the_stage_at_2_ms(runs):
+def test_the_stage_at_2_ms_beside_10_ms_parts_is_the_10_ms_trajectory(runs):
+    """The package steps every part at 10 ms; the comparisons record the stage every 2 ms beside the others' 10 ms
+    (equivalence.FAST_STEPPING, the runner's step multiples).  The stage's inputs change only at the others'
+    10 ms steps, so its trajectory is the package's own: at every 10 ms point the two runs agree to rounding."""
+    from hgrbs_tools.hosts.ssp_runner import package_step
+    from hgrbs_tools.studies import equivalence as E
     f = runs["fast"]
+    assert package_step(E.FAST) == pytest.approx(1e-2)
     assert f["step"] == pytest.approx(2e-3)
     assert f["multiples"] == {"Wind": 5, "Rotor": 5, "GearStage": 1, "Generator": 5, "Controller": 5}
     assert runs["reference"]["multiples"] == dict.fromkeys(f["multiples"], 1)
-    # a part at 10 ms holds its output between its steps: the rotor's T_aero changes at most every 5th sample
+    own = E.run_case(E.FAST, WIND, SEED, T_END, dt_out=1e-2, step=1e-2, multiples={})   # the package's own
+    assert own["multiples"] == dict.fromkeys(f["multiples"], 1) and own["step"] == pytest.approx(1e-2)
+    for ch in ("GearStage.lss.T", "GearStage.mesh.F", "GearStage.bearing3.F_y", "Generator.P_el",
+               "GearStage.gear1.damage_F"):
+        a, b = np.asarray(f["res"][ch])[::5], np.asarray(own["res"][ch])
+        assert a.shape == b.shape
+        # to rounding: the frame is rebased at every communication point, 2 ms against 10 ms (5e-9 after 20 s)
+        np.testing.assert_allclose(a, b, rtol=1e-7, atol=1e-9 * np.max(np.abs(b)), err_msg=ch)
     x = np.asarray(f["res"]["GearStage.lss.T"])
     assert np.count_nonzero(np.diff(x)) > 0.9 * (x.size - 1)            # the stage's own output: every 2 ms
 
@@ -86,6 +99,6 @@ def test_a_stop_off_the_slow_parts_grid_is_refused():
     if not FAST.is_file():
         pytest.skip(f"{FAST} is not built")
     with SSPRunner(FAST) as r:
-        assert r.step_multiples == {"Wind": 5, "Rotor": 5, "Generator": 5, "Controller": 5}
+        assert r.step_multiples == {}
         with pytest.raises(SSPError, match=r"Wind's steps of 5 x 0.002"):
-            r.run(0.006, 2e-3)
+            r.run(0.006, 2e-3, multiples={"Wind": 5})

@@ -32,18 +32,19 @@ def register(sub) -> None:
                          f"{D.FULL_RECORD:g})")
     ap.add_argument("--transient", type=float, default=D.DEFAULT_TRANSIENT,
                     help=f"start-up transient discarded [s] (default {D.DEFAULT_TRANSIENT:g})")
-    ap.add_argument("--dt-out", type=float, default=D.DEFAULT_DT_OUT,
-                    help=f"interval of the stored histories [s] (default {D.DEFAULT_DT_OUT:g}: hgrbs life's damage "
-                         "within 0.5 %% of the FMU's online sums; 0.01 gives a 5x smaller file and a few %% on the "
-                         "gears of short records, docs/dlc.md)")
+    ap.add_argument("--dt-out", type=float, default=None,
+                    help=f"interval of the stored histories [s] (default: every step, and at least "
+                         f"{D.DEFAULT_DT_OUT:g}: 10 ms for DrivetrainRotorCut.ssp, 2 ms for Drivetrain.ssp; hgrbs "
+                         "life's damage from 10 ms histories is within 0.1 %% (bearings) and 0.5 %% (gears) of the "
+                         "FMU's online sums on 600 s records, a few %% on the gears of short ones, docs/dlc.md)")
     ap.add_argument("--i-ref", type=float, default=None, help="turbulence category I_ref (default: the turbine's)")
     ap.add_argument("--no-extreme", action="store_true", help="without the extreme operating gust case")
     ap.add_argument("--ssp", type=Path, default=D.DEFAULT_SSP,
                     help="the system (default build/DrivetrainRotorCut.ssp, the turbine cut across the rotor's "
                          "inertia; build/Drivetrain.ssp: the reference five-FMU system at 1 ms)")
     ap.add_argument("--step", type=float, default=None,
-                    help="base communication step [s] (default: the package's own, 2 ms with the small parts "
-                         "at 10 ms for DrivetrainRotorCut.ssp, 1 ms for Drivetrain.ssp)")
+                    help="base communication step [s] (default: the package's own, 10 ms for "
+                         "DrivetrainRotorCut.ssp, 1 ms for Drivetrain.ssp; a package's step multiples are kept)")
     ap.add_argument("--discon", type=Path, default=None, metavar="FILE",
                     help="another ROSCO DISCON.IN for every case (the controller's String parameter discon_in; "
                          "its rotor table path relative to it); default: the one the controller FMU ships")

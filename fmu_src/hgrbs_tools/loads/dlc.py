@@ -151,7 +151,7 @@ class DLCSpec:
     seeds: int = 1                                                    # seeds 1..N per bin
     record: float = DEFAULT_RECORD                                    # [s] recorded after the transient
     transient: float = DEFAULT_TRANSIENT                              # [s] discarded
-    dt_out: float = DEFAULT_DT_OUT                                    # [s] history interval
+    dt_out: float | None = None                                       # [s] history interval (default below)
     extreme: bool = True                                              # the EOG at rated
     i_ref: float | None = None                                        # default: the turbine class's
     ssp: Path = DEFAULT_SSP
@@ -166,6 +166,8 @@ class DLCSpec:
             if not self.ssp.is_file():
                 raise FileNotFoundError(f"{self.ssp}: no such SSP package (build it: python build_fmu.py)")
             self.step = package_step(self.ssp) or STEP
+        if self.dt_out is None:          # DEFAULT_DT_OUT, or every step of a package whose step is longer
+            self.dt_out = max(DEFAULT_DT_OUT, self.step)
         if self.discon is not None:
             self.discon = Path(self.discon).resolve()
             if not self.discon.is_file():

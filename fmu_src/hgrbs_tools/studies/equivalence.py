@@ -1,6 +1,6 @@
 """The fast turbine system against the reference in the same wind (issue 23): ``DrivetrainRotorCut.ssp`` (the
 turbine cut across the rotor's inertia: the rotor's inertia, the low-speed shaft and the upstream stages inside
-the gear stage, the stage at a 2 ms communication step, wind, rotor aerodynamics, generator and ROSCO at 10 ms)
+the gear stage, every part at 10 ms; recorded here every 2 ms, FAST_STEPPING)
 against ``Drivetrain.ssp`` (the five FMUs cut at the stiff low-speed shaft, every part at 1 ms: the reference).
 
 One case is a mean wind and a turbulence seed (``hgrbs_tools.systems.ssp.turbine_case_values``, the DLCs'
@@ -29,7 +29,10 @@ from hgrbs_tools.common.paths import ROOT
 
 REFERENCE = ROOT / "build" / "Drivetrain.ssp"
 FAST = ROOT / "build" / "DrivetrainRotorCut.ssp"
-DT_OUT = 2e-3                        # [s] the histories' interval (the DLCs' dt_out)
+DT_OUT = 2e-3                        # [s] the histories' interval (the reference's DLC dt_out)
+# the fast system recorded every 2 ms: the stage at a 2 ms step beside the others' 10 ms (the package's own
+# 10 ms trajectory: the stage's inputs change only every 10 ms; tests/test_turbine_cut.py holds it)
+FAST_STEPPING = (2e-3, {"Wind": 5, "Rotor": 5, "Generator": 5, "Controller": 5})
 DEL_M = (3.0, 4.0, 10.0)
 # (name, unit, the reference's channel, the fast system's channel)
 STATS = (
@@ -52,11 +55,14 @@ EXTREMES = ("GearStage.mesh.F_max", "GearStage.mesh.F_min")
 
 
 def run_case(ssp: Path, v_mean: float, seed: int, t_end: float, dt_out: float = DT_OUT,
-             step: float | None = None) -> dict:
+             step: float | None = None, multiples: dict | None = None) -> dict:
     """One run of ``ssp`` at the case's values, recorded every ``dt_out``: {"t", "res", "wall", "timing",
-    "timing_io", "step", "multiples"}.  ``step``: the package's own (hgrbs_tools.hosts.ssp_runner.package_step)."""
+    "timing_io", "step", "multiples"}.  ``step``, ``multiples``: the package's own by default
+    (hgrbs_tools.hosts.ssp_runner.package_step); the fast system's FAST_STEPPING when it is ``FAST``."""
     from hgrbs_tools.hosts.ssp_runner import SSPRunner, package_step
     from hgrbs_tools.systems.ssp import turbine_case_values
+    if step is None and multiples is None and Path(ssp) == FAST:
+        step, multiples = FAST_STEPPING
     step = package_step(ssp) if step is None else step
     every = int(round(dt_out / step))
     with SSPRunner(ssp, values=turbine_case_values(v_mean, seed=seed)) as r:
@@ -64,7 +70,7 @@ def run_case(ssp: Path, v_mean: float, seed: int, t_end: float, dt_out: float = 
         record = sorted({ch for row in (*STATS, *LOADS) for ch in row[2:]} | set(DAMAGE) | set(EXTREMES))
         record = [n for n in record if n.partition(".")[2] in names.get(n.partition(".")[0], ())]
         t0 = time.perf_counter()
-        t, res = r.run(t_end, step, record=record, record_every=every)
+        t, res = r.run(t_end, step, record=record, record_every=every, multiples=multiples)
         wall = time.perf_counter() - t0
         return {"t": t, "res": res, "wall": wall, "timing": dict(r.timing), "timing_io": dict(r.timing_io),
                 "step": step, "multiples": dict(r.multiples_used)}

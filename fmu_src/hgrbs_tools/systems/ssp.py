@@ -114,17 +114,17 @@ REFERENCE = TurbineSystem(
     "Rotor with the turbine's Cp table, compliant low-speed shaft, upstream stages, pitch actuator "
     "(DrivetrainRotor FMU)")
 ROTOR_CUT = TurbineSystem(
-    "DrivetrainRotorCut", ROTOR_CUT_CONNECTIONS, 2, 2e-3,
+    "DrivetrainRotorCut", ROTOR_CUT_CONNECTIONS, 2, 1e-2,
     "The hgrbs 1.5 MW reference turbine (ssp/Drivetrain/turbine.yaml) cut across the rotor's inertia: the "
     "rotor's inertia, the low-speed shaft and the upstream stages inside the gear stage (rotor.inside = 1), the "
-    "rotor's aerodynamics and pitch actuator, the generator and NREL's ROSCO around it: the stage at a 2 ms "
-    "communication step, the other parts at 10 ms (docs/ssp.md: the same loads as Drivetrain.ssp at 1 ms)",
+    "rotor's aerodynamics and pitch actuator, the generator and NREL's ROSCO around it, at a 10 ms "
+    "communication step (docs/ssp.md: the same loads as Drivetrain.ssp at 1 ms)",
     "Rotor aerodynamics (the turbine's Cp table) and pitch actuator; the stage holds its inertia and shaft "
     "(shaft_coupling 2, DrivetrainRotor FMU)",
-    # the stage at the 2 ms base step (its histories at the DLCs' 2 ms interval), the small parts at 10 ms
-    # (ROSCO samples at 10 ms, the wind is a 50 ms series): the runner reads it; OMSimulator and libcosim step
-    # every part at the base step
-    (("Wind", 5), ("Rotor", 5), ("Generator", 5), ("Controller", 5)),
+    # every part at the 10 ms step (ROSCO samples at 10 ms, the wind is a 50 ms series), so every host runs it
+    # alike; no step multiples (the runner's SSPRunner.run(multiples=...) steps the stage at 2 ms beside the
+    # others' 10 ms for its outputs every 2 ms: the same trajectory, the stage's inputs change every 10 ms)
+    (),
     # the rotor's shaft outputs read 0 with the shaft in the stage: the stage's lss.T, energy.rotor_side_loss
     # and energy.rotor_side are them
     (("Rotor", ("T_in", "T_shaft", "P_loss", "P_damp", "E_shaft")),))
