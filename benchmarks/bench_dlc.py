@@ -1,6 +1,6 @@
 """The cost of the design load cases (``hgrbs dlc``), side by side in one run: the reference five-FMU system
 (``build/Drivetrain.ssp``: cut at the low-speed shaft, every part at 1 ms) and the fast one
-(``build/DrivetrainRotorCut.ssp``: cut across the rotor's inertia, the stage at 2 ms, the small parts at 10 ms).
+(``build/DrivetrainRotorCut.ssp``: cut across the rotor's inertia, every part at 10 ms).
 
     .venv/bin/python benchmarks/bench_dlc.py [--wind 14] [--record 60] [--transient 30]   # one case each
     .venv/bin/python benchmarks/bench_dlc.py --parallel           # also: both cores busy (2 cases at once)

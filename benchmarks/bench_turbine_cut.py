@@ -46,8 +46,8 @@ def run(ssp: Path, J: float, h: float, tmp: Path) -> str:
 # the cut across the rotor's inertia (build/DrivetrainRotorCut.ssp): base step and step multiples tried; ROSCO
 # refuses steps above its DT (10 ms), so it stays at 10 ms
 ROTOR_CUT_STEPPING = (
-    (2e-3, {"Wind": 5, "Rotor": 5, "Generator": 5, "Controller": 5}),      # the package's own (the default)
-    (1e-2, {}),
+    (2e-3, {"Wind": 5, "Rotor": 5, "Generator": 5, "Controller": 5}),
+    (1e-2, {}),                                                            # the package's own
     (1e-2, {"Wind": 2, "Rotor": 2, "Generator": 2, "GearStage": 2}),
     (1e-2, {"Wind": 5, "Rotor": 5, "Generator": 5, "GearStage": 5}),
     (2e-3, {"Wind": 5, "Rotor": 10, "Generator": 10, "Controller": 5}),

@@ -394,3 +394,32 @@ def test_rosco_console_text_in_the_ssp_hosts(built_packages, tmp_path):
     _no_rosco_in(out)
     assert len(log) == 1
     _rosco_in(log[0].splitlines())
+
+
+def test_rosco_warning_lines_are_counted_and_logged():
+    """ROSCO's console lines that say WARNING or ERROR count in ``rosco_warnings`` (a DLC case records it) and
+    are logged as warnings; other lines (its banner) are logged as plain messages.  In process, on the slave
+    (ROSCO's own warnings depend on the wind; the count is the slave's)."""
+    from pythonfmu.enums import Fmi2Status
+    d = str(Path(__file__).resolve().parents[1] / "fmu_src" / "models" / "DrivetrainController")
+    if d not in sys.path:
+        sys.path.insert(0, d)
+    import DrivetrainController as mod
+    s = mod.DrivetrainController(instance_name="warn", resources=str(ROSCO_DIR.parent))
+    vr = {v.name: v.value_reference for v in s.vars.values()}
+    s.set_string([vr["discon_in"]], [str(DISCON_IN)])
+    logged = []
+    s._log = lambda msg, status=Fmi2Status.ok, *a, **k: logged.append((status, msg))
+    s.setup_experiment(0.0)
+    s.enter_initialization_mode()
+    s.exit_initialization_mode()
+    try:
+        n0 = s.get_real([vr["rosco_warnings"]])[0]
+        s._console_line("WARNING: the wind speed estimator left normal operation (a test line)")
+        s._console_line("ROSCO v2 (a banner line)")
+        s._console_line("error in something (a test line)")
+        assert s.get_real([vr["rosco_warnings"]])[0] == n0 + 2
+        mine = [(st, m) for st, m in logged if "a test line" in m or "a banner line" in m]
+        assert [st for st, _ in mine] == [Fmi2Status.warning, Fmi2Status.ok, Fmi2Status.warning]
+    finally:
+        s.terminate()

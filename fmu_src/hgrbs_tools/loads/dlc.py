@@ -11,8 +11,8 @@
   operation.  It is an extreme case, not a fatigue one: it lives in the netCDF group ``extreme`` so that
   ``hgrbs life`` (which reads the root group) never counts it as fatigue.
 
-Each case runs ``build/DrivetrainRotorCut.ssp`` (the turbine cut across the rotor's inertia: the stage at a 2 ms
-communication step, the small parts at 10 ms; ``--ssp build/Drivetrain.ssp`` runs the reference five-FMU system
+Each case runs ``build/DrivetrainRotorCut.ssp`` (the turbine cut across the rotor's inertia, every part at a 10 ms
+communication step; ``--ssp build/Drivetrain.ssp`` runs the reference five-FMU system
 at 1 ms, which it equals: docs/dlc.md) through the project's SSP runner (``SSPRunner``, the package's own step
 unless ``step`` is given) with its system-level start values (``hgrbs_tools.systems.ssp.turbine_case_values``),
 in memory.  Inside the worker the whole record is reduced: mean, std, min, max of every turbine and stage channel
@@ -602,6 +602,7 @@ def safety_flags(ds, trip: float = TRIP_OVERSPEED, t: dict | None = None) -> lis
     rated = float(t["rated_rotor_speed"])
     ch = list(ds["channel"].values)
     jn, jt = ch.index("Rotor.n_rotor"), ch.index("Rotor.t_off_table")
+    jw = ch.index("Controller.rosco_warnings") if "Controller.rosco_warnings" in ch else None
     out = []
     for k in range(ds.sizes["case"]):
         if int(ds["status"].values[k]) != 1:
@@ -610,6 +611,9 @@ def safety_flags(ds, trip: float = TRIP_OVERSPEED, t: dict | None = None) -> lis
         out.append({"case": str(ds["case_name"].values[k]), "wind_speed": float(ds["wind_speed"].values[k]),
                     "seed": int(ds["seed"].values[k]), "peak_rpm": peak, "overspeed": peak / rated - 1.0,
                     "t_off_table": float(ds["max"].values[k, jt] - ds["min"].values[k, jt]),
+                    # ROSCO's WARNING/ERROR lines in the record (a running count: its max - min)
+                    "rosco_warnings": (None if jw is None else
+                                       int(round(ds["max"].values[k, jw] - ds["min"].values[k, jw]))),
                     "trip": peak > (1.0 + trip) * rated})
     return out
 
@@ -618,10 +622,13 @@ def format_safety(rows: list[dict], trip: float = TRIP_OVERSPEED) -> str:
     """The safety flags as lines for ``hgrbs dlc``: per case its peak overspeed and time off the rotor
     table, TRIP where the safety system would have shut the turbine down; a last line counts the trips."""
     lines = [f"safety (overspeed trip at +{trip:.0%} of rated rotor speed, the DTU controller's): per case the "
-             "peak rotor speed over rated and the time off the rotor table in the record"]
+             "peak rotor speed over rated, the time off the rotor table and ROSCO's WARNING/ERROR lines in the "
+             "record"]
     for r in rows:
+        warn = "" if r.get("rosco_warnings") is None else f"  ROSCO warnings {r['rosco_warnings']}"
         lines.append(f"  {r['case']:24s} peak {r['peak_rpm']:6.2f} r/min ({r['overspeed']:+6.1%})  off the table "
-                     f"{r['t_off_table']:7.2f} s" + ("  TRIP: a safety system would have shut it down" if r["trip"] else ""))
+                     f"{r['t_off_table']:7.2f} s{warn}" + ("  TRIP: a safety system would have shut it down"
+                                                          if r["trip"] else ""))
     n = sum(r["trip"] for r in rows)
     lines.append(f"  {n} of {len(rows)} case(s) past the trip" + (" (their records past the trip are not a "
                  "shutdown's)" if n else ""))

@@ -34,6 +34,10 @@ VARIABLES = committed_order("DrivetrainController", [
         description="Generator torque demand of ROSCO (avrSWAP record 47), held between samples"),
     Var("pitch_demand", "output", "continuous", "Real", None, "rad",
         description="Collective pitch demand of ROSCO (avrSWAP record 45), held between samples"),
+    Var("rosco_warnings", "output", "discrete", "Real", None, "1",
+        description="Lines of ROSCO's console text since the start that say WARNING or ERROR (e.g. its wind-speed "
+                    "estimator leaving normal operation); each is logged too. A Real: the count hosts and the "
+                    "DLC records read with the other outputs"),
     Var("DT", "parameter", "fixed", "Real", 0.01, "s", 1e-4, 1.0,
         "Sample time of ROSCO (DISCON.IN holds none: ROSCO discretises its filters at the caller's record 3). "
         "A communication step must not exceed it"),
@@ -112,8 +116,8 @@ class DrivetrainController(Slave):
         try:
             # ROSCO's console text (banner, warnings): to <log_dir>/<name>.RO.log and this FMU's logger, never
             # to the host's stdout
-            self._ctl = Discon(infile, Path(log_dir) / name, self.value("DT"),
-                               log=lambda line: self._log(f"ROSCO: {line}", Fmi2Status.ok))
+            self._values[self.vr("rosco_warnings")] = 0.0
+            self._ctl = Discon(infile, Path(log_dir) / name, self.value("DT"), log=self._console_line)
             self._t0 = self._t
             self._next = 1
             self._ctl.start(self._t, self._inputs())
@@ -123,6 +127,16 @@ class DrivetrainController(Slave):
         # the start's sample is ROSCO's first: like every sample in [t, t + h) it reaches the outputs at the
         # end of the step, so the outputs keep the bumpless values of initialization mode until then (and a
         # host that reads nothing after exitInitializationMode, libcosim, sees what one that does sees)
+
+    def _console_line(self, line: str) -> None:
+        """One line of ROSCO's console text: to the FMU's log (a warning when it says WARNING or ERROR, which
+        ``rosco_warnings`` counts)."""
+        up = line.upper()
+        if "WARNING" in up or "ERROR" in up:
+            self._values[self.vr("rosco_warnings")] += 1.0
+            self._log(f"ROSCO: {line}", Fmi2Status.warning)
+        else:
+            self._log(f"ROSCO: {line}", Fmi2Status.ok)
 
     def changed(self, i):
         """Before ROSCO's first sample the demands are the measurements (bumpless): the generator keeps its
