@@ -8,7 +8,8 @@ start), a transient left out and a record compared.  What is compared (:func:`co
 DLCs' 2 ms history interval (the reference every second step):
 
 - the mean, minimum and maximum of the rotor speed, the electrical power and the mesh force (its extremes from
-  the stage's interval statistics ``mesh.F_max``/``mesh.F_min``, which see every internal step);
+  the stage's interval statistics ``mesh.F_max``/``mesh.F_min``, which see every internal step): the mean's
+  difference relative to the mean, an extreme's relative to the reference's range (max - min) in the record;
 - the DEL (m = 3, 4, 10, rainflow of the 2 ms history, ``hgrbs_tools.loads.lifetime``) of the low-speed shaft
   torque, the stage's two shaft torques, the mesh force, each bearing's radial and axial load and the generator
   torque;
@@ -86,18 +87,23 @@ def compare(ref: dict, fast: dict, transient: float) -> list[tuple[str, str, flo
     def x(d, key, ch):
         return np.asarray(d["res"][ch])[sel[key]]
 
-    def row(q, unit, a, b):
-        rows.append((q, unit, float(a), float(b), float(b / a - 1.0) if a != 0 else math.nan))
+    def row(q, unit, a, b, scale=None):
+        """The difference relative to ``scale`` (default: the reference's value itself)."""
+        sc = abs(a) if scale is None else scale
+        rows.append((q, unit, float(a), float(b), float((b - a) / sc) if sc != 0 else math.nan))
 
     for name, unit, cr, cf in STATS:
         a, b = x(ref, "r", cr), x(fast, "f", cf)
         row(f"{name} mean", unit, a.mean(), b.mean())
         if name == "mesh force":           # every internal step's extremes (interval statistics)
-            row(f"{name} max", unit, x(ref, "r", EXTREMES[0]).max(), x(fast, "f", EXTREMES[0]).max())
-            row(f"{name} min", unit, x(ref, "r", EXTREMES[1]).min(), x(fast, "f", EXTREMES[1]).min())
+            hi_a, hi_b = x(ref, "r", EXTREMES[0]).max(), x(fast, "f", EXTREMES[0]).max()
+            lo_a, lo_b = x(ref, "r", EXTREMES[1]).min(), x(fast, "f", EXTREMES[1]).min()
         else:
-            row(f"{name} max", unit, a.max(), b.max())
-            row(f"{name} min", unit, a.min(), b.min())
+            hi_a, hi_b, lo_a, lo_b = a.max(), b.max(), a.min(), b.min()
+        # an extreme's difference relative to the reference's range in the record (a minimum near 0 in a
+        # lull, e.g. the power at 6 m/s, has no relative difference of its own)
+        row(f"{name} max", unit, hi_a, hi_b, hi_a - lo_a)
+        row(f"{name} min", unit, lo_a, lo_b, hi_a - lo_a)
     duration = float(ref["t"][-1] - transient)
     for name, unit, cr, cf in LOADS:
         a, b = x(ref, "r", cr), x(fast, "f", cf)
@@ -116,7 +122,8 @@ def limit(quantity: str) -> float:
 
 
 def format_rows(rows, title: str) -> str:
-    out = [f"**{title}**", "", "| quantity | unit | reference (1 ms) | rotor cut | difference | limit |",
+    out = [f"**{title}**", "", "| quantity | unit | reference (1 ms) | rotor cut | difference (extremes: of the "
+           "range) | limit |",
            "|---|---|---|---|---|---|"]
     for q, u, a, b, d in rows:
         lim = limit(q)
