@@ -397,8 +397,8 @@ def test_rosco_console_text_in_the_ssp_hosts(built_packages, tmp_path):
 
 
 def test_rosco_warning_lines_are_counted_and_logged():
-    """ROSCO's console lines that say WARNING or ERROR count in ``rosco_warnings`` (a DLC case records it) and
-    are logged as warnings; other lines (its banner) are logged as plain messages.  In process, on the slave
+    """ROSCO's console lines that say WARNING or ERROR count in ``rosco_warnings`` (a DLC case records it); every
+    line is logged (status OK, so that no host prints ROSCO's text on its console).  In process, on the slave
     (ROSCO's own warnings depend on the wind; the count is the slave's)."""
     from pythonfmu.enums import Fmi2Status
     d = str(Path(__file__).resolve().parents[1] / "fmu_src" / "models" / "DrivetrainController")
@@ -420,6 +420,6 @@ def test_rosco_warning_lines_are_counted_and_logged():
         s._console_line("error in something (a test line)")
         assert s.get_real([vr["rosco_warnings"]])[0] == n0 + 2
         mine = [(st, m) for st, m in logged if "a test line" in m or "a banner line" in m]
-        assert [st for st, _ in mine] == [Fmi2Status.warning, Fmi2Status.ok, Fmi2Status.warning]
+        assert [st for st, _ in mine] == [Fmi2Status.ok] * 3
     finally:
         s.terminate()

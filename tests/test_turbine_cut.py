@@ -53,7 +53,8 @@ def test_the_stage_at_2_ms_beside_10_ms_parts_is_the_10_ms_trajectory(runs):
 
 def test_means_and_extremes_equal_the_reference(runs):
     """Rotor speed, electrical power and mesh force (its extremes over every internal step): mean, max and
-    min within 0.5 % of the 1 ms reference (issue 23; an extreme's difference relative to the record's range)."""
+    min within 0.5 % of the 1 ms reference (issue 23; an extreme's difference relative to the larger of its value
+    and the record's range)."""
     rows = _rows(runs)
     for name in ("rotor speed", "electrical power", "mesh force"):
         for what in ("mean", "max", "min"):

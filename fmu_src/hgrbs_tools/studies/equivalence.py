@@ -9,7 +9,8 @@ DLCs' 2 ms history interval (the reference every second step):
 
 - the mean, minimum and maximum of the rotor speed, the electrical power and the mesh force (its extremes from
   the stage's interval statistics ``mesh.F_max``/``mesh.F_min``, which see every internal step): the mean's
-  difference relative to the mean, an extreme's relative to the reference's range (max - min) in the record;
+  difference relative to the mean, an extreme's relative to the larger of its value and the reference's
+  range (max - min) in the record;
 - the DEL (m = 3, 4, 10, rainflow of the 2 ms history, ``hgrbs_tools.loads.lifetime``) of the low-speed shaft
   torque, the stage's two shaft torques, the mesh force, each bearing's radial and axial load and the generator
   torque;
@@ -100,10 +101,10 @@ def compare(ref: dict, fast: dict, transient: float) -> list[tuple[str, str, flo
             lo_a, lo_b = x(ref, "r", EXTREMES[1]).min(), x(fast, "f", EXTREMES[1]).min()
         else:
             hi_a, hi_b, lo_a, lo_b = a.max(), b.max(), a.min(), b.min()
-        # an extreme's difference relative to the reference's range in the record (a minimum near 0 in a
-        # lull, e.g. the power at 6 m/s, has no relative difference of its own)
-        row(f"{name} max", unit, hi_a, hi_b, hi_a - lo_a)
-        row(f"{name} min", unit, lo_a, lo_b, hi_a - lo_a)
+        # an extreme's difference relative to the larger of its value and the reference's range in the record
+        # (a minimum near 0 in a lull, e.g. the power at 6 m/s, has no relative difference of its own)
+        row(f"{name} max", unit, hi_a, hi_b, max(abs(hi_a), hi_a - lo_a))
+        row(f"{name} min", unit, lo_a, lo_b, max(abs(lo_a), hi_a - lo_a))
     duration = float(ref["t"][-1] - transient)
     for name, unit, cr, cf in LOADS:
         a, b = x(ref, "r", cr), x(fast, "f", cf)
@@ -122,8 +123,8 @@ def limit(quantity: str) -> float:
 
 
 def format_rows(rows, title: str) -> str:
-    out = [f"**{title}**", "", "| quantity | unit | reference (1 ms) | rotor cut | difference (extremes: of the "
-           "range) | limit |",
+    out = [f"**{title}**", "", "| quantity | unit | reference (1 ms) | rotor cut | difference (extremes: of max(value, "
+           "range)) | limit |",
            "|---|---|---|---|---|---|"]
     for q, u, a, b, d in rows:
         lim = limit(q)

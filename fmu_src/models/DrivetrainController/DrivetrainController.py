@@ -35,9 +35,9 @@ VARIABLES = committed_order("DrivetrainController", [
     Var("pitch_demand", "output", "continuous", "Real", None, "rad",
         description="Collective pitch demand of ROSCO (avrSWAP record 45), held between samples"),
     Var("rosco_warnings", "output", "discrete", "Real", None, "1",
-        description="Lines of ROSCO's console text since the start that say WARNING or ERROR (e.g. its wind-speed "
-                    "estimator leaving normal operation); each is logged too. A Real: the count hosts and the "
-                    "DLC records read with the other outputs"),
+        description="Lines of ROSCO's console text since the start that say WARNING or ERROR (its start's "
+                    "input-file warnings, the wind-speed estimator leaving normal operation); each is in the log "
+                    "too. A Real: the count hosts and the DLC records read with the other outputs"),
     Var("DT", "parameter", "fixed", "Real", 0.01, "s", 1e-4, 1.0,
         "Sample time of ROSCO (DISCON.IN holds none: ROSCO discretises its filters at the caller's record 3). "
         "A communication step must not exceed it"),
@@ -129,14 +129,13 @@ class DrivetrainController(Slave):
         # host that reads nothing after exitInitializationMode, libcosim, sees what one that does sees)
 
     def _console_line(self, line: str) -> None:
-        """One line of ROSCO's console text: to the FMU's log (a warning when it says WARNING or ERROR, which
-        ``rosco_warnings`` counts)."""
+        """One line of ROSCO's console text: to the FMU's log (status OK: a host that prints its FMUs' warnings
+        on its console would print ROSCO's there, which this FMU keeps off the host's stdout), and counted in
+        ``rosco_warnings`` when it says WARNING or ERROR."""
         up = line.upper()
         if "WARNING" in up or "ERROR" in up:
             self._values[self.vr("rosco_warnings")] += 1.0
-            self._log(f"ROSCO: {line}", Fmi2Status.warning)
-        else:
-            self._log(f"ROSCO: {line}", Fmi2Status.ok)
+        self._log(f"ROSCO: {line}", Fmi2Status.ok)
 
     def changed(self, i):
         """Before ROSCO's first sample the demands are the measurements (bumpless): the generator keeps its
