@@ -5,6 +5,7 @@
     .venv/bin/python benchmarks/bench_dlc.py [--wind 14] [--record 60] [--transient 30]   # one case each
     .venv/bin/python benchmarks/bench_dlc.py --parallel           # also: both cores busy (2 cases at once)
     .venv/bin/python benchmarks/bench_dlc.py --equivalence        # three 600 s cases: the loads compared
+    .venv/bin/python benchmarks/bench_dlc.py --equivalence --half-step   # and against the reference's zero step
 
 For each system, one DLC 1.2 case through ``hgrbs_tools.loads.dlc.run_case`` in this process (no dask): its
 real-time factor (simulated / wall of the runner's run), the wall time of each component's doStep and of its
@@ -87,15 +88,38 @@ def report(name: str, r: dict, busy: dict | None) -> float:
     return rtf_busy
 
 
-def equivalence(record: float = FULL_RECORD, transient: float = 30.0) -> int:
-    """The three cases through both systems (two processes at a time), and the tables."""
+def _zero_step_rows(ref: dict, half: dict, fast: dict, transient: float):
+    """Per DEL: the reference at 1 ms and 0.5 ms, its zero-step limit 2 R(h/2) - R(h) (first order), the rotor
+    cut, and both differences from the limit."""
+    import numpy as np
+
+    from hgrbs_tools.loads.lifetime import damage_equivalent_load as DEL
+    from hgrbs_tools.studies import equivalence as E
+    dur = float(ref["t"][-1] - transient)
+    rows = []
+    for name, _u, cr, cf in E.LOADS:
+        xs = [np.asarray(d["res"][c])[d["t"] > transient - 1e-9] for d, c in ((ref, cr), (half, cr), (fast, cf))]
+        for m in E.DEL_M:
+            r1, r2, f = (DEL(x, m, dur) for x in xs)
+            lim = 2 * r2 - r1
+            d1, df = (r1 / lim - 1, f / lim - 1) if lim != 0 else (float("nan"), float("nan"))
+            rows.append((f"{name} DEL m={m:g}", r1, r2, lim, f, d1, df))
+    return rows
+
+
+def equivalence(record: float = FULL_RECORD, transient: float = 30.0, half_step: bool = False) -> int:
+    """The three cases through both systems (two processes at a time), and the tables; ``half_step``: the
+    reference at 0.5 ms too, and every DEL against the reference's zero-step limit."""
     from concurrent.futures import ProcessPoolExecutor
 
     from hgrbs_tools.studies import equivalence as E
-    jobs = [(v, ssp) for v in EQUIVALENCE_WINDS for ssp in (E.REFERENCE, E.FAST)]
+    jobs = [(v, ssp, None) for v in EQUIVALENCE_WINDS for ssp in (E.REFERENCE, E.FAST)]
+    if half_step:
+        jobs += [(v, E.REFERENCE, 5e-4) for v in EQUIVALENCE_WINDS]
     with ProcessPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as ex:
-        futs = {job: ex.submit(E.run_case, job[1], job[0], 1, transient + record) for job in jobs}
-        res = {job: f.result() for job, f in futs.items()}
+        futs = {job: ex.submit(E.run_case, job[1], job[0], 1, transient + record, step=job[2]) for job in jobs}
+        res = {(v, ssp): f.result() for (v, ssp, h), f in futs.items() if h is None}
+        halves = {v: f.result() for (v, ssp, h), f in futs.items() if h is not None}
     worst = 0.0
     for v in EQUIVALENCE_WINDS:
         ref, fast = res[(v, E.REFERENCE)], res[(v, E.FAST)]
@@ -105,6 +129,15 @@ def equivalence(record: float = FULL_RECORD, transient: float = 30.0) -> int:
                                   f"{(transient + record) / ref['wall']:.2f}x, rotor cut {(transient + record) / fast['wall']:.2f}x "
                                   "real time (two processes at a time)"))
         worst = max(worst, max(abs(d) / E.limit(q) for q, _, _, _, d in rows))
+        if v in halves:
+            z = _zero_step_rows(ref, halves[v], fast, transient)
+            print(f"\nDELs against the reference's zero-step limit 2 R(0.5 ms) - R(1 ms), {v:g} m/s:\n")
+            print("| DEL | 1 ms | 0.5 ms | limit | rotor cut | 1 ms - limit | rotor cut - limit |")
+            print("|---|---|---|---|---|---|---|")
+            for q, r1, r2, lim, f, d1, df in z:
+                print(f"| {q} | {r1:.6g} | {r2:.6g} | {lim:.6g} | {f:.6g} | {100 * d1:+.2f} % | {100 * df:+.2f} % |")
+            print(f"\nover 1 % of the limit: the 1 ms reference {sum(abs(r[5]) > 0.01 for r in z)}, the rotor cut "
+                  f"{sum(abs(r[6]) > 0.01 for r in z)} of {len(z)}")
     print(f"\nthe largest difference relative to its limit: {worst:.2f}")
     return 0
 
@@ -116,9 +149,12 @@ def main(argv=None) -> int:
     ap.add_argument("--transient", type=float, default=30.0, help="start-up transient [s]")
     ap.add_argument("--parallel", action="store_true", help="also run each case on every core at once")
     ap.add_argument("--equivalence", action="store_true", help="the three 600 s cases of issue 23, both systems")
+    ap.add_argument("--half-step", action="store_true",
+                    help="with --equivalence: the reference at 0.5 ms too, the DELs against its zero-step limit")
+    ap.add_argument("--equivalence-record", type=float, default=FULL_RECORD, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.equivalence:
-        return equivalence()
+        return equivalence(record=a.equivalence_record, half_step=a.half_step)
     print(f"one DLC 1.2 case at {a.wind:g} m/s (seed 1), {a.transient:g} s transient + {a.record:g} s record, "
           f"{time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores")
     args = lambda ssp: [ssp, a.wind, a.record, a.transient]   # noqa: E731
