@@ -39,19 +39,25 @@ def _offline(m, u, H_total, record_every_step=True):
     return np.array(ts), np.array(rows), y
 
 
+def _online(m, u, T, H=1e-3):
+    """(state, damage sums) after T of 1 ms communication steps with the sums on, from the static start."""
+    y = m.static_equilibrium(u).y.copy()
+    acc = np.zeros(N_LACC)
+    out = np.empty(len(OUTPUT_NAMES))
+    stats = np.empty(N_STAT)
+    for k in range(int(round(T / H))):
+        assert m.communication_step(y, k * H, (k + 1) * H, u, out, stats, life=acc)
+    return y, acc
+
+
 def test_online_equals_offline_every_internal_step():
     p = Parameters({"n_in": 400.0, "T_in": 20000.0})
     m = GearStage(p)
     u = m.inputs()
     T = 0.05
-    # online: 1 ms communication steps, the damage sums since the start
-    y = m.static_equilibrium(u).y.copy()
-    acc = np.zeros(N_LACC)
-    out = np.empty(len(OUTPUT_NAMES))
-    stats = np.empty(N_STAT)
     H = 1e-3
-    for k in range(int(round(T / H))):
-        assert m.communication_step(y, k * H, (k + 1) * H, u, out, stats, life=acc)
+    # online: 1 ms communication steps, the damage sums since the start
+    y, acc = _online(m, u, T, H)
     # offline: the same run recorded at every internal step
     t, rec, y_off = _offline(GearStage(p), u, T)
     assert np.allclose(y, y_off, rtol=1e-9, atol=1e-14)  # the internal grid does not move with H (times to rounding)
@@ -102,12 +108,7 @@ def test_sparse_sums_close_to_every_internal_step():
     m = GearStage(p)
     u = m.inputs()
     T = 0.05
-    y = m.static_equilibrium(u).y.copy()
-    acc = np.zeros(N_LACC)
-    out = np.empty(len(OUTPUT_NAMES))
-    stats = np.empty(N_STAT)
-    for k in range(int(round(T / 1e-3))):
-        m.communication_step(y, k * 1e-3, (k + 1) * 1e-3, u, out, stats, life=acc)
+    _, acc = _online(m, u, T)
     assert np.all(np.isfinite(acc))
     t, rec, _ = _offline(GearStage(p), u, T)
     assert len(t) - 1 > 20 * SPARSE_EVERY

@@ -91,12 +91,18 @@ def xy_factors(alpha: float) -> tuple[float, float, float]:
     """(e, X, Y) of ISO 281 Table 3 for a single-row angular contact ball bearing of nominal contact angle
     alpha [rad]; the table's rows are 20, 25, 30, 35 and 40 deg, an angle between rows is interpolated
     linearly (as the table's footnote allows for intermediate angles), outside them refused."""
+    return _angle_table(ISO281_XY, alpha, "ISO 281 Table 3")
+
+
+def _angle_table(table: dict, alpha: float, source: str) -> tuple:
+    """A standard's factors by nominal contact angle (table: deg -> row), linear between its rows, an angle
+    outside them refused naming alpha_0 and the table's range (ISO 281 Table 3, ISO 76 Table 3)."""
     deg = math.degrees(alpha)
-    keys = sorted(ISO281_XY)
+    keys = sorted(table)
     if not (keys[0] - 1e-9 <= deg <= keys[-1] + 1e-9):
-        raise LifeInputError("alpha_0", f"{deg:.3g} deg", "20..40 deg (ISO 281 Table 3)")
-    rows = np.array([ISO281_XY[k] for k in keys])
-    return tuple(float(np.interp(deg, keys, rows[:, c])) for c in range(3))
+        raise LifeInputError("alpha_0", f"{deg:.3g} deg", f"{keys[0]:g}..{keys[-1]:g} deg ({source})")
+    rows = np.array([table[k] for k in keys])
+    return tuple(float(np.interp(deg, keys, rows[:, c])) for c in range(rows.shape[1]))
 
 
 def equivalent_load(F_r, F_a, alpha: float):
@@ -605,12 +611,7 @@ def static_load_rating(D_w: float, D_pw: float, alpha: float, Z: int, i: int = 1
 def x0y0_factors(alpha: float) -> tuple[float, float]:
     """(X0, Y0) of ISO 76 Table 3 for a single-row angular contact ball bearing of nominal angle alpha [rad]
     (rows 15..45 deg, linear between them, outside refused)."""
-    deg = math.degrees(alpha)
-    keys = sorted(ISO76_X0Y0)
-    if not (keys[0] - 1e-9 <= deg <= keys[-1] + 1e-9):
-        raise LifeInputError("alpha_0", f"{deg:.3g} deg", "15..45 deg (ISO 76 Table 3)")
-    rows = np.array([ISO76_X0Y0[k] for k in keys])
-    return tuple(float(np.interp(deg, keys, rows[:, c])) for c in range(2))
+    return _angle_table(ISO76_X0Y0, alpha, "ISO 76 Table 3")
 
 
 def static_equivalent_load(F_r, F_a, alpha: float):
