@@ -65,7 +65,9 @@ def test_discon_in_is_this_turbine(t):
     assert d["PerfFileName"].strip('"') == tu.PERF_TXT
 
 
-def test_rotor_performance_is_the_published_table(t):
+def test_rotor_performance_is_the_published_table_continued(t):
+    """ROSCO's Cp_Ct_Cq.txt is the turbine's table: NREL's published 30 x 30 (tip-speed ratio 2..12, pitch
+    -5..30 deg) untouched, continued to 89 deg and down to a ratio of 0.97 by the BEM surface."""
     from rosco.toolbox.utilities import load_from_txt
     src = tu.rotor_performance(t)
     import contextlib, io
@@ -73,9 +75,48 @@ def test_rotor_performance_is_the_published_table(t):
         written = load_from_txt(str(tu.ROSCO_DIR / tu.PERF_TXT))
     for a, b in zip(src, written):
         np.testing.assert_allclose(b, a, rtol=2e-3, atol=1e-6)     # rosco writes 4-6 digits
-    p, tsr, cp, _, _ = src
-    assert cp.shape == (len(tsr), len(p)) == (30, 30)
+    p, tsr, cp, ct, cq = src
+    pub = tu.published_performance(t)
+    assert pub[2].shape == (30, 30) and cp.shape == (len(tsr), len(p)) == (33, 79)
+    np.testing.assert_array_equal(p[:30], pub[0])
+    np.testing.assert_array_equal(tsr[3:], pub[1])
+    for a, b in zip((cp, ct, cq), pub[2:]):
+        np.testing.assert_array_equal(a[3:, :30], b)                # NREL's numbers wherever NREL gives one
+    assert np.degrees(p[-1]) == pytest.approx(89.14, abs=0.01) and tsr[0] == pytest.approx(0.9655, abs=1e-4)
+    np.testing.assert_allclose(cq[:, 30:], cp[:, 30:] / tsr[:, None], rtol=1e-12)
     assert cp.max() == pytest.approx(0.4767, abs=1e-4)
+
+
+def test_bem_surface_reproduces_nrel_table_and_feathers(t):
+    """The BEM surface (hgrbs_tools.turbine.bem: CCBlade on NREL's blade and polars, committed) is an independent
+    computation of NREL's table: on the 900 points they share it agrees to 0.0075 rms in Cp (0.034 at worst,
+    at a ratio of 12 and 17 deg, Cp -1.26), to 0.0065 on the 30 deg edge where the continuation starts.  Past
+    30 deg the rotor feathers: at every ratio >= 2 Cp falls with pitch and turns negative by 60 deg; and the
+    table now holds rated power at rated speed in the gusts a class-A 24 m/s record reaches (to 37 m/s),
+    which NREL's 30 deg could not (it ends at 28.1 m/s)."""
+    from hgrbs_tools.turbine import bem
+    from rosco.toolbox.turbine import RotorPerformance
+    b_tsr, b_pitch, b_cp, b_ct = bem.read(t["path"].parent / t["rotor_performance"]["extension"]["file"])
+    p, tsr, cp, ct, cq = tu.published_performance(t)
+    d = b_cp[3:, :30] - cp
+    print(f"\nBEM vs NREL's table: Cp rms {np.sqrt((d ** 2).mean()):.4f}, max {np.abs(d).max():.4f}, "
+          f"30 deg edge {np.abs(d[:, -1]).max():.4f}; Ct rms {np.sqrt(((b_ct[3:, :30] - ct) ** 2).mean()):.4f}")
+    assert np.sqrt((d ** 2).mean()) < 0.0080 and np.abs(d).max() < 0.035 and np.abs(d[:, -1]).max() < 0.0070
+    assert np.sqrt(((b_ct[3:, :30] - ct) ** 2).mean()) < 0.0075
+    X = tu.rotor_performance(t)
+    past = X[2][3:, 29:]                                            # ratio >= 2, from 30 deg on
+    assert (np.diff(past, axis=1) < 1e-4).all()
+    assert (past[:, -1] < 0).all() and (X[2][3:, np.degrees(X[0]) > 60] < 0).all()
+    R, w = t["rotor_radius"], t["rated_rotor_speed_rad_s"]
+    eta = t["eta_up"] * t["generator_efficiency"]
+    need = lambda v: t["rated_power"] / (eta * 0.5 * t["rho_air"] * math.pi * R * R * v ** 3)   # Cp for rated power
+    old, new = RotorPerformance(cp, p, tsr), RotorPerformance(X[2], X[0], X[1])
+    lowest = lambda rp, v: float(rp.interp_surface(rp.pitch_initial_rad[-1], w * R / v))        # at the last pitch
+    assert lowest(old, 28.0) < need(28.0) and lowest(old, 28.5) > need(28.5)     # NREL's edge: ~28.1 m/s
+    for v in (30.0, 33.0, 37.0):
+        grid = np.radians(np.arange(30.0, 60.0, 0.25))
+        c = np.array([float(new.interp_surface(b, w * R / v)) for b in grid])
+        assert (c < need(v)).any(), v                                        # some pitch below 60 deg holds it
 
 
 def test_rated_wind_gives_rated_power(t):

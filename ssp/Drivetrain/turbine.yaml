@@ -35,6 +35,7 @@ cut_out:            {value: 25.0,   unit: m/s,      source: "[WP]/[R28] v_max 25
 rho_air:            {value: 1.225,  unit: kg/m3,    source: "[IEC] 6.3 standard air density"}
 iec_class:          {value: "IIA",  unit: "1",      source: "[OURS] class II (V_ref 42.5 m/s, V_ave 8.5 m/s), turbulence category A (I_ref 0.16): a 70 m, 1.5 MW rotor on an 84 m tower is a class II/IIIA machine; A is the conservative turbulence category for drivetrain loads"}
 v_ref:              {value: 42.5,   unit: m/s,      source: "[IEC] Table 1, class II"}
+wind_shear:         {value: 0.2,    unit: "1",      source: "[IEC] 6.3.2.2 normal wind profile: power law, exponent 0.2 (the mean wind over the rotor disc for the rotor-effective wind)"}
 i_ref:              {value: 0.16,   unit: "1",      source: "[IEC] Table 1, category A"}
 
 # rotor performance: dimensionless, so the table is legitimate at another radius (the same blade shape scaled)
@@ -42,6 +43,12 @@ rotor_performance:
   file: rotor/NREL-2p8-127_Cp_Ct_Cq.txt
   source: "[R28] Cp, Ct, Cq on 30 tip-speed ratios (2..12) x 30 pitch angles (-5..30 deg), computed by NREL for the 63.5 m rotor; used at R = 35 m (scaled radius, Reynolds-number effects neglected)"
   original_radius: {value: 63.5, unit: m, source: "[R28] 127 m rotor"}
+  # the table continued past 30 deg of pitch (to 89 deg) and below a tip-speed ratio of 2 (to 0.97) by the same
+  # rotor's blade-element momentum surface (hgrbs_tools.turbine.bem: WISDEM's CCBlade on [R28]'s blade and polars,
+  # rosco.toolbox's settings); NREL's numbers kept wherever NREL gives one (definition.extended_performance)
+  extension:
+    file: rotor/NREL-2p8-127_BEM_Cp_Ct.csv
+    source: "[R28] OpenFAST model's NREL-2p8-127_AeroDyn15_blade.dat, Airfoils/*Polar*.dat and ElastoDyn radii, cone and tilt (commit fc11f439), through WISDEM's CCBlade: it reproduces NREL's table to 0.0075 rms in Cp (0.0064 at the 30 deg edge)"
 
 # inertias
 hub_inertia:        {value: 2.998e4, unit: kg.m2,   source: "[WP] HubIner"}
@@ -93,5 +100,16 @@ controller:
   min_pitch: 0.0
   max_pitch: 1.57
   max_torque_factor: 1.1
-  DISCON: {Ext_Interface: 0}   # "[OURS] the standard Bladed avrSWAP interface (no OpenFAST extended records)"
+  # the safety system: ROSCO's own shutdown (SD_*), tripped by the generator speed.  "[OURS] the DTU Wind Energy
+  # controller's overspeed limit, +25 % of rated (SD_MaxGenSpd 1.25 x 209.44 rad/s), on the generator speed
+  # low-passed at 3.14 rad/s (0.5 Hz: above the rotor's gust response, below the drivetrain's 4.9 Hz torsional
+  # mode; ROSCO's default 0.42 rad/s would let a gust's peak through for ~2 s); then one stage to the end of the
+  # record: the blades feather at the actuator's 10 deg/s (max_pitch_rate) and the generator torque ramps down
+  # at ROSCO's default 750 N.m/s (rated torque to 0 in 10 s, braking while the blades feather).  Armed from
+  # 30 s (SD_TimeActivate): a simulation's start (rosco.toolbox.sim.Sim starts with no generator torque) is
+  # not the turbine's, and the design load cases discard their first 30 s (hgrbs_tools.loads.dlc)."
+  SD_Mode: 1
+  DISCON: {Ext_Interface: 0, SD_TimeActivate: 30.0, SD_EnableGenSpeed: 1, SD_MaxGenSpd: 261.799, SD_GenSpdCornerFreq: 3.1416,
+           SD_Method: 1, SD_Stage_N: 1, SD_StageTime: [10000.0], SD_MaxPitchRate: [0.1745], SD_MaxTorqueRate: [750.0]}
+  # "[OURS] Ext_Interface 0: the standard Bladed avrSWAP interface (no OpenFAST extended records)"
   DT: 0.01                 # "[OURS] DISCON sample time 10 ms: the controller's own rate, served at any communication step that divides it"

@@ -587,21 +587,32 @@ BEARING_STYLES = {1: dict(color="#0072B2", marker="o"), 2: dict(color="#E69F00",
 
 
 TRIP_OVERSPEED = 0.25
-"""[1] The overspeed a safety system trips at, as a fraction over rated rotor speed: the DTU Wind Energy
-controller's overspeed limit (+25 %).  ``safety_flags`` reports a case past it as one a real turbine would
-have shut down; the case itself is not stopped (the runner has no event), so its record past the trip is
-not a shutdown's and says so."""
+"""[1] The overspeed the safety system trips at, as a fraction over rated rotor speed: the DTU Wind Energy
+controller's overspeed limit (+25 %).  The trip itself is ROSCO's own shutdown (turbine.yaml's controller:
+``SD_EnableGenSpeed`` at ``SD_MaxGenSpd`` = 1.25 x rated generator speed, on the speed low-passed at
+``SD_GenSpdCornerFreq``): the blades feather to ``PC_MaxPit`` and the torque ramps down, so a tripped case's
+record from then on is a shutdown's.  This number is what the flags compare the unfiltered peak with."""
+
+SHUTDOWN_PITCH_FRACTION = 0.9
+"""[1] A record whose pitch reaches this fraction of the largest pitch (ROSCO's ``PC_MaxPit``, the rotor's
+``pitch_max``: 90 deg) has been feathered by ROSCO's shutdown: normal operation needs under 50 deg up to the
+37 m/s a class-A 24 m/s record reaches (tests/test_turbine.py), and ROSCO's pitch loop never commands the
+feathered position.  ROSCO reports no shutdown flag through the Bladed interface, so the record's pitch is
+how the runner learns of it."""
 
 
 def safety_flags(ds, trip: float = TRIP_OVERSPEED, t: dict | None = None) -> list[dict]:
     """Per finished case of a DLC dataset (fatigue or extreme), from the record's statistics: the peak rotor
     speed and its overspeed over rated, the time off the rotor table during the record (``Rotor.t_off_table``
-    is a running total: its max - min), and whether the overspeed trip (``trip`` over rated) would have shut
-    the turbine down."""
+    is a running total: its max - min), ROSCO's warnings, whether the peak passed the trip (``trip`` over
+    rated) and whether the case ended in ROSCO's shutdown (``shutdown``: the record's pitch reached
+    ``SHUTDOWN_PITCH_FRACTION`` of the largest pitch)."""
     t = t or turbine()
     rated = float(t["rated_rotor_speed"])
+    feathered = SHUTDOWN_PITCH_FRACTION * float(t["controller"]["max_pitch"])
     ch = list(ds["channel"].values)
     jn, jt = ch.index("Rotor.n_rotor"), ch.index("Rotor.t_off_table")
+    jp = ch.index("Rotor.pitch")
     jw = ch.index("Controller.rosco_warnings") if "Controller.rosco_warnings" in ch else None
     out = []
     for k in range(ds.sizes["case"]):
@@ -614,24 +625,28 @@ def safety_flags(ds, trip: float = TRIP_OVERSPEED, t: dict | None = None) -> lis
                     # ROSCO's WARNING/ERROR lines in the record (a running count: its max - min)
                     "rosco_warnings": (None if jw is None else
                                        int(round(ds["max"].values[k, jw] - ds["min"].values[k, jw]))),
-                    "trip": peak > (1.0 + trip) * rated})
+                    "peak_pitch": float(ds["max"].values[k, jp]),
+                    "trip": peak > (1.0 + trip) * rated,
+                    "shutdown": float(ds["max"].values[k, jp]) >= feathered})
     return out
 
 
 def format_safety(rows: list[dict], trip: float = TRIP_OVERSPEED) -> str:
-    """The safety flags as lines for ``hgrbs dlc``: per case its peak overspeed and time off the rotor
-    table, TRIP where the safety system would have shut the turbine down; a last line counts the trips."""
-    lines = [f"safety (overspeed trip at +{trip:.0%} of rated rotor speed, the DTU controller's): per case the "
-             "peak rotor speed over rated, the time off the rotor table and ROSCO's WARNING/ERROR lines in the "
-             "record"]
+    """The safety flags as lines for ``hgrbs dlc``: per case its peak overspeed, time off the rotor table and
+    ROSCO's warnings; TRIP where the peak passed the trip, SHUTDOWN where ROSCO shut the turbine down; a last
+    line counts both."""
+    lines = [f"safety (ROSCO's overspeed shutdown at +{trip:.0%} of rated generator speed, the DTU controller's "
+             "limit): per case the peak rotor speed over rated, the time off the rotor table and ROSCO's "
+             "WARNING/ERROR lines in the record"]
     for r in rows:
         warn = "" if r.get("rosco_warnings") is None else f"  ROSCO warnings {r['rosco_warnings']}"
         lines.append(f"  {r['case']:24s} peak {r['peak_rpm']:6.2f} r/min ({r['overspeed']:+6.1%})  off the table "
-                     f"{r['t_off_table']:7.2f} s{warn}" + ("  TRIP: a safety system would have shut it down"
-                                                          if r["trip"] else ""))
-    n = sum(r["trip"] for r in rows)
-    lines.append(f"  {n} of {len(rows)} case(s) past the trip" + (" (their records past the trip are not a "
-                 "shutdown's)" if n else ""))
+                     f"{r['t_off_table']:7.2f} s{warn}" + ("  TRIP (peak past the limit)" if r["trip"] else "")
+                     + (f"  SHUTDOWN (feathered to {math.degrees(r['peak_pitch']):.0f} deg)"
+                        if r.get("shutdown") else ""))
+    n, m = sum(r["trip"] for r in rows), sum(bool(r.get("shutdown")) for r in rows)
+    lines.append(f"  {n} of {len(rows)} case(s) past the trip, {m} ended in a shutdown" +
+                 (" (their records after it are a shutdown's, in the loads as run)" if m else ""))
     return "\n".join(lines)
 
 

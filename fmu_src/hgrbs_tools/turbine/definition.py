@@ -64,12 +64,55 @@ def performance_file(t: dict) -> Path:
     return t["path"].parent / t["rotor_performance"]["file"]
 
 
-def rotor_performance(t: dict | None = None):
-    """(pitch [rad], tsr, Cp, Ct, Cq) of the turbine's table, read by rosco.toolbox."""
+def published_performance(t: dict | None = None):
+    """(pitch [rad], tsr, Cp, Ct, Cq) of the published table (NREL's), read by rosco.toolbox."""
     from rosco.toolbox.utilities import load_from_txt
     t = t or read_turbine()
     with contextlib.redirect_stdout(io.StringIO()):       # rosco prints "Loading rotor performance ..."
         return load_from_txt(str(performance_file(t)))
+
+
+def extended_performance(published, bem):
+    """The published table continued past its edges with the same rotor's BEM surface (``hgrbs_tools.turbine.bem``):
+    NREL's numbers wherever NREL gives one; outside, the published value at the nearest edge point plus the BEM
+    surface's change from that point, Cp(l, b) = Cp_pub(l_e, b_e) + Cp_bem(l, b) - Cp_bem(l_e, b_e) (continuous
+    across the edge; the BEM's own offset there is <= 0.0064 in Cp).  Cq = Cp / tsr outside.  ``bem`` is
+    (tsr, pitch [deg], cp, ct) on a grid that holds the published grid's points (to 4 digits, rosco's format)."""
+    p, tsr, cp, ct, cq = published
+    b_tsr, b_pitch, b_cp, b_ct = bem
+    i0 = int(np.argmin(np.abs(b_tsr - tsr[0])))
+    j1 = int(np.argmin(np.abs(b_pitch - math.degrees(p[-1]))))
+    if (not np.allclose(b_tsr[i0:i0 + len(tsr)], tsr, atol=6e-3)
+            or not np.allclose(b_pitch[j1 - len(p) + 1:j1 + 1], np.degrees(p), atol=6e-3)):
+        raise ValueError("the BEM grid does not hold the published table's grid")
+    if i0 + len(tsr) != len(b_tsr) or j1 - len(p) + 1 != 0:
+        raise ValueError("the BEM grid extends the published one below in tip-speed ratio and above in pitch only")
+    n_t, n_p = len(b_tsr), len(b_pitch)
+    ii = np.clip(np.arange(n_t), i0, n_t - 1)          # the nearest published row / column of every BEM point
+    jj = np.clip(np.arange(n_p), 0, j1)
+    out = []
+    for pub, surf in ((cp, b_cp), (ct, b_ct)):
+        edge = pub[ii[:, None] - i0, jj[None, :]]
+        x = edge + surf - surf[ii[:, None], jj[None, :]]
+        x[i0:, :j1 + 1] = pub
+        out.append(x)
+    tsr_x = np.concatenate([b_tsr[:i0], tsr])
+    cq_x = out[0] / tsr_x[:, None]
+    cq_x[i0:, :j1 + 1] = cq
+    pitch = np.concatenate([p, np.radians(b_pitch[j1 + 1:])])
+    return pitch, tsr_x, out[0], out[1], cq_x
+
+
+def rotor_performance(t: dict | None = None):
+    """(pitch [rad], tsr, Cp, Ct, Cq) of the turbine's rotor: the published table, continued by the BEM surface
+    when turbine.yaml's ``rotor_performance`` names one (``extension``)."""
+    from hgrbs_tools.turbine import bem
+    t = t or read_turbine()
+    pub = published_performance(t)
+    ext = t["rotor_performance"].get("extension")
+    if not ext:
+        return pub
+    return extended_performance(pub, bem.read(t["path"].parent / ext["file"]))
 
 
 def gearbox_ratio(t: dict, stage_ratio: float | None = None) -> float:

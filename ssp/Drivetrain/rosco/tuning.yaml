@@ -41,5 +41,18 @@ controller_params:
   min_pitch: 0.0
   max_pitch: 1.57
   max_torque_factor: 1.1
+  SD_Mode: 1
   DISCON:
     Ext_Interface: 0
+    SD_TimeActivate: 30.0
+    SD_EnableGenSpeed: 1
+    SD_MaxGenSpd: 261.799
+    SD_GenSpdCornerFreq: 3.1416
+    SD_Method: 1
+    SD_Stage_N: 1
+    SD_StageTime:
+    - 10000.0
+    SD_MaxPitchRate:
+    - 0.1745
+    SD_MaxTorqueRate:
+    - 750.0
