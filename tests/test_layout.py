@@ -116,10 +116,11 @@ def test_no_import_cycle_in_fmu_src():
 
 
 # What the physics package may import from outside the standard library, as README states it; pyconturb (the
-# IEC turbulence) only in the turbine's wind, whose FMU declares it in its requirements.txt (model.json), and lxml
+# IEC turbulence, and pandas, the format of its grid) only in the turbine's wind, whose FMU declares pyconturb in
+# its requirements.txt (model.json; pandas is pyconturb's own dependency), and lxml
 # only in the SSV reader (no FMU loads it).
 PHYSICS_DEPENDENCIES = {"numpy", "scipy", "numba"}
-PHYSICS_ONLY_IN = {"pyconturb": ("hgrbs.turbine.wind",), "lxml": ("hgrbs.ssv",)}
+PHYSICS_ONLY_IN = {"pyconturb": ("hgrbs.turbine.wind",), "pandas": ("hgrbs.turbine.wind",), "lxml": ("hgrbs.ssv",)}
 
 
 def test_the_physics_package_imports_what_readme_says_and_nothing_else():

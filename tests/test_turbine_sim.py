@@ -64,7 +64,7 @@ def test_turbulent_energy_balance():
     kinetic (rotor, rigid stage with the generator) and strain energy to 1e-4 (measured 1.1e-5; trapezoid integrals of the
     exchanged powers at 1 ms; 600 s runs belong to the studies)."""
     from hgrbs import turbine as tb
-    w = tb.Wind({"v_mean": 15.0, "i_ref": 0.16, "seed": 2, "T_turb": 60.0})
+    w = tb.Wind({"v_mean": 15.0, "i_ref": 0.16, "seed": 2, "T_turb": 60.0, "field": 0})      # the hub point
     n0, b0 = steady_start(w.speed(0.0))
     r = ts.simulate_turbine(w.speed, 20.0, n0, b0)
     out = r["W_el"][-1] + r["W_loss"][-1] + (r["E_kin"][-1] - r["E_kin"][0]) + (r["E_shaft"][-1] - r["E_shaft"][0])
@@ -76,9 +76,10 @@ def test_turbulent_energy_balance():
 
 def test_turbulent_overspeed_and_stall_in_sim():
     """The retuned ROSCO in rosco.toolbox.sim.Sim over 630 s of the system's class-A turbulence (seed 1, the
-    first 30 s discarded): at 14, 18 and 22 m/s the rotor peaks at most +15 % over rated and never stalls
-    (tip-speed ratio >= the table's lowest, 2); at 24 m/s the peak comes with the pitch past the table's
-    30 deg (the table's limit, docs/turbine.md), and the pitch gains are of the stabilising sign (PC_GS_KP < 0)."""
+    first 30 s discarded), the rotor-effective wind: at 14, 18, 22 and 24 m/s the rotor peaks at most +15 % over
+    rated and never stalls (tip-speed ratio >= the table's lowest, 2); in the hub-point wind (the option) at
+    24 m/s too, its peak with the pitch past NREL's 30 deg (the BEM continuation at work: the published table
+    alone let it reach +23 %, docs/turbine.md); and the pitch gains are of the stabilising sign (PC_GS_KP < 0)."""
     import re
     from hgrbs_tools.turbine import definition as tu
     d = (tu.ROSCO_DIR / tu.DISCON_IN).read_text()
@@ -91,11 +92,16 @@ def test_turbulent_overspeed_and_stall_in_sim():
         k = int(np.argmax(rec["n_rotor"][3000:])) + 3000
         print(f"{v:g} m/s: peak {r['peak_rpm']:.2f} rpm ({r['overspeed']:+.1%}), lowest tip-speed ratio "
               f"{r['min_tsr']:.2f}, pitch at the peak {math.degrees(rec['pitch'][k]):.1f} deg")
-        if v < 24.0:
-            assert r["overspeed"] <= 0.15, v
-            assert r["min_tsr"] >= ts.STALL_TSR and r["t_stall"] == 0.0, v
-        else:
-            assert rec["pitch"][k] > math.radians(30.0)
+        assert r["overspeed"] <= 0.15, v
+        assert r["min_tsr"] >= ts.STALL_TSR and r["t_stall"] == 0.0, v
+    r = ts.turbulent_sim(24.0, 1, field=0)
+    rec = r["rec"]
+    k = int(np.argmax(rec["n_rotor"][3000:])) + 3000
+    print(f"24 m/s, hub point: peak {r['peak_rpm']:.2f} rpm ({r['overspeed']:+.1%}), lowest tip-speed ratio "
+          f"{r['min_tsr']:.2f}, pitch at the peak {math.degrees(rec['pitch'][k]):.1f} deg, "
+          f"largest {math.degrees(rec['pitch'][3000:].max()):.1f} deg")
+    assert r["overspeed"] <= 0.15 and r["min_tsr"] >= ts.STALL_TSR
+    assert rec["pitch"][3000:].max() > math.radians(30.0)
 
 
 def test_rosco_sim_keeps_roscos_console_off_the_hosts_stdout(tmp_path):

@@ -73,5 +73,5 @@ def test_turbulent_peak_through_the_system_equals_rosco_sim(built):
           f"({ours['peak_rpm'] / sim['peak_rpm'] - 1:+.2%}); mean power {ours['mean_P'] / 1e3:.1f} / "
           f"{sim['mean_P'] / 1e3:.1f} kW")
     assert np.std(ours["rec"]["v"]) > 1.5                       # turbulent (sigma_1 = 2.8 m/s)
-    assert sim["overspeed"] > 0.02
+    assert sim["overspeed"] > 0.01
     assert ours["peak_rpm"] == pytest.approx(sim["peak_rpm"], rel=0.02)

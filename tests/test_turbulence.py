@@ -1,5 +1,6 @@
 """The drivetrain's wind: pyconturb's IEC 61400-1 Kaimal turbulence at the normal turbulence model's sigma_1.
 
+At the hub point (``field`` 0):
 - sigma_u of the generated wind within 5 % of sigma_1 = I_ref (0.75 V_hub + 5.6), averaged over 8 seeds
   (and each seed within 5 % too: pyconturb scales each realisation's spectrum to the target variance);
 - its spectrum against the IEC Kaimal spectrum: in every 1/3-decade band from 2 mHz to 10 Hz the periodogram
@@ -7,6 +8,10 @@
 - the same seed gives the same wind at the same times whatever the order and spacing of the calls (any
   communication step), another seed another wind; the series repeats continuously after T_turb;
 - numpy's global random state is not changed (pyconturb seeds the global generator; the wrapper restores it).
+The rotor-effective wind (``field`` 1, the default): the disc's 24 points are equal-area cells; the mean is the
+disc average of the power-law profile; against the hub point the spectrum is the same at the low frequencies
+(the field is coherent over the disc there) and 1/24 of it at the high ones (the points are incoherent, so the
+average of 24 has 1/24 of the variance): the two limits the averaging must have.
 """
 import numpy as np
 import pytest
@@ -23,7 +28,7 @@ V, IREF, SEEDS, DT = 11.0, 0.16, range(1, 9), 0.05
 def series():
     out = []
     for s in SEEDS:
-        w = tb.Wind({"v_mean": V, "i_ref": IREF, "seed": s, "dt_turb": DT, "T_turb": 660.0})
+        w = tb.Wind({"v_mean": V, "i_ref": IREF, "seed": s, "dt_turb": DT, "T_turb": 660.0, "field": 0})
         x = V + np.asarray(w._u)                                    # the samples ...
         assert [w.speed(k * DT) for k in (0, 1, 777, 13199)] == [x[k] for k in (0, 1, 777, 13199)]   # ... are speed
         out.append(x)
@@ -71,6 +76,48 @@ def test_spectrum_is_iec_kaimal(series):
     m = (fw >= 0.01) & (fw <= 1.0)
     assert np.all(np.abs(pw[m] / (c * tb.kaimal_psd(fw[m], sigma1, V, 84.0)) - 1.0) < 0.35)   # single bins
     assert tb.kaimal_length(84.0) == pytest.approx(340.2)
+
+
+def test_disc_points_are_equal_area_cells():
+    y, z = tb.wind.disc_points(35.0)
+    r = np.hypot(y, z)
+    assert y.size == tb.wind.DISC_RINGS * tb.wind.DISC_SECTORS == 24
+    for k in range(3):                                   # ring k: 8 points at the radius halving its area
+        ring = r[8 * k:8 * k + 8]
+        lo, hi = 35.0 * np.sqrt(k / 3), 35.0 * np.sqrt((k + 1) / 3)
+        np.testing.assert_allclose(np.pi * (ring ** 2 - lo ** 2), np.pi * (hi ** 2 - ring ** 2), rtol=1e-12)
+    ang = np.arctan2(y, z).reshape(3, 8)                # 8 sectors a ring, the rings turned by half a sector
+    np.testing.assert_allclose(np.sort(np.mod(ang[0], 2 * np.pi)), np.pi / 8 + np.arange(8) * np.pi / 4, atol=1e-12)
+    np.testing.assert_allclose(np.sort(np.mod(ang[1], 2 * np.pi)), np.pi / 4 + np.arange(8) * np.pi / 4, atol=1e-12)
+    assert abs(y.mean()) < 1e-12 and abs(z.mean()) < 1e-12
+
+
+def test_rotor_effective_wind_averages_the_disc():
+    sigma1 = tb.ntm_sigma(V, IREF)
+    y, z = tb.wind.disc_points(35.0)
+    hub, disc = [], []
+    for s in (1, 2, 3, 4):
+        base = {"v_mean": V, "i_ref": IREF, "seed": s, "dt_turb": DT, "T_turb": 660.0, "z_hub": 84.0}
+        hub.append(np.asarray(tb.Wind({**base, "field": 0})._u))
+        w = tb.Wind({**base, "R_disc": 35.0, "shear": 0.2})          # the default field: the disc
+        assert int(w.p["field"]) == 1
+        disc.append(np.asarray(w._u))
+        # the mean: the disc average of the power-law profile (0.9965 V at R/H = 35/84)
+        assert w._u.mean() == pytest.approx(V * (((84.0 + z) / 84.0) ** 0.2).mean() - V, abs=1e-9)
+    hub, disc = np.array(hub), np.array(disc)
+    n = hub.shape[1]
+    f = np.fft.rfftfreq(n, DT)
+    ph = (np.abs(np.fft.rfft(hub - hub.mean(axis=1, keepdims=True), axis=1)) ** 2).mean(axis=0)
+    pd_ = (np.abs(np.fft.rfft(disc - disc.mean(axis=1, keepdims=True), axis=1)) ** 2).mean(axis=0)
+    low = (f > 0) & (f < 4e-3)
+    high = (f > 2.0) & (f < 9.0)
+    r_low, r_high = pd_[low].sum() / ph[low].sum(), pd_[high].sum() / ph[high].sum()
+    ratio = disc.std(axis=1).mean() / sigma1
+    print(f"\nrotor-effective / hub: spectrum below 4 mHz {r_low:.3f}, 2-9 Hz {r_high:.4f} (1/24 = {1 / 24:.4f}); "
+          f"sigma {ratio:.3f} of sigma_1")
+    assert r_low == pytest.approx(1.0, abs=0.05)
+    assert r_high == pytest.approx(1.0 / 24.0, rel=0.10)
+    assert 0.6 < ratio < 0.9
 
 
 def test_same_seed_same_wind_on_any_step_and_periodic():

@@ -175,6 +175,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     ap.add_argument("--record", type=float, default=600.0, help="--turbulent: record after 30 s [s] (default 600)")
     ap.add_argument("--discon", type=Path, default=None, help="--turbulent: Sim's DISCON.IN (default: the committed)")
+    ap.add_argument("--hub", action="store_true",
+                    help="--turbulent: the hub-point wind (Wind.field 0) instead of the rotor-effective wind")
     ap.add_argument("--rotor-inertia", type=float, default=None,
                     help="--turbulent: Sim's rotor inertia [kg.m2] (default turbine.yaml's; the controller unchanged)")
     a = ap.parse_args(argv)
@@ -199,11 +201,13 @@ def _turbulent_table(a) -> int:
     print("|---" * (head.count("|") - 1 + (2 if a.system else 0)) + "|")
     for v in a.winds or list(OVERSPEED_WINDS + REGION2_WINDS):
         for seed in a.seeds:
-            r = turbulent_sim(v, seed, a.record, discon=a.discon, t=t)
+            field = 0 if a.hub else None
+            r = turbulent_sim(v, seed, a.record, discon=a.discon, t=t, field=field)
             row = (f"| {v:g} | {seed} | {r['peak_rpm']:.2f} | {r['overspeed']:+.1%} | {r['min_tsr']:.2f} | "
                    f"{r['t_stall']:.1f} | {r['mean_P'] / 1e3:.1f} |")
             if a.system:
-                y = turbulent_system(a.system, v, seed, a.record)
+                y = turbulent_system(a.system, v, seed, a.record,
+                                     extra=None if field is None else {"Wind.field": (0, "1", "Integer")})
                 row += f" {y['peak_rpm']:.2f} | {y['peak_rpm'] / r['peak_rpm'] - 1:+.2%} |"
             print(row, flush=True)
     return 0
@@ -280,21 +284,24 @@ def turbulent_stats(t_, n_rotor, v, P_el, transient: float, t: dict | None = Non
             "t_stall": float(np.count_nonzero(tsr < STALL_TSR) * step), "mean_P": float(P[k].mean())}
 
 
-def turbulent_wind(v: float, seed: int, t: dict | None = None, i_ref: float | None = None):
+def turbulent_wind(v: float, seed: int, t: dict | None = None, i_ref: float | None = None, field: int | None = None):
     """The system's wind (hgrbs.turbine.Wind with systems.turbine_case_values' settings: the same pyconturb
-    series the Wind FMU plays for this mean wind and seed)."""
+    series the Wind FMU plays for this mean wind and seed); ``field`` 0 the hub point, 1 the rotor-effective
+    wind (default: the Wind's own, 1)."""
     from hgrbs_tools.systems.ssp import turbine_case_values
     vals = turbine_case_values(v, seed=seed, i_ref=i_ref, t=t)
+    if field is not None:
+        vals["Wind.field"] = (int(field), "1", "Integer")
     return tb.Wind({k.split(".", 1)[1]: x[0] for k, x in vals.items() if k.startswith("Wind.")})
 
 
 def turbulent_sim(v: float, seed: int, record: float = 600.0, transient: float = 30.0, discon=None,
-                  t: dict | None = None) -> dict:
+                  t: dict | None = None, field: int | None = None) -> dict:
     """rosco.toolbox.sim.Sim over ``transient + record`` s of the system's turbulent wind at mean ``v``, seed
     ``seed``, from the system's start (the table's steady state at v): :func:`turbulent_stats` of it, with
     the record (``rec``)."""
     t = t or tu.read_turbine()
-    w = turbulent_wind(v, seed, t)
+    w = turbulent_wind(v, seed, t, field=field)
     n0, b0 = steady_start(v, t)
     r = simulate_rosco_sim(w.speed, transient + record, n0, b0, t=t, discon=discon)
     return {**turbulent_stats(r["t"], r["n_rotor"], r["v"], r["P_el"], transient, t), "rec": r}

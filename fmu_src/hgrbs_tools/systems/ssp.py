@@ -199,6 +199,8 @@ def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: f
         "Wind.v_mean": (float(v_mean), "m/s", "Real"),
         "Wind.i_ref": (float(t["i_ref"] if i_ref is None else i_ref), "1", "Real"),
         "Wind.z_hub": (float(t["hub_height"]), "m", "Real"),
+        "Wind.R_disc": (float(t["rotor_radius"]), "m", "Real"),
+        "Wind.shear": (float(t["wind_shear"]), "1", "Real"),
         "Wind.seed": (int(seed), "1", "Integer"),
         "Wind.T_turb": (float(T_turb), "s", "Real"),
         "Wind.gust_V": (float(gust_V), "m/s", "Real"),
