@@ -359,7 +359,8 @@ def test_cli_writes_the_tables_of_a_small_dlc_netcdf(p, tmp_path, capsys):
                 "ldd_input_torque.csv": "T_low [N m],T_high [N m],T_mid [N m],hours [h]",
                 "markov_input_torque.csv": "range_low [N m],range_high [N m],range_mid [N m]",
                 "dels_lifetime.csv": "channel,unit,m [-],N_eq [cycles],DEL_1Hz [unit],DEL_1e7 [unit]",
-                "extremes.csv": "channel,unit,max [unit],max_case,max_time [s],min [unit],min_case,min_time [s]"}
+                "extremes.csv": "channel,unit,max [unit],max_case,max_time [s],min [unit],min_case,min_time [s]",
+                "sensitivity.csv": "variant,k [-],C [m/s],availability [-],operating_hours [h],bearing1_damage [-]"}
     for name, head in expected.items():
         assert (out / name).read_text().splitlines()[0].startswith(head), name
     head, rows = _read(out / "bearings.csv")
@@ -373,6 +374,22 @@ def test_cli_writes_the_tables_of_a_small_dlc_netcdf(p, tmp_path, capsys):
         for mode in ("root", "flank"):
             peak, avg = g[(gear, mode, "engagement peaks")], g[(gear, mode, "time-averaged")]
             assert peak["note"] == "" and float(peak["S [-]"]) < float(avg["S [-]"])
+    # the sensitivity: the availability scales every damage and the hours alike (L10h unchanged); a site's
+    # operating hours are 20 years x 8766 h x its Weibull probability of cut-in..cut-out
+    import math
+    head, rows = _read(out / "sensitivity.csv")
+    sv = {r[0]: dict(zip(head, r)) for r in rows}
+    base, a97 = sv["as set"], sv["availability 0.97"]
+    for j in range(1, 5):
+        assert float(a97[f"bearing{j}_damage [-]"]) == pytest.approx(0.97 * float(base[f"bearing{j}_damage [-]"]), rel=1e-9)
+        assert float(a97[f"bearing{j}_L10h [h]"]) == pytest.approx(float(base[f"bearing{j}_L10h [h]"]), rel=1e-9)
+    c1 = sv["IEC class I (V_ave 10 m/s, Rayleigh)"]
+    C = 10.0 / math.gamma(1.5)
+    F = lambda v: 1.0 - math.exp(-(v / C) ** 2)
+    assert float(c1["C [m/s]"]) == pytest.approx(2 * 10.0 / math.sqrt(math.pi), rel=1e-9)
+    assert float(c1["operating_hours [h]"]) == pytest.approx(20 * 8766 * (F(25.0) - F(3.0)), rel=1e-9)
+    assert float(c1["bearing3_damage [-]"]) != pytest.approx(float(base["bearing3_damage [-]"]), rel=1e-3)
+    assert len(rows) == 6
     head, rows = _read(out / "extremes.csv")
     ext = {r[0]: r for r in rows}
     assert ext["bearing3.F_y"][3] == "eog_v11.97" and "shaft1.T" in ext and "bearing2.P0" in ext

@@ -336,7 +336,7 @@ class Lifetime:
 
 def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILABILITY,
              years: float = DESIGN_YEARS, v_in: float = V_CUT_IN, v_out: float = V_CUT_OUT,
-             lubrication: life.Lubrication | None = None, extreme_cases=()) -> Lifetime:
+             lubrication: life.Lubrication | None = None, extreme_cases=(), per_case=None) -> Lifetime:
     """Weight the cases by the wind distribution over the design life: each wind-speed bin's hours,
     years * 8766 h * availability * P(bin), shared among its cases by their weights; a case's damage per
     hour times its hours, summed, is the lifetime damage.  Per component: lifetime damage D (1 = the rating
@@ -344,7 +344,8 @@ def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILA
     design life (gears).  Besides: per bearing the modified life L_nm (``lubrication``: the stated oil,
     temperature and cleanliness, ``life.Lubrication()``'s defaults), the static safety S0 = C0 / P0max over
     the fatigue and the ``extreme_cases``, and for a bearing that fails the C it would need; per gear the
-    damage counted per engagement peak (None where a case's history does not resolve the mesh period)."""
+    damage counted per engagement peak (None where a case's history does not resolve the mesh period).
+    ``per_case``: the cases' own damages (``case_damage``) when already computed (``sensitivity``)."""
     lubrication = lubrication or life.Lubrication()
     if not cases:
         raise LifeInputError("cases", 0, "at least one load case")
@@ -353,7 +354,8 @@ def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILA
     if not years > 0:
         raise LifeInputError("design life", years, "> 0 years")
     speeds, edges, prob = bin_probabilities([c.wind_speed for c in cases], k, C, v_in, v_out)
-    per_case = [case_damage(c, lubrication) for c in cases]
+    if per_case is None:
+        per_case = [case_damage(c, lubrication) for c in cases]
     extreme_cases = list(extreme_cases)
     extreme_per_case = [_static_of(c) for c in extreme_cases]
     hours = np.zeros(len(cases))
@@ -421,6 +423,42 @@ def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILA
     table["operating_hours"] = op_hours
     return Lifetime(cases, per_case, hours, speeds, edges, prob, k, C, availability, years, table,
                     trust(cases, v_in, v_out), extreme_cases, extreme_per_case, lubrication)
+
+
+SENSITIVITY_SITES = (("IEC class I (V_ave 10 m/s, Rayleigh)", 2.0, 10.0),
+                     ("IEC class III (V_ave 7.5 m/s, Rayleigh)", 2.0, 7.5),
+                     ("V_ave 8.5 m/s, Weibull k 1.8", 1.8, 8.5),
+                     ("V_ave 8.5 m/s, Weibull k 2.5", 2.5, 8.5))
+"""[1] The sites the answer's sensitivity is shown at (label, Weibull k, mean wind speed V_ave): the other IEC
+classes' Rayleigh distributions and the class II mean with a broader and a narrower Weibull."""
+SENSITIVITY_AVAILABILITY = 0.97
+"""[1] The availability the sensitivity shows beside the set's (the value often quoted for a land-based turbine)."""
+
+
+def sensitivity(lt: Lifetime) -> list[dict]:
+    """The answer at other sites and another availability, from the same cases' damages (no recount): a row per
+    variant (the set's own first), with its Weibull k, C, availability, operating hours, per bearing the L10h
+    and the lifetime damage, per gear the S_F and S_H.  The availability scales every damage and the hours
+    alike (L10h unchanged, the requirement's hours move with it); a site moves the bins' hours."""
+    variants = [("as set", lt.k, lt.C, lt.availability),
+                (f"availability {SENSITIVITY_AVAILABILITY:g}", lt.k, lt.C, SENSITIVITY_AVAILABILITY)]
+    for label, k, v_ave in SENSITIVITY_SITES:
+        variants.append((label, k, v_ave / math.gamma(1.0 + 1.0 / k), lt.availability))
+    rows = []
+    for label, k, C, avail in variants:
+        x = lt if (k, C, avail) == (lt.k, lt.C, lt.availability) else lifetime(
+            lt.cases, k, C, avail, lt.years, lubrication=lt.lubrication, extreme_cases=lt.extreme_cases,
+            per_case=lt.per_case)
+        t = x.table
+        row = {"variant": label, "k": k, "C": C, "availability": avail, "operating_hours": t["operating_hours"]}
+        for j in range(1, 5):
+            row[f"bearing{j}_damage"] = t[f"bearing{j}"]["damage"]
+            row[f"bearing{j}_L10h"] = t[f"bearing{j}"]["L10h"]
+        for g in (1, 2):
+            row[f"gear{g}_S_F"] = t[f"gear{g}"]["S_F"]
+            row[f"gear{g}_S_H"] = t[f"gear{g}"]["S_H"]
+        rows.append(row)
+    return rows
 
 
 def _rev_mean(values, weights) -> float:
@@ -675,7 +713,8 @@ def write_csv(path: Path, columns, rows) -> Path:
 
 def write_tables(lt: Lifetime, out, ldd_bins: int = 40, markov_bins: int = MARKOV_BINS) -> list[Path]:
     """The answer's tables as CSV files in ``out`` (docs/life.md "The tables" names each file and column):
-    bearings.csv, gears.csv, ldd_input_torque.csv, markov_input_torque.csv, dels_lifetime.csv, extremes.csv."""
+    bearings.csv, gears.csv, ldd_input_torque.csv, markov_input_torque.csv, dels_lifetime.csv, extremes.csv,
+    sensitivity.csv."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t, req, op = lt.table, REQUIREMENTS, lt.table["operating_hours"]
@@ -735,6 +774,13 @@ def write_tables(lt: Lifetime, out, ldd_bins: int = 40, markov_bins: int = MARKO
             for r in extreme_table(list(lt.cases) + list(lt.extreme_cases))]
     paths.append(write_csv(out / "extremes.csv", ["channel", "unit", "max [unit]", "max_case", "max_time [s]",
                                                   "min [unit]", "min_case", "min_time [s]"], rows))
+    # 7. the answer's sensitivity to the site and the availability
+    sens = sensitivity(lt)
+    cols = list(sens[0])
+    paths.append(write_csv(out / "sensitivity.csv", [c + {"k": " [-]", "C": " [m/s]", "availability": " [-]",
+                                                            "operating_hours": " [h]"}.get(c, " [h]" if c.endswith("L10h")
+                                                                                            else " [-]" if c != "variant" else "")
+                                                      for c in cols], [[r[c] for c in cols] for r in sens]))
     (out / "tables_settings.txt").write_text(
         f"oil ISO VG {lub.vg:g} (nu40 {lub.vg:g} mm2/s, nu100 {lub.nu100:g} mm2/s), operating temperature "
         f"{lub.temperature:g} C, cleanliness {lub.cleanliness if lub.e_C is None else 'e_C = %g' % lub.e_C}; "
