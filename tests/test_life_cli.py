@@ -91,6 +91,16 @@ def test_lifetime_weighting_by_hand():
     assert lt97.table["operating_hours"] == pytest.approx(20 * 8766 * 0.97 * prob.sum(), rel=1e-12)
     with pytest.raises(life.LifeInputError, match="availability.*1.2.*0, 1"):
         L.lifetime(cases, k, C, availability=1.2)
+    # the annual energy: no electrical power in these cases, none given; with it, 8766 h x availability x
+    # sum over the bins of P(bin) x the case's mean power
+    assert lt.table["aep"] is None and lt.table["capacity_factor"] is None
+    for c, P in zip(cases, (2e5, 1.2e6)):
+        c.signals[L.AEP_CHANNEL] = np.full(c.t.shape, P) + np.sin(np.arange(c.t.size))   # the mean is what counts
+    lt97 = L.lifetime(cases, k, C, availability=0.97)
+    want = 8766 * 0.97 * sum(pr * float(np.mean(c.signals[L.AEP_CHANNEL])) for c, pr in zip(cases, prob))
+    assert lt97.table["aep"] == pytest.approx(want, rel=1e-12)
+    assert lt97.table["capacity_factor"] == pytest.approx(want / (1.5e6 * 8766), rel=1e-12)
+    assert f"{want / 1e6:.5g} MWh" in L.format_table(lt97)
 
 
 def _full_set(p, bins=tuple(range(4, 25, 2)), seeds=6, dur=600.0):

@@ -334,6 +334,10 @@ class Lifetime:
         return self.table
 
 
+AEP_CHANNEL = "Generator.P_el"            # the DLC file's electrical power [W] (hgrbs_tools.loads.dlc)
+RATED_POWER = float(read_turbine()["rated_power"])   # [W] turbine.yaml's, for the capacity factor
+
+
 def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILABILITY,
              years: float = DESIGN_YEARS, v_in: float = V_CUT_IN, v_out: float = V_CUT_OUT,
              lubrication: life.Lubrication | None = None, extreme_cases=(), per_case=None) -> Lifetime:
@@ -421,6 +425,14 @@ def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILA
                                    peaks_S_H=None, peaks_unresolved=f"{len(bad)} of {len(cases)} cases "
                                    f"({', '.join(bad[:3])}{' ...' if len(bad) > 3 else ''}): {why}")
     table["operating_hours"] = op_hours
+    # the annual energy: each case's mean electrical power over its share of the hours, per year (None when a
+    # case carries no AEP_CHANNEL: recorded stage runs without the turbine)
+    if all(AEP_CHANNEL in c.signals for c in cases):
+        aep = sum(h * float(np.mean(c.signals[AEP_CHANNEL])) for h, c in zip(hours, cases)) / years   # [Wh]
+        table["aep"] = aep
+        table["capacity_factor"] = aep / (RATED_POWER * HOURS_PER_YEAR)
+    else:
+        table["aep"] = table["capacity_factor"] = None
     return Lifetime(cases, per_case, hours, speeds, edges, prob, k, C, availability, years, table,
                     trust(cases, v_in, v_out), extreme_cases, extreme_per_case, lubrication)
 
@@ -508,7 +520,10 @@ def format_table(lt: Lifetime) -> str:
     ind = " (indicative)" if lt.indicative else ""
     yes, no = "yes" + ind, "NO" + ind
     lines = [f"Design life {lt.years:g} years, availability {lt.availability:g}, Weibull k = {lt.k:g}, "
-             f"C = {lt.C:.3f} m/s: {t['operating_hours']:.0f} operating hours from {len(lt.cases)} cases.", "",
+             f"C = {lt.C:.3f} m/s: {t['operating_hours']:.0f} operating hours from {len(lt.cases)} cases." +
+             ("" if t.get("aep") is None else
+              f" Annual energy (the cases' mean electrical power over their hours): {t['aep'] / 1e6:.5g} MWh, "
+              f"capacity factor {t['capacity_factor']:.3f}."), "",
              "| component | lifetime damage (ISO 281 / ISO 6336) | from the balls' loads | L10h or S | "
              "requirement (IEC 61400-4) | met |", "| --- | --- | --- | --- | --- | --- |"]
     for j in range(1, 5):
