@@ -15,10 +15,12 @@ def built(built_packages):
     return built_packages
 
 
-def _case(tmp_path, v, **kw):
+def _case(tmp_path, v, field=None, **kw):
     from hgrbs.ssv import write_ssv
     from hgrbs_tools.systems.ssp import turbine_case_values
     vals = turbine_case_values(v, **{"i_ref": 0.0, **kw})
+    if field is not None:
+        vals["Wind.field"] = (int(field), "1", "Integer")
     vals["GearStage.life.online"] = (0, "1", "Integer")     # the damage sums are not what these runs check
     return write_ssv(tmp_path / f"case_{v:g}.ssv", vals, name="case")
 
@@ -46,12 +48,13 @@ def test_steady_wind_through_the_system_equals_rosco_sim(built, v):
 
 
 def test_600_s_of_turbulence_balance_the_energy_to_1e_3(built, tmp_path):
-    """600 s of class-A turbulence at 11 m/s (seed 2; the rotor leaves the table's tip-speed ratios in the
-    lulls): aerodynamic work = electrical energy + losses + the change of stored energy, to 1e-3."""
+    """600 s of class-A turbulence at 11 m/s (seed 2, the hub-point wind: its deeper lulls take the rotor off the
+    table's tip-speed ratios, which the rotor-effective wind's do not here): aerodynamic work = electrical
+    energy + losses + the change of stored energy, to 1e-3, across the table's limit."""
     from hgrbs_tools.turbine import definition as tu
     from hgrbs_tools.hosts.ssp_runner import run_ssp
     y = tu.read_turbine()
-    ssv = _case(tmp_path, 11.0, i_ref=y["i_ref"], seed=2)
+    ssv = _case(tmp_path, 11.0, field=0, i_ref=y["i_ref"], seed=2)
     t, r = run_ssp(built / "Drivetrain.ssp", 600.0, 1e-3, ssv=[ssv],
                    record=list(tu.ENERGY_CHANNELS) + ["Wind.v", "Rotor.t_off_table"])
     assert np.std(r["Wind.v"]) > 1.5                        # turbulent (sigma_1 = 2.216 m/s)
