@@ -416,7 +416,8 @@ def write_drivetrain_sources(dest: Path, turbine_system: TurbineSystem = REFEREN
     system = etree.SubElement(root, f"{{{SSD_NS}}}System", name=ts.name)
     elements = etree.SubElement(system, f"{{{SSD_NS}}}Elements")
     descriptions = {
-        "Wind": "Hub-height wind: IEC 61400-1 Kaimal turbulence by pyconturb, the extreme operating gust "
+        "Wind": "Wind at the rotor: IEC 61400-1 Kaimal turbulence by pyconturb as the rotor-effective wind (the "
+                "disc average of a 24-point field; field 0: the hub point), the extreme operating gust "
                 "(DrivetrainWind FMU)",
         "Rotor": ts.rotor_description,
         "GearStage": "HelicalGearStageDrivetrain FMU (hgrbs): the stage as a torsional member of the drivetrain, "

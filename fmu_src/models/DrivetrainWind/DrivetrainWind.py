@@ -1,6 +1,7 @@
-"""pythonfmu slave: the wind source of the drivetrain (hgrbs.turbine.Wind): hub-height wind speed,
-mean plus pyconturb's seeded IEC 61400-1 Kaimal turbulence (normal turbulence model) plus an IEC extreme
-operating gust.  No inputs; output ``v`` [m/s]."""
+"""pythonfmu slave: the wind source of the drivetrain (hgrbs.turbine.Wind): the wind speed at the rotor,
+mean plus pyconturb's seeded IEC 61400-1 Kaimal turbulence (normal turbulence model; the rotor-effective wind,
+the disc average of a 24-point field, or with ``field`` 0 the hub point) plus an IEC extreme operating gust.
+No inputs; output ``v`` [m/s]."""
 import hgrbs_fmi
 
 # the one start-up call, before anything imports hgrbs: this FMU's live resources (the hgrbs_fmi of the
@@ -15,13 +16,13 @@ from hgrbs_fmi.value_references import committed_order  # noqa: E402
 
 VARIABLES = committed_order("DrivetrainWind", variables(
     inputs=[],
-    outputs=[("v", "m/s", "Hub-height wind speed")],
+    outputs=[("v", "m/s", "Wind speed at the rotor: the rotor-effective wind (field 1) or the hub point's (field 0)")],
     params=WIND_PARAMS))
 
 
 class DrivetrainWind(TurbineComponentSlave):
     description = ("Wind source: mean speed + seeded IEC 61400-1 Kaimal turbulence (pyconturb, normal turbulence "
-                   "model) + IEC extreme operating gust")
+                   "model; the rotor-effective wind over the disc or the hub point) + IEC extreme operating gust")
     VARIABLES = VARIABLES
     PARAMS = WIND_PARAMS
     COMPONENT = "Wind"
