@@ -792,10 +792,9 @@ def write_tables(lt: Lifetime, out, ldd_bins: int = 40, markov_bins: int = MARKO
     # 7. the answer's sensitivity to the site and the availability
     sens = sensitivity(lt)
     cols = list(sens[0])
-    paths.append(write_csv(out / "sensitivity.csv", [c + {"k": " [-]", "C": " [m/s]", "availability": " [-]",
-                                                            "operating_hours": " [h]"}.get(c, " [h]" if c.endswith("L10h")
-                                                                                            else " [-]" if c != "variant" else "")
-                                                      for c in cols], [[r[c] for c in cols] for r in sens]))
+    unit = {"variant": "", "C": " [m/s]", "operating_hours": " [h]"}
+    heads = [c + unit.get(c, " [h]" if c.endswith("L10h") else " [-]") for c in cols]
+    paths.append(write_csv(out / "sensitivity.csv", heads, [[r[c] for c in cols] for r in sens]))
     (out / "tables_settings.txt").write_text(
         f"oil ISO VG {lub.vg:g} (nu40 {lub.vg:g} mm2/s, nu100 {lub.nu100:g} mm2/s), operating temperature "
         f"{lub.temperature:g} C, cleanliness {lub.cleanliness if lub.e_C is None else 'e_C = %g' % lub.e_C}; "
