@@ -13,7 +13,7 @@ WIND, SEED, TRANSIENT, T_END = 14.0, 1, 8.0, 20.0     # above rated: ROSCO pitch
 # the hub-point wind (Wind.field 0): the harsher of the two winds, with the torque leaving rated in its lulls
 # within the 12 s (the rotor-effective wind holds it at rated there, which leaves the torque's DEL nothing to
 # compare); the equivalence of issue 23 was measured in it
-HUB = {"Wind.field": (0, "1", "Integer")}
+HUB = 0
 
 
 @pytest.fixture(scope="module")
@@ -22,9 +22,9 @@ def runs():
     for p in (E.REFERENCE, E.FAST):
         if not p.is_file():
             pytest.skip(f"{p} is not built (python build_fmu.py)")
-    return {"reference": E.run_case(E.REFERENCE, WIND, SEED, T_END, extra=HUB),
-            "half step": E.run_case(E.REFERENCE, WIND, SEED, T_END, step=5e-4, extra=HUB),
-            "fast": E.run_case(E.FAST, WIND, SEED, T_END, extra=HUB)}
+    return {"reference": E.run_case(E.REFERENCE, WIND, SEED, T_END, field=HUB),
+            "half step": E.run_case(E.REFERENCE, WIND, SEED, T_END, step=5e-4, field=HUB),
+            "fast": E.run_case(E.FAST, WIND, SEED, T_END, field=HUB)}
 
 
 def _rows(runs):
@@ -43,7 +43,7 @@ def test_the_stage_at_2_ms_beside_10_ms_parts_is_the_10_ms_trajectory(runs):
     assert f["step"] == pytest.approx(2e-3)
     assert f["multiples"] == {"Wind": 5, "Rotor": 5, "GearStage": 1, "Generator": 5, "Controller": 5}
     assert runs["reference"]["multiples"] == dict.fromkeys(f["multiples"], 1)
-    own = E.run_case(E.FAST, WIND, SEED, T_END, dt_out=1e-2, step=1e-2, multiples={}, extra=HUB)   # the package's own
+    own = E.run_case(E.FAST, WIND, SEED, T_END, dt_out=1e-2, step=1e-2, multiples={}, field=HUB)   # the package's own
     assert own["multiples"] == dict.fromkeys(f["multiples"], 1) and own["step"] == pytest.approx(1e-2)
     for ch in ("GearStage.lss.T", "GearStage.mesh.F", "GearStage.bearing3.F_y", "Generator.P_el",
                "GearStage.gear1.damage_F"):

@@ -15,12 +15,10 @@ def built(built_packages):
     return built_packages
 
 
-def _case(tmp_path, v, field=None, **kw):
+def _case(tmp_path, v, **kw):
     from hgrbs.ssv import write_ssv
     from hgrbs_tools.systems.ssp import turbine_case_values
     vals = turbine_case_values(v, **{"i_ref": 0.0, **kw})
-    if field is not None:
-        vals["Wind.field"] = (int(field), "1", "Integer")
     vals["GearStage.life.online"] = (0, "1", "Integer")     # the damage sums are not what these runs check
     return write_ssv(tmp_path / f"case_{v:g}.ssv", vals, name="case")
 

@@ -57,8 +57,8 @@ EXTREMES = ("GearStage.mesh.F_max", "GearStage.mesh.F_min")
 
 
 def run_case(ssp: Path, v_mean: float, seed: int, t_end: float, dt_out: float = DT_OUT,
-             step: float | None = None, multiples: dict | None = None, extra: dict | None = None) -> dict:
-    """One run of ``ssp`` at the case's values (and ``extra`` values over them), recorded every ``dt_out``:
+             step: float | None = None, multiples: dict | None = None, field: int | None = None) -> dict:
+    """One run of ``ssp`` at the case's values (the Wind's ``field`` if given), recorded every ``dt_out``:
     {"t", "res", "wall", "timing", "timing_io", "step", "multiples"}.  ``step``, ``multiples``: the package's
     own by default (hgrbs_tools.hosts.ssp_runner.package_step); the fast system's FAST_STEPPING when it is
     ``FAST``."""
@@ -68,7 +68,7 @@ def run_case(ssp: Path, v_mean: float, seed: int, t_end: float, dt_out: float = 
         step, multiples = FAST_STEPPING
     step = package_step(ssp) if step is None else step
     every = int(round(dt_out / step))
-    with SSPRunner(ssp, values={**turbine_case_values(v_mean, seed=seed), **(extra or {})}) as r:
+    with SSPRunner(ssp, values=turbine_case_values(v_mean, seed=seed, field=field)) as r:
         names = {c.name: set(c.variables) for c in r.components}
         record = sorted({ch for row in (*STATS, *LOADS) for ch in row[2:]} | set(DAMAGE) | set(EXTREMES))
         record = [n for n in record if n.partition(".")[2] in names.get(n.partition(".")[0], ())]

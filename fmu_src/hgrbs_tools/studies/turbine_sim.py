@@ -206,8 +206,7 @@ def _turbulent_table(a) -> int:
             row = (f"| {v:g} | {seed} | {r['peak_rpm']:.2f} | {r['overspeed']:+.1%} | {r['min_tsr']:.2f} | "
                    f"{r['t_stall']:.1f} | {r['mean_P'] / 1e3:.1f} |")
             if a.system:
-                y = turbulent_system(a.system, v, seed, a.record,
-                                     extra=None if field is None else {"Wind.field": (0, "1", "Integer")})
+                y = turbulent_system(a.system, v, seed, a.record, field=field)
                 row += f" {y['peak_rpm']:.2f} | {y['peak_rpm'] / r['peak_rpm'] - 1:+.2%} |"
             print(row, flush=True)
     return 0
@@ -289,9 +288,7 @@ def turbulent_wind(v: float, seed: int, t: dict | None = None, i_ref: float | No
     series the Wind FMU plays for this mean wind and seed); ``field`` 0 the hub point, 1 the rotor-effective
     wind (default: the Wind's own, 1)."""
     from hgrbs_tools.systems.ssp import turbine_case_values
-    vals = turbine_case_values(v, seed=seed, i_ref=i_ref, t=t)
-    if field is not None:
-        vals["Wind.field"] = (int(field), "1", "Integer")
+    vals = turbine_case_values(v, seed=seed, i_ref=i_ref, t=t, field=field)
     return tb.Wind({k.split(".", 1)[1]: x[0] for k, x in vals.items() if k.startswith("Wind.")})
 
 
@@ -308,13 +305,14 @@ def turbulent_sim(v: float, seed: int, record: float = 600.0, transient: float =
 
 
 def turbulent_system(ssp, v: float, seed: int, record: float = 600.0, transient: float = 30.0,
-                     step: float = 1e-3, extra: dict | None = None) -> dict:
+                     step: float = 1e-3, extra: dict | None = None, field: int | None = None) -> dict:
     """The SSP system over ``transient + record`` s of its turbulent wind at mean ``v``, seed ``seed``
-    (systems.turbine_case_values, ``extra`` further values), recorded every 10 ms: :func:`turbulent_stats`."""
+    (systems.turbine_case_values with its ``field``, ``extra`` further values), recorded every 10 ms:
+    :func:`turbulent_stats`."""
     from hgrbs.ssv import write_ssv
     from hgrbs_tools.hosts.ssp_runner import run_ssp
     from hgrbs_tools.systems.ssp import turbine_case_values
-    vals = {**turbine_case_values(v, seed=seed), **(extra or {})}
+    vals = {**turbine_case_values(v, seed=seed, field=field), **(extra or {})}
     vals.setdefault("GearStage.life.online", (0, "1", "Integer"))
     with tempfile.TemporaryDirectory() as tmp:
         ssv = write_ssv(Path(tmp) / "turbulent.ssv", vals, name="turbulent")

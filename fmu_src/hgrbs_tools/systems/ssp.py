@@ -177,7 +177,8 @@ def drivetrain_tables(system: TurbineSystem = REFERENCE):
 
 
 def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: float | None = None,
-                        gust_V: float = 0.0, gust_t0: float = 5.0, T_turb: float = 660.0, t: dict | None = None):
+                        gust_V: float = 0.0, gust_t0: float = 5.0, T_turb: float = 660.0, t: dict | None = None,
+                        field: int | None = None):
     """Every system-level value (``Component.variable`` -> (value, unit, kind)) of a run of the turbine at the
     mean wind ``v_mean``: the wind (turbulence seed, the class's i_ref unless given, the extreme operating
     gust), and a start near the steady state at v_mean (hgrbs_tools.turbine.definition.steady_start: the rotor at the
@@ -185,7 +186,8 @@ def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: f
     the gear stage's n_0 and the generator's filter matched to it (n_0 must be n_rotor0 * ratio_up), and the
     generator's torque at the start, the table's aerodynamic torque there through the gearbox (eta_up / G:
     ROSCO's first sample measures it, so the run starts without a torque step).  The
-    design load cases (``hgrbs dlc``) write these into an .ssv next to the system."""
+    design load cases (``hgrbs dlc``) write these into an .ssv next to the system.  ``field``: the Wind's
+    (0 the hub point, 1 the rotor-effective wind); none given, the FMU's default (1)."""
     from hgrbs_tools.turbine import definition as tu
     t = t or tu.read_turbine()
     n0, b0 = tu.steady_start(float(v_mean), t)
@@ -195,7 +197,7 @@ def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: f
     from hgrbs import turbine as tb
     T_a, _, _ = tb.Rotor({**rp, "n_rotor0": n0, "pitch0": b0}, stage).aero_torque(n0 * tb.RPM, float(v_mean), b0)
     T_gen0 = round(T_a * t["eta_up"] / G, 3)           # the air-gap torque that holds the start speed at v_mean
-    return {
+    vals = {
         "Wind.v_mean": (float(v_mean), "m/s", "Real"),
         "Wind.i_ref": (float(t["i_ref"] if i_ref is None else i_ref), "1", "Real"),
         "Wind.z_hub": (float(t["hub_height"]), "m", "Real"),
@@ -211,6 +213,9 @@ def turbine_case_values(v_mean: float = DRIVETRAIN_WIND, seed: int = 1, i_ref: f
         "Generator.n_gen0": (round(n0 * G, 9), "rpm", "Real"),
         "Generator.T_gen0": (T_gen0, "N.m", "Real"),
     }
+    if field is not None:
+        vals["Wind.field"] = (int(field), "1", "Integer")
+    return vals
 
 
 def drivetrain_values(system: TurbineSystem = REFERENCE):
