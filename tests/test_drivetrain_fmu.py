@@ -75,12 +75,15 @@ def test_variant_validates_and_declares_no_direct_feedthrough(built):
     from hgrbs.statistics import STAT_NAMES
     from hgrbs.life_online import LIFE_NAMES
     # the outputs of the first release, the interval statistics, then the ports, then the damage since the
-    # start, each appended after the others (value references are append-only: the model folder's list)
+    # start, the rotor side, then the engagement peaks' sums, each appended after the others (value references
+    # are append-only: the model folder's list)
     ports = ("omega_in", "omega_out", "phi_in", "phi_out", "omega_in_mean", "omega_out_mean")
     rotor_side = ("n_rotor", "lss.T", "lss.twist", "energy.aero_work", "energy.rotor_side_loss",
                   "energy.rotor_side")
     first = [n for n in DRIVETRAIN_OUTPUT_NAMES if n not in ports + rotor_side]
-    assert outs == first + list(STAT_NAMES) + list(ports) + list(LIFE_NAMES) + list(rotor_side)
+    n_life = LIFE_NAMES.index("mesh.reversals") + 1                  # the damage sums of the first life release
+    assert outs == (first + list(STAT_NAMES) + list(ports) + list(LIFE_NAMES[:n_life]) + list(rotor_side)
+                    + list(LIFE_NAMES[n_life:]))
     for n, unit in zip(ports + rotor_side, ("rad/s", "rad/s", "rad", "rad", "rad/s", "rad/s",
                                             "rpm", "N.m", "rad", "J", "J", "J")):
         assert v[n].unit == unit, n

@@ -327,12 +327,13 @@ def test_extremes_and_static_safety_include_the_extreme_cases(p):
     assert rows["bearing3.P0"]["max"] == pytest.approx(P0, rel=1e-12)
 
 
-def _write_dlc(path, cases, extreme):
+def _write_dlc(path, cases, extreme, online=None):
     """A DLC netCDF in miniature (docs/life.md's contract: dims case x time, wind_speed, weight, case_name,
-    n_in over case and time; the EOG-like case in the group 'extreme')."""
+    n_in over case and time; the EOG-like case in the group 'extreme'); ``online``: per case the FMU's online
+    sums (name -> value over the record: ``online_damage`` over case x damage, as hgrbs dlc writes it)."""
     import xarray as xr
 
-    def ds_of(cs):
+    def ds_of(cs, online=None):
         names = list(cs[0].signals)
         data = {n: (("case", "time"), np.stack([c.signals[n] for c in cs]), {"units": "N.m" if n.endswith(".T") else "N"})
                 for n in names}
@@ -341,8 +342,13 @@ def _write_dlc(path, cases, extreme):
         data["weight"] = ("case", np.ones(len(cs)))
         data["case_name"] = ("case", np.array([c.name for c in cs]))
         data["status"] = ("case", np.ones(len(cs), int))
-        return xr.Dataset(data, coords={"time": ("time", cs[0].t, {"units": "s"})})
-    ds_of(cases).to_netcdf(path, engine="h5netcdf")
+        coords = {"time": ("time", cs[0].t, {"units": "s"})}
+        if online is not None:
+            names = list(online[0])
+            data["online_damage"] = (("case", "damage"), np.array([[o[n] for n in names] for o in online]))
+            coords["damage"] = names
+        return xr.Dataset(data, coords=coords)
+    ds_of(cases, online).to_netcdf(path, engine="h5netcdf")
     ds_of([extreme]).to_netcdf(path, engine="h5netcdf", group="extreme", mode="a")
 
 
@@ -407,3 +413,48 @@ def test_cli_writes_the_tables_of_a_small_dlc_netcdf(p, tmp_path, capsys):
     assert rc == 2 and "--cleanliness" in capsys.readouterr().err
     rc = main(["life", str(path), "--out", str(out), "--t-skip", "0", "--no-plots", "--oil-nu100", "400"])
     assert rc == 2 and "oil viscosities" in capsys.readouterr().err
+
+
+def test_gears_per_engagement_from_the_fmu_sums_when_the_histories_are_coarse(p, tmp_path):
+    """A DLC file whose histories do not resolve the mesh period (1 sample in 10 of a resolved run: 0.8 a
+    period) but which carries the FMU's online sums (``online_damage``, here the resolved run's peaks, which the
+    FMU's count equals: tests/test_life_online.py): the lifetime's per-engagement damage is theirs, weighted as
+    the resolved histories' own count; a sum with coarse steps, or a record cut by --t-skip, is not used and
+    the reason is given."""
+    gf = life.gear_factors(p)
+    dt = 1 / 6000.0                                   # 8 samples a mesh period at 450 r/min, 3000 intervals
+    full = [_case(p, "dlc1.2_v08_s1", 8.0, 1, dur=0.5, dt=dt), _case(p, "dlc1.2_v14_s1", 14.0, 3, n_in=450.0, dur=0.5, dt=dt)]
+    ref = L.lifetime(full, 2.0, 9.591, availability=1.0)
+    assert ref.table["gear1"]["peaks_source"] == "the recorded histories"
+
+    def online_of(c, coarse=0.0):
+        pk = life.engagement_peaks(c.t, c.signals["mesh.F"], c.n_in, 100)
+        g = life.gear_damage_peaks(pk["peaks"], gf)
+        return {"gear1.damage_F_peaks": g["damage_F"][0], "gear1.damage_H_peaks": g["damage_H"][0],
+                "gear2.damage_F_peaks": g["damage_F"][1], "gear2.damage_H_peaks": g["damage_H"][1],
+                "mesh.engagements": float(pk["periods"]), "mesh.coarse_steps": coarse}
+
+    def write(path, coarse=0.0):
+        sub = [L.Case(c.name, c.t[::10], {n: v[::10] for n, v in c.signals.items()}, c.n_in, c.wind_speed, p)
+               for c in full]
+        path.unlink(missing_ok=True)
+        _write_dlc(path, sub, sub[0], online=[online_of(c, coarse) for c in full])
+
+    path = tmp_path / "coarse.nc"
+    write(path)
+    lt = L.lifetime(L.read_cases([path]), 2.0, 9.591, availability=1.0)
+    for k in (1, 2):
+        g, r = lt.table[f"gear{k}"], ref.table[f"gear{k}"]
+        assert g["peaks_source"] == "the FMU's count at every internal step" and g["peaks_unresolved"] is None
+        for key in ("F", "H"):
+            # the weights: each case's damage over its record; the decimated record ends where the full one does
+            assert g[f"peaks_damage_{key}"] == pytest.approx(r[f"peaks_damage_{key}"], rel=1e-9)
+        assert g["peaks_cycles"] == pytest.approx(r["peaks_cycles"], rel=1e-9)
+    cut = L.lifetime(L.read_cases([path], t_skip=0.1), 2.0, 9.591, availability=1.0)
+    assert cut.table["gear1"]["peaks_S_F"] is None and "--t-skip 0.1 s cut" in cut.table["gear1"]["peaks_unresolved"]
+    write(path, coarse=3.0)
+    bad = L.lifetime(L.read_cases([path]), 2.0, 9.591, availability=1.0)
+    assert bad.table["gear2"]["peaks_S_H"] is None
+    assert "3 internal steps longer than a quarter mesh period" in bad.table["gear2"]["peaks_unresolved"]
+    print(f"\nonline per-engagement S_H gear 2: {lt.table['gear2']['peaks_S_H']:.4g} "
+          f"(histories {ref.table['gear2']['peaks_S_H']:.4g}); coarse: {bad.table['gear2']['peaks_unresolved'][:90]}")

@@ -1,13 +1,17 @@
 """Online damage (life_online, inside the compiled RK4 communication step) = the offline ``life.history_damage``
 of the same run on the same samples, to 1e-9: the ISO 281, ball-load and ISO 6336 sums at every SPARSE_EVERY-th
-internal step (life_online.sparse_steps), the reversals at every step; and those sparse sums within
-SPARSE_BOUND of the every-step ones on a fluctuating case."""
+internal step (life_online.sparse_steps), the reversals at every step, the ISO 6336 sums per engagement peak
+(= ``life.engagement_peaks`` and ``life.gear_damage_peaks``) at every step; those sparse sums within
+SPARSE_BOUND of the every-step ones on a fluctuating case; the engagement count on a synthetic mesh force of
+known peaks."""
+import math
+
 import numpy as np
 import pytest
 
 from hgrbs import GearStage, Parameters, SolverSettings, life
 from hgrbs.dofs import OUTPUT_NAMES
-from hgrbs.life_online import LIFE_NAMES, N_LACC, SPARSE_EVERY, life_outputs, sparse_steps
+from hgrbs.life_online import LIFE_NAMES, N_LACC, SPARSE_EVERY, life_add, life_outputs, pack_life, sparse_steps
 from hgrbs.statistics import N_STAT
 
 pytestmark = pytest.mark.physics
@@ -71,6 +75,20 @@ def test_online_equals_offline_every_internal_step():
               f"every step {off[comp][key]:.15g} ({acc[i] / off[comp][key] - 1:+.2e})")
         assert acc[i] == pytest.approx(off_s[comp][key], rel=1e-9)
     assert acc[12] == off["mesh_reversals"] == 0
+    # per engagement: the mesh force's peak of every mesh period of the every-step record
+    pk = life.engagement_peaks(t, sig["mesh.F"], u[1], int(p["gear1.teeth"]))
+    g = life.gear_damage_peaks(pk["peaks"], life.gear_factors(p))
+    vals = life_outputs(acc)
+    print(f"engagements: online {vals['mesh.engagements']:.0f}, offline {pk['periods']} "
+          f"({pk['samples_per_period']:.3g} samples a period)")
+    assert vals["mesh.engagements"] == pk["periods"] == math.floor(u[1] / 60 * p["gear1.teeth"] * T + 1e-9)
+    assert vals["mesh.coarse_steps"] == 0
+    for k in (1, 2):
+        for key in ("F", "H"):
+            on, offv = vals[f"gear{k}.damage_{key}_peaks"], g[f"damage_{key}"][k - 1]
+            print(f"gear{k}.damage_{key}_peaks: online {on:.15g}, offline {offv:.15g}; time-averaged "
+                  f"{off[f'gear{k}'][f'damage_{key}']:.6g}")
+            assert on == pytest.approx(offv, rel=1e-9)
     # L10h of the last interval: its sparse samples' weights over their ISO 281 damage, = history_damage of
     # those samples (each standing for the time since the sparse sample before it)
     vals = life_outputs(acc)
@@ -117,3 +135,38 @@ def test_sparse_sums_close_to_every_internal_step():
         e = acc[i] / off[comp][key] - 1
         print(f"\n{comp}.{key}: sparse {acc[i]:.10g}, every step {off[comp][key]:.10g} ({e:+.2e})")
         assert abs(e) <= SPARSE_BOUND
+
+
+def _feed(LP, t, F, n):
+    """The compiled per-step fold (life_add) over a sampled history at input speed n [rpm]: t[0] the start
+    point (no interval), every later sample the end of an internal step."""
+    acc = np.zeros(N_LACC)
+    for i in range(1, len(t)):
+        life_add(LP, float(F[i]), float(t[i] - t[i - 1]), n / 60.0, acc)
+    return acc
+
+
+def test_online_engagement_count_of_a_synthetic_mesh_force():
+    """A mesh force of known peaks (peak_k sin^2 in period k, 20 samples a period at 600 r/min, z1 = 100) fed
+    through the compiled fold: 200 engagements, the damage of the known peaks by life.gear_damage_peaks (the
+    open period at the end not counted, none coarse); at 3 samples a period the steps are counted coarse."""
+    p = Parameters()
+    LP = pack_life(p)
+    z1 = int(p["gear1.teeth"])
+    n = 600.0
+    T = 60.0 / (n * z1)
+    rng = np.random.default_rng(5)
+    peaks = 60e3 + 40e3 * rng.random(200)
+    per = 20
+    j = np.arange(len(peaks) * per + per // 2 + 1)          # half a period past the last whole one
+    t = j * T / per
+    F = np.append(np.repeat(peaks, per), np.zeros(per // 2 + 1)) * np.sin(np.pi * (j % per) / per) ** 2
+    vals = life_outputs(_feed(LP, t, F, n))
+    g = life.gear_damage_peaks(peaks, life.gear_factors(p))
+    assert vals["mesh.engagements"] == 200 and vals["mesh.coarse_steps"] == 0
+    for k in (1, 2):
+        assert vals[f"gear{k}.damage_H_peaks"] == pytest.approx(g["damage_H"][k - 1], rel=1e-12)
+        assert vals[f"gear{k}.damage_F_peaks"] == pytest.approx(g["damage_F"][k - 1], rel=1e-12)
+    tc = np.arange(0, 61) * T / 3                          # 3 samples a period: every step coarse
+    vc = life_outputs(_feed(LP, tc, np.full(tc.shape, 5e4), n))
+    assert vc["mesh.coarse_steps"] == 60 and vc["mesh.engagements"] == 20

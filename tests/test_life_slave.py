@@ -1,7 +1,8 @@
 """The online damage outputs of both gear-stage slaves (in-process): equal to ``hgrbs life``'s history_damage
 of the same run recorded at every internal step, on the same samples (1e-9: ISO 281 every step, the ball-load
-and ISO 6336 sums every life_online.SPARSE_EVERY-th), part of the FMU state (bit for bit), a torque
-reversal logged once and counted."""
+and ISO 6336 sums every life_online.SPARSE_EVERY-th, the per-engagement sums = life.engagement_peaks of the
+record), part of the FMU state (bit for bit), a torque reversal and an internal step too coarse for the
+engagement peaks logged once and counted."""
 from __future__ import annotations
 
 import sys
@@ -75,6 +76,12 @@ def test_fmu_damage_equals_offline_life_of_the_run_at_every_internal_step():
     for k in (1, 2):
         assert online[f"gear{k}.damage_F"] == pytest.approx(off_s[f"gear{k}"]["damage_F"], rel=1e-9)
         assert online[f"gear{k}.damage_H"] == pytest.approx(off_s[f"gear{k}"]["damage_H"], rel=1e-9)
+    pk = life.engagement_peaks(t, rec[:, OUTPUT_NAMES.index("mesh.F")], vals["n_in"], int(Parameters(vals)["gear1.teeth"]))
+    g = life.gear_damage_peaks(pk["peaks"], life.gear_factors(Parameters(vals)))
+    assert online["mesh.engagements"] == pk["periods"] > 0 and online["mesh.coarse_steps"] == 0
+    for k in (1, 2):
+        assert online[f"gear{k}.damage_F_peaks"] == pytest.approx(g["damage_F"][k - 1], rel=1e-9)
+        assert online[f"gear{k}.damage_H_peaks"] == pytest.approx(g["damage_H"][k - 1], rel=1e-9)
     print(f"\nslave, 20 ms: bearing3.damage {online['bearing3.damage']:.6e} (offline "
           f"{off_s['bearing3']['damage']:.6e}; every step {off['bearing3']['damage']:.6e}), bearing3.L10h {online['bearing3.L10h']:.1f} h")
 
@@ -108,6 +115,18 @@ def test_torque_reversal_logged_once_and_counted():
     warn = [m.msg for m in s.log_queue if m.status == Fmi2Status.warning and "torque reversal" in m.msg]
     print(f"\nT_in 200 N m: mesh.reversals {count}; warning: {warn[:1]}")
     assert count > 0 and len(warn) == 1 and "%" not in warn[0]
+
+
+def test_a_step_too_coarse_for_the_engagement_peaks_is_logged_once_and_counted():
+    """2400 r/min (mesh period 0.25 ms) with the fixed step solver.h = 80 us (3.1 samples a period, under
+    life.MIN_SAMPLES_PER_MESH_PERIOD): the 12 full steps of every 1 ms are counted in mesh.coarse_steps (the 13th,
+    shortened to 40 us to land on the communication point, resolves them), one warning."""
+    s, vr = new(base_module.HelicalGearStage, {"n_in": 2400.0, "T_in": 5000.0, "solver.h": 8e-5})
+    steps(s, 4, 1e-3)
+    coarse = s.get_real([vr["mesh.coarse_steps"]])[0]
+    warn = [m.msg for m in s.log_queue if m.status == Fmi2Status.warning and "mesh.coarse_steps" in m.msg]
+    print(f"\n2400 r/min at h = 80 us: mesh.coarse_steps {coarse:.0f}; warning: {warn[:1]}")
+    assert coarse == 4 * 12 and len(warn) == 1 and "%" not in warn[0]
 
 
 @pytest.mark.parametrize("module", [base_module, dt_module], ids=["base", "drivetrain"])

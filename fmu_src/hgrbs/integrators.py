@@ -334,6 +334,7 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
     # the damage sums' sparse samples: the ends of the internal steps whose index on the grid of step h from
     # ramp_t0 (the run's start) is a multiple of SPARSE_EVERY; ``phase`` is the index of y (now t0) modulo it
     phase = round((t0 - ramp_t0) / h) % SPARSE_EVERY if want_life else 0
+    rps0 = 0.0
     for k in range(nsteps):
         t = t0 + k * h
         hk = h if k < nsteps - 1 else t_end - t
@@ -365,7 +366,9 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
             stats_add(stats, pt, h)
             wsum += h
             if want_life:
-                _life_sample(model, LP, P, U, F, fb, y, cs, h, phase == 0, lacc)
+                _life_sample(model, LP, P, U, F, fb, y, cs, h, rps0, phase == 0, lacc)
+        if want_life:
+            rps0 = model_speed(model, y, U) / 60.0      # the speed of step k's start (its sample's mesh phase)
         for s in range(1, ns):
             src = ytmp if _stage_state(y, hk, A, K, s, ytmp) else y
             ts = t + C[s] * hk
@@ -395,7 +398,7 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
         stats_add(stats, pt, w)
         wsum += w
         if want_life and nsteps > 0:
-            _life_sample(model, LP, P, U, F, fb, y, cs, w, phase == 0, lacc)
+            _life_sample(model, LP, P, U, F, fb, y, cs, w, rps0, phase == 0, lacc)
         stats_finish(stats, wsum, pt, y, P, cs)
     return y, nsteps, OK, t_end, -1, 0.0, ntr
 
@@ -460,12 +463,13 @@ def model_speed(model, y, U):
 
 
 @njit(**JIT_INLINE)
-def _life_sample(model, LP, P, U, F, fb, y, cs, w, sparse, lacc):
-    """Fold the statistics' sample at the end of an internal step (state y, that step of length w; F, fb the
-    mesh force and bearing loads of the right-hand-side evaluation at y with the excitation of that instant,
-    cs the cage cos/sin) into the damage sums lacc: the reversal count at every internal step
-    (life_online.life_add), with sparse the ISO 281, ball-load and ISO 6336 sums (life_online.life_add_sparse)."""
-    life_add(F, w, lacc)
+def _life_sample(model, LP, P, U, F, fb, y, cs, w, rps0, sparse, lacc):
+    """Fold the statistics' sample at the end of an internal step (state y, that step of length w taken from
+    the input speed rps0 [1/s]; F, fb the mesh force and bearing loads of the right-hand-side evaluation at y
+    with the excitation of that instant, cs the cage cos/sin) into the damage sums lacc: the reversal count
+    and the engagement peaks at every internal step (life_online.life_add), with sparse the ISO 281,
+    ball-load and time-weighted ISO 6336 sums (life_online.life_add_sparse)."""
+    life_add(LP, F, w, rps0, lacc)
     if sparse:
         life_add_sparse(LP, P, y, cs, fb, F, model_speed(model, y, U) / 60.0, lacc)
 

@@ -762,7 +762,9 @@ def engagement_peaks(t, F, n_in, z1: int, min_samples: float = MIN_SAMPLES_PER_M
     """The mesh force's peak in every complete mesh period of a history: the mesh phase is z1 times the input
     shaft's angle Phi = integral of n_in (the speed of an interval its start sample's, as ``history_damage``),
     a period the interval between two whole mesh phases (one new tooth pair in mesh); samples are assigned to
-    the period their phase lies in, the first and last incomplete periods are left out.  A hand-written count
+    the period their phase lies in, the first and last incomplete periods are left out, and the first sample
+    (the start point, which closes no interval: ``interval_weights``) belongs to none, as online
+    (``life_online.life_add``, the FMU's count of the same peaks).  A hand-written count
     (rainflow would merge the peaks into ranges between them: a tooth unloads to zero between its
     engagements, so each peak is one load cycle from zero, which no counting library does).
     Refused when a moving interval is longer than 1/min_samples of the mesh period (the history does not
@@ -786,6 +788,7 @@ def engagement_peaks(t, F, n_in, z1: int, min_samples: float = MIN_SAMPLES_PER_M
     k = np.floor(psi + 1e-9).astype(np.int64)
     first, last = int(math.ceil(psi[0] - 1e-9)), int(np.floor(psi[-1] + 1e-9)) - 1
     keep = (k >= first) & (k <= last)
+    keep[0] = False                                                # the start point closes no interval
     if not np.any(keep):
         return dict(peaks=np.zeros(0), periods=0, samples_per_period=spp)
     kk, FF = k[keep], F[keep]

@@ -15,6 +15,24 @@ Accumulator vector (``N_LACC`` floats, part of the FMU state)::
     13-16 the ISO 281 damage of each bearing in the last communication interval with a sparse sample
     17    the weights of that interval's samples [s]   (bearingJ.L10h = weights / 3600 / damage of the interval)
     18    the time since the last sparse sample [s] (the weight of the next one)
+    19    the mesh phase inside the current mesh period [periods, 0..1)
+    20    the largest mesh force of the current mesh period's samples so far [N] (0 at the start: a negative
+          peak is no tooth load either way)
+    21-22 gearK.damage_F_peaks   ISO 6336 root damage of one tooth of gear K counted per engagement
+    23-24 gearK.damage_H_peaks   ISO 6336 flank damage, likewise
+    25    mesh.engagements       mesh periods completed since the start (each one peak in the sums 21-24)
+    26    mesh.coarse_steps      internal steps longer than 1/life.MIN_SAMPLES_PER_MESH_PERIOD of a mesh period
+
+**Per engagement** (``life_add``, every internal step; life.engagement_peaks and life.gear_damage_peaks
+online): the mesh phase advances by z1 times the input shaft's revolutions over each internal step (the speed
+of the step's start, as ``life.history_damage`` holds an interval's speed), a period is the interval between two
+whole phases (one new tooth pair in mesh), each sample belongs to the period its phase lies in, and when a
+sample's phase passes a whole number the period before it closes: its largest mesh force is one load cycle
+from zero of every tooth, 1/z_k of it on a tooth of gear k, folded into the S-N sums (one log and two exps a
+mesh period: ~1/12 of the internal steps at the automatic step).  The periods start at the run's start, so
+every one counted is complete; the open period at the end is not counted.  A step longer than a quarter mesh
+period does not resolve the peaks: it is counted in mesh.coarse_steps (the slave logs it once) and the
+sums go on with the samples they have.
 
 The samples are the interval statistics' (integrators.erk_fixed_run): the state at the end of each internal
 step with the mesh force and bearing loads of the right-hand-side evaluation the next RK4 step makes there
@@ -48,6 +66,7 @@ class LifeOutput(NamedTuple):
     unit: str
     description: str
     type: str
+    since_start: bool = True     # a sum since the start (a record's share is its end value minus its start's)
 
 
 LIFE_OUTPUTS: tuple[LifeOutput, ...] = (
@@ -59,7 +78,7 @@ LIFE_OUTPUTS: tuple[LifeOutput, ...] = (
                    "load (Lundberg-Palmgren ring lives, ISO/TS 16281's idea; 1 = L10 consumed)", "Real"),
         LifeOutput(f"bearing{j}.L10h", "h", f"ISO 281 basic rating life of bearing {j} at the last communication "
                    "interval's equivalent load and speed (interval length / its damage; 1e12 when the "
-                   "bearing did not turn or carried nothing)", "Real"),
+                   "bearing did not turn or carried nothing)", "Real", False),
     )),
     *(o for k in (1, 2) for o in (
         LifeOutput(f"gear{k}.damage_F", "1", f"ISO 6336-3/-6 root damage of one tooth of gear {k} since the "
@@ -69,10 +88,21 @@ LIFE_OUTPUTS: tuple[LifeOutput, ...] = (
     )),
     LifeOutput("mesh.reversals", "1", "Internal steps since the start that ended with a negative mesh "
                "force (torque reversal: the model has no back flank; logged once as a warning)", "Integer"),
+    *(o for k in (1, 2) for o in (
+        LifeOutput(f"gear{k}.damage_F_peaks", "1", f"ISO 6336-3/-6 root damage of one tooth of gear {k} since the "
+                   "start counted per engagement: the mesh force's peak in every mesh period one load cycle "
+                   f"from zero, 1/z{k} of it on a tooth (hgrbs.life.gear_damage_peaks)", "Real"),
+        LifeOutput(f"gear{k}.damage_H_peaks", "1", f"ISO 6336-2/-6 flank damage of one tooth of gear {k} since "
+                   "the start counted per engagement", "Real"),
+    )),
+    LifeOutput("mesh.engagements", "1", "Mesh periods completed since the start (whole mesh phases of the "
+               "input shaft's integrated speed, z1 a revolution): the engagement peaks counted", "Real"),
+    LifeOutput("mesh.coarse_steps", "1", "Internal steps since the start longer than a quarter of the mesh "
+               "period: while > 0 the engagement peaks are not resolved (logged once as a warning)", "Real"),
 )
 LIFE_NAMES = tuple(o.name for o in LIFE_OUTPUTS)
 N_LIFE = len(LIFE_OUTPUTS)
-N_LACC = 19
+N_LACC = 27
 SPARSE_EVERY = 14              # the ball-load and ISO 6336 sums take every 14th internal step (docstring above)
 L10H_CAP = 1e12
 
@@ -84,8 +114,9 @@ LB_PO = LB_PI + NPOLY            # outer: (Kc / Q_co)^(10/3) = sum_n PO_n c^n  p
 NLB = LB_PO + NPOLY
 LG = 4 * NLB                     # gear block
 (LG_COSAT, LG_AH, LG_AF1, LG_AF2, LG_SHREF, LG_SFREF, LG_PH, LG_PF, LG_NHREF, LG_NFREF, LG_RATIO, LG_CH, LG_CF,
- LG_F21) = range(14)
-N_LP = LG + 14
+ LG_F21, LG_Z1, LG_INVZ1, LG_INVZ2, LG_COARSE) = range(18)
+N_LP = LG + 18
+PHASE_TOL = 1e-9                 # a phase within this of a whole number has reached it (life.engagement_peaks')
 
 
 def pack_life(p) -> np.ndarray:
@@ -140,6 +171,9 @@ def pack_life(p) -> np.ndarray:
     LP[LG + LG_CH] = m.p_H * math.log(LP[LG + LG_AH] / LP[LG + LG_SHREF]) - math.log(m.N_H_ref)
     LP[LG + LG_CF] = m.p_F * math.log(LP[LG + LG_AF1] / LP[LG + LG_SFREF]) - math.log(m.N_F_ref)
     LP[LG + LG_F21] = (LP[LG + LG_AF2] / LP[LG + LG_AF1]) ** m.p_F
+    LP[LG + LG_Z1] = gf["z"][0]
+    LP[LG + LG_INVZ1], LP[LG + LG_INVZ2] = 1.0 / gf["z"][0], 1.0 / gf["z"][1]
+    LP[LG + LG_COARSE] = 1.0 / life.MIN_SAMPLES_PER_MESH_PERIOD      # the largest phase step that resolves a peak
     return LP
 
 
@@ -199,13 +233,39 @@ def ball_rate(P, LP, j, c0, s0, x, y, z):
 
 
 @njit(**JIT_INLINE)
-def life_add(F, h, acc):
+def life_add(LP, F, h, rps, acc):
     """Every internal step: the reversal count (F the mesh force of the right-hand-side evaluation at the
-    sample's state) and the time since the last sparse sample (acc[18], the next one's weight); h the length
-    of the internal step that ended there."""
+    sample's state), the time since the last sparse sample (acc[18], the next one's weight) and the
+    engagement peaks (the module's docstring); h the length of the internal step that ended there, rps the
+    input shaft's revolutions per second at its start."""
     if F < 0.0:
         acc[12] += 1.0
     acc[18] += h
+    g = LG
+    dpsi = LP[g + LG_Z1] * rps * h
+    if dpsi > LP[g + LG_COARSE] * (1.0 + PHASE_TOL):
+        acc[26] += 1.0
+    psi = acc[19] + dpsi
+    if psi + PHASE_TOL < 1.0:
+        acc[19] = psi
+        if F > acc[20]:
+            acc[20] = F
+        return
+    # the sample opens a new period: the one before it is complete, its peak one engagement
+    acc[19] = psi - math.floor(psi + PHASE_TOL)
+    if acc[19] < 0.0:
+        acc[19] = 0.0
+    Ft = acc[20] * LP[g + LG_COSAT]
+    acc[20] = F
+    acc[25] += 1.0
+    if Ft > 0.0:
+        lf = math.log(Ft)
+        gH = math.exp(0.5 * LP[g + LG_PH] * lf + LP[g + LG_CH])
+        gF = math.exp(LP[g + LG_PF] * lf + LP[g + LG_CF])
+        acc[21] += gF * LP[g + LG_INVZ1]
+        acc[22] += gF * LP[g + LG_F21] * LP[g + LG_INVZ2]
+        acc[23] += gH * LP[g + LG_INVZ1]
+        acc[24] += gH * LP[g + LG_INVZ2]
 
 
 @njit(**JIT_INLINE)
@@ -258,6 +318,12 @@ def life_outputs_into(acc, vals):
     vals[14] = acc[9]
     vals[15] = acc[11]
     vals[16] = acc[12]
+    vals[17] = acc[21]
+    vals[18] = acc[23]
+    vals[19] = acc[22]
+    vals[20] = acc[24]
+    vals[21] = acc[25]
+    vals[22] = acc[26]
 
 
 def life_outputs(acc) -> dict:

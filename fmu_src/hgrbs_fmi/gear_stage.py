@@ -139,7 +139,7 @@ class GearStageSlave(Slave):
         self._needs[self._life_ix] = _OUT
         self._lacc = np.zeros(N_LACC)             # the damage sums since the start (part of the FMU state)
         self._life_vals = np.empty(N_LIFE)
-        self._life_warned = 0                     # 1: torque reversal logged, 2: DP5 logged (once each)
+        self._life_warned = 0                     # 1: torque reversal, 2: DP5, 4: coarse steps logged (once each)
         self._life_on = True                      # life.online, read at exitInitializationMode and a restore
         self._write_life()
         if self.BALLPASS:
@@ -333,6 +333,11 @@ class GearStageSlave(Slave):
             self._warn(f"torque reversal by t = {t + dt:.6g} s: the mesh force went negative (the linear "
                        "mesh then pushes on the back flank, which this model does not have); counted in "
                        "mesh.reversals, the gear damage takes it as no load. Logged once.")
+        if self._lacc[26] > 0 and not self._life_warned & 4:
+            self._life_warned |= 4
+            self._warn(f"by t = {t + dt:.6g} s an internal step was longer than a quarter of the mesh period "
+                       "(solver.h against 60 / (n_in z1)): the engagement peaks (gearK.damage_F_peaks, "
+                       "damage_H_peaks) are not resolved; counted in mesh.coarse_steps. Logged once.")
 
     # ---- FMU state: the base's values plus the state vector and the DP5 step memory --------------------
     def get_state(self):

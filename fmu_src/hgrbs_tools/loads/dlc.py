@@ -94,7 +94,7 @@ def _interval_statistics() -> tuple[tuple[str, str, str], ...]:
 
 def _online_damage() -> tuple[str, ...]:
     from hgrbs.life_online import LIFE_OUTPUTS
-    return tuple(o.name for o in LIFE_OUTPUTS if o.type == "Real" and ".damage" in o.name)
+    return tuple(o.name for o in LIFE_OUTPUTS if o.type == "Real" and o.since_start)
 
 
 # ---- the turbine and IEC 61400-1 --------------------------------------------------------------------------
@@ -402,9 +402,11 @@ def _describe(ds, spec: DLCSpec, channels: dict, extreme: bool):
                   "_max the largest, _min the smallest, _rms the rms over all intervals",
         units=",".join(u for _, u, _ in _interval_statistics()),
         combine=",".join(how[n] for n in channels["interval"]))
-    ds["online_damage"].attrs.update(long_name="the stage's online damage sums over the record (the FMU's "
-                                     "bearingJ.damage, damage_balls, gearK.damage_F/H at the record's end minus "
-                                     "at its start): integrated at every internal step", units="1")
+    ds["online_damage"].attrs.update(long_name="the stage's online sums over the record (the FMU's "
+                                     "bearingJ.damage, damage_balls, gearK.damage_F/H, the per-engagement "
+                                     "gearK.damage_F/H_peaks, mesh.engagements and mesh.coarse_steps at the "
+                                     "record's end minus at its start): integrated at every internal step",
+                                     units="1")
     ds["wind_speed"].attrs.update(units="m/s", long_name="mean hub-height wind speed of the case")
     ds["weight"].attrs.update(long_name="relative weight within its wind-speed bin (seeds: equal)")
     ds["status"].attrs.update(long_name="1 done, -1 failed")

@@ -148,6 +148,8 @@ def read_cases(paths, wind_speeds=None, t_skip: float = 0.0) -> list[Case]:
             c.signals = {k: np.asarray(v)[keep] for k, v in c.signals.items()}
             if np.ndim(c.n_in):
                 c.n_in = np.asarray(c.n_in)[keep]
+            if c.extra.pop("online", None) is not None:          # its sums cover the whole record
+                c.extra["online_dropped"] = f"--t-skip {t_skip:g} s cut the record the FMU's sums cover"
     return cases
 
 
@@ -192,7 +194,11 @@ def _read_nc(path: Path, ws, group: str | None = None) -> list[Case]:
             name = str(sub["case_name"].values) if "case_name" in sub else f"{path.stem}[{c}]"
             if "status" in sub and int(sub["status"]) != 1 and group is not None:
                 continue                  # a failed extreme case (NaN history): reported by hgrbs dlc, not read
-            out.append(Case(name, t, sig, n_in, float(sub["wind_speed"]), params, w, extra={"units": units}))
+            extra = {"units": units}
+            if "online_damage" in sub and "damage" in sub.coords:
+                # the FMU's sums over the record (hgrbs dlc): the gears per engagement peak come from them
+                extra["online"] = {str(n): float(v) for n, v in zip(sub["damage"].values, sub["online_damage"].values)}
+            out.append(Case(name, t, sig, n_in, float(sub["wind_speed"]), params, w, extra=extra))
         return out
     sig = {n: np.asarray(ds[n].values, float) for n in ds.data_vars if ds[n].dims == ("time",)}
     if "n_in" in sig:
@@ -298,18 +304,42 @@ def case_damage(case: Case, lubrication: life.Lubrication | None = None) -> dict
         d[f"bearing{j}"].update(damage_nm=e["damage"], C0=e["C0"], C_u=e["C_u"], e_C=e["e_C"], nu=e["nu"],
                                 kappa=e["kappa"], a_ISO=e["a_ISO"], share_kappa_below_0_1=e["share_kappa_below_0_1"],
                                 P0_max=e["P0_max"], P0_time=float(case.t[e["P0_index"]]))
-    try:
-        pk = life.engagement_peaks(case.t, case.signals["mesh.F"], case.n_in, int(p["gear1.teeth"]))
-        g = life.gear_damage_peaks(pk["peaks"], life.gear_factors(p))
-        d["engagements"] = {"engagements": g["engagements"], "samples_per_period": pk["samples_per_period"],
-                            **{f"gear{k + 1}": {"damage_F": g["damage_F"][k], "damage_H": g["damage_H"][k],
-                                                "cycles": g["cycles"][k], "sigma_H_max": g["sigma_H_max"][k],
-                                                "sigma_F_max": g["sigma_F_max"][k]} for k in range(2)}}
-    except LifeInputError as exc:
-        d["engagements"] = {"unresolved": str(exc)}
+    d["engagements"] = _engagements(case, p)
     d["DEL"] = {n: {m: damage_equivalent_load(x, m, dur) for m in DEL_EXPONENTS}
                 for n, x in del_channels(case).items()}
     return d
+
+
+PEAK_SOURCES = {"online": "the FMU's count at every internal step", "history": "the recorded histories"}
+ONLINE_PEAKS = ("gear1.damage_F_peaks", "gear1.damage_H_peaks", "gear2.damage_F_peaks", "gear2.damage_H_peaks",
+                "mesh.engagements", "mesh.coarse_steps")
+
+
+def _engagements(case: Case, p) -> dict:
+    """The gears' damage of one case counted per engagement peak: the FMU's own sums over the record
+    (``case.extra['online']``, the mesh force at every internal step: ``hgrbs.life_online``) when the record
+    carries them and no internal step was too coarse for the mesh period; else the history's peaks
+    (``life.engagement_peaks``, which needs life.MIN_SAMPLES_PER_MESH_PERIOD samples a period); else the reason
+    neither could.  Per gear: damage_F, damage_H, cycles (engagements / z); the source and the engagements."""
+    z = (int(p["gear1.teeth"]), int(p["gear2.teeth"]))
+    on = case.extra.get("online") or {}
+    why_online = case.extra.get("online_dropped", "the record carries no online sums (a run without hgrbs dlc)")
+    if all(n in on for n in ONLINE_PEAKS):
+        if on["mesh.coarse_steps"] == 0:
+            n = on["mesh.engagements"]
+            return {"engagements": n, "source": "online",
+                    **{f"gear{k}": {"damage_F": on[f"gear{k}.damage_F_peaks"], "damage_H": on[f"gear{k}.damage_H_peaks"],
+                                    "cycles": n / z[k - 1]} for k in (1, 2)}}
+        why_online = f"{on['mesh.coarse_steps']:.0f} internal steps longer than a quarter mesh period"
+    try:
+        pk = life.engagement_peaks(case.t, case.signals["mesh.F"], case.n_in, z[0])
+    except LifeInputError as exc:
+        return {"unresolved": f"{exc}; online: {why_online}"}
+    g = life.gear_damage_peaks(pk["peaks"], life.gear_factors(p))
+    return {"engagements": g["engagements"], "source": "history", "samples_per_period": pk["samples_per_period"],
+            **{f"gear{k + 1}": {"damage_F": g["damage_F"][k], "damage_H": g["damage_H"][k], "cycles": g["cycles"][k],
+                                "sigma_H_max": g["sigma_H_max"][k], "sigma_F_max": g["sigma_F_max"][k]}
+               for k in range(2)}}
 
 
 @dataclass
@@ -414,15 +444,17 @@ def lifetime(cases: list[Case], k: float, C: float, availability: float = AVAILA
                 eF = sum(h / (pc["duration"] / 3600.0) * pc["engagements"][comp]["damage_F"] for h, pc in zip(hours, per_case))
                 eH = sum(h / (pc["duration"] / 3600.0) * pc["engagements"][comp]["damage_H"] for h, pc in zip(hours, per_case))
                 cyc = sum(h / (pc["duration"] / 3600.0) * pc["engagements"][comp]["cycles"] for h, pc in zip(hours, per_case))
+                src = sorted({pc["engagements"]["source"] for pc in per_case})
                 table[comp].update(peaks_damage_F=eF, peaks_damage_H=eH, peaks_cycles=cyc,
                                    peaks_S_F=eF ** (-1 / mat.p_F) if eF > 0 else math.inf,
-                                   peaks_S_H=eH ** (-1 / mat.p_H) if eH > 0 else math.inf, peaks_unresolved=None)
+                                   peaks_S_H=eH ** (-1 / mat.p_H) if eH > 0 else math.inf, peaks_unresolved=None,
+                                   peaks_source=" and ".join(PEAK_SOURCES[x] for x in src))
             else:
                 why = next(pc["engagements"]["unresolved"] for c, pc in zip(cases, per_case)
                            if "unresolved" in pc["engagements"])
                 bad = [c.name for c, pc in zip(cases, per_case) if "unresolved" in pc["engagements"]]
                 table[comp].update(peaks_damage_F=None, peaks_damage_H=None, peaks_cycles=None, peaks_S_F=None,
-                                   peaks_S_H=None, peaks_unresolved=f"{len(bad)} of {len(cases)} cases "
+                                   peaks_S_H=None, peaks_source=None, peaks_unresolved=f"{len(bad)} of {len(cases)} cases "
                                    f"({', '.join(bad[:3])}{' ...' if len(bad) > 3 else ''}): {why}")
     table["operating_hours"] = op_hours
     # the annual energy: each case's mean electrical power over its share of the hours, per year (None when a
@@ -562,6 +594,9 @@ def format_table(lt: Lifetime) -> str:
     unres = t["gear1"]["peaks_unresolved"]
     if unres:
         lines += ["", f"Engagement peaks not counted: {unres}."]
+    else:
+        lines += ["", f"Engagement peaks counted from {t['gear1']['peaks_source']} "
+                      f"({t['gear1']['peaks_cycles']:.4g} load cycles a tooth of gear 1 over the design life)."]
     if lt.indicative:
         lines += ["", "Every verdict is indicative: " + "; ".join(lt.indicative) + "."]
     rev = [(c.name, pc["mesh_reversals"], c.t.size) for c, pc in zip(lt.cases, lt.per_case) if pc["mesh_reversals"]]
@@ -754,12 +789,13 @@ def write_tables(lt: Lifetime, out, ldd_bins: int = 40, markov_bins: int = MARKO
         g = t[f"gear{k}"]
         for mode, key, s_req in (("root", "F", req["S_F"]), ("flank", "H", req["S_H"])):
             rows.append([f"gear{k}", mode, "time-averaged", g[f"damage_{key}"], g[f"S_{key}"], s_req,
-                         g[f"S_{key}"] >= s_req, None, None])
+                         g[f"S_{key}"] >= s_req, None, "the recorded histories", None])
             S = g[f"peaks_S_{key}"]
             rows.append([f"gear{k}", mode, "engagement peaks", g[f"peaks_damage_{key}"], S, s_req,
-                         None if S is None else S >= s_req, g["peaks_cycles"], g["peaks_unresolved"]])
+                         None if S is None else S >= s_req, g["peaks_cycles"], g["peaks_source"],
+                         g["peaks_unresolved"]])
     paths.append(write_csv(out / "gears.csv", ["gear", "mode", "method", "damage [-]", "S [-]", "S_required [-]",
-                                               "S_met [bool]", "cycles_per_tooth [-]", "note"], rows))
+                                               "S_met [bool]", "cycles_per_tooth [-]", "source", "note"], rows))
     # 3. load-duration distribution of the input torque
     edges, hours, revs = load_duration(lt.cases, lt.hours, LDD_CHANNEL, ldd_bins)
     ratio = (lt.cases[0].params.ratio if lt.cases[0].params is not None else 1.0)
