@@ -10,7 +10,6 @@ Prints measured numbers only (no assertion: speed targets live here, not in the 
 from __future__ import annotations
 
 import argparse
-import math
 import tempfile
 import time
 from pathlib import Path

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from hgrbs import GearStage, Parameters
+from hgrbs import GearStage
 
 
 @pytest.fixture(scope="session")

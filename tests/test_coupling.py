@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from hgrbs import GearStageDrivetrain, Parameters, SolverSettings, kernel
+from hgrbs import GearStageDrivetrain, Parameters, SolverSettings
 from hgrbs import turbine as tb
 from hgrbs.dofs import DRIVETRAIN_OUTPUT as O, N_OUTPUT_DRIVETRAIN
 from hgrbs.statistics import N_STAT

@@ -2,7 +2,6 @@
 not pass: their passage is a parametric excitation) the total mechanical energy is conserved to the
 integrator's accuracy; with damping on it decays."""
 import numpy as np
-import pytest
 
 from hgrbs import GearStage, Parameters, SolverSettings
 from hgrbs.dofs import N_DOF

@@ -127,7 +127,7 @@ def test_balls_of_the_driven_shaft_orbit_backwards():
 def test_kernel_ball_sense_matches_reference(ref_static, j):
     """The kernel's bearing load at a nonzero phase equals the reference's with sigma, and differs from the
     load with the balls orbiting the other way (so the comparison above could fail on sigma)."""
-    from hgrbs.dofs import BEARING_LOAD_NAMES, BEARING_X
+    from hgrbs.dofs import BEARING_X
     from hgrbs.reference import bearing_load_ref, ball_angles
     p = Parameters({"bearing1.N_b": 5, "bearing3.N_b": 5})   # few balls: the load ripples strongly with phi
     m = GearStage(p)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from hgrbs import GearStage, Parameters
+from hgrbs import Parameters
 from hgrbs import life
 from hgrbs.layout import pack
 

@@ -1,6 +1,5 @@
 """The run-up study (hgrbs runup): the drivetrain variant follows the ramp the torque surplus sets, and the
 order tracking finds the mesh order at the amplitude a fixed-speed run of the same model gives."""
-import math
 
 import numpy as np
 import pytest

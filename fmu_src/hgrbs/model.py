@@ -20,7 +20,7 @@ from .integrators import GEAR_STAGE, GEAR_STAGE_DRIVETRAIN, dp5_run, model_check
 from .layout import P_RATIO, pack
 from .params import DEFAULT_H, N_MAX, SETTING, SOLVER_METHODS, ParameterError, Parameters, check_value
 from . import statistics as _st
-from .statistics import N_STAT, STAT_NAMES
+from .statistics import N_STAT
 
 # DEFAULT_H (0 s, rules.csv solver.h): the automatic step (GearStage.step_size); RK4 is stable below
 # ~9.4e-5 s here (fastest mode 4.7 kHz, MODEL.md), GearStage.stability_limit computes it

@@ -43,7 +43,7 @@ def ball_angles(p: Parameters, j: int, y, variant: bool = False) -> np.ndarray:
 def bearing_load_ref(p: Parameters, j: int, phi, xyz) -> np.ndarray:
     """Eq. 20 for bearing j (1..4), all balls (at the angles phi, ball_angles) at once."""
     b = f"bearing{j}."
-    nb, d_b, a0, g0 = p[b + "N_b"], p[b + "d_b"], p[b + "alpha_0"], p[b + "gamma_0"]
+    d_b, a0, g0 = p[b + "d_b"], p[b + "alpha_0"], p[b + "gamma_0"]
     A0 = p[b + "f_i"] * d_b + p[b + "f_o"] * d_b - d_b
     A = A0 if p["clearance_model"] == 0 else A0 + g0
     s = p[b + "axial_sense"]
@@ -295,7 +295,7 @@ def energy_drivetrain_ref(p: Parameters, t: float, y, u) -> float:
     rotation about it), springs, mesh 1/2 k_m delta^2, Hertz contacts 2/5 K_c delta^5/2 and gravity.  The port
     torques are not potentials here: their work is the state E_PORT.  Balance (rho = e_r = 0):
     W_port + W_ball = Delta(energy) + E_diss."""
-    q, v = y[:N_DOF], y[N_DOF:2 * N_DOF]
+    v = y[N_DOF:2 * N_DOF]
     w = absolute_speeds(p, y)
     _, _, ph1, ph2 = _phases(p, y, u, variant=True)
     T = 0.5 * p["input.J"] * w["input.theta"] ** 2 + 0.5 * p["load.J"] * w["load.theta"] ** 2

@@ -101,7 +101,7 @@ controller:
   max_pitch: 1.57
   max_torque_factor: 1.1
   # the safety system: ROSCO's own shutdown (SD_*), tripped by the generator speed.  "[OURS] the DTU Wind Energy
-  # controller's overspeed limit, +25 % of rated (SD_MaxGenSpd 1.25 x 209.44 rad/s), on the generator speed
+  # controller's overspeed limit, +25 % of rated (overspeed_trip: SD_MaxGenSpd 1.25 x 209.44 rad/s), on the generator speed
   # low-passed at 3.14 rad/s (0.5 Hz: above the rotor's gust response, below the drivetrain's 4.9 Hz torsional
   # mode; ROSCO's default 0.42 rad/s would let a gust's peak through for ~2 s); then one stage to the end of the
   # record: the blades feather at the actuator's 10 deg/s (max_pitch_rate) and the generator torque ramps down
@@ -109,7 +109,8 @@ controller:
   # 30 s (SD_TimeActivate): a simulation's start (rosco.toolbox.sim.Sim starts with no generator torque) is
   # not the turbine's, and the design load cases discard their first 30 s (hgrbs_tools.loads.dlc)."
   SD_Mode: 1
-  DISCON: {Ext_Interface: 0, SD_TimeActivate: 30.0, SD_EnableGenSpeed: 1, SD_MaxGenSpd: 261.799, SD_GenSpdCornerFreq: 3.1416,
+  overspeed_trip: 0.25     # "[OURS] the trip, as a fraction over rated speed (the DTU controller's +25 %): written once here; DISCON.IN's SD_MaxGenSpd = (1 + it) x rated generator speed (definition.tuning_yaml), hgrbs dlc's flags compare each record's peak with it"
+  DISCON: {Ext_Interface: 0, SD_TimeActivate: 30.0, SD_EnableGenSpeed: 1, SD_GenSpdCornerFreq: 3.1416,
            SD_Method: 1, SD_Stage_N: 1, SD_StageTime: [10000.0], SD_MaxPitchRate: [0.1745], SD_MaxTorqueRate: [750.0]}
   # "[OURS] Ext_Interface 0: the standard Bladed avrSWAP interface (no OpenFAST extended records)"
   DT: 0.01                 # "[OURS] DISCON sample time 10 ms: the controller's own rate, served at any communication step that divides it"

@@ -9,8 +9,6 @@ import json
 import time
 from pathlib import Path
 
-import numpy as np
-
 FIG_GROUPS = {
     "gear1": ("gear1.x", "gear1.y", "gear1.z", "gear1.theta"),
     "gear2": ("gear2.x", "gear2.y", "gear2.z", "gear2.theta"),

@@ -588,12 +588,13 @@ BEARING_STYLES = {1: dict(color="#0072B2", marker="o"), 2: dict(color="#E69F00",
                   3: dict(color="#009E73", marker="^"), 4: dict(color="#CC79A7", marker="D")}
 
 
-TRIP_OVERSPEED = 0.25
-"""[1] The overspeed the safety system trips at, as a fraction over rated rotor speed: the DTU Wind Energy
-controller's overspeed limit (+25 %).  The trip itself is ROSCO's own shutdown (turbine.yaml's controller:
-``SD_EnableGenSpeed`` at ``SD_MaxGenSpd`` = 1.25 x rated generator speed, on the speed low-passed at
-``SD_GenSpdCornerFreq``): the blades feather to ``PC_MaxPit`` and the torque ramps down, so a tripped case's
-record from then on is a shutdown's.  This number is what the flags compare the unfiltered peak with."""
+TRIP_OVERSPEED = float(turbine()["controller"]["overspeed_trip"])
+"""[1] The overspeed the safety system trips at, as a fraction over rated rotor speed: turbine.yaml's
+``controller.overspeed_trip`` (the DTU Wind Energy controller's +25 %), written there once.  The trip itself is
+ROSCO's own shutdown (``SD_EnableGenSpeed`` at ``SD_MaxGenSpd`` = (1 + it) x rated generator speed, which
+definition.tuning_yaml writes into DISCON.IN, on the speed low-passed at ``SD_GenSpdCornerFreq``): the blades
+feather to ``PC_MaxPit`` and the torque ramps down, so a tripped case's record from then on is a shutdown's.
+This number is what the flags compare the unfiltered peak with."""
 
 SHUTDOWN_PITCH_FRACTION = 0.9
 """[1] A record whose pitch reaches this fraction of the largest pitch (ROSCO's ``PC_MaxPit``, the rotor's

@@ -482,7 +482,7 @@ SENSITIVITY_AVAILABILITY = 0.97
 def sensitivity(lt: Lifetime) -> list[dict]:
     """The answer at other sites and another availability, from the same cases' damages (no recount): a row per
     variant (the set's own first), with its Weibull k, C, availability, operating hours, per bearing the L10h
-    and the lifetime damage, per gear the S_F and S_H.  The availability scales every damage and the hours
+    and the lifetime damage, per gear the S_F and S_H (time-averaged, then per engagement peak).  The availability scales every damage and the hours
     alike (L10h unchanged, the requirement's hours move with it); a site moves the bins' hours."""
     variants = [("as set", lt.k, lt.C, lt.availability),
                 (f"availability {SENSITIVITY_AVAILABILITY:g}", lt.k, lt.C, SENSITIVITY_AVAILABILITY)]
@@ -501,6 +501,9 @@ def sensitivity(lt: Lifetime) -> list[dict]:
         for g in (1, 2):
             row[f"gear{g}_S_F"] = t[f"gear{g}"]["S_F"]
             row[f"gear{g}_S_H"] = t[f"gear{g}"]["S_H"]
+        for g in (1, 2):                      # counted per engagement peak (None where a case has no count)
+            row[f"gear{g}_S_F_peaks"] = t[f"gear{g}"]["peaks_S_F"]
+            row[f"gear{g}_S_H_peaks"] = t[f"gear{g}"]["peaks_S_H"]
         rows.append(row)
     return rows
 

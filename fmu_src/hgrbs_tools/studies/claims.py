@@ -841,7 +841,7 @@ def _r28(G, P):
             if t.startswith("×") and not s.endswith(".z"):
                 lat.append(G.ratio("500_beta0", "500", s, lab))
     z = G.p2p("500_beta0", "gear1.z")
-    our = f"β = 10° -> 0: " + ", ".join(txt) + f"; gear1.z p-p at β = 0 {fmt(z, 'm')}"
+    our = "β = 10° -> 0: " + ", ".join(txt) + f"; gear1.z p-p at β = 0 {fmt(z, 'm')}"
     v = ("axial-torsional: vanishes without the axial force, true by construction; lateral-torsional: "
          + (f"unchanged without the axial force (in-plane lines ×{min(lat):.2f}-{max(lat):.2f}): differs, the "
             "coupling is the in-plane mesh force's, present for a spur pair too" if lat and all(0.9 < r < 1.1 for r in lat)

@@ -17,7 +17,6 @@ base model's).
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np

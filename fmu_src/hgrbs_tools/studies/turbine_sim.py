@@ -22,7 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-from hgrbs import Parameters
 from hgrbs import turbine as tb
 from hgrbs_fmi.discon import Discon, FortranConsole, library_path
 from hgrbs_tools.turbine import definition as tu

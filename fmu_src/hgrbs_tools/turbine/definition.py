@@ -252,7 +252,11 @@ def energy_balance(t, rec, J_rotor: float) -> dict:
 def tuning_yaml(t: dict | None = None) -> dict:
     """The rosco.toolbox tuning input (its schema: turbine_params, controller_params, path_params)."""
     t = t or read_turbine()
-    c = {k: v for k, v in t["controller"].items() if k not in ("source", "DT")}
+    c = {k: v for k, v in t["controller"].items() if k not in ("source", "DT", "overspeed_trip")}
+    # the safety system's trip, written once (turbine.yaml's controller.overspeed_trip, over rated speed):
+    # ROSCO's shutdown on the generator speed at that fraction over the rated generator speed
+    c["DISCON"] = {**c.get("DISCON", {}), "SD_MaxGenSpd": round(
+        (1.0 + float(t["controller"]["overspeed_trip"])) * t["rated_rotor_speed_rad_s"] * gearbox_ratio(t), 4)}
     return {
         "path_params": {"FAST_InputFile": "none (turbine.yaml; no OpenFAST model)", "FAST_directory": ".",
                         "rotor_performance_filename": PERF_TXT},
