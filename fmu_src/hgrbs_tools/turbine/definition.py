@@ -13,6 +13,7 @@ import argparse
 import contextlib
 import io
 import math
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -306,6 +307,12 @@ def tune(t: dict | None = None, dest: Path = ROSCO_DIR, quiet: bool = True):
     return tb, ctl
 
 
+def _undated(text: str) -> str:
+    """A ROSCO file without the date rosco.toolbox's writers put in its header ("... tuning logic on 12/24/26",
+    "Written on Dec-24-26 ..."): the check compares what the files say, not the day they were written."""
+    return re.sub(r"(tuning logic on|Written on) \S+", r"\1 <date>", text)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m hgrbs_tools.turbine.definition", description=__doc__.split("\n\n")[0])
     ap.add_argument("--check", action="store_true", help="regenerate into a temporary folder and compare")
@@ -319,7 +326,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as d:
         tune(dest=Path(d))
         bad = [f for f in (TUNING_YAML, DISCON_IN, PERF_TXT)
-               if (Path(d) / f).read_text() != (ROSCO_DIR / f).read_text()]
+               if _undated((Path(d) / f).read_text()) != _undated((ROSCO_DIR / f).read_text())]
         if write_physics_table(path=Path(d) / "t.csv").read_text() != PHYSICS_TABLE.read_text():
             bad.append(str(PHYSICS_TABLE))
     if bad:

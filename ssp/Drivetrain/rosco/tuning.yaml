@@ -46,7 +46,6 @@ controller_params:
     Ext_Interface: 0
     SD_TimeActivate: 30.0
     SD_EnableGenSpeed: 1
-    SD_MaxGenSpd: 261.799
     SD_GenSpdCornerFreq: 3.1416
     SD_Method: 1
     SD_Stage_N: 1
@@ -56,3 +55,4 @@ controller_params:
     - 0.1745
     SD_MaxTorqueRate:
     - 750.0
+    SD_MaxGenSpd: 261.7994
