@@ -21,6 +21,16 @@ import pytest
 
 from hgrbs import GearStage
 
+try:
+    # The installed pythonfmu first, before any test loads an FMU in this process: pythonfmu's binary puts the
+    # FMU's resources first on sys.path, so a slave's ``import pythonfmu`` in a process that has not imported it
+    # yet caches the FMU's bundled copy (no binaries, in a temporary folder) as ``pythonfmu``, and a later
+    # ``pythonfmu.builder`` import finds no FMI binary: the session's package build then skipped every FMU test
+    # of a module run after tests/test_turbine_cut.py (tests/test_fmu_order.py; docs/hosts.md)
+    import pythonfmu.builder  # noqa: F401
+except ImportError:            # no pythonfmu: the FMU tiers skip with the reason
+    pass
+
 
 @pytest.fixture(scope="session")
 def ref_model():
@@ -100,7 +110,7 @@ TIERS = {
                 "test_generator", "test_turbine_sim"),
     "slave": ("test_fmu_slave", "test_coupling_slave", "test_life_slave"),
     "fmu": ("test_fmu_built", "test_ssp", "test_native_host", "test_models", "test_drivetrain_fmu",
-            "test_exit", "test_controller_fmu"),
+            "test_exit", "test_controller_fmu", "test_fmu_order"),
     "studies": ("test_analysis", "test_sweep", "test_campbell", "test_figures_cli", "test_cli_run", "test_runup",
                 "test_claims", "test_life_cli", "test_turbine_system", "test_dlc", "test_turbine_cut"),
 }
