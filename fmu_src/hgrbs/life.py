@@ -756,6 +756,9 @@ MIN_SAMPLES_PER_MESH_PERIOD = 4.0
 """A history must resolve the mesh period to give its peaks: at least this many samples a period at every
 moving sample (an engagement peak sampled 4 times a period is within 1 - cos(pi/4) = 29 % of the mesh
 ripple's amplitude, a small part of the peak itself; docs/life.md)."""
+PHASE_TOL = 1e-9
+"""[periods] A mesh phase within this of a whole number has reached it (the count here and online,
+``life_online.life_add``)."""
 
 
 def engagement_peaks(t, F, n_in, z1: int, min_samples: float = MIN_SAMPLES_PER_MESH_PERIOD) -> dict:
@@ -785,8 +788,8 @@ def engagement_peaks(t, F, n_in, z1: int, min_samples: float = MIN_SAMPLES_PER_M
                              f"{60.0 / (np.max(n_held) * z1):.3g} s at the top speed)",
                              reason="the history does not resolve the engagements")
     psi = np.cumsum(f_mesh * dt)                                   # mesh phase in periods, 0 at the first sample
-    k = np.floor(psi + 1e-9).astype(np.int64)
-    first, last = int(math.ceil(psi[0] - 1e-9)), int(np.floor(psi[-1] + 1e-9)) - 1
+    k = np.floor(psi + PHASE_TOL).astype(np.int64)
+    first, last = int(math.ceil(psi[0] - PHASE_TOL)), int(np.floor(psi[-1] + PHASE_TOL)) - 1
     keep = (k >= first) & (k <= last)
     keep[0] = False                                                # the start point closes no interval
     if not np.any(keep):

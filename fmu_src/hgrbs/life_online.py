@@ -56,7 +56,9 @@ import numpy as np
 from numba import njit
 
 from .dofs import BEARING_X
+from . import life
 from .layout import B_ACA, B_ASA, B_COS, B_KC, B_MASK, B_OFF, B_SENSE, B_SIN, NBP, P_B0
+from .life import PHASE_TOL
 from .numerics import JIT, JIT_INLINE
 from .params import NB_MAX
 
@@ -116,12 +118,10 @@ LG = 4 * NLB                     # gear block
 (LG_COSAT, LG_AH, LG_AF1, LG_AF2, LG_SHREF, LG_SFREF, LG_PH, LG_PF, LG_NHREF, LG_NFREF, LG_RATIO, LG_CH, LG_CF,
  LG_F21, LG_Z1, LG_INVZ1, LG_INVZ2, LG_COARSE) = range(18)
 N_LP = LG + 18
-PHASE_TOL = 1e-9                 # a phase within this of a whole number has reached it (life.engagement_peaks')
 
 
 def pack_life(p) -> np.ndarray:
     """The constants of ``life_rates`` from Parameters p (life.py's functions and values)."""
-    from . import life
     from .layout import pack
     P = pack(p)
     LP = np.zeros(N_LP)
@@ -241,9 +241,8 @@ def life_add(LP, F, h, rps, acc):
     if F < 0.0:
         acc[12] += 1.0
     acc[18] += h
-    g = LG
-    dpsi = LP[g + LG_Z1] * rps * h
-    if dpsi > LP[g + LG_COARSE] * (1.0 + PHASE_TOL):
+    dpsi = LP[LG + LG_Z1] * rps * h
+    if dpsi > LP[LG + LG_COARSE] * (1.0 + PHASE_TOL):
         acc[26] += 1.0
     psi = acc[19] + dpsi
     if psi + PHASE_TOL < 1.0:
@@ -255,17 +254,17 @@ def life_add(LP, F, h, rps, acc):
     acc[19] = psi - math.floor(psi + PHASE_TOL)
     if acc[19] < 0.0:
         acc[19] = 0.0
-    Ft = acc[20] * LP[g + LG_COSAT]
+    Ft = acc[20] * LP[LG + LG_COSAT]
     acc[20] = F
     acc[25] += 1.0
     if Ft > 0.0:
         lf = math.log(Ft)
-        gH = math.exp(0.5 * LP[g + LG_PH] * lf + LP[g + LG_CH])
-        gF = math.exp(LP[g + LG_PF] * lf + LP[g + LG_CF])
-        acc[21] += gF * LP[g + LG_INVZ1]
-        acc[22] += gF * LP[g + LG_F21] * LP[g + LG_INVZ2]
-        acc[23] += gH * LP[g + LG_INVZ1]
-        acc[24] += gH * LP[g + LG_INVZ2]
+        gH = math.exp(0.5 * LP[LG + LG_PH] * lf + LP[LG + LG_CH])
+        gF = math.exp(LP[LG + LG_PF] * lf + LP[LG + LG_CF])
+        acc[21] += gF * LP[LG + LG_INVZ1]
+        acc[22] += gF * LP[LG + LG_F21] * LP[LG + LG_INVZ2]
+        acc[23] += gH * LP[LG + LG_INVZ1]
+        acc[24] += gH * LP[LG + LG_INVZ2]
 
 
 @njit(**JIT_INLINE)
