@@ -25,7 +25,7 @@ from .statistics import (BALL_LOAD_BOUND, DISPLACEMENT_BOUND, MAX_CONTACT_DEFLEC
                          NOT_FINITE, OK, STEP_COLLAPSED, TOO_MANY_STEPS)
 from .numerics import JIT, JIT_INLINE
 from .turbine.rotor_model import rotor_after_step, rotor_rhs_into   # the one import of the turbine (turbine/rotor_model.py says why)
-from .life_online import SPARSE_EVERY, life_add, life_add_sparse
+from .life_online import N_SP, SPARSE_EVERY, fold_sparse, keep_sparse, life_add
 
 
 # ---- models ---------------------------------------------------------------------------------------
@@ -308,8 +308,10 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
     evaluated once more with the factor of the sample's own instant, so the statistics are those of a run
     stepped at every internal step, whatever the communication step (one evaluation a step, in the ramp only).  trace (m x (1 + n), m may be 0): a test hook, the time and
     state at the end of each of the first m steps.  LP (life_online.pack_life, length > 0; needs want_stats):
-    the damage sums lacc take the statistics' samples, the forces of the same evaluations
-    (``_life_sample``); lacc is written as the loop goes (the caller passes a copy).
+    the damage sums lacc take the statistics' samples, the forces of the same evaluations: the reversals and
+    the engagement peaks at every one (life_online.life_add), the sparse sums' samples kept in the loop
+    (life_online.keep_sparse) and folded after it (fold_sparse); lacc is written as the loop goes (the
+    caller passes a copy).
     Returns (y, n_steps, status, t_fail, i_fail, v_fail, n_trace): status OK, or NOT_FINITE /
     DISPLACEMENT_BOUND (i_fail the state index, v_fail its value) / BALL_LOAD_BOUND (i_fail the bearing,
     v_fail the contact deflection [m]), t_fail the time of the offending state; y is then meaningless.
@@ -334,6 +336,9 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
     # the damage sums' sparse samples: the ends of the internal steps whose index on the grid of step h from
     # ramp_t0 (the run's start) is a multiple of SPARSE_EVERY; ``phase`` is the index of y (now t0) modulo it
     phase = round((t0 - ramp_t0) / h) % SPARSE_EVERY if want_life else 0
+    # they are kept in the loop and folded after it (life_online.keep_sparse says why)
+    spbuf = np.empty((nsteps // SPARSE_EVERY + 2 if want_life else 0, N_SP))
+    nsp = 0
     rps0 = 0.0
     for k in range(nsteps):
         t = t0 + k * h
@@ -366,7 +371,9 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
             stats_add(stats, pt, h)
             wsum += h
             if want_life:
-                _life_sample(model, LP, P, U, F, fb, y, cs, h, rps0, phase == 0, lacc)
+                life_add(LP, F, h, rps0, lacc)
+                if phase == 0:
+                    nsp = keep_sparse(spbuf, nsp, y, cs, fb, F, model_speed(model, y, U) / 60.0, lacc)
         if want_life:
             rps0 = model_speed(model, y, U) / 60.0      # the speed of step k's start (its sample's mesh phase)
         for s in range(1, ns):
@@ -398,7 +405,11 @@ def erk_fixed_run(model, y0, t0, t_end, h, A, B, C, P, U, stats, want_stats, ram
         stats_add(stats, pt, w)
         wsum += w
         if want_life and nsteps > 0:
-            _life_sample(model, LP, P, U, F, fb, y, cs, w, rps0, phase == 0, lacc)
+            life_add(LP, F, w, rps0, lacc)
+            if phase == 0:
+                nsp = keep_sparse(spbuf, nsp, y, cs, fb, F, model_speed(model, y, U) / 60.0, lacc)
+        if want_life:
+            fold_sparse(LP, P, spbuf, nsp, lacc)
         stats_finish(stats, wsum, pt, y, P, cs)
     return y, nsteps, OK, t_end, -1, 0.0, ntr
 
@@ -462,18 +473,6 @@ def model_speed(model, y, U):
     return U[U_N_IN]
 
 
-@njit(**JIT_INLINE)
-def _life_sample(model, LP, P, U, F, fb, y, cs, w, rps0, sparse, lacc):
-    """Fold the statistics' sample at the end of an internal step (state y, that step of length w taken from
-    the input speed rps0 [1/s]; F, fb the mesh force and bearing loads of the right-hand-side evaluation at y
-    with the excitation of that instant, cs the cage cos/sin) into the damage sums lacc: the reversal count
-    and the engagement peaks at every internal step (life_online.life_add), with sparse the ISO 281,
-    ball-load and time-weighted ISO 6336 sums (life_online.life_add_sparse)."""
-    life_add(LP, F, w, rps0, lacc)
-    if sparse:
-        life_add_sparse(LP, P, y, cs, fb, F, model_speed(model, y, U) / 60.0, lacc)
-
-
 @njit(**JIT)
 def rk4_communication_step(model, y, t, t_end, h, h_cap, P, U, out, stats, sbuf, ramp_t0, ramp_T):
     """``rk4_communication_step_life`` without the damage sums."""
@@ -491,8 +490,9 @@ def rk4_communication_step_life(model, y, t, t_end, h, h_cap, P, U, out, stats, 
     (the variant's interval-mean terminal speeds over (t, t_end]: kernel.interval_means_into), the statistics
     to stats.  sbuf: N_STAT scratch.  With LP (life_online.pack_life, length > 0) the damage sums lacc
     (life_online.N_LACC, since the start) take the statistics' sample at the end of every internal step, the
-    forces of the evaluation the step already makes there (``_life_sample``: no evaluation of its own), weighted
-    by the step's length; the ball-load sums every BALL_SAMPLE_EVERY-th step.  On a failure nothing is
+    forces of the evaluation the step already makes there (no evaluation of its own), weighted by the step's
+    length; the ISO 281, ball-load and time-weighted ISO 6336 sums every SPARSE_EVERY-th step (life_online's
+    docstring).  On a failure nothing is
     written: y, out, stats and lacc keep the values of t.  Returns (status, t_fail, i_fail, v_fail, n_steps)
     as ``erk_fixed_run``."""
     if not h > 0.0:

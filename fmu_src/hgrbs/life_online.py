@@ -1,7 +1,7 @@
 """The damage of ``life.py`` integrated online inside the FMU's compiled communication step
 (integrators.rk4_communication_step_life): ONE table of the outputs, the packed constants (``pack_life``) and the
-compiled rate of every damage sum at one state (``life_add``, ``life_add_sparse``).  The formulas are those of
-``life.py`` term by term (tests/test_life_online.py: online = ``life.history_damage`` of the same run on the
+compiled rate of every damage sum at one state (``life_add``; ``keep_sparse`` and ``fold_sparse``).  The
+formulas are those of ``life.py`` term by term (tests/test_life_online.py: online = ``life.history_damage`` of the same run on the
 same samples, to 1e-9).
 
 Accumulator vector (``N_LACC`` floats, part of the FMU state)::
@@ -41,7 +41,9 @@ The ISO 281, ball-load and ISO 6336 sums (a ball loop with two degree-12 polynom
 bearing, one log and two exps: ~0.45 us a sample, a third of an RK4 step) take the end of every
 SPARSE_EVERY-th internal step on the grid from the run's start, weighted by the time since the previous one:
 the rectangle rule on a grid SPARSE_EVERY times coarser, whose sum lags the every-step one by at most
-SPARSE_EVERY - 1 steps (counted at the next sample).  Why 14: the sums at every step cost +8.6 % of the
+SPARSE_EVERY - 1 steps (counted at the next sample).  The loop keeps each sparse sample (``keep_sparse``: 35
+floats) and ``fold_sparse`` folds them, in order, after it: the same sums bit for bit, without the ball loop's
+code inside the RK4 loop.  Why 14: the sums at every step cost +8.6 % of the
 doStep (every 7th: +6-9 %), issue 23 allows 5 %; every 14th (0.7 ms at 5e-5 s) costs ~+3 %.  Its error against
 the every-step sum, measured (benchmarks/bench_life.py, 10 s of a turbulence-like input): <= 2.7e-4 at
 500 r/min, <= 6.7e-4 (the gear sums) at 571 r/min, where the mesh period is 21 steps and the stride takes
@@ -267,39 +269,71 @@ def life_add(LP, F, h, rps, acc):
         acc[24] += gH * LP[LG + LG_INVZ2]
 
 
+# a sparse sample as the RK4 loop keeps it (life_online.keep_sparse) for the fold after the loop
+(SP_W, SP_RPS, SP_F) = range(3)
+SP_XYZ = 3                       # the four bearings' x, y, z (12)
+SP_CS = SP_XYZ + 12              # the cage cos/sin of the four bearings (8)
+SP_FB = SP_CS + 8                # the bearing loads, 4 x 3 flat (12)
+N_SP = SP_FB + 12
+
+
 @njit(**JIT_INLINE)
-def life_add_sparse(LP, P, y, cs, fb, F, rps, acc):
-    """Fold one sample into the ISO 281 sums (bearingJ.damage and the interval's, acc[13..16], its weights in
-    acc[17]), the ball-load sums (bearingJ.damage_balls) and the ISO 6336 sums (gearK.damage_F, damage_H), each
-    weighted by the time since the last such sample (acc[18], then reset): y the state, cs the cage cos/sin of
-    the four bearings (8), fb the bearing loads (4x3 flat) and F the mesh force at y, rps the input shaft's
-    revolutions per second.  Called at every SPARSE_EVERY-th internal step (the module's docstring)."""
-    ratio = LP[LG + LG_RATIO]
-    w = acc[18]
-    for j in range(4):
-        o = j * NLB
-        n = rps if j < 2 else rps * ratio
-        fx = fb[3 * j]
-        fy = fb[3 * j + 1]
-        fr = math.sqrt(fx * fx + fy * fy)
-        fa = abs(fb[3 * j + 2])
-        Pe = LP[o + LB_X] * fr + LP[o + LB_Y] * fa if fa > LP[o + LB_E] * fr else fr
-        dD = w * n * (Pe * Pe * Pe) * LP[o + LB_INVC3]
-        acc[j] += dD
-        acc[13 + j] += dD
-        ib = BEARING_X[j]
-        acc[4 + j] += w * n * ball_rate(P, LP, j, cs[2 * j], cs[2 * j + 1], y[ib], y[ib + 1], y[ib + 2])
-    acc[17] += w
-    Ft = F * LP[LG + LG_COSAT]
-    if Ft > 0.0:
-        lf = math.log(Ft)          # sigma^p = exp(p log(A F_t)): one log and two exps for the four sums
-        gH = math.exp(0.5 * LP[LG + LG_PH] * lf + LP[LG + LG_CH])
-        gF = math.exp(LP[LG + LG_PF] * lf + LP[LG + LG_CF])
-        acc[10] += w * rps * gH
-        acc[11] += w * rps * ratio * gH
-        acc[8] += w * rps * gF
-        acc[9] += w * rps * ratio * gF * LP[LG + LG_F21]
+def keep_sparse(buf, n, y, cs, fb, F, rps, acc):
+    """Keep a sparse sample in row n of buf (N_SP columns): its weight (the time since the last one, acc[18],
+    then reset), the input shaft's revolutions per second rps, the mesh force F, the bearings' displacements
+    of y, the cage cos/sin cs and the bearing loads fb; returns n + 1.  Only this copy sits in the RK4 loop:
+    the fold (``fold_sparse``) runs after it.  The ball loop's code inlined into the loop, even where it did not
+    run, made every internal step ~45 ns slower (3.5 %: the loop's registers; measured, docs/benchmarks.md)."""
+    buf[n, SP_W] = acc[18]
     acc[18] = 0.0
+    buf[n, SP_RPS] = rps
+    buf[n, SP_F] = F
+    for j in range(4):
+        ib = BEARING_X[j]
+        buf[n, SP_XYZ + 3 * j] = y[ib]
+        buf[n, SP_XYZ + 3 * j + 1] = y[ib + 1]
+        buf[n, SP_XYZ + 3 * j + 2] = y[ib + 2]
+    for k in range(8):
+        buf[n, SP_CS + k] = cs[k]
+    for k in range(12):
+        buf[n, SP_FB + k] = fb[k]
+    return n + 1
+
+
+@njit(**JIT)
+def fold_sparse(LP, P, buf, n, acc):
+    """Fold the first n kept samples of buf, in order, into the ISO 281 sums (bearingJ.damage and the
+    interval's, acc[13..16], its weights in acc[17]), the ball-load sums (bearingJ.damage_balls) and the ISO
+    6336 sums (gearK.damage_F, damage_H), each weighted by the time since the sample before it.  The sparse
+    samples are the ends of every SPARSE_EVERY-th internal step (the module's docstring)."""
+    ratio = LP[LG + LG_RATIO]
+    for r in range(n):
+        w = buf[r, SP_W]
+        rps = buf[r, SP_RPS]
+        for j in range(4):
+            o = j * NLB
+            nj = rps if j < 2 else rps * ratio
+            fx = buf[r, SP_FB + 3 * j]
+            fy = buf[r, SP_FB + 3 * j + 1]
+            fr = math.sqrt(fx * fx + fy * fy)
+            fa = abs(buf[r, SP_FB + 3 * j + 2])
+            Pe = LP[o + LB_X] * fr + LP[o + LB_Y] * fa if fa > LP[o + LB_E] * fr else fr
+            dD = w * nj * (Pe * Pe * Pe) * LP[o + LB_INVC3]
+            acc[j] += dD
+            acc[13 + j] += dD
+            q = SP_XYZ + 3 * j
+            acc[4 + j] += w * nj * ball_rate(P, LP, j, buf[r, SP_CS + 2 * j], buf[r, SP_CS + 2 * j + 1], buf[r, q],
+                                             buf[r, q + 1], buf[r, q + 2])
+        acc[17] += w
+        Ft = buf[r, SP_F] * LP[LG + LG_COSAT]
+        if Ft > 0.0:
+            lf = math.log(Ft)          # sigma^p = exp(p log(A F_t)): one log and two exps for the four sums
+            gH = math.exp(0.5 * LP[LG + LG_PH] * lf + LP[LG + LG_CH])
+            gF = math.exp(LP[LG + LG_PF] * lf + LP[LG + LG_CF])
+            acc[10] += w * rps * gH
+            acc[11] += w * rps * ratio * gH
+            acc[8] += w * rps * gF
+            acc[9] += w * rps * ratio * gF * LP[LG + LG_F21]
 
 
 @njit(**JIT)
