@@ -27,6 +27,8 @@ from hgrbs.life_online import N_LACC
 from hgrbs.statistics import N_STAT
 
 H = 1e-3
+T_OFF = 1.0      # [s] the in-process doSteps are timed from here, after the clean-start ramp (solver.ramp 0.2 s), as
+                 # a long run spends its time: a ramped step makes one more evaluation a sample (a cheaper ratio)
 
 
 def _base():
@@ -54,7 +56,7 @@ def measure(setup, rounds: int, steps: int):
         y = y0.copy()
         t = time.perf_counter()
         for k in range(steps):
-            m.communication_step(y, k * H, (k + 1) * H, u, out, stats, life=life)
+            m.communication_step(y, T_OFF + k * H, T_OFF + (k + 1) * H, u, out, stats, life=life)
         return time.perf_counter() - t
     run(None)
     run(acc)                                      # compiled and warm
