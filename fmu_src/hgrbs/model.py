@@ -189,6 +189,7 @@ class GearStage:
         self._f_max = None
         self._f_mesh_mode = None
         self._sbuf = np.empty(N_STAT)    # communication_step's statistics scratch (written only on success)
+        self._life_pack = None           # life_online.pack_life of params, built on first use (life_pack)
 
     # ---- inputs and pure functions -------------------------------------------------------------
     def inputs(self, **override) -> np.ndarray:
@@ -461,7 +462,7 @@ class GearStage:
     @property
     def life_pack(self) -> np.ndarray:
         """The packed constants of the online damage sums (life_online.pack_life), built on first use."""
-        if getattr(self, "_life_pack", None) is None:
+        if self._life_pack is None:
             from .life_online import pack_life
             self._life_pack = pack_life(self.params)
         return self._life_pack
@@ -484,9 +485,10 @@ class GearStage:
                 st, tf, i, v, _ = rk4_communication_step(model, y, t, t_end, s.h, cap, self.P, u, out, stats,
                                                          self._sbuf, self.t_start, s.ramp)
             else:
+                # the packed constants read as an attribute once built: the property cost ~0.2 us a doStep
+                LP = self._life_pack if self._life_pack is not None else self.life_pack
                 st, tf, i, v, _ = rk4_communication_step_life(model, y, t, t_end, s.h, cap, self.P, u, out,
-                                                              stats, self._sbuf, self.t_start, s.ramp,
-                                                              self.life_pack, life)
+                                                              stats, self._sbuf, self.t_start, s.ramp, LP, life)
             if st != _st.OK:
                 raise _failure(st, t, t_end, tf, i, v, "RK4", model)
             return True
