@@ -44,7 +44,8 @@ the rectangle rule on a grid SPARSE_EVERY times coarser, whose sum lags the ever
 SPARSE_EVERY - 1 steps (counted at the next sample).  The loop keeps each sparse sample (``keep_sparse``: 35
 floats) and ``fold_sparse`` folds them, in order, after it: the same sums bit for bit, without the ball loop's
 code inside the RK4 loop.  Why 14: the sums at every step cost +8.6 % of the
-doStep (every 7th: +6-9 %), issue 23 allows 5 %; every 14th (0.7 ms at 5e-5 s) costs ~+3 %.  Its error against
+doStep (every 7th: +6-9 %), issue 23 allows 5 %; every 14th (0.7 ms at 5e-5 s), kept and folded after the
+loop, the sums cost +4.2 % an internal step with the engagement peaks (~31 ns of the 52 the fold).  Its error against
 the every-step sum, measured (benchmarks/bench_life.py, 10 s of a turbulence-like input): <= 2.7e-4 at
 500 r/min, <= 6.7e-4 (the gear sums) at 571 r/min, where the mesh period is 21 steps and the stride takes
 two of its phases (every 11th: 4.4e-3 there; docs/benchmarks.md, 2026-12-23).
