@@ -32,11 +32,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fmu_src"))
 
+from bench_model import rhs_loop  # noqa: E402  (this folder is the script's: on the path)
 from hgrbs import GearStage, OUTPUT_NAMES  # noqa: E402
-from hgrbs.dofs import N_DOF  # noqa: E402
 from hgrbs.integrators import (GEAR_STAGE, RK4_A, RK4_B, RK4_C, erk_fixed_run, rk4_advance,  # noqa: E402
                                rk4_communication_step, rk4_communication_step_life)
-from hgrbs.kernel import JIT, rhs_into  # noqa: E402
 from hgrbs.life_online import N_LACC  # noqa: E402
 from hgrbs.statistics import N_STAT  # noqa: E402
 
@@ -45,24 +44,6 @@ T_OFF = 1.0             # [s] the doSteps are timed from here, after the clean-s
                         # steps make one more evaluation each, and a long run spends its time after it
 SLAVE_CALL = "communication_step, life on (the slave's call)"
 EXTRA_EVALS = 2         # a doStep's evaluations besides RK4's four a step: the last sample's, the outputs'
-
-
-def rhs_loop():
-    from numba import njit
-
-    @njit(**{**JIT, "cache": False})
-    def loop(n, y, P, u, h):
-        dy = np.empty_like(y)
-        f = np.empty(N_DOF)
-        fb = np.empty(12)
-        yy = y.copy()
-        acc = 0.0
-        for i in range(n):
-            yy[-1] = y[-1] + 1e-3 * i          # the cage and mesh angles move, as in a run
-            rhs_into(i * h, yy, P, u, dy, f, fb)
-            acc += dy[30]
-        return acc
-    return loop
 
 
 def fmu_instance(fmu: Path, tmp: str, name: str):
@@ -106,7 +87,7 @@ def main(argv=None) -> int:
 
     def t_rhs():
         t = time.perf_counter()
-        loop(N_RHS, y0, m.P, u, h)
+        loop(N_RHS, y0, m.P, u)
         return (time.perf_counter() - t) / N_RHS
 
     def t_kernel_run():

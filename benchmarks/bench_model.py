@@ -34,14 +34,11 @@ def best(fn, repeats=5):
     return min(ts)
 
 
-def bench_rhs():
+def rhs_loop():
+    """loop(n, y, P, u): n right-hand-side evaluations at y in one compiled loop, the cage and mesh angles
+    moving as in a run (the kernel's cost of one evaluation; bench_kernel.py times it too)."""
     from numba import njit
     from hgrbs.kernel import JIT, rhs_into
-    m = GearStage()
-    st = m.static_equilibrium()
-    u = m.inputs()
-    y = st.y.copy()
-    y[N_DOF:2 * N_DOF] += 1e-3
 
     @njit(**{**JIT, "cache": False})
     def loop(n, y, P, u):
@@ -55,7 +52,16 @@ def bench_rhs():
             rhs_into(0.1, yy, P, u, dy, f, fb)
             acc += dy[30]
         return acc
+    return loop
 
+
+def bench_rhs():
+    m = GearStage()
+    st = m.static_equilibrium()
+    u = m.inputs()
+    y = st.y.copy()
+    y[N_DOF:2 * N_DOF] += 1e-3
+    loop = rhs_loop()
     loop(10, y, m.P, u)
     n = 200_000
     t_kernel = best(lambda: loop(n, y, m.P, u)) / n
