@@ -101,6 +101,24 @@ def test_online_equals_offline_every_internal_step():
     assert set(vals) == set(LIFE_NAMES)
 
 
+def test_sums_do_not_depend_on_the_communication_step():
+    """One 50 ms communication step (the loop keeps its > 50 sparse samples and folds them after it) gives the sums of
+    fifty 1 ms steps (one or two a step) and of five 10 ms ones: the samples, their order and weights are those of
+    the grid from the run's start, whatever the partition."""
+    p = Parameters({"n_in": 420.0, "T_in": 18000.0, "torque.T_r": 3000.0})
+    m = GearStage(p)
+    u = m.inputs()
+    T = 0.05
+    runs = {}
+    for H in (1e-3, 1e-2, T):
+        runs[H] = _online(m, u, T, H)[1]
+    assert np.all(np.isfinite(runs[T])) and runs[T][0] > 0 and runs[T][4] > 0
+    assert int(round(T / m.step_size(u))) // SPARSE_EVERY > 50
+    for H in (1e-3, 1e-2):
+        for i in list(range(12)) + [21, 22, 23, 24, 25]:
+            assert runs[H][i] == pytest.approx(runs[T][i], rel=1e-12, abs=0.0), (H, i)
+
+
 def test_torque_reversal_counted():
     """A mean torque below the mesh-force ripple (transmission error): negative mesh deflections are
     counted, the gear damage takes them as no load."""

@@ -134,7 +134,8 @@ class GearStageSlave(Slave):
         self._stat_view = isinstance(self._stat_ix, slice)
         self._stats = vals[self._stat_ix] if self._stat_view else np.zeros(N_STAT)
         self._stats[:] = 0.0
-        from hgrbs.life_online import LIFE_NAMES, N_LACC, N_LIFE
+        from hgrbs.life_online import LIFE_NAMES, N_LACC, N_LIFE, life_outputs_into
+        self._life_outputs_into = life_outputs_into     # bound once: an import in doStep cost ~0.5-1 us a step
         self._life_ix = index_of([ix[n] for n in LIFE_NAMES])
         self._needs[self._life_ix] = _OUT
         self._lacc = np.zeros(N_LACC)             # the damage sums since the start (part of the FMU state)
@@ -165,8 +166,7 @@ class GearStageSlave(Slave):
         return self._u_view if self._u_view is not None else self._values[self._u_ix]
 
     def _write_life(self):
-        from hgrbs.life_online import life_outputs_into
-        life_outputs_into(self._lacc, self._life_vals)
+        self._life_outputs_into(self._lacc, self._life_vals)
         self._values[self._life_ix] = self._life_vals
 
     # ---- what a set makes stale -----------------------------------------------------------------------
@@ -323,7 +323,8 @@ class GearStageSlave(Slave):
             self._values[self._out_ix] = self._out
         if not self._stat_view:
             self._values[self._stat_ix] = self._stats
-        self._write_life()
+        if life is not None:                  # life.online = 0: the sums and their outputs stay as they are
+            self._write_life()
         if not life_ok and not self._life_warned & 2:
             self._life_warned |= 2
             self._warn("the online damage outputs (bearingJ.damage, gearK.damage_F, ...) are integrated with "
