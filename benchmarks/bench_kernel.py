@@ -181,8 +181,9 @@ def main(argv=None) -> int:
           f"steps, best of {a.rounds} interleaved rounds ==")
     print(f"one right-hand side (compiled loop): {best['rhs'] * 1e9:.0f} ns; the kernel's cost of a 1 ms doStep "
           f"({evals} evaluations): {kernel_cost * us:.2f} us")
-    print(f"best-known kernel run (rk4_advance, one call, {T_KERNEL:g} s): {best['kernel run'] / T_KERNEL * 1e-3 * us:.2f} "
-          f"us a simulated ms, {rtf_kernel:.1f}x real time")
+    per_ms = best["kernel run"] * H / T_KERNEL
+    print(f"best-known kernel run (rk4_advance, one call, {T_KERNEL:g} s): {per_ms * us:.2f} us a simulated ms, "
+          f"{rtf_kernel:.1f}x real time")
     print(f"\n{'layer (a 1 ms doStep unless said)':<50}{'us':>9}{'/ kernel cost':>15}{'x real time':>13}"
           f"{'/ kernel run':>14}")
     for k in list(layers)[2:]:

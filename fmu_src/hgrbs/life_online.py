@@ -1,8 +1,8 @@
 """The damage of ``life.py`` integrated online inside the FMU's compiled communication step
 (integrators.rk4_communication_step_life): ONE table of the outputs, the packed constants (``pack_life``) and the
 compiled rate of every damage sum at one state (``life_add``; ``keep_sparse`` and ``fold_sparse``).  The
-formulas are those of ``life.py`` term by term (tests/test_life_online.py: online = ``life.history_damage`` of the same run on the
-same samples, to 1e-9).
+formulas are those of ``life.py`` term by term (tests/test_life_online.py: online = ``life.history_damage``
+of the same run on the same samples, to 1e-9).
 
 Accumulator vector (``N_LACC`` floats, part of the FMU state)::
 
@@ -43,10 +43,10 @@ SPARSE_EVERY-th internal step on the grid from the run's start, weighted by the 
 the rectangle rule on a grid SPARSE_EVERY times coarser, whose sum lags the every-step one by at most
 SPARSE_EVERY - 1 steps (counted at the next sample).  The loop keeps each sparse sample (``keep_sparse``: 35
 floats) and ``fold_sparse`` folds them, in order, after it: the same sums bit for bit, without the ball loop's
-code inside the RK4 loop.  Why 14: the sums at every step cost +8.6 % of the
-doStep (every 7th: +6-9 %), issue 23 allows 5 %; every 14th (0.7 ms at 5e-5 s), kept and folded after the
-loop, the sums cost +4.2 % an internal step with the engagement peaks (~31 ns of the 52 the fold).  Its error against
-the every-step sum, measured (benchmarks/bench_life.py, 10 s of a turbulence-like input): <= 2.7e-4 at
+code inside the RK4 loop.  Why 14: the sums at every step cost +8.6 % of the doStep (every 7th: +6-9 %),
+issue 23 allows 5 %; at every 14th (0.7 ms at 5e-5 s), kept and folded after the loop, all the sums with the
+engagement peaks cost +4.2 % an internal step (52 ns, of which the fold ~31).  Its error against the
+every-step sum, measured (benchmarks/bench_life.py, 10 s of a turbulence-like input): <= 2.7e-4 at
 500 r/min, <= 6.7e-4 (the gear sums) at 571 r/min, where the mesh period is 21 steps and the stride takes
 two of its phases (every 11th: 4.4e-3 there; docs/benchmarks.md, 2026-12-23).
 """

@@ -485,10 +485,9 @@ class GearStage:
                 st, tf, i, v, _ = rk4_communication_step(model, y, t, t_end, s.h, cap, self.P, u, out, stats,
                                                          self._sbuf, self.t_start, s.ramp)
             else:
-                # the packed constants read as an attribute once built: the property cost ~0.2 us a doStep
-                LP = self._life_pack if self._life_pack is not None else self.life_pack
                 st, tf, i, v, _ = rk4_communication_step_life(model, y, t, t_end, s.h, cap, self.P, u, out,
-                                                              stats, self._sbuf, self.t_start, s.ramp, LP, life)
+                                                              stats, self._sbuf, self.t_start, s.ramp,
+                                                              self.life_pack, life)
             if st != _st.OK:
                 raise _failure(st, t, t_end, tf, i, v, "RK4", model)
             return True
